@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.20)
+project(convexstitch VERSION 0.1.0 LANGUAGES CXX)
+
+# Options (documented in README.md and docs/architecture.md).
+include(CTest)  # provides BUILD_TESTING (default ON)
+option(CONVEXSTITCH_BUILD_APP "Build the convexstitch command-line application" ON)
+option(CONVEXSTITCH_BUILD_BENCH "Build the benchmarks in bench/ (needs Google Benchmark)" OFF)
+option(CONVEXSTITCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CONVEXSTITCH_WERROR "Treat compiler warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(ConvexstitchHelpers)
+
+# Eigen is the only public dependency (it appears in the public headers).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+add_subdirectory(lib)
+if(CONVEXSTITCH_BUILD_APP)
+  add_subdirectory(app)
+endif()
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(CONVEXSTITCH_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# ---------------------------------------------------------------------------
+# Install and package config, so that consumers can find_package(convexstitch).
+include(CMakePackageConfigHelpers)
+install(DIRECTORY lib/include/convexstitch DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT convexstitchTargets
+        NAMESPACE convexstitch::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/convexstitch)
+configure_package_config_file(cmake/convexstitchConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/convexstitch)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/convexstitch)

@@ -1,0 +1,31 @@
+#include "convexstitch/core/status.h"
+
+namespace convexstitch {
+
+std::string_view StatusToString(Status status) {
+  switch (status) {
+    case Status::kOk:
+      return "ok";
+    case Status::kInvalidOptions:
+      return "invalid_options";
+    case Status::kInvalidInput:
+      return "invalid_input";
+    case Status::kTooFewPoints:
+      return "too_few_points";
+    case Status::kDegenerateConfiguration:
+      return "degenerate_configuration";
+    case Status::kNoPositiveEigenvalue:
+      return "no_positive_eigenvalue";
+    case Status::kNoConsensus:
+      return "no_consensus";
+    case Status::kImplausibleWarp:
+      return "implausible_warp";
+    case Status::kIoError:
+      return "io_error";
+    case Status::kNotConverged:
+      return "not_converged";
+  }
+  return "unknown";
+}
+
+}  // namespace convexstitch

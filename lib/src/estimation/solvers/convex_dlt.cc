@@ -1,0 +1,195 @@
+#include "convexstitch/estimation/solvers/convex_dlt.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+
+#include "convexstitch/estimation/solvers/dlt.h"
+#include "convexstitch/geometry/normalization.h"
+#include "estimation/solvers/linear_system.h"
+
+namespace convexstitch {
+namespace {
+
+HomographySolverResult Failure(Status status, std::string message, int num_points) {
+  HomographySolverResult result;
+  result.status = status;
+  result.message = std::move(message);
+  result.num_points = num_points;
+  return result;
+}
+
+// The source normalization of Sec. 5.1: the ellipse centre moves to the origin and the
+// semi-major axis to r_a = 1 (translation and isotropic scale, so the rotation theta stays).
+Eigen::Matrix3d EllipseNormalization(const Ellipse& e) {
+  const double s = 1.0 / e.semi_major;
+  Eigen::Matrix3d T;
+  T << s, 0.0, -s * e.center.x(), 0.0, s, -s * e.center.y(), 0.0, 0.0, 1.0;
+  return T;
+}
+
+}  // namespace
+
+bool ConvexDltOptions::Validate(std::string* why) const {
+  switch (fit) {
+    case EllipseFitMethod::kBoundingBox:
+    case EllipseFitMethod::kMinRect:
+    case EllipseFitMethod::kMinQuad:
+      return true;
+  }
+  if (why != nullptr) *why = "ConvexDltOptions::fit is not a known EllipseFitMethod";
+  return false;
+}
+
+HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
+                                                std::span<const Point2> dst,
+                                                std::span<const double> weights,
+                                                const ConvexDltOptions& options) {
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  int num_points = 0;
+  std::string message;
+  const Status status =
+      internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
+  if (status != Status::kOk) return Failure(status, message, num_points);
+
+  // n = 4: rank(B) = 8 and lambda_+ = 0, so Eq. (21) reduces to the DLT null vector and the
+  // constraint cannot be enforced (Sec. 5.2). Four points are the corners of a quadrilateral
+  // that need not be convex, so this is a property of the data, not a shortcoming.
+  if (num_points == 4) {
+    Points2 src4, dst4;
+    for (size_t i = 0; i < src.size(); ++i) {
+      if (!weights.empty() && weights[i] == 0.0) continue;
+      src4.push_back(src[i]);
+      dst4.push_back(dst[i]);
+    }
+    HomographySolverResult result = SolveHomography4Point(src4, dst4);
+    result.constraint_enforced = false;
+    return result;
+  }
+
+  // Sec. 4.2: the ellipse that defines the constraint, fitted to all source points by default.
+  std::vector<double> fit_weights;
+  if (options.fit_to_weighted_inliers && !weights.empty()) {
+    fit_weights.resize(weights.size());
+    for (size_t i = 0; i < weights.size(); ++i) fit_weights[i] = weights[i] > 0.5 ? 1.0 : 0.0;
+  }
+  EllipseFitResult fit = FitEllipse(src, options.fit, fit_weights);
+  if (!fit.ok() && options.fit == EllipseFitMethod::kMinQuad && options.fallback_to_minrect &&
+      fit.status == Status::kDegenerateConfiguration && fit.num_hull_vertices == 3) {
+    fit = FitEllipse(src, EllipseFitMethod::kMinRect, fit_weights);
+  }
+  if (!fit.ok()) {
+    return Failure(fit.status, "ellipse fit failed: " + fit.message, num_points);
+  }
+
+  // Sec. 5.1 normalization of the source; Hartley normalization of the destination. An
+  // affine T_dst leaves the third row of T_dst H T_src^-1 unchanged, so it does not interact
+  // with the constraint, which involves h3 only.
+  const Eigen::Matrix3d T_src = EllipseNormalization(fit.ellipse);
+  const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
+  if (!T_dst) {
+    return Failure(Status::kDegenerateConfiguration, "all destination points coincide",
+                   num_points);
+  }
+  const Points2 src_n = TransformPoints(T_src, src);
+  const Points2 dst_n = TransformPoints(*T_dst, dst);
+  if (internal::AreCollinear(dst_n, weights)) {
+    return Failure(Status::kDegenerateConfiguration, "the destination points are collinear",
+                   num_points);
+  }
+
+  // S1 of the normalized ellipse (Eq. 19: d = e = 0).
+  Ellipse ellipse_n;
+  ellipse_n.center = Point2::Zero();
+  ellipse_n.semi_major = 1.0;
+  ellipse_n.semi_minor = fit.ellipse.semi_minor / fit.ellipse.semi_major;
+  ellipse_n.angle_rad = fit.ellipse.angle_rad;
+  const Eigen::Matrix3d S1 = EllipseConstraintMatrix(ConicFromEllipse(ellipse_n));
+
+  const internal::NormalEquations eq = internal::AccumulateNormalEquations(src_n, dst_n, weights);
+  // B1 = diag(P, P) (Eq. 22): singular exactly when the weighted source points are collinear.
+  const Eigen::LDLT<Eigen::Matrix3d> P_ldlt(eq.P);
+  constexpr double kMinPivotRatio = 1e-12;
+  const Eigen::Vector3d pivots = P_ldlt.vectorD();
+  if (P_ldlt.info() != Eigen::Success ||
+      !(pivots.minCoeff() > kMinPivotRatio * pivots.cwiseAbs().maxCoeff()) ||
+      internal::AreCollinear(src_n, weights)) {
+    return Failure(Status::kDegenerateConfiguration,
+                   "B1 is singular: the weighted source points are collinear", num_points);
+  }
+  // Eq. (23)-(24): h12 = -B1^-1 B2 h3 = [P^-1 Qx; P^-1 Qy] h3 and the Schur complement
+  // B3 - B2^T B1^-1 B2 = R - Qx P^-1 Qx - Qy P^-1 Qy.
+  const Eigen::Matrix3d PinvQx = P_ldlt.solve(eq.Qx);
+  const Eigen::Matrix3d PinvQy = P_ldlt.solve(eq.Qy);
+  Eigen::Matrix3d schur = eq.R - eq.Qx * PinvQx - eq.Qy * PinvQy;
+  schur = 0.5 * (schur + schur.transpose()).eval();
+  // rank(B) = 6 + rank(schur) because B1 is invertible; rank(B) >= 8 needs rank(schur) >= 2.
+  // Fewer than 4 distinct correspondences in general position (e.g. three repeated matches)
+  // leave a multi-dimensional null space in which the solution would be arbitrary.
+  // The scale is that of B3 = R, since the Schur complement of a rank-6 B is pure rounding.
+  constexpr double kMinRankRatio = 1e-10;
+  const Eigen::Vector3d schur_eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly).eigenvalues();
+  if (!(schur_eig[1] > kMinRankRatio * eq.R.trace())) {
+    return Failure(Status::kDegenerateConfiguration,
+                   "rank(A) < 8: fewer than 4 distinct correspondences in general position",
+                   num_points);
+  }
+  const Eigen::Matrix3d M = S1.inverse() * schur;  // Eq. (24).
+
+  // Lemma 1: S1 has signature (+, -, -) and the Schur complement is positive semi-definite,
+  // so exactly one eigenvector has h3^T S1 h3 > 0; its eigenvalue lambda = h^T B h is the
+  // minimized cost. Noise-free data give lambda = 0 up to rounding, which may carry either
+  // sign, so the eigenvector is selected by the sign of h3^T S1 h3 rather than of lambda, and
+  // among several candidates (possible only through rounding) by the smallest cost.
+  const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
+  if (eig.info() != Eigen::Success) {
+    return Failure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed",
+                   num_points);
+  }
+  constexpr double kMaxImaginaryRatio = 1e-9;
+  double best_cost = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d h3 = Eigen::Vector3d::Zero();
+  double h3_constraint = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3cd v = eig.eigenvectors().col(k);
+    if (v.imag().norm() > kMaxImaginaryRatio * v.real().norm()) continue;
+    const Eigen::Vector3d candidate = v.real().normalized();
+    const double constraint = candidate.dot(S1 * candidate);
+    if (!(constraint > 0.0)) continue;
+    const double cost = candidate.dot(schur * candidate) / constraint;
+    if (cost < best_cost) {
+      best_cost = cost;
+      h3 = candidate;
+      h3_constraint = constraint;
+    }
+  }
+  if (!(h3_constraint > 0.0)) {
+    return Failure(Status::kNoPositiveEigenvalue,
+                   "no eigenvector of M satisfies h3^T S1 h3 > 0 (Lemma 1 violated; the data "
+                   "are degenerate)",
+                   num_points);
+  }
+  h3 /= std::sqrt(h3_constraint);  // Scale so that h^T S h = 1 (Eq. 21).
+  Eigen::Matrix<double, 9, 1> h;
+  h << PinvQx * h3, PinvQy * h3, h3;
+
+  HomographySolverResult result;
+  result.status = Status::kOk;
+  result.message = "ok";
+  result.num_points = num_points;
+  result.algebraic_cost = std::max(0.0, best_cost);
+  result.constraint_enforced = true;
+  result.constraint_value = h3.dot(S1 * h3) / h.squaredNorm();
+  result.ellipse = fit.ellipse;
+  result.H_dst_from_src = NormalizeHomographyScale(
+      DenormalizeHomography(internal::MatrixFromRows(h), T_src, *T_dst));
+  if (!result.H_dst_from_src.allFinite()) {
+    return Failure(Status::kDegenerateConfiguration, "the ConvexDLT solution is not finite",
+                   num_points);
+  }
+  return result;
+}
+
+}  // namespace convexstitch

@@ -1,0 +1,51 @@
+// Private helpers shared by the DLT and ConvexDLT solvers (not installed).
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <string>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/geometry/homography.h"
+
+namespace convexstitch::internal {
+
+// The normal matrix B = sum_i w_i A_i^T A_i of the DLT (Eq. 3) for h = [h1; h2; h3] (rows of
+// H), using the two independent rows of x'_i x (H x_i) per point:
+//   [x~^T 0 -x' x~^T] and [0 x~^T -y' x~^T], x~ = [x y 1]^T.
+// B then has the block structure of Eq. (22) with
+//   B1 = diag(P, P), B2 = [-Qx; -Qy], B3 = R,
+//   P = sum w x~ x~^T, Qx = sum w x' x~ x~^T, Qy = sum w y' x~ x~^T,
+//   R = sum w (x'^2 + y'^2) x~ x~^T,
+// so only four symmetric 3x3 blocks have to be accumulated (O(n), no 2n x 9 matrix).
+struct NormalEquations {
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d Qx = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d Qy = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+
+  // The full 9x9 B.
+  Eigen::Matrix<double, 9, 9> Full() const;
+};
+
+// Accumulates the blocks over already normalized points (w_i = 1 when weights is empty;
+// points with w_i == 0 are skipped).
+NormalEquations AccumulateNormalEquations(std::span<const Point2> src_normalized,
+                                          std::span<const Point2> dst_normalized,
+                                          std::span<const double> weights);
+
+// Validates what every solver needs: equal sizes and well-formed weights (else throws:
+// programmer error), finite coordinates and at least `min_points` points with weight > 0
+// (else a status). Returns kOk and the count of weighted points in *num_points.
+Status ValidateCorrespondences(std::span<const Point2> src, std::span<const Point2> dst,
+                               std::span<const double> weights, int min_points, int* num_points,
+                               std::string* message);
+
+// True when the points with weight > 0 are (numerically) collinear or coincide: the smaller
+// eigenvalue of their 2x2 scatter is below 1e-12 of the larger one.
+bool AreCollinear(std::span<const Point2> points, std::span<const double> weights);
+
+// Builds H from h = [h1; h2; h3] (rows).
+Eigen::Matrix3d MatrixFromRows(const Eigen::Matrix<double, 9, 1>& h);
+
+}  // namespace convexstitch::internal

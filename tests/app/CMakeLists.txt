@@ -1,0 +1,7 @@
+find_package(nlohmann_json 3.10 REQUIRED)
+convexstitch_add_test(NAME app_cli_test MODULE app
+  SOURCES cli_test.cc
+  LINK nlohmann_json::nlohmann_json)
+target_compile_definitions(app_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+add_dependencies(app_cli_test convexstitch_cli)

@@ -1,0 +1,181 @@
+// End-to-end tests of the convexstitch CLI (runs the real binary).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "convexstitch/geometry/homography.h"
+#include "support/synthetic_scene.h"
+
+namespace convexstitch {
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+};
+
+RunResult RunCli(const std::string& args, const std::string& stdin_file = "") {
+  std::string command = std::string(CONVEXSTITCH_CLI_PATH) + " " + args + " 2>/dev/null";
+  if (!stdin_file.empty()) command += " < " + stdin_file;
+  RunResult result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  size_t n = 0;
+  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.out.append(buffer, n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("convexstitch_cli_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::string Write(const std::string& name, const std::string& content) {
+    const std::filesystem::path path = dir_ / name;
+    std::ofstream(path) << content;
+    return path.string();
+  }
+
+  static std::string SceneText(const test::Scene& scene) {
+    std::ostringstream text;
+    text.precision(17);
+    text << "# x1 y1 x2 y2\n\n";
+    for (size_t i = 0; i < scene.src.size(); ++i) {
+      text << scene.src[i].x() << (i % 2 ? "," : " ") << scene.src[i].y() << " "
+           << scene.dst[i].x() << "\t" << scene.dst[i].y() << "  # match " << i << "\n";
+    }
+    return text.str();
+  }
+
+  std::filesystem::path dir_;
+};
+
+Eigen::Matrix3d ParseH(const nlohmann::json& j) {
+  Eigen::Matrix3d H;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) H(r, c) = j["H"][r][c].get<double>();
+  return H;
+}
+
+TEST_F(CliTest, EverySolverRecoversExactHomography) {
+  constexpr double kTolerancePx = 1e-6;  // Text round trip at 17 digits, noise-free data.
+  const test::Scene scene = test::MakeRandomScene({.num_points = 40}, 77);
+  const std::string file = Write("exact.txt", SceneText(scene));
+  for (const char* solver : {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad"}) {
+    SCOPED_TRACE(solver);
+    const RunResult r = RunCli(std::string("homography --solver ") + solver + " " + file);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["status"], "ok");
+    EXPECT_EQ(j["solver"], solver);
+    EXPECT_EQ(j["robust"], "none");
+    EXPECT_EQ(j["num_points"], 40);
+    EXPECT_EQ(j["convex"], true);
+    const Eigen::Matrix3d H = ParseH(j);
+    EXPECT_NEAR(H.norm(), 1.0, 1e-12);
+    EXPECT_GE(H(2, 2), 0.0);
+    EXPECT_LT(test::RmsGridTransferDifference(H, scene.H_dst_from_src, 1000, 800), kTolerancePx);
+  }
+  // Default solver, stdin, and the frame check with --image-size.
+  const RunResult r = RunCli("homography --image-size 1000x800 -", file);
+  ASSERT_EQ(r.exit_code, 0);
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["solver"], "convexdlt-minrect");
+  EXPECT_EQ(j["convex_region"], "image_frame");
+  EXPECT_EQ(j["constraint_enforced"], true);
+}
+
+TEST_F(CliTest, TwistedInputIsReportedNonConvexByDltOnly) {
+  // Fig. 5 with 8 inliers: DLT typically twists the hull, ConvexDLT does not. Use a seed for
+  // which DLT twists (checked in the loop) so the assertion on ConvexDLT is meaningful.
+  for (int seed = 0; seed < 50; ++seed) {
+    const test::Scene scene = test::MakeFig5Scene(80, 8, 2.0, seed);
+    const std::string file = Write("fig5.txt", SceneText(scene));
+    const nlohmann::json dlt = nlohmann::json::parse(RunCli("homography --solver dlt " + file).out);
+    if (dlt["convex"] == true) continue;
+    const nlohmann::json convex = nlohmann::json::parse(RunCli("homography " + file).out);
+    EXPECT_EQ(convex["status"], "ok");
+    EXPECT_EQ(convex["convex"], true) << "seed " << seed;
+    return;
+  }
+  FAIL() << "no seed produced a twisted DLT";
+}
+
+struct BadInputCase {
+  const char* name;
+  const char* content;  // nullptr: the file does not exist.
+  const char* status;
+  int exit_code;
+  const char* message_part;
+};
+
+class CliBadInput : public CliTest, public ::testing::WithParamInterface<BadInputCase> {};
+
+TEST_P(CliBadInput, GivesStatusMessageExitCodeAndValidJson) {
+  const BadInputCase c = GetParam();
+  const std::string path =
+      c.content ? Write("input.txt", c.content) : (dir_ / "does_not_exist.txt").string();
+  const RunResult r = RunCli("homography " + path);
+  EXPECT_EQ(r.exit_code, c.exit_code);
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out;
+  EXPECT_EQ(j["status"], c.status);
+  EXPECT_NE(j["message"].get<std::string>().find(c.message_part), std::string::npos)
+      << j["message"];
+  EXPECT_FALSE(j.contains("H"));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliBadInput,
+    ::testing::Values(
+        BadInputCase{"missing", nullptr, "io_error", 3, "cannot open"},
+        BadInputCase{"malformed", "0 0 1 1\n1 0 2 1\n# ok\n0 1 x 2\n", "invalid_input", 4, ":4:"},
+        BadInputCase{"five_numbers", "0 0 1 1 5\n", "invalid_input", 4, ":1:"},
+        BadInputCase{"three_numbers", "0 0 1\n", "invalid_input", 4, ":1:"},
+        BadInputCase{"nan", "0 0 1 1\nnan 0 2 1\n", "invalid_input", 4, ":2:"},
+        BadInputCase{"inf", "0 0 1 1\n1 0 inf 1\n", "invalid_input", 4, ":2:"},
+        BadInputCase{"too_few", "0 0 1 1\n1 0 2 1\n0 1 1 2\n", "too_few_points", 4, "at least 4"},
+        BadInputCase{"empty", "# nothing\n\n", "too_few_points", 4, "got 0"},
+        BadInputCase{"duplicated_only", "5 5 6 6\n5 5 6 6\n5 5 6 6\n5 5 6 6\n5 5 6 6\n",
+                     "degenerate_configuration", 1, "coincide"},
+        BadInputCase{"three_distinct_repeated",
+                     "0 0 1 1\n10 0 11 1\n0 10 1 11\n0 0 1 1\n10 0 11 1\n0 10 1 11\n",
+                     "degenerate_configuration", 1, "distinct"},
+        BadInputCase{"collinear", "0 0 0 0\n1 1 1 2\n2 2 2 4\n3 3 3 1\n4 4 4 9\n",
+                     "degenerate_configuration", 1, "collinear"}),
+    [](const ::testing::TestParamInfo<BadInputCase>& param_info) { return param_info.param.name; });
+
+TEST_F(CliTest, UsageErrorsAndHelp) {
+  const RunResult help = RunCli("homography --help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* word : {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad",
+                           "--robust", "--image-size", "exit codes"}) {
+    EXPECT_NE(help.out.find(word), std::string::npos) << word;
+  }
+  const std::string file = Write("ok.txt", "0 0 0 0\n1 0 1 0\n1 1 1 1\n0 1 0 1\n");
+  for (const char* args : {"--solver nope", "--robust magic", "--image-size 10by5", "--bogus",
+                           ""}) {
+    SCOPED_TRACE(args);
+    const RunResult r = RunCli(std::string("homography ") + args + " " +
+                            (std::string(args).empty() ? "" : file));
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "usage");
+  }
+  EXPECT_EQ(RunCli("frobnicate").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace convexstitch

@@ -1,0 +1,10 @@
+# Installs the build tree into a scratch prefix, then configures, builds and runs a tiny
+# consumer project that uses find_package(convexstitch) and links convexstitch::convexstitch.
+add_test(NAME install/find_package_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
+set_tests_properties(install/find_package_consumer PROPERTIES TIMEOUT 600)

@@ -1,0 +1,19 @@
+// Small helpers shared by the tests.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "convexstitch/estimation/rng.h"
+#include "convexstitch/geometry/homography.h"
+
+namespace convexstitch::test {
+
+// A per-case seed derived from a suite seed and the case index, printed by SCOPED_TRACE.
+inline std::uint64_t CaseSeed(std::uint64_t suite_seed, int case_index) {
+  return DeriveSeed(suite_seed, static_cast<std::uint64_t>(case_index));
+}
+inline std::string SeedTrace(std::uint64_t seed) { return "seed " + std::to_string(seed); }
+
+}  // namespace convexstitch::test
