@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli_util.h"
+#include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
@@ -25,14 +26,22 @@ options:
   --solver NAME     dlt | convexdlt-bbox | convexdlt-minrect | convexdlt-minquad
                     (default convexdlt-minrect: ConvexDLT of Nakano, CVPR 2023, with the ellipse
                     inscribed in the minimum-area rotated rectangle of the image-1 points)
-  --robust NAME     none (default): fit all correspondences
-  --image-size WxH  size of image 1 in pixels; "convex" is then checked over the image-1 frame
-                    instead of over the convex hull of the image-1 points
+  --robust NAME     mestimator (default): GNC M-estimator (Tukey biweight, IRLS on the
+                      weighted solver) seeded by a short LO-RANSAC, polished by
+                      Levenberg-Marquardt on the inliers
+                    lo-ransac: LO-RANSAC (Sec. 6.2 settings) with the solver as LO step
+                    none: the solver on all correspondences (no rejection)
+  --threshold PX    inlier threshold on |x2 - pi(H x1)| in pixels (default 5)
+  --seed N          seed of the random sampler (default 1592639710; equal seeds and inputs
+                    give identical output)
+  --image-size WxH  size of image 1 in pixels; the guard and "convex" then also check the
+                    image-1 frame (without it, only the convex hull of the inliers)
   -h, --help        print this help
 
 output (one line of JSON):
   status        "ok" or the failure ("invalid_input", "too_few_points",
-                "degenerate_configuration", "no_positive_eigenvalue", "io_error", "usage")
+                "degenerate_configuration", "no_positive_eigenvalue", "no_consensus",
+                "implausible_warp", "io_error", "usage")
   message       what failed and why (or "ok")
   H             3x3 row-major, unit Frobenius norm, H[2][2] >= 0
   solver, robust, num_points
@@ -40,8 +49,12 @@ output (one line of JSON):
                 orientation and positive depth (Eq. 7)
   constraint_enforced, constraint_value   ConvexDLT: whether h^T S h > 0 (Eq. 18) was imposed
                 (not for 4 points, Sec. 5.2) and its value for the unit-norm normalized h
-  rms_transfer_error_px   RMS of |x2 - pi(H x1)| over the correspondences
-  time_ms       solver wall time
+  rms_transfer_error_px   RMS of |x2 - pi(H x1)| over the inliers (all points for none)
+  inliers       robust only: 0/1 per input correspondence, in input order
+  num_inliers, iterations, notes   robust only: support and what the estimator did
+  guard         robust only: {"accepted", "checks_run", "checks_failed", "reason"}; when the
+                guard rejects, status is "implausible_warp" and H is still printed
+  time_ms       estimator wall time
 
 exit codes: 0 ok, 1 estimation failed, 2 usage error, 3 I/O error, 4 invalid input data.
 )";
@@ -50,8 +63,10 @@ namespace {
 
 struct HomographyCommandOptions {
   std::string solver = "convexdlt-minrect";
-  std::string robust = "none";
+  std::string robust = "mestimator";
   std::string input;
+  double threshold_px = 5.0;
+  std::uint64_t seed = kDefaultSeed;
   int image_width_px = 0;
   int image_height_px = 0;
 };
@@ -81,6 +96,13 @@ HomographyCommandOptions ParseArgs(const std::vector<std::string>& argv) {
       options.solver = args.Value(token);
     } else if (token == "--robust") {
       options.robust = args.Value(token);
+    } else if (token == "--threshold") {
+      options.threshold_px = args.DoubleValue(token);
+      if (!(options.threshold_px > 0.0)) throw UsageError("--threshold must be > 0");
+    } else if (token == "--seed") {
+      const long long seed = args.IntValue(token);
+      if (seed < 0) throw UsageError("--seed must be >= 0");
+      options.seed = static_cast<std::uint64_t>(seed);
     } else if (token == "--image-size") {
       ParseImageSize(args.Value(token), &options.image_width_px, &options.image_height_px);
     } else if (args.IsFlag(token)) {
@@ -101,7 +123,10 @@ HomographyCommandOptions ParseArgs(const std::vector<std::string>& argv) {
       throw UsageError("unknown --solver '" + options.solver + "'");
     }
   }
-  if (options.robust != "none") throw UsageError("unknown --robust '" + options.robust + "'");
+  RobustMethod method;
+  if (!RobustMethodFromString(options.robust, &method)) {
+    throw UsageError("unknown --robust '" + options.robust + "'");
+  }
   return options;
 }
 
@@ -137,42 +162,93 @@ int RunHomographyCommand(const std::vector<std::string>& argv) {
   const Correspondences& data = read.correspondences;
   out["num_points"] = data.src.size();
 
-  const auto start = std::chrono::steady_clock::now();
-  HomographySolverResult result;
+  HomographyEstimationOptions estimation;
+  RobustMethodFromString(options.robust, &estimation.method);
   if (options.solver == "dlt") {
-    result = SolveHomographyDlt(data.src, data.dst);
+    estimation.gnc.solver = LinearSolver::kDlt;
+    estimation.lo_ransac.lo_solver = LinearSolver::kDlt;
   } else {
-    ConvexDltOptions convex;
-    EllipseFitMethodFromString(options.solver.substr(10), &convex.fit);
-    result = SolveHomographyConvexDlt(data.src, data.dst, {}, convex);
+    EllipseFitMethodFromString(options.solver.substr(10), &estimation.gnc.convex_dlt.fit);
+    estimation.lo_ransac.convex_dlt.fit = estimation.gnc.convex_dlt.fit;
+  }
+  estimation.inlier_threshold_px = options.threshold_px;
+  estimation.lo_ransac.max_error_px = options.threshold_px;
+  estimation.gnc.final_inlier_threshold_px = options.threshold_px;
+  estimation.lo_ransac.seed = options.seed;
+  if (options.image_width_px > 0) {
+    estimation.image1 = ImageSize{options.image_width_px, options.image_height_px};
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  HomographySolverResult plain;
+  RobustHomographyResult robust;
+  const bool is_robust = estimation.method != RobustMethod::kNone;
+  if (!is_robust) {
+    // No rejection of any kind: the linear solver on every correspondence, reported as is.
+    plain = options.solver == "dlt"
+                ? SolveHomographyDlt(data.src, data.dst)
+                : SolveHomographyConvexDlt(data.src, data.dst, {}, estimation.gnc.convex_dlt);
+  } else {
+    robust = EstimateHomography(data.src, data.dst, estimation);
   }
   const double time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-
-  if (!result.ok()) {
-    out["status"] = StatusToString(result.status);
-    out["message"] = result.message;
+  const Status status = is_robust ? robust.status : plain.status;
+  const bool has_model = is_robust ? (robust.ok() || status == Status::kImplausibleWarp)
+                                   : plain.ok();
+  if (!has_model) {
+    out["status"] = StatusToString(status);
+    out["message"] = is_robust ? robust.message : plain.message;
     PrintJson(out);
-    return ExitCodeForStatus(result.status);
+    return ExitCodeForStatus(status);
   }
-  const Eigen::Matrix3d& H = result.H_dst_from_src;
+  const Eigen::Matrix3d& H = is_robust ? robust.H_dst_from_src : plain.H_dst_from_src;
+  out["status"] = StatusToString(status);
+  out["message"] = is_robust ? robust.message : plain.message;
   out["H"] = MatrixJson(H);
+  Points2 inlier_src, inlier_dst;
+  for (size_t i = 0; i < data.src.size(); ++i) {
+    if (is_robust && !robust.inlier_mask[i]) continue;
+    inlier_src.push_back(data.src[i]);
+    inlier_dst.push_back(data.dst[i]);
+  }
   Points2 region;
   if (options.image_width_px > 0) {
     const auto corners = ImageCorners(options.image_width_px, options.image_height_px);
     region.assign(corners.begin(), corners.end());
     out["convex_region"] = "image_frame";
   } else {
-    region = ConvexHull(data.src);
+    region = inlier_src.size() >= 3 ? ConvexHull(inlier_src) : Points2{};
     out["convex_region"] = "points_hull";
   }
-  out["convex"] = MapsConvexPolygonToConvex(H, region);
-  out["constraint_enforced"] = result.constraint_enforced;
-  if (result.constraint_enforced) out["constraint_value"] = result.constraint_value;
+  out["convex"] = region.size() >= 3 && MapsConvexPolygonToConvex(H, region);
+  if (!is_robust) {
+    out["constraint_enforced"] = plain.constraint_enforced;
+    if (plain.constraint_enforced) out["constraint_value"] = plain.constraint_value;
+  }
   double sum_sq = 0.0;
-  for (double e : ForwardTransferErrors(H, data.src, data.dst)) sum_sq += e * e;
-  out["rms_transfer_error_px"] = std::sqrt(sum_sq / static_cast<double>(data.src.size()));
+  for (double e : ForwardTransferErrors(H, inlier_src, inlier_dst)) sum_sq += e * e;
+  out["rms_transfer_error_px"] =
+      inlier_src.empty() ? 0.0 : std::sqrt(sum_sq / static_cast<double>(inlier_src.size()));
+  if (is_robust) {
+    nlohmann::ordered_json mask = nlohmann::ordered_json::array();
+    for (char m : robust.inlier_mask) mask.push_back(m ? 1 : 0);
+    out["inliers"] = std::move(mask);
+    out["num_inliers"] = robust.num_inliers;
+    out["iterations"] = robust.iterations;
+    out["threshold_px"] = options.threshold_px;
+    out["seed"] = options.seed;
+    out["notes"] = robust.notes;
+    out["guard"] = {{"accepted", robust.guard.accepted},
+                    {"checks_run", robust.guard.checks_run},
+                    {"checks_failed", robust.guard.checks_failed},
+                    {"reason", robust.guard.reason}};
+  }
   out["time_ms"] = time_ms;
+  if (status != Status::kOk) {
+    PrintJson(out);
+    return ExitCodeForStatus(status);
+  }
   PrintJson(out);
   return kExitOk;
 }

@@ -1,1 +1,32 @@
-# placeholder
+# Benchmarks (configured only with -DCONVEXSTITCH_BUILD_BENCH=ON). See docs/benchmarks.md.
+find_package(benchmark REQUIRED)
+# imgproc: cv::getPerspectiveTransform (the 4-point baseline).
+find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc)
+
+# The synthetic scenes of the tests, compiled in directly so that the benchmarks do not
+# depend on BUILD_TESTING (convexstitch_test_support exists only with it).
+set(CONVEXSTITCH_BENCH_SCENE_SOURCES ${PROJECT_SOURCE_DIR}/tests/support/synthetic_scene.cc)
+
+# Paper Fig. 6 reproduction (plain main: a table/CSV generator, not a microbenchmark).
+add_executable(bench_fig6 fig6.cc ${CONVEXSTITCH_BENCH_SCENE_SOURCES})
+target_include_directories(bench_fig6 PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(bench_fig6 PRIVATE convexstitch::convexstitch)
+convexstitch_set_warnings(bench_fig6)
+
+# Solver timings against OpenCV (Google Benchmark).
+add_executable(bench_solvers solvers.cc ${CONVEXSTITCH_BENCH_SCENE_SOURCES})
+target_include_directories(bench_solvers PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(bench_solvers PRIVATE convexstitch::convexstitch benchmark::benchmark
+                                            opencv_core opencv_calib3d opencv_imgproc)
+convexstitch_set_warnings(bench_solvers)
+
+# ---------------------------------------------------------------------------------------------
+# bench_oxford: robust estimation on the Oxford affine pairs (real SIFT matches, ground-truth H).
+# Plain main; reads the images from a dataset folder given on the command line (never copied).
+# features2d: cv::SIFT + BFMatcher; imgcodecs: cv::imread (bench-only image loading).
+find_package(OpenCV REQUIRED COMPONENTS core calib3d features2d imgcodecs)
+add_executable(bench_oxford oxford_eval.cc)
+target_link_libraries(bench_oxford PRIVATE convexstitch::convexstitch opencv_core opencv_calib3d
+                                           opencv_features2d opencv_imgcodecs)
+convexstitch_set_warnings(bench_oxford)
+# ---------------------------------------------------------------------------------------------

@@ -21,6 +21,10 @@ convexstitch_add_module(NAME estimation
           src/estimation/solvers/convex_dlt.cc
           src/estimation/metrics.cc
           src/estimation/refine.cc
+          src/estimation/guard.cc
+          src/estimation/lo_ransac.cc
+          src/estimation/gnc.cc
+          src/estimation/estimate_homography.cc
   PUBLIC_LINK convexstitch::geometry Eigen3::Eigen)
 
 # Umbrella target.

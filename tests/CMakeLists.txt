@@ -33,6 +33,14 @@ convexstitch_add_test(NAME estimation_metrics_test MODULE estimation
   SOURCES estimation/metrics_test.cc)
 convexstitch_add_test(NAME estimation_refine_test MODULE estimation
   SOURCES estimation/refine_test.cc)
+convexstitch_add_test(NAME estimation_guard_test MODULE estimation
+  SOURCES estimation/guard_test.cc)
+convexstitch_add_test(NAME estimation_lo_ransac_test MODULE estimation
+  SOURCES estimation/lo_ransac_test.cc)
+convexstitch_add_test(NAME estimation_gnc_test MODULE estimation
+  SOURCES estimation/gnc_test.cc)
+convexstitch_add_test(NAME estimation_estimate_homography_test MODULE estimation
+  SOURCES estimation/estimate_homography_test.cc)
 target_include_directories(estimation_refine_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 
 if(CONVEXSTITCH_BUILD_APP)

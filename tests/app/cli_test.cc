@@ -76,7 +76,7 @@ TEST_F(CliTest, EverySolverRecoversExactHomography) {
   const std::string file = Write("exact.txt", SceneText(scene));
   for (const char* solver : {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad"}) {
     SCOPED_TRACE(solver);
-    const RunResult r = RunCli(std::string("homography --solver ") + solver + " " + file);
+    const RunResult r = RunCli(std::string("homography --robust none --solver ") + solver + " " + file);
     ASSERT_EQ(r.exit_code, 0) << r.out;
     const nlohmann::json j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["status"], "ok");
@@ -89,13 +89,86 @@ TEST_F(CliTest, EverySolverRecoversExactHomography) {
     EXPECT_GE(H(2, 2), 0.0);
     EXPECT_LT(test::RmsGridTransferDifference(H, scene.H_dst_from_src, 1000, 800), kTolerancePx);
   }
-  // Default solver, stdin, and the frame check with --image-size.
+  // Default solver and estimator, stdin, and the frame check with --image-size.
   const RunResult r = RunCli("homography --image-size 1000x800 -", file);
-  ASSERT_EQ(r.exit_code, 0);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["solver"], "convexdlt-minrect");
+  EXPECT_EQ(j["robust"], "mestimator");
   EXPECT_EQ(j["convex_region"], "image_frame");
-  EXPECT_EQ(j["constraint_enforced"], true);
+  EXPECT_EQ(j["num_inliers"], 40);
+  EXPECT_EQ(j["guard"]["accepted"], true);
+  EXPECT_LT(test::RmsGridTransferDifference(ParseH(j), scene.H_dst_from_src, 1000, 800),
+            kTolerancePx);
+}
+
+TEST_F(CliTest, RobustEstimatorsFindTheInliersInInputOrder) {
+  // 40% outliers, 1 px noise: both robust estimators recover H within a few tenths of a pixel
+  // over the frame and report the inlier mask line by line.
+  constexpr double kMaxRmsPx = 1.0;
+  constexpr double kMinInlierF1 = 0.95;
+  test::RandomSceneOptions opt;
+  opt.num_points = 300;
+  opt.outlier_ratio = 0.4;
+  opt.noise_px = 1.0;
+  const test::Scene scene = test::MakeRandomScene(opt, 4242);
+  const std::string file = Write("outliers.txt", SceneText(scene));
+  for (const char* robust : {"mestimator", "lo-ransac"}) {
+    SCOPED_TRACE(robust);
+    const RunResult r = RunCli(std::string("homography --robust ") + robust + " " + file);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j["inliers"].size(), scene.src.size());
+    int tp = 0, fp = 0, fn = 0;
+    for (size_t i = 0; i < scene.src.size(); ++i) {
+      const bool predicted = j["inliers"][i] == 1;
+      tp += predicted && scene.is_inlier[i];
+      fp += predicted && !scene.is_inlier[i];
+      fn += !predicted && scene.is_inlier[i];
+    }
+    EXPECT_EQ(j["num_inliers"], tp + fp);
+    EXPECT_GT(2.0 * tp / (2.0 * tp + fp + fn), kMinInlierF1);
+    EXPECT_LT(test::RmsGridTransferDifference(ParseH(j), scene.H_dst_from_src, 1000, 800),
+              kMaxRmsPx);
+  }
+  // Equal seeds give identical output (but for the timing field).
+  auto without_time = [](std::string text) {
+    nlohmann::json j = nlohmann::json::parse(text);
+    j.erase("time_ms");
+    return j.dump();
+  };
+  EXPECT_EQ(without_time(RunCli("homography --robust lo-ransac --seed 7 " + file).out),
+            without_time(RunCli("homography --robust lo-ransac --seed 7 " + file).out));
+}
+
+TEST_F(CliTest, AllOutliersAndDuplicatedMatchesGiveClearStatus) {
+  test::RandomSceneOptions opt;
+  opt.num_points = 200;
+  opt.outlier_ratio = 1.0;
+  const std::string outliers = Write("all_outliers.txt", SceneText(test::MakeRandomScene(opt, 9)));
+  for (const char* robust : {"mestimator", "lo-ransac"}) {
+    SCOPED_TRACE(robust);
+    const RunResult r = RunCli(std::string("homography --robust ") + robust + " " + outliers);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    // Random matches can be fit by some H with a handful of "inliers"; an honest estimator
+    // either fails or reports that tiny support.
+    if (j["status"] == "ok") {
+      EXPECT_LT(j["num_inliers"].get<int>(), 20) << r.out;
+    } else {
+      EXPECT_NE(r.exit_code, 0);
+      EXPECT_FALSE(j["message"].get<std::string>().empty());
+    }
+  }
+  // Every match listed twice: the duplicates must not create false confidence or a crash.
+  const test::Scene scene = test::MakeRandomScene({.num_points = 30, .noise_px = 0.5}, 5);
+  test::Scene doubled = scene;
+  doubled.src.insert(doubled.src.end(), scene.src.begin(), scene.src.end());
+  doubled.dst.insert(doubled.dst.end(), scene.dst.begin(), scene.dst.end());
+  const RunResult r = RunCli("homography " + Write("doubled.txt", SceneText(doubled)));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["num_inliers"], 60);
+  EXPECT_LT(test::RmsGridTransferDifference(ParseH(j), scene.H_dst_from_src, 1000, 800), 2.0);
 }
 
 TEST_F(CliTest, TwistedInputIsReportedNonConvexByDltOnly) {
@@ -104,9 +177,11 @@ TEST_F(CliTest, TwistedInputIsReportedNonConvexByDltOnly) {
   for (int seed = 0; seed < 50; ++seed) {
     const test::Scene scene = test::MakeFig5Scene(80, 8, 2.0, seed);
     const std::string file = Write("fig5.txt", SceneText(scene));
-    const nlohmann::json dlt = nlohmann::json::parse(RunCli("homography --solver dlt " + file).out);
+    const nlohmann::json dlt =
+        nlohmann::json::parse(RunCli("homography --robust none --solver dlt " + file).out);
     if (dlt["convex"] == true) continue;
-    const nlohmann::json convex = nlohmann::json::parse(RunCli("homography " + file).out);
+    const nlohmann::json convex =
+        nlohmann::json::parse(RunCli("homography --robust none " + file).out);
     EXPECT_EQ(convex["status"], "ok");
     EXPECT_EQ(convex["convex"], true) << "seed " << seed;
     return;
@@ -128,7 +203,7 @@ TEST_P(CliBadInput, GivesStatusMessageExitCodeAndValidJson) {
   const BadInputCase c = GetParam();
   const std::string path =
       c.content ? Write("input.txt", c.content) : (dir_ / "does_not_exist.txt").string();
-  const RunResult r = RunCli("homography " + path);
+  const RunResult r = RunCli("homography --robust none " + path);
   EXPECT_EQ(r.exit_code, c.exit_code);
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out;
@@ -136,6 +211,16 @@ TEST_P(CliBadInput, GivesStatusMessageExitCodeAndValidJson) {
   EXPECT_NE(j["message"].get<std::string>().find(c.message_part), std::string::npos)
       << j["message"];
   EXPECT_FALSE(j.contains("H"));
+  // The robust estimators fail on the same inputs too, with a message and valid JSON.
+  for (const char* robust : {"mestimator", "lo-ransac"}) {
+    SCOPED_TRACE(robust);
+    const RunResult rr = RunCli(std::string("homography --robust ") + robust + " " + path);
+    nlohmann::json jr;
+    ASSERT_NO_THROW(jr = nlohmann::json::parse(rr.out)) << rr.out;
+    EXPECT_NE(jr["status"], "ok");
+    EXPECT_NE(rr.exit_code, 0);
+    EXPECT_FALSE(jr["message"].get<std::string>().empty());
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -162,12 +247,13 @@ TEST_F(CliTest, UsageErrorsAndHelp) {
   const RunResult help = RunCli("homography --help");
   EXPECT_EQ(help.exit_code, 0);
   for (const char* word : {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad",
-                           "--robust", "--image-size", "exit codes"}) {
+                           "--robust", "mestimator", "lo-ransac", "--threshold", "--seed",
+                           "--image-size", "exit codes"}) {
     EXPECT_NE(help.out.find(word), std::string::npos) << word;
   }
   const std::string file = Write("ok.txt", "0 0 0 0\n1 0 1 0\n1 1 1 1\n0 1 0 1\n");
   for (const char* args : {"--solver nope", "--robust magic", "--image-size 10by5", "--bogus",
-                           ""}) {
+                           "--threshold -1", "--seed x", ""}) {
     SCOPED_TRACE(args);
     const RunResult r = RunCli(std::string("homography ") + args + " " +
                             (std::string(args).empty() ? "" : file));

@@ -12,3 +12,7 @@
 #include "convexstitch/geometry/ellipse_fit.h"
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/geometry/normalization.h"
+#include "convexstitch/estimation/estimate_homography.h"
+#include "convexstitch/estimation/gnc.h"
+#include "convexstitch/estimation/guard.h"
+#include "convexstitch/estimation/lo_ransac.h"

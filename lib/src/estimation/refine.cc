@@ -115,10 +115,6 @@ class TransferProblem {
   // or, in symmetric mode, H is singular: such a model can never be accepted.
   double Evaluate(const Vector9d& h, Matrix9d* JtJ, Vector9d* Jtr) const {
     const bool linearize = JtJ != nullptr && Jtr != nullptr;
-    if (linearize) {
-      JtJ->setZero();
-      Jtr->setZero();
-    }
     const Eigen::Matrix3d H = MatrixFromVector(h);
     Eigen::Matrix3d H_inv = Eigen::Matrix3d::Zero();
     if (symmetric_) {
@@ -126,23 +122,21 @@ class TransferProblem {
       H.computeInverseWithCheck(H_inv, invertible, kMinAbsDeterminant);
       if (!invertible || !H_inv.allFinite()) return kInfinity;
     }
+    Moments moments;
     double cost = 0.0;
     TransferLinearization lin;
     for (size_t i = 0; i < src_n_.size(); ++i) {
       const double w = weights_.empty() ? 1.0 : weights_[i];
       if (w == 0.0) continue;
       if (!internal::LinearizeForward(H, src_n_[i], dst_n_[i], &lin)) return kInfinity;
-      cost += Accumulate(lin, dst_px_per_unit_, w, linearize, JtJ, Jtr);
+      cost += Accumulate(lin, dst_px_per_unit_, w, linearize, &moments);
       if (symmetric_) {
         if (!internal::LinearizeBackward(H_inv, src_n_[i], dst_n_[i], &lin)) return kInfinity;
-        cost += Accumulate(lin, src_px_per_unit_, w, linearize, JtJ, Jtr);
+        cost += Accumulate(lin, src_px_per_unit_, w, linearize, &moments);
       }
     }
     if (!std::isfinite(cost)) return kInfinity;
-    if (linearize) {
-      // Only the upper block triangle was accumulated.
-      *JtJ = JtJ->selfadjointView<Eigen::Upper>();
-    }
+    if (linearize) moments.Expand(JtJ, Jtr);
     return cost;
   }
 
@@ -151,10 +145,41 @@ class TransferProblem {
   // h has unit norm, so |det H_n| <= 3^-1.5; anything below this is numerically singular.
   static constexpr double kMinAbsDeterminant = 1e-14;
 
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+  // The 6 distinct entries of a symmetric 3x3 matrix, in the order 00 01 02 11 12 22.
+  static constexpr int kSym[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+  static Vector6d Upper(const Eigen::Matrix3d& m) {
+    Vector6d v;
+    v << m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2);
+    return v;
+  }
+
+  // Since J_i = [P(:,0) z^T, P(:,1) z^T, P(:,2) z^T], every block of the normal equations is
+  // a Kronecker product: J^T J = kron(P^T P, z z^T), J^T r = kron(P^T r, z). Both factors are
+  // symmetric 3x3, so sum_i J_i^T W_i J_i is fully described by the 6x6 moment matrix
+  // K = sum_i wt_i vech(P^T P) vech(z z^T)^T (36 multiply-adds per residual, vectorizable),
+  // and the gradient by the 3x3 G = sum_i wt_i (P^T r) z^T.
+  struct Moments {
+    Eigen::Matrix<double, 6, 6> K = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+
+    void Expand(Matrix9d* JtJ, Vector9d* Jtr) const {
+      for (int a = 0; a < 3; ++a) {
+        for (int c = 0; c < 3; ++c) {
+          for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) (*JtJ)(3 * a + i, 3 * c + j) = K(kSym[a][c], kSym[i][j]);
+          }
+        }
+        Jtr->segment<3>(3 * a) = G.row(a).transpose();
+      }
+    }
+  };
+
   // Adds one residual block of point weight `w`, converted to pixels by `px_per_unit`;
   // returns its cost contribution w rho(s).
   double Accumulate(const TransferLinearization& lin, double px_per_unit, double w,
-                    bool linearize, Matrix9d* JtJ, Vector9d* Jtr) const {
+                    bool linearize, Moments* moments) const {
     const Eigen::Vector2d r = lin.residual * px_per_unit;
     const double s = r.squaredNorm();
     double rho = s;
@@ -169,15 +194,10 @@ class TransferProblem {
     if (linearize) {
       const double wt = w * rho_prime;
       const Eigen::Matrix<double, 2, 3> P = lin.P * px_per_unit;
-      const Eigen::Matrix3d Q = wt * (P.transpose() * P);
+      const Eigen::Matrix3d Q = P.transpose() * P;
       const Eigen::Matrix3d zz = lin.z * lin.z.transpose();
-      const Eigen::Vector3d b = wt * (P.transpose() * r);
-      // J = [P(:,0) z^T, P(:,1) z^T, P(:,2) z^T], so J^T J = kron(P^T P, z z^T) and
-      // J^T r = kron(P^T r, z).
-      for (int a = 0; a < 3; ++a) {
-        for (int c = a; c < 3; ++c) JtJ->block<3, 3>(3 * a, 3 * c) += Q(a, c) * zz;
-        Jtr->segment<3>(3 * a) += b(a) * lin.z;
-      }
+      moments->K.noalias() += (wt * Upper(Q)) * Upper(zz).transpose();
+      moments->G.noalias() += (wt * (P.transpose() * r)) * lin.z.transpose();
     }
     return w * rho;
   }

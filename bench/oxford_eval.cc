@@ -1,0 +1,781 @@
+// Robust homography estimation on real image pairs with ground truth: the Oxford affine
+// sequences (Mikolajczyk et al.), pairs img1 -> imgN, N = 2..6, following the real-data
+// protocol of Nakano, CVPR 2023, Sec. 6.2 (there on HPatches):
+//   - SIFT (OpenCV, cv::SIFT::create() defaults) on grayscale images, the 8000 strongest
+//     keypoints per image at most; matched ONCE per pair (brute-force L2 2-NN, Lowe ratio 0.8);
+//   - ground-truth inliers: matches whose forward transfer error under H_gt is < 5 px;
+//   - every method runs on exactly the same matches (features are computed once, cached in
+//     memory).
+// Per method: mean / median NSPT (Sec. 6), mean / median corner error of the image-1 frame
+// corners (0,0), (w,0), (w,h), (0,h) and the fraction of pairs below 1 / 3 / 5 px, inlier F1
+// against the ground-truth inliers, the estimation time per pair (steady_clock around the
+// estimator call only), failures (no H / status not ok) and implausible outputs (the returned
+// H does not map the image-1 frame to a convex polygon with the same orientation, or violates
+// cheirality over it). Randomized methods run over K seeds and report means over the seeds;
+// OpenCV's methods have no seed control (fixed internal seed) and deterministic methods run once.
+//
+// Failures count as NSPT = 1 and as a corner error equal to the image-2 diagonal (the same cap
+// NSPT uses); corner errors are capped there too (a corner sent to infinity is capped).
+//
+// Usage: bench_oxford DATASET_DIR [--seeds K] [--csv PATH] [--pairs-csv PATH]
+//                     [--markdown PATH] [--methods LIST]
+// LIST: comma-separated method names or groups ("all", "ours", "opencv"); see --help.
+//
+// Image data is only READ from DATASET_DIR (licence: research data, see
+// shared/data/oxford-affine/SOURCE.md); nothing is copied.
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "convexstitch/estimation/metrics.h"
+#include "convexstitch/geometry/checks.h"
+#include "convexstitch/geometry/homography.h"
+
+// Build with -DCONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY to compile only the OpenCV baselines (for
+// trees in which the robust estimators are not implemented yet).
+#ifndef CONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY
+#include "convexstitch/estimation/estimate_homography.h"
+#include "convexstitch/estimation/lo_ransac.h"
+#include "convexstitch/geometry/ellipse_fit.h"
+#endif
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kMaxKeypoints = 8000;       // Strongest SIFT keypoints kept per image.
+constexpr double kLoweRatio = 0.8;        // Sec. 6.2 protocol of this benchmark.
+constexpr double kGtInlierThresholdPx = 5.0;  // Sec. 6.2: ground-truth inliers.
+
+// ---------------------------------------------------------------------------------------------
+// Command line.
+
+struct Flags {
+  std::string dataset_dir;
+  int seeds = 10;
+  std::string csv_path;
+  std::string pairs_csv_path;
+  std::string markdown_path;
+  std::string methods = "all";
+};
+
+[[noreturn]] void Usage(const char* argv0, const std::string& method_names) {
+  std::fprintf(stderr,
+               "usage: %s DATASET_DIR [--seeds K] [--csv PATH] [--pairs-csv PATH] "
+               "[--markdown PATH] [--methods LIST]\n"
+               "  DATASET_DIR  folder with one sub-folder per sequence (img1.* .. img6.*, "
+               "H1to2p .. H1to6p)\n"
+               "  --seeds K    seeds per randomized method (default 10)\n"
+               "  --csv PATH   summary table as CSV (one row per method)\n"
+               "  --pairs-csv PATH  one row per (method, pair, seed)\n"
+               "  --markdown PATH   the printed Markdown tables, also written to a file\n"
+               "  --methods LIST    comma-separated; groups all, ours, opencv; methods:\n    %s\n",
+               argv0, method_names.c_str());
+  std::exit(2);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Data: sequences, pairs, SIFT matches.
+
+struct ImageFeatures {
+  ImageSize size;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+
+struct PairData {
+  std::string sequence;
+  int index = 0;  // N of img1 -> imgN.
+  ImageSize image1, image2;
+  Eigen::Matrix3d H_gt = Eigen::Matrix3d::Identity();
+  Points2 src, dst;                                // The tentative matches.
+  std::vector<cv::Point2f> src_cv, dst_cv;         // The same, for OpenCV (converted once).
+  std::vector<char> gt_inlier;                     // Forward error under H_gt < 5 px.
+  int num_gt_inliers = 0;
+  std::string Name() const { return sequence + " 1-" + std::to_string(index); }
+};
+
+std::string FindImage(const fs::path& dir, int index) {
+  static const char* kExtensions[] = {".png", ".ppm", ".pgm", ".jpg", ".jpeg", ".tif", ".bmp"};
+  for (const char* ext : kExtensions) {
+    const fs::path p = dir / ("img" + std::to_string(index) + ext);
+    if (fs::is_regular_file(p)) return p.string();
+  }
+  return {};
+}
+
+bool ReadMatrix3(const fs::path& path, Eigen::Matrix3d* H) {
+  std::ifstream in(path);
+  if (!in) return false;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      if (!(in >> (*H)(r, c))) return false;
+    }
+  }
+  return H->allFinite();
+}
+
+// Bench tool: images are read with cv::imread (the library has no image I/O module).
+bool ComputeFeatures(const std::string& path, const cv::Ptr<cv::SIFT>& sift,
+                     ImageFeatures* features) {
+  const cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (gray.empty()) return false;
+  features->size = ImageSize{gray.cols, gray.rows};
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  sift->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
+  if (static_cast<int>(keypoints.size()) > kMaxKeypoints) {
+    std::vector<int> order(keypoints.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return keypoints[a].response > keypoints[b].response;
+    });
+    order.resize(kMaxKeypoints);
+    std::sort(order.begin(), order.end());  // Keep the detector's order among the survivors.
+    std::vector<cv::KeyPoint> kept;
+    cv::Mat kept_descriptors(kMaxKeypoints, descriptors.cols, descriptors.type());
+    for (int i = 0; i < kMaxKeypoints; ++i) {
+      kept.push_back(keypoints[order[i]]);
+      descriptors.row(order[i]).copyTo(kept_descriptors.row(i));
+    }
+    keypoints = std::move(kept);
+    descriptors = kept_descriptors;
+  }
+  features->keypoints = std::move(keypoints);
+  features->descriptors = descriptors;
+  return true;
+}
+
+void MatchPair(const ImageFeatures& f1, const ImageFeatures& f2, PairData* pair) {
+  cv::BFMatcher matcher(cv::NORM_L2);
+  std::vector<std::vector<cv::DMatch>> knn;
+  if (!f1.descriptors.empty() && !f2.descriptors.empty()) {
+    matcher.knnMatch(f1.descriptors, f2.descriptors, knn, 2);
+  }
+  for (const auto& m : knn) {
+    if (m.size() < 2 || !(m[0].distance < kLoweRatio * m[1].distance)) continue;
+    const cv::Point2f& a = f1.keypoints[m[0].queryIdx].pt;
+    const cv::Point2f& b = f2.keypoints[m[0].trainIdx].pt;
+    pair->src.emplace_back(a.x, a.y);
+    pair->dst.emplace_back(b.x, b.y);
+    pair->src_cv.push_back(a);
+    pair->dst_cv.push_back(b);
+  }
+  const std::vector<double> errors = ForwardTransferErrors(pair->H_gt, pair->src, pair->dst);
+  pair->gt_inlier.resize(errors.size());
+  pair->num_gt_inliers = 0;
+  for (size_t i = 0; i < errors.size(); ++i) {
+    pair->gt_inlier[i] = errors[i] < kGtInlierThresholdPx ? 1 : 0;
+    pair->num_gt_inliers += pair->gt_inlier[i];
+  }
+}
+
+std::vector<PairData> LoadDataset(const std::string& dir, double* feature_seconds) {
+  std::vector<fs::path> sequences;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.is_directory()) sequences.push_back(entry.path());
+  }
+  std::sort(sequences.begin(), sequences.end());
+  const cv::Ptr<cv::SIFT> sift = cv::SIFT::create();
+  std::vector<PairData> pairs;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const fs::path& seq : sequences) {
+    const std::string img1 = FindImage(seq, 1);
+    if (img1.empty()) continue;
+    std::vector<int> indices;
+    for (int n = 2; n <= 6; ++n) {
+      if (!FindImage(seq, n).empty() && fs::is_regular_file(seq / ("H1to" + std::to_string(n) + "p")))
+        indices.push_back(n);
+    }
+    if (indices.empty()) continue;
+    ImageFeatures f1;
+    if (!ComputeFeatures(img1, sift, &f1)) {
+      std::fprintf(stderr, "cannot read %s, skipping the sequence\n", img1.c_str());
+      continue;
+    }
+    for (int n : indices) {
+      PairData pair;
+      pair.sequence = seq.filename().string();
+      pair.index = n;
+      if (!ReadMatrix3(seq / ("H1to" + std::to_string(n) + "p"), &pair.H_gt)) {
+        std::fprintf(stderr, "cannot parse %s/H1to%dp, skipping\n", seq.c_str(), n);
+        continue;
+      }
+      ImageFeatures fn;
+      if (!ComputeFeatures(FindImage(seq, n), sift, &fn)) {
+        std::fprintf(stderr, "cannot read %s img%d, skipping\n", seq.c_str(), n);
+        continue;
+      }
+      pair.image1 = f1.size;
+      pair.image2 = fn.size;
+      MatchPair(f1, fn, &pair);
+      std::fprintf(stderr, "  %-10s kp %5zu / %5zu  matches %5zu  gt inliers %5d (%.1f%%)\n",
+                   pair.Name().c_str(), f1.keypoints.size(), fn.keypoints.size(),
+                   pair.src.size(), pair.num_gt_inliers,
+                   pair.src.empty() ? 0.0 : 100.0 * pair.num_gt_inliers / pair.src.size());
+      pairs.push_back(std::move(pair));
+    }
+  }
+  *feature_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return pairs;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Methods.
+
+struct Outcome {
+  bool ok = false;
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
+  std::vector<char> mask;  // One entry per match; empty = none reported.
+  std::string status = "not_run";
+  bool guard_rejected = false;  // Ours: status kImplausibleWarp.
+};
+
+struct Method {
+  std::string name;
+  std::string group;  // "ours" or "opencv".
+  bool randomized = false;
+  std::function<Outcome(const PairData&, std::uint64_t seed)> run;
+};
+
+Outcome RunOpenCv(const PairData& pair, int method, double threshold, int max_iters,
+                  double confidence) {
+  Outcome out;
+  cv::Mat mask;
+  cv::Mat H;
+  try {
+    H = cv::findHomography(pair.src_cv, pair.dst_cv, method, threshold, mask, max_iters,
+                           confidence);
+  } catch (const cv::Exception& e) {
+    out.status = "exception";
+    return out;
+  }
+  if (H.empty() || H.rows != 3 || H.cols != 3) {
+    out.status = "empty";
+    return out;
+  }
+  cv::Mat Hd;
+  H.convertTo(Hd, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out.H(r, c) = Hd.at<double>(r, c);
+  if (!out.H.allFinite()) {
+    out.status = "non_finite";
+    return out;
+  }
+  out.ok = true;
+  out.status = "ok";
+  if (!mask.empty()) {
+    out.mask.resize(pair.src.size());
+    const cv::Mat m = mask.reshape(1, static_cast<int>(mask.total()));
+    for (size_t i = 0; i < out.mask.size() && i < m.total(); ++i)
+      out.mask[i] = m.at<uchar>(static_cast<int>(i)) != 0 ? 1 : 0;
+  }
+  return out;
+}
+
+#ifndef CONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY
+Outcome RunOurs(const PairData& pair, HomographyEstimationOptions options, bool set_image1,
+                std::uint64_t seed) {
+  options.lo_ransac.seed = seed;
+  if (set_image1) options.image1 = pair.image1;
+  Outcome out;
+  RobustHomographyResult result;
+  try {
+    result = EstimateHomography(pair.src, pair.dst, options);
+  } catch (const std::exception& e) {
+    out.status = std::string("exception: ") + e.what();
+    return out;
+  }
+  out.status = std::string(StatusToString(result.status));
+  out.guard_rejected = result.status == Status::kImplausibleWarp;
+  if (!result.ok() || !result.H_dst_from_src.allFinite()) return out;
+  out.ok = true;
+  out.H = result.H_dst_from_src;
+  out.mask = result.inlier_mask;
+  return out;
+}
+#endif
+
+std::vector<Method> AllMethods() {
+  std::vector<Method> methods;
+#ifndef CONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY
+  const auto ours = [&](std::string name, HomographyEstimationOptions options, bool randomized,
+                        bool set_image1) {
+    methods.push_back(Method{std::move(name), "ours", randomized,
+                             [options, set_image1](const PairData& p, std::uint64_t seed) {
+                               return RunOurs(p, options, set_image1, seed);
+                             }});
+  };
+  {
+    HomographyEstimationOptions o;  // Product defaults, with the image-1 frame for the guard.
+    ours("ours-default", o, o.seed_gnc_with_lo_ransac || o.method == RobustMethod::kLoRansac,
+         true);
+  }
+  const EllipseFitMethod fits[] = {EllipseFitMethod::kBoundingBox, EllipseFitMethod::kMinRect,
+                                   EllipseFitMethod::kMinQuad};
+  for (EllipseFitMethod fit : fits) {
+    HomographyEstimationOptions o;
+    o.method = RobustMethod::kMEstimator;
+    o.gnc.solver = LinearSolver::kConvexDlt;
+    o.gnc.convex_dlt.fit = fit;
+    o.seed_gnc_with_lo_ransac = true;
+    ours("mest-convexdlt-" + std::string(EllipseFitMethodToString(fit)), o, true, false);
+    if (fit == EllipseFitMethod::kMinRect) {
+      o.seed_gnc_with_lo_ransac = false;  // Plain GNC from all matches: deterministic.
+      ours("mest-convexdlt-minrect-unseeded", o, false, false);
+    }
+  }
+  {
+    HomographyEstimationOptions o;
+    o.method = RobustMethod::kMEstimator;
+    o.gnc.solver = LinearSolver::kDlt;
+    o.seed_gnc_with_lo_ransac = true;
+    ours("mest-dlt", o, true, false);
+  }
+  for (LinearSolver solver : {LinearSolver::kDlt, LinearSolver::kConvexDlt}) {
+    for (bool sign : {false, true}) {
+      HomographyEstimationOptions o;
+      o.method = RobustMethod::kLoRansac;
+      o.lo_ransac.lo_solver = solver;
+      o.lo_ransac.signed_area_test = sign;
+      ours(std::string("lo-ransac-") + (solver == LinearSolver::kDlt ? "dlt" : "convexdlt") +
+               (sign ? "-sign" : ""),
+           o, true, false);
+    }
+  }
+#endif
+  const auto opencv = [&](std::string name, int flag, double thr, int iters, double conf) {
+    methods.push_back(Method{std::move(name), "opencv", false,
+                             [=](const PairData& p, std::uint64_t) {
+                               return RunOpenCv(p, flag, thr, iters, conf);
+                             }});
+  };
+  // RANSAC: the settings of Sec. 6.2 (5 px, 2500 iterations, p = 0.995). USAC flags:
+  // findHomography's defaults (threshold 3 px, maxIters 2000, confidence 0.995).
+  opencv("opencv-ransac", cv::RANSAC, 5.0, 2500, 0.995);
+  opencv("opencv-usac-magsac", cv::USAC_MAGSAC, 3.0, 2000, 0.995);
+  opencv("opencv-usac-accurate", cv::USAC_ACCURATE, 3.0, 2000, 0.995);
+  // Not in "all": the USAC flags with the Sec. 6.2 settings, for a sensitivity check.
+  opencv("opencv-usac-magsac-t5", cv::USAC_MAGSAC, 5.0, 2500, 0.995);
+  opencv("opencv-usac-accurate-t5", cv::USAC_ACCURATE, 5.0, 2500, 0.995);
+  return methods;
+}
+
+bool InDefaultSet(const Method& m) { return m.name.find("-t5") == std::string::npos; }
+
+std::vector<Method> SelectMethods(const std::string& list, std::vector<Method> all,
+                                  const char* argv0) {
+  std::string names;
+  for (const Method& m : all) names += m.name + " ";
+  std::vector<Method> selected;
+  std::stringstream ss(list);
+  std::string token;
+  const auto add = [&](const Method& m) {
+    for (const Method& s : selected)
+      if (s.name == m.name) return;
+    selected.push_back(m);
+  };
+  while (std::getline(ss, token, ',')) {
+    if (token.empty()) continue;
+    bool found = false;
+    for (const Method& m : all) {
+      if ((token == "all" && InDefaultSet(m)) || (token == m.group && InDefaultSet(m)) ||
+          token == m.name) {
+        add(m);
+        found = true;
+      }
+    }
+    if (!found) {
+      std::fprintf(stderr, "unknown method '%s'\n", token.c_str());
+      Usage(argv0, names);
+    }
+  }
+  return selected;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Evaluation.
+
+struct Record {
+  bool ok = false;
+  bool implausible = false;
+  bool guard_rejected = false;
+  double nspt = 1.0;
+  double corner_px = 0.0;  // Capped at the image-2 diagonal; failures at the cap.
+  double f1 = 0.0;
+  double time_ms = 0.0;
+  int num_inliers = 0;
+  std::string status;
+};
+
+double F1Score(const std::vector<char>& predicted, const std::vector<char>& truth) {
+  int tp = 0, fp = 0, fn = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const bool p = i < predicted.size() && predicted[i] != 0;
+    const bool t = truth[i] != 0;
+    tp += p && t;
+    fp += p && !t;
+    fn += !p && t;
+  }
+  if (tp + fp + fn == 0) return 1.0;
+  return 2.0 * tp / (2.0 * tp + fp + fn);
+}
+
+Record Evaluate(const PairData& pair, const Outcome& out, double time_ms) {
+  Record r;
+  r.status = out.status;
+  std::replace(r.status.begin(), r.status.end(), ',', ';');  // CSV-safe.
+  std::replace(r.status.begin(), r.status.end(), '\n', ' ');
+  r.time_ms = time_ms;
+  r.guard_rejected = out.guard_rejected;
+  const double cap = std::hypot(pair.image2.width_px, pair.image2.height_px);
+  r.corner_px = cap;
+  if (!out.ok) return r;
+  r.ok = true;
+  const std::array<Point2, 4> frame = ImageCorners(pair.image1.width_px, pair.image1.height_px);
+  r.implausible = !MapsConvexPolygonToConvex(out.H, frame) || !IsCheiralOverRegion(out.H, frame);
+  r.nspt = Nspt(pair.H_gt, out.H, pair.image1, pair.image2);
+  const double corner = MeanCornerError(pair.H_gt, out.H, pair.image1);
+  r.corner_px = std::isfinite(corner) ? std::min(corner, cap) : cap;
+  r.f1 = F1Score(out.mask, pair.gt_inlier);
+  for (char c : out.mask) r.num_inliers += c != 0;
+  return r;
+}
+
+double Mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Summary of one run (one seed) of a method over all pairs.
+struct Summary {
+  double nspt_mean = 0, nspt_median = 0, corner_mean = 0, corner_median = 0;
+  double below1 = 0, below3 = 0, below5 = 0;  // Fractions of pairs.
+  double f1_mean = 0, time_median_ms = 0, time_mean_ms = 0;
+  double failures = 0, implausible = 0, guard_rejected = 0;
+};
+
+Summary Summarize(const std::vector<Record>& records) {
+  std::vector<double> nspt, corner, f1, time;
+  Summary s;
+  for (const Record& r : records) {
+    nspt.push_back(r.nspt);
+    corner.push_back(r.corner_px);
+    f1.push_back(r.f1);
+    time.push_back(r.time_ms);
+    s.below1 += r.ok && r.corner_px < 1.0;
+    s.below3 += r.ok && r.corner_px < 3.0;
+    s.below5 += r.ok && r.corner_px < 5.0;
+    s.failures += !r.ok;
+    s.implausible += r.ok && r.implausible;
+    s.guard_rejected += r.guard_rejected;
+  }
+  const double n = std::max<double>(1.0, static_cast<double>(records.size()));
+  s.below1 /= n;
+  s.below3 /= n;
+  s.below5 /= n;
+  s.nspt_mean = Mean(nspt);
+  s.nspt_median = Median(nspt);
+  s.corner_mean = Mean(corner);
+  s.corner_median = Median(corner);
+  s.f1_mean = Mean(f1);
+  s.time_median_ms = Median(time);
+  s.time_mean_ms = Mean(time);
+  return s;
+}
+
+struct MethodResult {
+  const Method* method = nullptr;
+  int runs = 0;
+  std::vector<std::vector<Record>> records;  // [run][pair].
+  Summary mean;                              // Means over runs.
+  Summary min, max;                          // Per field over runs (counts of interest).
+};
+
+void Aggregate(MethodResult* mr) {
+  std::vector<Summary> s;
+  for (const auto& run : mr->records) s.push_back(Summarize(run));
+  const auto field = [&](double Summary::*f, Summary* mean, Summary* mn, Summary* mx) {
+    std::vector<double> v;
+    for (const Summary& x : s) v.push_back(x.*f);
+    mean->*f = Mean(v);
+    mn->*f = *std::min_element(v.begin(), v.end());
+    mx->*f = *std::max_element(v.begin(), v.end());
+  };
+  for (double Summary::*f :
+       {&Summary::nspt_mean, &Summary::nspt_median, &Summary::corner_mean,
+        &Summary::corner_median, &Summary::below1, &Summary::below3, &Summary::below5,
+        &Summary::f1_mean, &Summary::time_median_ms, &Summary::time_mean_ms, &Summary::failures,
+        &Summary::implausible, &Summary::guard_rejected}) {
+    field(f, &mr->mean, &mr->min, &mr->max);
+  }
+}
+
+std::string Format(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+// "1.3 (0-3)" for a count averaged over runs, or "2" for a single run.
+std::string CountCell(const MethodResult& mr, double Summary::*f) {
+  if (mr.runs == 1) return Format("%.0f", mr.mean.*f);
+  if (mr.min.*f == mr.max.*f) return Format("%.0f", mr.mean.*f);
+  return Format("%.1f", mr.mean.*f) + " (" + Format("%.0f", mr.min.*f) + "-" +
+         Format("%.0f", mr.max.*f) + ")";
+}
+
+std::string SummaryTable(const std::vector<MethodResult>& results, size_t num_pairs) {
+  std::ostringstream md;
+  md << "| method | runs | NSPT mean | NSPT median | corner err mean (px) | corner err median (px)"
+        " | <1 px | <3 px | <5 px | inlier F1 | time median (ms) | time mean (ms) | failures |"
+        " implausible |\n";
+  md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const MethodResult& mr : results) {
+    const Summary& s = mr.mean;
+    const double n = static_cast<double>(num_pairs);
+    md << "| " << mr.method->name << " | " << mr.runs << " | " << Format("%.5f", s.nspt_mean)
+       << " | " << Format("%.5f", s.nspt_median) << " | " << Format("%.2f", s.corner_mean)
+       << " | " << Format("%.2f", s.corner_median) << " | "
+       << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below1 * n) << " | "
+       << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below3 * n) << " | "
+       << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below5 * n) << " | "
+       << Format("%.4f", s.f1_mean) << " | " << Format("%.2f", s.time_median_ms) << " | "
+       << Format("%.2f", s.time_mean_ms) << " | " << CountCell(mr, &Summary::failures);
+    if (mr.mean.guard_rejected > 0)
+      md << " (guard " << CountCell(mr, &Summary::guard_rejected) << ")";
+    md << " | " << CountCell(mr, &Summary::implausible) << " |\n";
+  }
+  return md.str();
+}
+
+// Per-pair table: mean corner error over runs; "xK" = K runs failed, "!K" = K runs implausible.
+std::string PairTable(const std::vector<MethodResult>& results,
+                      const std::vector<PairData>& pairs) {
+  std::ostringstream md;
+  md << "| pair | matches | GT inliers |";
+  for (const MethodResult& mr : results) md << " " << mr.method->name << " |";
+  md << "\n|---|---:|---:|";
+  for (size_t k = 0; k < results.size(); ++k) md << "---:|";
+  md << "\n";
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    md << "| " << pairs[p].Name() << " | " << pairs[p].src.size() << " | "
+       << pairs[p].num_gt_inliers << " (" +
+              Format("%.0f", pairs[p].src.empty()
+                                 ? 0.0
+                                 : 100.0 * pairs[p].num_gt_inliers / pairs[p].src.size()) +
+              "%) |";
+    for (const MethodResult& mr : results) {
+      std::vector<double> corner;
+      int failed = 0, implausible = 0;
+      for (const auto& run : mr.records) {
+        corner.push_back(run[p].corner_px);
+        failed += !run[p].ok;
+        implausible += run[p].ok && run[p].implausible;
+      }
+      const double c = Mean(corner);
+      md << " " << (c >= 100.0 ? Format("%.0f", c) : Format("%.2f", c));
+      if (failed > 0) md << " x" << failed;
+      if (implausible > 0) md << " !" << implausible;
+      md << " |";
+    }
+    md << "\n";
+  }
+  return md.str();
+}
+
+int Main(int argc, char** argv) {
+  std::vector<Method> all = AllMethods();
+  std::string names;
+  for (const Method& m : all) names += m.name + (InDefaultSet(m) ? " " : " (extra) ");
+  Flags flags;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage(argv[0], names);
+      return argv[++i];
+    };
+    if (arg == "--seeds") {
+      flags.seeds = std::atoi(value().c_str());
+      if (flags.seeds < 1) Usage(argv[0], names);
+    } else if (arg == "--csv") {
+      flags.csv_path = value();
+    } else if (arg == "--pairs-csv") {
+      flags.pairs_csv_path = value();
+    } else if (arg == "--markdown") {
+      flags.markdown_path = value();
+    } else if (arg == "--methods") {
+      flags.methods = value();
+    } else if (arg == "--help" || arg == "-h" || (!arg.empty() && arg[0] == '-')) {
+      Usage(argv[0], names);
+    } else if (flags.dataset_dir.empty()) {
+      flags.dataset_dir = arg;
+    } else {
+      Usage(argv[0], names);
+    }
+  }
+  if (flags.dataset_dir.empty()) Usage(argv[0], names);
+  if (!fs::is_directory(flags.dataset_dir)) {
+    std::fprintf(stderr, "not a directory: %s\n", flags.dataset_dir.c_str());
+    return 1;
+  }
+  const std::vector<Method> methods = SelectMethods(flags.methods, all, argv[0]);
+
+  // One thread: our estimators are single-threaded; timings compare like with like.
+  cv::setNumThreads(1);
+  std::fprintf(stderr, "SIFT + matching (once per pair)...\n");
+  double feature_seconds = 0.0;
+  const std::vector<PairData> pairs = LoadDataset(flags.dataset_dir, &feature_seconds);
+  if (pairs.empty()) {
+    std::fprintf(stderr, "no pairs found under %s\n", flags.dataset_dir.c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "%zu pairs, features and matches in %.1f s\n", pairs.size(),
+               feature_seconds);
+
+  std::vector<MethodResult> results;
+  const auto bench_t0 = std::chrono::steady_clock::now();
+  for (const Method& m : methods) {
+    MethodResult mr;
+    mr.method = &m;
+    mr.runs = m.randomized ? flags.seeds : 1;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int run = 0; run < mr.runs; ++run) {
+      // Run 0 uses the library's default seed, so that it matches a plain CLI call.
+#ifndef CONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY
+      const std::uint64_t seed = kDefaultSeed + static_cast<std::uint64_t>(run);
+#else
+      const std::uint64_t seed = static_cast<std::uint64_t>(run);
+#endif
+      std::vector<Record> records;
+      for (const PairData& pair : pairs) {
+        const auto start = std::chrono::steady_clock::now();
+        const Outcome out = m.run(pair, seed);
+        const auto stop = std::chrono::steady_clock::now();
+        records.push_back(
+            Evaluate(pair, out, std::chrono::duration<double, std::milli>(stop - start).count()));
+      }
+      mr.records.push_back(std::move(records));
+    }
+    Aggregate(&mr);
+    std::fprintf(stderr, "%-32s %2d run(s) in %6.1f s\n", m.name.c_str(), mr.runs,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    results.push_back(std::move(mr));
+  }
+  const double bench_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_t0).count();
+
+  std::ostringstream md;
+  int gt_total = 0, matches_total = 0;
+  for (const PairData& p : pairs) {
+    gt_total += p.num_gt_inliers;
+    matches_total += static_cast<int>(p.src.size());
+  }
+  md << "bench_oxford: " << pairs.size() << " pairs (img1 -> imgN) from " << flags.dataset_dir
+     << "; SIFT (OpenCV " << CV_VERSION << ", defaults, <= " << kMaxKeypoints
+     << " strongest keypoints), BF L2 2-NN + ratio " << kLoweRatio << ", GT inliers: forward "
+     << "error < " << kGtInlierThresholdPx << " px (" << matches_total << " matches, " << gt_total
+     << " GT inliers in total). Randomized methods: " << flags.seeds
+     << " seeds, means over seeds (counts: mean (min-max)); OpenCV and deterministic methods: "
+        "1 run. Features: "
+     << Format("%.1f", feature_seconds) << " s; estimation: " << Format("%.1f", bench_seconds)
+     << " s.\n\n";
+  md << "Failures count as NSPT 1 and corner error = image-2 diagonal (corner errors are capped "
+        "there). Corner-error columns <1/<3/<5 px: number of pairs (of "
+     << pairs.size() << "; mean over seeds). Implausible: returned H does not map the image-1 "
+        "frame to a convex, same-orientation quadrilateral or violates cheirality over it.\n\n";
+  md << SummaryTable(results, pairs.size());
+  md << "\nPer pair: mean corner error over runs (px, capped at the image-2 diagonal); xK = K runs "
+        "failed, !K = K runs implausible.\n\n";
+  md << PairTable(results, pairs);
+  std::printf("%s", md.str().c_str());
+
+  if (!flags.markdown_path.empty()) {
+    std::ofstream out(flags.markdown_path);
+    if (!out) {
+      std::fprintf(stderr, "cannot write %s\n", flags.markdown_path.c_str());
+      return 1;
+    }
+    out << md.str();
+  }
+  if (!flags.csv_path.empty()) {
+    std::ofstream csv(flags.csv_path);
+    if (!csv) {
+      std::fprintf(stderr, "cannot write %s\n", flags.csv_path.c_str());
+      return 1;
+    }
+    csv << "method,group,runs,pairs,nspt_mean,nspt_median,corner_mean_px,corner_median_px,"
+           "frac_below_1px,frac_below_3px,frac_below_5px,f1_mean,time_median_ms,time_mean_ms,"
+           "failures_mean,failures_min,failures_max,implausible_mean,implausible_min,"
+           "implausible_max,guard_rejected_mean\n";
+    for (const MethodResult& mr : results) {
+      const Summary& s = mr.mean;
+      char line[1024];
+      std::snprintf(line, sizeof(line),
+                    "%s,%s,%d,%zu,%.9g,%.9g,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f,%.0f,"
+                    "%.0f,%.3f,%.0f,%.0f,%.3f\n",
+                    mr.method->name.c_str(), mr.method->group.c_str(), mr.runs, pairs.size(),
+                    s.nspt_mean, s.nspt_median, s.corner_mean, s.corner_median, s.below1,
+                    s.below3, s.below5, s.f1_mean, s.time_median_ms, s.time_mean_ms, s.failures,
+                    mr.min.failures, mr.max.failures, s.implausible, mr.min.implausible,
+                    mr.max.implausible, s.guard_rejected);
+      csv << line;
+    }
+    std::fprintf(stderr, "CSV written to %s\n", flags.csv_path.c_str());
+  }
+  if (!flags.pairs_csv_path.empty()) {
+    std::ofstream csv(flags.pairs_csv_path);
+    if (!csv) {
+      std::fprintf(stderr, "cannot write %s\n", flags.pairs_csv_path.c_str());
+      return 1;
+    }
+    csv << "method,sequence,pair,run,matches,gt_inliers,status,ok,implausible,nspt,corner_px,"
+           "f1,num_inliers,time_ms\n";
+    for (const MethodResult& mr : results) {
+      for (int run = 0; run < mr.runs; ++run) {
+        for (size_t p = 0; p < pairs.size(); ++p) {
+          const Record& r = mr.records[run][p];
+          char line[512];
+          std::snprintf(line, sizeof(line), "%s,%s,%d,%d,%zu,%d,%s,%d,%d,%.9g,%.6f,%.6f,%d,%.6f\n",
+                        mr.method->name.c_str(), pairs[p].sequence.c_str(), pairs[p].index, run,
+                        pairs[p].src.size(), pairs[p].num_gt_inliers, r.status.c_str(),
+                        r.ok ? 1 : 0, r.implausible ? 1 : 0, r.nspt, r.corner_px, r.f1,
+                        r.num_inliers, r.time_ms);
+          csv << line;
+        }
+      }
+    }
+    std::fprintf(stderr, "per-pair CSV written to %s\n", flags.pairs_csv_path.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace convexstitch
+
+int main(int argc, char** argv) { return convexstitch::Main(argc, argv); }

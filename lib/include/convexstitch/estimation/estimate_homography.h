@@ -1,0 +1,60 @@
+// The product's pairwise homography estimator: one call, robust, polished and guarded.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "convexstitch/estimation/gnc.h"
+#include "convexstitch/estimation/guard.h"
+#include "convexstitch/estimation/lo_ransac.h"
+#include "convexstitch/estimation/metrics.h"
+#include "convexstitch/estimation/refine.h"
+#include "convexstitch/estimation/robust_result.h"
+
+namespace convexstitch {
+
+enum class RobustMethod {
+  kNone,        // The linear solver on all correspondences.
+  kMEstimator,  // GNC M-estimator + ConvexDLT (default; Sec. 6.2-6.3 of the paper).
+  kLoRansac,    // LO-RANSAC with the ConvexDLT local solver.
+};
+
+// "none", "mestimator", "lo-ransac".
+std::string_view RobustMethodToString(RobustMethod method);
+bool RobustMethodFromString(std::string_view name, RobustMethod* method);
+
+struct HomographyEstimationOptions {
+  RobustMethod method = RobustMethod::kMEstimator;
+  // kMEstimator only: start GNC from the inliers of a short LO-RANSAC (the ICIP 2019
+  // prior-weight initialization). Started from all matches (lambda_max, H0 from every match)
+  // GNC converges to a wrong model when fewer than about a third of the matches are inliers;
+  // the seeded start survives those pairs. When false, GNC starts from all matches.
+  bool seed_gnc_with_lo_ransac = true;
+  // Iteration cap of the seeding LO-RANSAC (the rest of lo_ransac applies).
+  int seed_max_iterations = 500;
+  LoRansacOptions lo_ransac;
+  GncOptions gnc;
+  // Final accuracy: Levenberg-Marquardt on the forward transfer error over the final inliers,
+  // kept only if it lowers their cost and passes the guard; the mask is then recomputed.
+  bool polish = true;
+  RefineOptions polish_options;
+  // Inlier threshold of the returned mask (forward transfer error, pixels). Overrides the
+  // estimators' own final thresholds so that every method reports the same kind of mask.
+  double inlier_threshold_px = 5.0;
+  // Size of image 1; enables the frame checks of the guard.
+  std::optional<ImageSize> image1;
+  WarpGuardOptions guard;
+
+  bool Validate(std::string* why) const;
+};
+
+// Estimates x_dst ~ H x_src robustly. Every returned H passed the implausible-warp guard: when
+// the guard rejects, status is kImplausibleWarp, result.guard says which checks failed, and
+// H_dst_from_src still holds the rejected model for diagnosis.
+RobustHomographyResult EstimateHomography(std::span<const Point2> src,
+                                          std::span<const Point2> dst,
+                                          const HomographyEstimationOptions& options = {});
+
+}  // namespace convexstitch

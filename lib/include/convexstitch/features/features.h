@@ -1,0 +1,113 @@
+// Local features: SIFT detection and descriptor matching (OpenCV inside; not exposed here).
+//
+// Determinism: for equal input images and options the output is bit-identical across runs and
+// across OpenCV thread counts (cv::setNumThreads). OpenCV's SIFT collects keypoints from
+// parallel workers in scheduling order and caps them with an unstable partial sort, so
+// DetectFeatures detects without a cap, sorts by a total order and caps itself.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/geometry/homography.h"
+#include "convexstitch/io/image.h"
+
+namespace convexstitch {
+
+// SIFT parameters (Lowe, "Distinctive image features from scale-invariant keypoints", IJCV
+// 2004; the defaults are Lowe's and OpenCV's).
+struct FeatureOptions {
+  // Cap on the number of keypoints per image; the strongest (largest |DoG response|) are kept.
+  // Must be >= 1.
+  int max_features = 8000;
+  // Scales sampled per octave (Lowe's s = 3). Must be >= 1.
+  int num_octave_layers = 3;
+  // Minimum |DoG| contrast of an extremum, for intensities in [0, 1]; OpenCV divides it by
+  // num_octave_layers internally (Lowe: 0.03 for s = 3). Larger gives fewer, more stable
+  // features. Must be >= 0.
+  double contrast_threshold = 0.04;
+  // Maximum ratio r of the principal curvatures (Lowe Sec. 4.1, r = 10) used to reject edge
+  // responses; larger keeps more edge-like features. Must be > 0.
+  double edge_threshold = 10.0;
+  // Gaussian blur of the base level of octave 0, in pixels of the doubled input (Lowe: 1.6).
+  // Must be > 0.
+  double sigma = 1.6;
+
+  bool Validate(std::string* why) const;
+};
+
+// Keypoints and descriptors of one image. All per-keypoint vectors have size() entries, in
+// decreasing order of response (ties broken by x, then y, then the other fields), so index i is
+// the i-th strongest keypoint.
+struct ImageFeatures {
+  // Keypoint centres in the input image's pixel frame (see io/image.h: x right, y down, centre
+  // of the top-left pixel at (0, 0)).
+  Points2 keypoints_px;
+  // Diameter of the keypoint's neighbourhood in input pixels (OpenCV KeyPoint::size): twice
+  // the Gaussian scale sigma at which the keypoint was detected.
+  std::vector<float> sizes_px;
+  // Dominant gradient orientation in degrees, [0, 360), measured in the pixel frame (y down),
+  // as OpenCV reports it.
+  std::vector<float> orientations_deg;
+  // |DoG| contrast at the interpolated extremum, intensities in [0, 1] (OpenCV
+  // KeyPoint::response); larger is stronger.
+  std::vector<float> responses;
+  // Row-major size() x descriptor_size matrix of L2-normalised SIFT descriptors (OpenCV scales
+  // them to integers in [0, 255] stored as float).
+  std::vector<float> descriptors;
+  int descriptor_size = 128;
+  // Size of the image the features were detected on.
+  int image_width_px = 0;
+  int image_height_px = 0;
+
+  int size() const { return static_cast<int>(keypoints_px.size()); }
+  const float* descriptor(int i) const {
+    return descriptors.data() + static_cast<std::size_t>(i) * descriptor_size;
+  }
+  // True if every per-keypoint vector has size() entries and descriptors has
+  // size() * descriptor_size.
+  bool IsConsistent() const;
+};
+
+struct DetectFeaturesResult {
+  Status status = Status::kInvalidOptions;
+  std::string message = "DetectFeatures() was not called.";
+  ImageFeatures features;  // Meaningful only if ok(); may hold zero keypoints (e.g. flat image).
+  int num_detected = 0;    // Keypoints found before the max_features cap.
+  bool ok() const { return status == Status::kOk; }
+};
+
+// Detects SIFT keypoints and computes their descriptors on the Rec. 601 luma (ToGray) of
+// `image`, quantised to 8 bits (values clamped to [0, 1]; OpenCV's SIFT takes 8-bit input, so
+// 16-bit and HDR precision beyond that is not used). Invalid options give kInvalidOptions; an
+// empty or inconsistent image gives kInvalidInput.
+DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& options = {});
+
+struct MatchOptions {
+  // Lowe's ratio test: keep the nearest neighbour only if its L2 distance is < ratio times the
+  // distance of the second nearest (Lowe 2004, Sec. 7.1: 0.8). Must be in (0, 1].
+  double ratio = 0.8;
+  // Cross-check: additionally require that features1[index1] is the nearest neighbour of
+  // features2[index2] among all of features1. The result is a subset of the plain result.
+  bool mutual = false;
+
+  bool Validate(std::string* why) const;
+};
+
+struct FeatureMatch {
+  int index1 = -1;        // Into features1 (the first image).
+  int index2 = -1;        // Into features2 (the second image).
+  float distance = 0.0f;  // L2 descriptor distance.
+};
+
+// Brute-force L2 2-nearest-neighbour matching of every descriptor of features1 against
+// features2, followed by the ratio test (and the cross-check if options.mutual). A feature of
+// features1 with fewer than two candidates in features2 is never matched. The output is sorted
+// by index1 (each index1 appears at most once) and is deterministic. Throws PreconditionError
+// if options are invalid, the features are inconsistent or the descriptor sizes differ.
+std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
+                                        const ImageFeatures& features2,
+                                        const MatchOptions& options = {});
+
+}  // namespace convexstitch

@@ -1,0 +1,77 @@
+// Reading and writing image files (OpenImageIO inside; not exposed here).
+//
+// Supported: every format of the installed OpenImageIO; tested are JPEG, PNG and TIFF at 8 and
+// 16 bits, float TIFF and OpenEXR. Errors are reported as Status::kIoError with a message that
+// names the file and the reason (OpenImageIO's own error text is appended). The functions never
+// print, never abort and do not touch OpenImageIO's process-global attributes; they are safe to
+// call from several threads at once (OpenImageIO errors are per thread and are collected on the
+// calling thread immediately).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/io/image.h"
+
+namespace convexstitch {
+
+struct LoadImageOptions {
+  // Rotate/flip the pixels so that the image appears upright, according to the EXIF
+  // orientation tag (OpenImageIO attribute "Orientation", 1..8; 5..8 swap width and height).
+  // When false the pixels are returned in file order.
+  bool apply_orientation = true;
+
+  // Always true (there is nothing to get wrong yet); kept for the uniform options convention.
+  bool Validate(std::string* why) const;
+};
+
+struct LoadImageResult {
+  Status status = Status::kIoError;
+  std::string message = "LoadImage() was not called.";
+  // The decoded image (meaningful only if ok()); upright when apply_orientation was set.
+  Image image;
+  // EXIF orientation found in the file (1 = upright, also when the tag is absent).
+  int file_orientation = 1;
+  // Size as stored in the file, before reorientation.
+  int file_width_px = 0;
+  int file_height_px = 0;
+  // OpenImageIO format name of the reader, e.g. "png", "jpeg", "tiff", "openexr".
+  std::string format_name;
+
+  bool ok() const { return status == Status::kOk; }
+};
+
+// Reads the first subimage of `path` with all its channels (see Image for the value range).
+// Missing files, directories, files that are not images, unsupported formats and truncated or
+// corrupt files give kIoError; invalid options give kInvalidOptions.
+LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& options = {});
+
+struct SaveImageOptions {
+  // Sample type to write. Unset: image.source_format if the file format can store it, else the
+  // nearest one it can (JPEG: uint8; PNG: uint8/uint16; EXR: float; TIFF: all three). A format
+  // that the file format cannot store gives kInvalidOptions.
+  std::optional<PixelFormat> format;
+  // JPEG quality, 1 (smallest) .. 100 (best). Ignored by other formats.
+  int jpeg_quality = 95;
+
+  bool Validate(std::string* why) const;
+};
+
+struct SaveImageResult {
+  Status status = Status::kIoError;
+  std::string message = "SaveImage() was not called.";
+  PixelFormat written_format = PixelFormat::kUInt8;  // Meaningful only if ok().
+  bool ok() const { return status == Status::kOk; }
+};
+
+// Writes `image` to `path`; the file format follows the extension (.png, .jpg/.jpeg, .tif/.tiff,
+// .exr, ...; case-insensitive). Float samples are clamped to [0, 1] and rounded for integer
+// formats. The data go to a temporary file in the same directory, which is renamed over `path`
+// only after a successful write, so `path` is either the complete new image or untouched (and
+// no temporary is left behind). An extension without an image writer and an unwritable
+// location give kIoError; invalid options give kInvalidOptions. Throws PreconditionError if !image.IsConsistent() or image.empty().
+SaveImageResult SaveImage(const std::string& path, const Image& image,
+                          const SaveImageOptions& options = {});
+
+}  // namespace convexstitch

@@ -1,0 +1,211 @@
+#include "convexstitch/estimation/estimate_homography.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "convexstitch/estimation/solvers/convex_dlt.h"
+#include "convexstitch/estimation/solvers/dlt.h"
+
+namespace convexstitch {
+namespace {
+
+// GNC is kept over its LO-RANSAC seed only if it keeps at least this fraction of the seed's
+// support; below it, GNC has drifted to another model (observed on pairs with few inliers).
+constexpr double kMinGncSupportRatio = 0.9;
+
+// Recomputes mask and count from H: forward transfer error <= threshold (the one definition of
+// "inlier" every method reports, OpenCV #25546).
+int RecomputeMask(const Eigen::Matrix3d& H, std::span<const Point2> src,
+                  std::span<const Point2> dst, double threshold_px, std::vector<char>* mask) {
+  mask->assign(src.size(), 0);
+  int count = 0;
+  for (size_t i = 0; i < src.size(); ++i) {
+    if (ForwardTransferError(H, src[i], dst[i]) <= threshold_px) {
+      (*mask)[i] = 1;
+      ++count;
+    }
+  }
+  return count;
+}
+
+void SelectInliers(std::span<const Point2> src, std::span<const Point2> dst,
+                   const std::vector<char>& mask, Points2* src_in, Points2* dst_in) {
+  src_in->clear();
+  dst_in->clear();
+  for (size_t i = 0; i < mask.size(); ++i) {
+    if (!mask[i]) continue;
+    src_in->push_back(src[i]);
+    dst_in->push_back(dst[i]);
+  }
+}
+
+RobustHomographyResult SolveAll(std::span<const Point2> src, std::span<const Point2> dst,
+                                const GncOptions& gnc) {
+  const HomographySolverResult solved =
+      gnc.solver == LinearSolver::kDlt ? SolveHomographyDlt(src, dst)
+                                       : SolveHomographyConvexDlt(src, dst, {}, gnc.convex_dlt);
+  RobustHomographyResult result;
+  result.status = solved.status;
+  result.message = solved.message;
+  result.H_dst_from_src = solved.H_dst_from_src;
+  result.num_points = static_cast<int>(src.size());
+  result.iterations = 1;
+  return result;
+}
+
+RobustHomographyResult RunMEstimator(std::span<const Point2> src, std::span<const Point2> dst,
+                                     const HomographyEstimationOptions& options) {
+  if (!options.seed_gnc_with_lo_ransac) {
+    RobustHomographyResult gnc = EstimateHomographyGnc(src, dst, options.gnc);
+    gnc.notes.emplace_back("gnc started from all matches");
+    return gnc;
+  }
+  LoRansacOptions seed_options = options.lo_ransac;
+  seed_options.max_iterations = std::min(seed_options.max_iterations, options.seed_max_iterations);
+  seed_options.min_iterations = std::min(seed_options.min_iterations, seed_options.max_iterations);
+  RobustHomographyResult seed = EstimateHomographyLoRansac(src, dst, seed_options);
+  if (!seed.ok()) {
+    // No consensus to seed from: GNC from all matches is the only remaining option.
+    RobustHomographyResult gnc = EstimateHomographyGnc(src, dst, options.gnc);
+    gnc.notes.emplace_back("lo-ransac seed failed (" + seed.message +
+                           "); gnc started from all matches");
+    return gnc;
+  }
+  std::vector<double> prior(seed.inlier_mask.begin(), seed.inlier_mask.end());
+  RobustHomographyResult gnc = EstimateHomographyGnc(src, dst, options.gnc, prior);
+  if (!gnc.ok()) {
+    seed.notes.emplace_back("gnc failed (" + gnc.message + "); returned the lo-ransac seed");
+    return seed;
+  }
+  std::vector<char> mask;
+  const int seed_support = RecomputeMask(seed.H_dst_from_src, src, dst,
+                                         options.inlier_threshold_px, &mask);
+  const int gnc_support =
+      RecomputeMask(gnc.H_dst_from_src, src, dst, options.inlier_threshold_px, &mask);
+  if (gnc_support < kMinGncSupportRatio * seed_support) {
+    seed.notes.emplace_back("gnc lost support (" + std::to_string(gnc_support) + " vs " +
+                            std::to_string(seed_support) +
+                            " inliers of the lo-ransac seed); returned the seed");
+    seed.iterations += gnc.iterations;
+    return seed;
+  }
+  gnc.notes.emplace_back("gnc seeded by lo-ransac (" + std::to_string(seed_support) +
+                         " seed inliers, " + std::to_string(seed.iterations) + " samples)");
+  gnc.seed = seed.seed;
+  gnc.num_lo_runs = seed.num_lo_runs;
+  return gnc;
+}
+
+}  // namespace
+
+std::string_view RobustMethodToString(RobustMethod method) {
+  switch (method) {
+    case RobustMethod::kNone:
+      return "none";
+    case RobustMethod::kMEstimator:
+      return "mestimator";
+    case RobustMethod::kLoRansac:
+      return "lo-ransac";
+  }
+  return "unknown";
+}
+
+bool RobustMethodFromString(std::string_view name, RobustMethod* method) {
+  for (RobustMethod m : {RobustMethod::kNone, RobustMethod::kMEstimator, RobustMethod::kLoRansac}) {
+    if (name == RobustMethodToString(m)) {
+      *method = m;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool HomographyEstimationOptions::Validate(std::string* why) const {
+  const auto fail = [why](const char* text) {
+    if (why != nullptr) *why = text;
+    return false;
+  };
+  if (!(inlier_threshold_px > 0.0) || !std::isfinite(inlier_threshold_px)) {
+    return fail("HomographyEstimationOptions::inlier_threshold_px must be finite and > 0");
+  }
+  if (seed_max_iterations < 1) {
+    return fail("HomographyEstimationOptions::seed_max_iterations must be >= 1");
+  }
+  if (image1 && (image1->width_px <= 0 || image1->height_px <= 0)) {
+    return fail("HomographyEstimationOptions::image1 must have a positive size");
+  }
+  return lo_ransac.Validate(why) && gnc.Validate(why) && polish_options.Validate(why) &&
+         guard.Validate(why);
+}
+
+RobustHomographyResult EstimateHomography(std::span<const Point2> src,
+                                          std::span<const Point2> dst,
+                                          const HomographyEstimationOptions& options) {
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  CONVEXSTITCH_CHECK(src.size() == dst.size(), "src and dst must have the same size");
+  const auto start = std::chrono::steady_clock::now();
+
+  RobustHomographyResult result;
+  switch (options.method) {
+    case RobustMethod::kNone:
+      result = SolveAll(src, dst, options.gnc);
+      break;
+    case RobustMethod::kLoRansac:
+      result = EstimateHomographyLoRansac(src, dst, options.lo_ransac);
+      break;
+    case RobustMethod::kMEstimator:
+      result = RunMEstimator(src, dst, options);
+      break;
+  }
+  result.num_points = static_cast<int>(src.size());
+  if (result.ok()) {
+    result.num_inliers = RecomputeMask(result.H_dst_from_src, src, dst,
+                                       options.inlier_threshold_px, &result.inlier_mask);
+    Points2 src_in, dst_in;
+    SelectInliers(src, dst, result.inlier_mask, &src_in, &dst_in);
+    if (options.polish && result.num_inliers >= 4) {
+      // Final accuracy: the algebraic solve is biased; LM on the transfer error (Eq. 4) over
+      // the inliers removes most of that bias. Kept only if it lowers the cost, keeps the
+      // support and passes the guard, so the polish can never make the output worse.
+      const RefineResult refined = RefineHomography(src_in, dst_in, {}, result.H_dst_from_src,
+                                                    options.polish_options);
+      std::vector<char> refined_mask;
+      const int refined_inliers =
+          refined.ok() ? RecomputeMask(refined.H_dst_from_src, src, dst,
+                                       options.inlier_threshold_px, &refined_mask)
+                       : 0;
+      if (refined.ok() && refined.final_cost < refined.initial_cost &&
+          refined_inliers >= result.num_inliers &&
+          CheckPlausibleWarp(refined.H_dst_from_src, src_in, options.image1, options.guard)
+              .accepted) {
+        result.H_dst_from_src = refined.H_dst_from_src;
+        result.inlier_mask = std::move(refined_mask);
+        result.num_inliers = refined_inliers;
+        SelectInliers(src, dst, result.inlier_mask, &src_in, &dst_in);
+        result.notes.emplace_back("polished by levenberg-marquardt (" +
+                                  std::to_string(refined.iterations) + " iterations)");
+      } else {
+        result.notes.emplace_back("polish rejected (" +
+                                  std::string(refined.ok() ? "no improvement, lost support "
+                                                             "or implausible"
+                                                           : refined.message) +
+                                  ")");
+      }
+    }
+    result.guard = CheckPlausibleWarp(result.H_dst_from_src, src_in, options.image1, options.guard);
+    if (!result.guard.accepted) {
+      result.status = Status::kImplausibleWarp;
+      result.message = "implausible warp rejected: " + result.guard.reason;
+    }
+  } else {
+    result.inlier_mask.assign(src.size(), 0);
+    result.num_inliers = 0;
+  }
+  result.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace convexstitch

@@ -1,0 +1,592 @@
+#include "convexstitch/estimation/gnc.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "convexstitch/estimation/solvers/dlt.h"
+#include "convexstitch/geometry/conic.h"
+#include "convexstitch/geometry/ellipse_fit.h"
+#include "convexstitch/geometry/normalization.h"
+#include "estimation/solvers/linear_system.h"
+
+namespace convexstitch {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Below this |h3^T x| a mapped point is treated as lying at infinity (as ApplyHomography does).
+constexpr double kMinHomogeneousDepth = 1e-300;
+// A point is an inlier of an IRLS step when its weight exceeds this (ICIP 2019).
+constexpr double kInlierWeight = 0.5;
+
+// Unchecked versions of GncRho / GncWeight for the inner loops (lambda > 0, r >= 0 or +inf).
+inline double WeightUnchecked(GncWeightFunction function, double r, double lambda) {
+  if (!(r < lambda)) return 0.0;  // Also +inf and NaN.
+  if (function == GncWeightFunction::kTruncatedL2) return 1.0;
+  const double t = r / lambda;
+  const double u = 1.0 - t * t;
+  return u * u;
+}
+
+// |b - pi(H a)|, +inf when a maps to infinity or the result is not finite.
+inline double Transfer(const Eigen::Matrix3d& H, const Point2& a, const Point2& b) {
+  const double x = a.x();
+  const double y = a.y();
+  const double z = H(2, 0) * x + H(2, 1) * y + H(2, 2);
+  if (!(std::abs(z) > kMinHomogeneousDepth)) return kInf;
+  const double dx = (H(0, 0) * x + H(0, 1) * y + H(0, 2)) / z - b.x();
+  const double dy = (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / z - b.y();
+  const double e = std::sqrt(dx * dx + dy * dy);
+  return std::isfinite(e) ? e : kInf;
+}
+
+// Moments of the residuals of the current inliers, for the adaptive schedule.
+struct InlierStats {
+  int count = 0;
+  double mean = 0.0;
+  double std_dev = 0.0;  // Population standard deviation (divides by count).
+};
+
+// The source normalization of ConvexDLT (Sec. 5.1): ellipse centre to the origin, r_a = 1.
+Eigen::Matrix3d EllipseNormalization(const Ellipse& e) {
+  const double s = 1.0 / e.semi_major;
+  Eigen::Matrix3d T;
+  T << s, 0.0, -s * e.center.x(), 0.0, s, -s * e.center.y(), 0.0, 0.0, 1.0;
+  return T;
+}
+
+// In-place version of TransformPoints (same arithmetic, no allocation).
+void TransformInto(const Eigen::Matrix3d& T, std::span<const Point2> in, std::vector<Point2>* out) {
+  const Eigen::Matrix2d A = T.topLeftCorner<2, 2>();
+  const Eigen::Vector2d t = T.topRightCorner<2, 1>();
+  for (size_t i = 0; i < in.size(); ++i) (*out)[i] = A * in[i] + t;
+}
+
+struct SolveOutcome {
+  Status status = Status::kOk;
+  std::string message;
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  bool ok() const { return status == Status::kOk; }
+};
+
+SolveOutcome SolveFailure(Status status, std::string message) {
+  SolveOutcome out;
+  out.status = status;
+  out.message = std::move(message);
+  return out;
+}
+
+// The weighted linear solver of one IRLS step, with buffers allocated once per call.
+//
+// It computes exactly what SolveHomographyDlt / SolveHomographyConvexDlt compute for the same
+// weights (the same normalizations, checks and eigen-solves, in the same order), but without
+// their per-call allocations and, for ConvexDLT, without refitting the ellipse when its point
+// set has not changed: with fit_to_weighted_inliers = false the ellipse (an O(n log n) hull and
+// rotating calipers) is fitted once to all source points, and with true it is refitted only
+// when the set of points with weight > 0.5 changes. Inputs were validated by the caller
+// (finite, sizes equal, weights finite and >= 0).
+class StepSolver {
+ public:
+  StepSolver(std::span<const Point2> src, std::span<const Point2> dst, LinearSolver solver,
+             const ConvexDltOptions& convex_dlt)
+      : src_(src),
+        dst_(dst),
+        solver_(solver),
+        convex_dlt_(convex_dlt),
+        src_n_(src.size()),
+        dst_n_(dst.size()) {
+    if (solver_ == LinearSolver::kConvexDlt && convex_dlt_.fit_to_weighted_inliers) {
+      fit_weights_.assign(src.size(), 0.0);
+    }
+  }
+
+  SolveOutcome Solve(std::span<const double> weights) {
+    int num_points = 0;
+    for (const double w : weights) num_points += w != 0.0 ? 1 : 0;
+    if (num_points < 4) {
+      return SolveFailure(Status::kTooFewPoints,
+                          "need at least 4 correspondences with positive weight, got " +
+                              std::to_string(num_points));
+    }
+    return solver_ == LinearSolver::kDlt ? SolveDlt(weights) : SolveConvexDlt(weights, num_points);
+  }
+
+ private:
+  SolveOutcome SolveDlt(std::span<const double> weights) {
+    const std::optional<Eigen::Matrix3d> T_src = HartleyNormalization(src_, weights);
+    const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst_, weights);
+    if (!T_src || !T_dst) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          std::string("all weighted ") + (!T_src ? "source" : "destination") +
+                              " points coincide");
+    }
+    TransformInto(*T_src, src_, &src_n_);
+    TransformInto(*T_dst, dst_, &dst_n_);
+    const bool src_collinear = internal::AreCollinear(src_n_, weights);
+    if (src_collinear || internal::AreCollinear(dst_n_, weights)) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          std::string("the weighted ") + (src_collinear ? "source" : "destination") +
+                              " points are collinear");
+    }
+    const internal::NormalEquations eq =
+        internal::AccumulateNormalEquations(src_n_, dst_n_, weights);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(eq.Full());
+    if (eig.info() != Eigen::Success) {
+      return SolveFailure(Status::kDegenerateConfiguration, "eigen-decomposition of B failed");
+    }
+    constexpr double kMinRankRatio = 1e-12;  // As SolveHomographyDlt.
+    if (!(eig.eigenvalues()[1] > kMinRankRatio * eig.eigenvalues()[8])) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          "rank(A) < 8: fewer than 4 distinct weighted correspondences in "
+                          "general position");
+    }
+    const Eigen::Matrix<double, 9, 1> h = eig.eigenvectors().col(0);
+    return Finish(DenormalizeHomography(internal::MatrixFromRows(h), *T_src, *T_dst));
+  }
+
+  // Refits the ellipse if its point set changed; on success src_n_, S1_ are current.
+  SolveOutcome UpdateEllipse(std::span<const double> weights) {
+    bool changed = !have_ellipse_;
+    if (convex_dlt_.fit_to_weighted_inliers) {
+      for (size_t i = 0; i < weights.size(); ++i) {
+        const double f = weights[i] > kInlierWeight ? 1.0 : 0.0;
+        if (f != fit_weights_[i]) {
+          fit_weights_[i] = f;
+          changed = true;
+        }
+      }
+    }
+    if (!changed) return {};
+    have_ellipse_ = false;
+    const std::span<const double> fw = fit_weights_;
+    EllipseFitResult fit = FitEllipse(src_, convex_dlt_.fit, fw);
+    if (!fit.ok() && convex_dlt_.fit == EllipseFitMethod::kMinQuad &&
+        convex_dlt_.fallback_to_minrect && fit.status == Status::kDegenerateConfiguration &&
+        fit.num_hull_vertices == 3) {
+      fit = FitEllipse(src_, EllipseFitMethod::kMinRect, fw);
+    }
+    if (!fit.ok()) {
+      // Force a refit next time (the failed set is not cached).
+      if (convex_dlt_.fit_to_weighted_inliers) std::fill(fit_weights_.begin(), fit_weights_.end(), -1.0);
+      return SolveFailure(fit.status, "ellipse fit failed: " + fit.message);
+    }
+    T_src_ = EllipseNormalization(fit.ellipse);
+    TransformInto(T_src_, src_, &src_n_);
+    Ellipse ellipse_n;
+    ellipse_n.center = Point2::Zero();
+    ellipse_n.semi_major = 1.0;
+    ellipse_n.semi_minor = fit.ellipse.semi_minor / fit.ellipse.semi_major;
+    ellipse_n.angle_rad = fit.ellipse.angle_rad;
+    S1_ = EllipseConstraintMatrix(ConicFromEllipse(ellipse_n));
+    S1_inverse_ = S1_.inverse();
+    have_ellipse_ = true;
+    return {};
+  }
+
+  SolveOutcome SolveConvexDlt(std::span<const double> weights, int num_points) {
+    if (num_points == 4) {
+      // rank(B) = 8: ConvexDLT coincides with the DLT (Sec. 5.2); rare, so allocation is fine.
+      Points2 src4, dst4;
+      for (size_t i = 0; i < src_.size(); ++i) {
+        if (weights[i] == 0.0) continue;
+        src4.push_back(src_[i]);
+        dst4.push_back(dst_[i]);
+      }
+      const HomographySolverResult r = SolveHomography4Point(src4, dst4);
+      if (!r.ok()) return SolveFailure(r.status, r.message);
+      return Finish(r.H_dst_from_src);
+    }
+    SolveOutcome ellipse = UpdateEllipse(weights);
+    if (!ellipse.ok()) return ellipse;
+
+    const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst_, weights);
+    if (!T_dst) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          "all weighted destination points coincide");
+    }
+    TransformInto(*T_dst, dst_, &dst_n_);
+    if (internal::AreCollinear(dst_n_, weights)) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          "the weighted destination points are collinear");
+    }
+    const internal::NormalEquations eq =
+        internal::AccumulateNormalEquations(src_n_, dst_n_, weights);
+    const Eigen::LDLT<Eigen::Matrix3d> P_ldlt(eq.P);
+    constexpr double kMinPivotRatio = 1e-12;  // As SolveHomographyConvexDlt.
+    const Eigen::Vector3d pivots = P_ldlt.vectorD();
+    if (P_ldlt.info() != Eigen::Success ||
+        !(pivots.minCoeff() > kMinPivotRatio * pivots.cwiseAbs().maxCoeff()) ||
+        internal::AreCollinear(src_n_, weights)) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          "B1 is singular: the weighted source points are collinear");
+    }
+    // Eq. (23)-(24).
+    const Eigen::Matrix3d PinvQx = P_ldlt.solve(eq.Qx);
+    const Eigen::Matrix3d PinvQy = P_ldlt.solve(eq.Qy);
+    Eigen::Matrix3d schur = eq.R - eq.Qx * PinvQx - eq.Qy * PinvQy;
+    schur = 0.5 * (schur + schur.transpose()).eval();
+    constexpr double kMinRankRatio = 1e-10;
+    const Eigen::Vector3d schur_eig =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly)
+            .eigenvalues();
+    if (!(schur_eig[1] > kMinRankRatio * eq.R.trace())) {
+      return SolveFailure(Status::kDegenerateConfiguration,
+                          "rank(A) < 8: fewer than 4 distinct weighted correspondences in "
+                          "general position");
+    }
+    const Eigen::Matrix3d M = S1_inverse_ * schur;
+    const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
+    if (eig.info() != Eigen::Success) {
+      return SolveFailure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed");
+    }
+    // The eigenvector with h3^T S1 h3 > 0 (Lemma 1), smallest cost among rounding duplicates.
+    constexpr double kMaxImaginaryRatio = 1e-9;
+    double best_cost = kInf;
+    Eigen::Vector3d h3 = Eigen::Vector3d::Zero();
+    double h3_constraint = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3cd v = eig.eigenvectors().col(k);
+      if (v.imag().norm() > kMaxImaginaryRatio * v.real().norm()) continue;
+      const Eigen::Vector3d candidate = v.real().normalized();
+      const double constraint = candidate.dot(S1_ * candidate);
+      if (!(constraint > 0.0)) continue;
+      const double cost = candidate.dot(schur * candidate) / constraint;
+      if (cost < best_cost) {
+        best_cost = cost;
+        h3 = candidate;
+        h3_constraint = constraint;
+      }
+    }
+    if (!(h3_constraint > 0.0)) {
+      return SolveFailure(Status::kNoPositiveEigenvalue,
+                          "no eigenvector of M satisfies h3^T S1 h3 > 0");
+    }
+    h3 /= std::sqrt(h3_constraint);
+    Eigen::Matrix<double, 9, 1> h;
+    h << PinvQx * h3, PinvQy * h3, h3;
+    return Finish(DenormalizeHomography(internal::MatrixFromRows(h), T_src_, *T_dst));
+  }
+
+  static SolveOutcome Finish(const Eigen::Matrix3d& H) {
+    SolveOutcome out;
+    out.H = NormalizeHomographyScale(H);
+    if (!out.H.allFinite() || !(out.H.norm() > 0.0)) {
+      return SolveFailure(Status::kDegenerateConfiguration, "the weighted solution is not finite");
+    }
+    return out;
+  }
+
+  std::span<const Point2> src_;
+  std::span<const Point2> dst_;
+  LinearSolver solver_;
+  ConvexDltOptions convex_dlt_;
+  std::vector<Point2> src_n_;
+  std::vector<Point2> dst_n_;
+  // ConvexDLT ellipse cache. fit_weights_ stays empty when fitting to all points.
+  std::vector<double> fit_weights_;
+  bool have_ellipse_ = false;
+  Eigen::Matrix3d T_src_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d S1_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d S1_inverse_ = Eigen::Matrix3d::Identity();
+};
+
+// Residuals of H per `type` into *residuals (one pass, no allocation), and the statistics of
+// the points whose weight at `lambda` exceeds 0.5.
+InlierStats ComputeResiduals(const Eigen::Matrix3d& H, std::span<const Point2> src,
+                             std::span<const Point2> dst, ResidualType type,
+                             GncWeightFunction function, double lambda,
+                             std::vector<double>* residuals) {
+  const size_t n = src.size();
+  Eigen::Matrix3d H_inv = Eigen::Matrix3d::Zero();
+  bool inverse_ok = false;
+  if (type == ResidualType::kSymmetric) {
+    H_inv = H.inverse();
+    inverse_ok = H_inv.allFinite();
+  }
+  double sum = 0.0;
+  double sum_sq = 0.0;
+  int count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    double r = Transfer(H, src[i], dst[i]);
+    if (type == ResidualType::kSymmetric) {
+      const double b = inverse_ok ? Transfer(H_inv, dst[i], src[i]) : kInf;
+      r = 0.5 * (r + b);
+    }
+    (*residuals)[i] = r;
+    if (WeightUnchecked(function, r, lambda) > kInlierWeight) {
+      sum += r;
+      sum_sq += r * r;
+      ++count;
+    }
+  }
+  InlierStats stats;
+  stats.count = count;
+  if (count > 0) {
+    stats.mean = sum / count;
+    stats.std_dev = std::sqrt(std::max(0.0, sum_sq / count - stats.mean * stats.mean));
+  }
+  return stats;
+}
+
+RobustHomographyResult Failure(Status status, std::string message, int num_points) {
+  RobustHomographyResult result;
+  result.status = status;
+  result.message = std::move(message);
+  result.num_points = num_points;
+  return result;
+}
+
+// Maps a failed solve to the estimator's status: too few weighted points means that no
+// consensus is left; everything else is a degenerate configuration.
+Status SolveFailureStatus(Status solver_status) {
+  return solver_status == Status::kTooFewPoints ? Status::kNoConsensus
+                                                : Status::kDegenerateConfiguration;
+}
+
+}  // namespace
+
+double GncRho(GncWeightFunction function, double residual_px, double lambda_px) {
+  CONVEXSTITCH_CHECK(std::isfinite(lambda_px) && lambda_px > 0.0,
+                     "lambda_px must be finite and > 0");
+  CONVEXSTITCH_CHECK(!std::isnan(residual_px), "residual_px must not be NaN");
+  const double r = std::abs(residual_px);
+  const double l2 = lambda_px * lambda_px;
+  switch (function) {
+    case GncWeightFunction::kTukeyBiweight: {
+      if (!(r < lambda_px)) return l2 / 6.0;
+      const double t = r / lambda_px;
+      const double u = 1.0 - t * t;
+      return l2 / 6.0 * (1.0 - u * u * u);
+    }
+    case GncWeightFunction::kTruncatedL2:
+      return 0.5 * std::min(r * r, l2);
+  }
+  CONVEXSTITCH_CHECK(false, "unknown GncWeightFunction");
+  return 0.0;
+}
+
+double GncWeight(GncWeightFunction function, double residual_px, double lambda_px) {
+  CONVEXSTITCH_CHECK(std::isfinite(lambda_px) && lambda_px > 0.0,
+                     "lambda_px must be finite and > 0");
+  CONVEXSTITCH_CHECK(!std::isnan(residual_px), "residual_px must not be NaN");
+  CONVEXSTITCH_CHECK(function == GncWeightFunction::kTukeyBiweight ||
+                         function == GncWeightFunction::kTruncatedL2,
+                     "unknown GncWeightFunction");
+  return WeightUnchecked(function, std::abs(residual_px), lambda_px);
+}
+
+bool GncOptions::Validate(std::string* why) const {
+  const auto fail = [why](const std::string& message) {
+    if (why != nullptr) *why = message;
+    return false;
+  };
+  if (!(std::isfinite(lambda_min_px) && lambda_min_px > 0.0)) {
+    return fail("GncOptions::lambda_min_px must be finite and > 0");
+  }
+  if (!(std::isfinite(lambda_max_px) && lambda_max_px >= lambda_min_px)) {
+    return fail("GncOptions::lambda_max_px must be finite and >= lambda_min_px");
+  }
+  if (!(rho > 0.0 && rho < 1.0)) return fail("GncOptions::rho must be in (0, 1)");
+  if (!(std::isfinite(min_lambda_step_px) && min_lambda_step_px >= 0.0)) {
+    return fail("GncOptions::min_lambda_step_px must be finite and >= 0");
+  }
+  if (weight_function != GncWeightFunction::kTukeyBiweight &&
+      weight_function != GncWeightFunction::kTruncatedL2) {
+    return fail("GncOptions::weight_function is not a known GncWeightFunction");
+  }
+  if (residual != ResidualType::kForward && residual != ResidualType::kSymmetric) {
+    return fail("GncOptions::residual is not a known ResidualType");
+  }
+  if (solver != LinearSolver::kDlt && solver != LinearSolver::kConvexDlt) {
+    return fail("GncOptions::solver is not a known LinearSolver");
+  }
+  std::string convex_why;
+  if (!convex_dlt.Validate(&convex_why)) return fail(convex_why);
+  if (std::isnan(select_max_lambda_px)) {
+    return fail("GncOptions::select_max_lambda_px must not be NaN");
+  }
+  if (!(std::isfinite(final_inlier_threshold_px) && final_inlier_threshold_px > 0.0)) {
+    return fail("GncOptions::final_inlier_threshold_px must be finite and > 0");
+  }
+  if (max_iterations < 0) return fail("GncOptions::max_iterations must be >= 0");
+  return true;
+}
+
+namespace {
+
+// The iteration bound of GncOptions::max_iterations (at least 1).
+int GncMaxIterations(const GncOptions& options) {
+  if (options.max_iterations > 0) return options.max_iterations;
+  const double steps =
+      std::round(std::log(options.lambda_min_px / options.lambda_max_px) / std::log(options.rho));
+  return std::max(1, 2 * static_cast<int>(steps));
+}
+
+}  // namespace
+
+RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
+                                             std::span<const Point2> dst,
+                                             const GncOptions& options,
+                                             std::span<const double> prior_weights) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  CONVEXSTITCH_CHECK(src.size() == dst.size(), "src and dst must have the same size");
+  CONVEXSTITCH_CHECK(prior_weights.empty() || prior_weights.size() == src.size(),
+                     "prior_weights must be empty or have one entry per correspondence");
+  for (const double w : prior_weights) {
+    CONVEXSTITCH_CHECK(w >= 0.0 && w <= 1.0, "prior_weights must be in [0, 1]");  // NaN fails.
+  }
+  const int n = static_cast<int>(src.size());
+  const auto finish = [&](RobustHomographyResult r) {
+    r.time_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+            .count();
+    return r;
+  };
+  if (n < 4) {
+    return finish(Failure(Status::kTooFewPoints,
+                          "need at least 4 correspondences, got " + std::to_string(n), n));
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!src[i].allFinite() || !dst[i].allFinite()) {
+      return finish(Failure(Status::kInvalidInput,
+                            "correspondence " + std::to_string(i) + " has a non-finite coordinate",
+                            n));
+    }
+  }
+
+  const GncWeightFunction function = options.weight_function;
+  const double lambda_min = options.lambda_min_px;
+  StepSolver solver(src, dst, options.solver, options.convex_dlt);
+  std::vector<double> weights(n, 1.0);
+  std::vector<double> residuals(n, 0.0);
+
+  // Initialization.
+  double lambda = options.lambda_max_px;
+  Eigen::Matrix3d H;
+  {
+    const bool have_prior = !prior_weights.empty();
+    if (have_prior) std::copy(prior_weights.begin(), prior_weights.end(), weights.begin());
+    const SolveOutcome init = solver.Solve(weights);
+    if (!init.ok()) {
+      const Status status = have_prior && init.status == Status::kTooFewPoints
+                                ? Status::kTooFewPoints
+                                : Status::kDegenerateConfiguration;
+      return finish(Failure(status,
+                            std::string("initial ") + (have_prior ? "prior-weighted" : "all-point") +
+                                " solve failed: " + init.message,
+                            n));
+    }
+    H = init.H;
+    if (have_prior) {
+      // lambda0 = mean + 2 std of the prior inliers' residuals (lambda_max if there are none).
+      ComputeResiduals(H, src, dst, options.residual, function, kInf, &residuals);
+      double sum = 0.0, sum_sq = 0.0;
+      int count = 0;
+      for (int i = 0; i < n; ++i) {
+        if (!(prior_weights[i] > kInlierWeight) || !std::isfinite(residuals[i])) continue;
+        sum += residuals[i];
+        sum_sq += residuals[i] * residuals[i];
+        ++count;
+      }
+      if (count > 0) {
+        const double mean = sum / count;
+        const double sd = std::sqrt(std::max(0.0, sum_sq / count - mean * mean));
+        lambda = std::clamp(mean + 2.0 * sd, lambda_min, options.lambda_max_px);
+      }
+    }
+  }
+
+  const int max_iterations = GncMaxIterations(options);
+  std::vector<Eigen::Matrix3d> models;
+  std::vector<double> inlier_ratios;
+  RobustHomographyResult result;
+  result.num_points = n;
+  result.lambda_trace_px.reserve(max_iterations);
+  models.reserve(max_iterations);
+  inlier_ratios.reserve(max_iterations);
+
+  // Inlier ratio of the initial model at lambda0: the reference for step 0's change.
+  const InlierStats init_stats =
+      ComputeResiduals(H, src, dst, options.residual, function, lambda, &residuals);
+  const double initial_ratio = static_cast<double>(init_stats.count) / n;
+
+  std::string stop_note;
+  for (int k = 0; k < max_iterations; ++k) {
+    // Weights of the previous model's residuals at this step's lambda.
+    for (int i = 0; i < n; ++i) weights[i] = WeightUnchecked(function, residuals[i], lambda);
+    const SolveOutcome step = solver.Solve(weights);
+    if (!step.ok()) {
+      if (models.empty()) {
+        return finish(Failure(SolveFailureStatus(step.status),
+                              "the weighted solve of the first step (lambda = " +
+                                  std::to_string(lambda) + " px) failed: " + step.message,
+                              n));
+      }
+      stop_note = "; stopped early: the weighted solve at lambda = " + std::to_string(lambda) +
+                  " px failed (" + step.message + ")";
+      break;
+    }
+    H = step.H;
+    const InlierStats stats =
+        ComputeResiduals(H, src, dst, options.residual, function, lambda, &residuals);
+    result.lambda_trace_px.push_back(lambda);
+    models.push_back(H);
+    inlier_ratios.push_back(static_cast<double>(stats.count) / n);
+    if (lambda <= lambda_min) break;
+    // Adaptive schedule.
+    double lambda_new = options.rho * lambda;
+    if (stats.count > 0) lambda_new = std::min(lambda_new, stats.mean + 2.0 * stats.std_dev);
+    if (lambda - lambda_new < options.min_lambda_step_px) {
+      lambda_new = lambda - options.min_lambda_step_px;
+    }
+    lambda = std::max(lambda_new, lambda_min);
+  }
+
+  // Output selection: the step in (lambda_min, select_max_lambda_px) whose inlier ratio changed
+  // least from the previous step; ties go to the later step (smaller lambda). Else the last.
+  const int num_steps = static_cast<int>(models.size());
+  int selected = num_steps - 1;
+  if (options.select_least_inlier_change) {
+    double best_change = kInf;
+    for (int k = 0; k < num_steps; ++k) {
+      const double l = result.lambda_trace_px[k];
+      if (!(l > lambda_min && l < options.select_max_lambda_px)) continue;
+      const double previous = k == 0 ? initial_ratio : inlier_ratios[k - 1];
+      const double change = std::abs(inlier_ratios[k] - previous);
+      if (change <= best_change) {
+        best_change = change;
+        selected = k;
+      }
+    }
+  }
+
+  result.iterations = num_steps;
+  result.selected_iteration = selected;
+  result.H_dst_from_src = NormalizeHomographyScale(models[selected]);
+  result.inlier_mask.assign(n, 0);
+  int num_inliers = 0;
+  for (int i = 0; i < n; ++i) {
+    if (Transfer(result.H_dst_from_src, src[i], dst[i]) <= options.final_inlier_threshold_px) {
+      result.inlier_mask[i] = 1;
+      ++num_inliers;
+    }
+  }
+  result.num_inliers = num_inliers;
+  if (num_inliers < 4) {
+    result.status = Status::kNoConsensus;
+    result.message = "the GNC model has " + std::to_string(num_inliers) +
+                     " < 4 inliers within " + std::to_string(options.final_inlier_threshold_px) +
+                     " px" + stop_note;
+  } else {
+    result.status = Status::kOk;
+    result.message = "ok" + stop_note;
+  }
+  return finish(std::move(result));
+}
+
+}  // namespace convexstitch

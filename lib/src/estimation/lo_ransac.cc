@@ -1,0 +1,397 @@
+// LO-RANSAC (Chum, Matas, Kittler, "Locally Optimized RANSAC", DAGM 2003) for planar
+// homographies, configured as in Nakano, CVPR 2023, Sec. 6.2: 5 px threshold, p = 0.995,
+// at most 2500 samples, 5 inner LO iterations on max(12, 50% of the inliers), optional
+// signed-area sample rejection (Eq. 9), ConvexDLT or DLT as the local solver.
+#include "convexstitch/estimation/lo_ransac.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/estimation/rng.h"
+#include "convexstitch/estimation/solvers/dlt.h"
+#include "convexstitch/geometry/checks.h"
+
+namespace convexstitch {
+namespace {
+
+constexpr int kMinimalSampleSize = 4;
+// Same "maps to infinity" cut-off as ApplyHomography / ForwardTransferError.
+constexpr double kMinHomogeneousDepth = 1e-300;
+
+// A model's support. Ordered by inlier count, ties broken by the lower sum of squared errors
+// of the inliers. Among models with equal counts this is exactly the MSAC order (each outlier
+// contributes the same truncated cost max_error^2), so the count stays the primary criterion
+// of the paper's LO-RANSAC while the tie-break prefers the better-fitting model, which matters
+// for LO fits that reach the same support as the minimal model they refine.
+struct Score {
+  int num_inliers = 0;
+  double sum_squared_error = 0.0;
+};
+
+bool IsBetter(const Score& a, const Score& b) {
+  return a.num_inliers > b.num_inliers ||
+         (a.num_inliers == b.num_inliers && a.sum_squared_error < b.sum_squared_error);
+}
+
+// H in row-major order, for plain arithmetic in the hot loop.
+using ModelCoefficients = std::array<double, 9>;
+
+ModelCoefficients Coefficients(const Eigen::Matrix3d& H) {
+  return {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), H(2, 2)};
+}
+
+// |dst - pi(H src)|^2, +inf when src maps to infinity; NaN-safe callers compare with <=.
+inline double SquaredTransferError(const ModelCoefficients& h, const Point2& src,
+                                   const Point2& dst) {
+  const double x = src.x();
+  const double y = src.y();
+  const double w = h[6] * x + h[7] * y + h[8];
+  if (!(std::abs(w) > kMinHomogeneousDepth)) return std::numeric_limits<double>::infinity();
+  const double inv_w = 1.0 / w;
+  const double du = (h[0] * x + h[1] * y + h[2]) * inv_w - dst.x();
+  const double dv = (h[3] * x + h[4] * y + h[5]) * inv_w - dst.y();
+  return du * du + dv * dv;
+}
+
+// Context shared by the sampling loop, the local optimization and the final re-fit. All
+// buffers are sized once per call so that the hot loop does not allocate (the solvers
+// themselves still allocate their small internal buffers).
+class LoRansac {
+ public:
+  LoRansac(std::span<const Point2> src, std::span<const Point2> dst,
+           const LoRansacOptions& options)
+      : src_(src),
+        dst_(dst),
+        options_(options),
+        n_(static_cast<int>(src.size())),
+        threshold_sq_(options.max_error_px * options.max_error_px),
+        rng_(options.seed) {
+    sample_indices_.resize(src.size());
+    for (int i = 0; i < n_; ++i) sample_indices_[i] = i;
+    best_inliers_.reserve(src.size());
+    lo_pool_.reserve(src.size());
+    subset_src_.resize(src.size());
+    subset_dst_.resize(src.size());
+  }
+
+  // Runs the sampling loop; false when no minimal sample gave a model.
+  bool Run() {
+    int required = options_.max_iterations;  // Inlier ratio 0 until a model exists.
+    std::array<Point2, kMinimalSampleSize> sample_src;
+    std::array<Point2, kMinimalSampleSize> sample_dst;
+    while (iterations_ < required) {
+      // Every draw counts, also when rejected below: an all-inlier sample passes the
+      // signed-area test, so the probability that a draw is an all-inlier sample is still
+      // w^4 and the stopping rule keeps its meaning, while max_iterations stays a hard bound
+      // on the work (e.g. on outlier-only data where most samples are rejected). The test
+      // speeds the loop up by skipping the solve and the scoring, not by drawing more.
+      ++iterations_;
+      DrawMinimalSample(&sample_src, &sample_dst);
+      if (options_.signed_area_test && !SignedAreaSampleTest(sample_src, sample_dst)) continue;
+      const HomographySolverResult minimal = SolveHomography4Point(sample_src, sample_dst);
+      if (!minimal.ok()) continue;  // Collinear triple: degenerate sample.
+      const Score score = ScoreModel(minimal.H_dst_from_src);
+      if (have_model_ && !IsBetter(score, best_)) continue;
+      SetBest(minimal.H_dst_from_src, score);
+      // LO on every new best of the minimal loop only, not on its own improvements: LO
+      // already iterates on the best it finds (Chum et al. 2003).
+      if (LocalOptimize()) ++num_lo_runs_;
+      required = LoRansacRequiredIterations(
+          static_cast<double>(best_.num_inliers) / static_cast<double>(n_), options_);
+    }
+    return have_model_;
+  }
+
+  // The final model: the LO solver re-fitted to all inliers of the best model, kept unless it
+  // supports fewer points (it wins ties: it averages the noise of every inlier, where LO
+  // models saw half of them). Scores are not compared beyond the count because the returned
+  // mask is recomputed from the returned H anyway.
+  Eigen::Matrix3d FinalModel() {
+    if (!options_.final_refit || best_.num_inliers <= kMinimalSampleSize) return best_H_;
+    const int m = GatherSubset(best_inliers_, static_cast<int>(best_inliers_.size()));
+    const HomographySolverResult refit = SolveLo(m);
+    if (!refit.ok()) return best_H_;
+    const Score score = ScoreModel(refit.H_dst_from_src, /*to_reach=*/best_.num_inliers);
+    return score.num_inliers >= best_.num_inliers ? refit.H_dst_from_src : best_H_;
+  }
+
+  int iterations() const { return iterations_; }
+  int num_lo_runs() const { return num_lo_runs_; }
+  int best_num_inliers() const { return best_.num_inliers; }
+
+ private:
+  // Uniform ordered 4-tuple of distinct indices by a partial Fisher-Yates shuffle of the
+  // persistent index array. The shuffle draws uniformly from whatever permutation the array
+  // holds, so it need not be reset between samples, and it never rejects.
+  void DrawMinimalSample(std::array<Point2, kMinimalSampleSize>* sample_src,
+                         std::array<Point2, kMinimalSampleSize>* sample_dst) {
+    for (int k = 0; k < kMinimalSampleSize; ++k) {
+      const int j = k + static_cast<int>(rng_.UniformInt(static_cast<std::uint32_t>(n_ - k)));
+      std::swap(sample_indices_[k], sample_indices_[j]);
+      (*sample_src)[k] = src_[sample_indices_[k]];
+      (*sample_dst)[k] = dst_[sample_indices_[k]];
+    }
+  }
+
+  // Support of H on all points. Stops as soon as the remaining points cannot bring the count
+  // to `to_reach`; the partial score returned then loses against any model with that count.
+  Score ScoreModel(const Eigen::Matrix3d& H) const {
+    return ScoreModel(H, have_model_ ? best_.num_inliers : 0);
+  }
+  Score ScoreModel(const Eigen::Matrix3d& H, int to_reach) const {
+    const ModelCoefficients h = Coefficients(H);
+    Score score;
+    for (int i = 0; i < n_; ++i) {
+      const double e2 = SquaredTransferError(h, src_[i], dst_[i]);
+      if (e2 <= threshold_sq_) {
+        ++score.num_inliers;
+        score.sum_squared_error += e2;
+      } else if (score.num_inliers + (n_ - 1 - i) < to_reach) {
+        break;
+      }
+    }
+    return score;
+  }
+
+  // Indices of the inliers of H, with the arithmetic of ScoreModel (so the counts agree).
+  void CollectInliers(const Eigen::Matrix3d& H, std::vector<int>* inliers) const {
+    const ModelCoefficients h = Coefficients(H);
+    inliers->clear();  // Capacity n was reserved: no allocation.
+    for (int i = 0; i < n_; ++i) {
+      if (SquaredTransferError(h, src_[i], dst_[i]) <= threshold_sq_) inliers->push_back(i);
+    }
+  }
+
+  void SetBest(const Eigen::Matrix3d& H, const Score& score) {
+    have_model_ = true;
+    best_H_ = H;
+    best_ = score;
+    CollectInliers(H, &best_inliers_);
+  }
+
+  // Copies the first `count` correspondences listed in `indices` into the subset buffers.
+  int GatherSubset(const std::vector<int>& indices, int count) {
+    for (int k = 0; k < count; ++k) {
+      subset_src_[k] = src_[indices[k]];
+      subset_dst_[k] = dst_[indices[k]];
+    }
+    return count;
+  }
+
+  // The LO solver on the first m entries of the subset buffers. The ConvexDLT ellipse is
+  // thereby fitted to the subset's source points (the points the solver is given, Sec. 4.2).
+  HomographySolverResult SolveLo(int m) const {
+    const std::span<const Point2> s(subset_src_.data(), static_cast<size_t>(m));
+    const std::span<const Point2> d(subset_dst_.data(), static_cast<size_t>(m));
+    if (options_.lo_solver == LinearSolver::kConvexDlt) {
+      return SolveHomographyConvexDlt(s, d, {}, options_.convex_dlt);
+    }
+    return SolveHomographyDlt(s, d);
+  }
+
+  // Inner LO-RANSAC (Chum et al. 2003; sizes of Sec. 6.2): each inner iteration fits the LO
+  // solver to a random subset of the current best model's inliers and keeps the fit if it
+  // scores better on all points; later inner iterations then sample the improved inlier set.
+  // Returns whether any LO fit was attempted.
+  bool LocalOptimize() {
+    bool ran = false;
+    bool pool_stale = true;       // lo_pool_ must be refilled from best_inliers_.
+    bool full_set_fitted = false;  // The whole current inlier set was already fitted.
+    for (int t = 0; t < options_.lo_inner_iterations; ++t) {
+      const int m = static_cast<int>(best_inliers_.size());
+      // Four inliers are the minimal sample itself: any fit reproduces the minimal model.
+      if (m <= kMinimalSampleSize) break;
+      const int from_fraction = static_cast<int>(
+          std::ceil(options_.lo_sample_fraction * static_cast<double>(m)));
+      const int k = std::min(m, std::max(options_.lo_min_sample_size, from_fraction));
+      if (k == m) {
+        // Every subset is the full set: one fit per inlier set is enough.
+        if (full_set_fitted) break;
+        full_set_fitted = true;
+        GatherSubset(best_inliers_, m);
+      } else {
+        if (pool_stale) {
+          lo_pool_.assign(best_inliers_.begin(), best_inliers_.end());  // No reallocation.
+          pool_stale = false;
+        }
+        // Uniform k-subset of the inliers: partial Fisher-Yates on the pool.
+        for (int j = 0; j < k; ++j) {
+          const int r = j + static_cast<int>(rng_.UniformInt(static_cast<std::uint32_t>(m - j)));
+          std::swap(lo_pool_[j], lo_pool_[r]);
+        }
+        GatherSubset(lo_pool_, k);
+      }
+      ran = true;
+      const HomographySolverResult fit = SolveLo(k);
+      if (!fit.ok()) continue;
+      const Score score = ScoreModel(fit.H_dst_from_src);
+      if (!IsBetter(score, best_)) continue;
+      SetBest(fit.H_dst_from_src, score);
+      pool_stale = true;
+      full_set_fitted = false;
+    }
+    return ran;
+  }
+
+  std::span<const Point2> src_;
+  std::span<const Point2> dst_;
+  const LoRansacOptions& options_;
+  const int n_;
+  const double threshold_sq_;
+  Rng rng_;  // Local to the call: no global state, thread-safe, reproducible.
+
+  std::vector<int> sample_indices_;     // Permutation of 0..n-1 for minimal samples.
+  std::vector<int> best_inliers_;       // Inlier indices of best_H_, ascending.
+  std::vector<int> lo_pool_;            // Permutation of best_inliers_ for LO subsets.
+  Points2 subset_src_;                  // LO / re-fit inputs (first k entries used).
+  Points2 subset_dst_;
+
+  bool have_model_ = false;
+  Eigen::Matrix3d best_H_ = Eigen::Matrix3d::Zero();
+  Score best_;
+  int iterations_ = 0;
+  int num_lo_runs_ = 0;
+};
+
+RobustHomographyResult& Finish(RobustHomographyResult& result, Status status,
+                               std::string message,
+                               std::chrono::steady_clock::time_point start) {
+  result.status = status;
+  result.message = std::move(message);
+  result.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+          .count();
+  return result;
+}
+
+}  // namespace
+
+bool LoRansacOptions::Validate(std::string* why) const {
+  const auto fail = [why](std::string message) {
+    if (why != nullptr) *why = "LoRansacOptions::" + std::move(message);
+    return false;
+  };
+  if (!(std::isfinite(max_error_px) && max_error_px > 0.0)) {
+    return fail("max_error_px must be finite and > 0, got " + std::to_string(max_error_px));
+  }
+  if (!(confidence > 0.0 && confidence < 1.0)) {
+    return fail("confidence must lie in (0, 1), got " + std::to_string(confidence));
+  }
+  if (max_iterations < 1) {
+    return fail("max_iterations must be >= 1, got " + std::to_string(max_iterations));
+  }
+  if (min_iterations < 0 || min_iterations > max_iterations) {
+    return fail("min_iterations must lie in [0, max_iterations = " +
+                std::to_string(max_iterations) + "], got " + std::to_string(min_iterations));
+  }
+  if (lo_inner_iterations < 0) {
+    return fail("lo_inner_iterations must be >= 0, got " + std::to_string(lo_inner_iterations));
+  }
+  if (lo_min_sample_size < kMinimalSampleSize) {
+    return fail("lo_min_sample_size must be >= 4 (the solvers need 4 points), got " +
+                std::to_string(lo_min_sample_size));
+  }
+  if (!(lo_sample_fraction > 0.0 && lo_sample_fraction <= 1.0)) {
+    return fail("lo_sample_fraction must lie in (0, 1], got " +
+                std::to_string(lo_sample_fraction));
+  }
+  if (lo_solver != LinearSolver::kDlt && lo_solver != LinearSolver::kConvexDlt) {
+    return fail("lo_solver is not a known LinearSolver");
+  }
+  std::string convex_why;
+  if (!convex_dlt.Validate(&convex_why)) return fail("convex_dlt: " + convex_why);
+  return true;
+}
+
+int LoRansacRequiredIterations(double inlier_ratio, const LoRansacOptions& options) {
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  const int lower = std::max(1, options.min_iterations);
+  const int upper = options.max_iterations;
+  if (!(inlier_ratio > 0.0)) return upper;  // Also NaN.
+  if (inlier_ratio >= 1.0) return lower;
+  const double w4 = inlier_ratio * inlier_ratio * inlier_ratio * inlier_ratio;
+  // log1p keeps log(1 - w^4) accurate for small w^4 and is exactly 0 when w^4 underflows or
+  // vanishes against 1, which then (correctly) asks for max_iterations.
+  const double log_miss = std::log1p(-w4);
+  if (!(log_miss < 0.0)) return upper;
+  const double bound = std::ceil(std::log1p(-options.confidence) / log_miss);
+  if (!(bound < static_cast<double>(upper))) return upper;  // Also guards the int cast.
+  return std::max(lower, static_cast<int>(bound));
+}
+
+RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
+                                                  std::span<const Point2> dst,
+                                                  const LoRansacOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  CONVEXSTITCH_CHECK(src.size() == dst.size(),
+                     "src and dst have different sizes (" + std::to_string(src.size()) +
+                         " vs " + std::to_string(dst.size()) + ")");
+  CONVEXSTITCH_CHECK(src.size() <= static_cast<size_t>(INT_MAX),
+                     "more than INT_MAX correspondences");
+
+  RobustHomographyResult result;
+  result.num_points = static_cast<int>(src.size());
+  result.seed = options.seed;
+  result.inlier_mask.assign(src.size(), 0);
+  if (src.size() < static_cast<size_t>(kMinimalSampleSize)) {
+    return Finish(result, Status::kTooFewPoints,
+                  "LO-RANSAC needs at least 4 correspondences to define a homography, got " +
+                      std::to_string(src.size()),
+                  start);
+  }
+  for (size_t i = 0; i < src.size(); ++i) {
+    if (!src[i].allFinite() || !dst[i].allFinite()) {
+      return Finish(result, Status::kInvalidInput,
+                    "correspondence " + std::to_string(i) +
+                        " has a non-finite (NaN or Inf) coordinate",
+                    start);
+    }
+  }
+
+  LoRansac ransac(src, dst, options);
+  const bool found = ransac.Run();
+  result.iterations = ransac.iterations();
+  result.num_lo_runs = ransac.num_lo_runs();
+  if (!found) {
+    return Finish(result, Status::kNoConsensus,
+                  "no non-degenerate minimal sample in " + std::to_string(result.iterations) +
+                      " draws (every sample had three collinear points" +
+                      (options.signed_area_test ? " or failed the signed-area test)" : ")"),
+                  start);
+  }
+
+  // The mask is recomputed from the returned matrix with the library's own error function
+  // (OpenCV bug #25546: a mask from an earlier model disagrees with the refined H).
+  const Eigen::Matrix3d H = NormalizeHomographyScale(ransac.FinalModel());
+  int num_inliers = 0;
+  for (size_t i = 0; i < src.size(); ++i) {
+    const bool inlier = ForwardTransferError(H, src[i], dst[i]) <= options.max_error_px;
+    result.inlier_mask[i] = inlier ? 1 : 0;
+    num_inliers += inlier ? 1 : 0;
+  }
+  if (num_inliers < kMinimalSampleSize) {
+    result.inlier_mask.assign(src.size(), 0);
+    return Finish(result, Status::kNoConsensus,
+                  "the best model is supported by only " + std::to_string(num_inliers) +
+                      " correspondences within " + std::to_string(options.max_error_px) +
+                      " px; at least 4 are needed",
+                  start);
+  }
+  result.H_dst_from_src = H;
+  result.num_inliers = num_inliers;
+  return Finish(result, Status::kOk, "ok", start);
+}
+
+}  // namespace convexstitch

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that convexstitch's build, tests and benchmarks need.
+# Safe to run twice: apt-get skips what is already installed. Run as root (or with sudo).
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev            # estimation linear algebra (public dependency)
+  libcgal-dev libgmp-dev libmpfr-dev  # convex hulls, minimum rectangles
+  libopencv-dev            # features, matching, warping primitives
+  libopenimageio-dev openimageio-tools  # all image file I/O and comparison
+  nlohmann-json3-dev       # JSON output of the CLI and reports
+  libgtest-dev libgmock-dev  # unit tests
+  libbenchmark-dev         # benchmarks
+  libceres-dev             # (optional) nonlinear least squares
+  clang-format clang-tidy  # style checks
+  python3 python3-matplotlib python3-numpy  # benchmark plots
+)
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Builds convexstitch and runs the whole test suite (the README's second Quick-start command).
+#   scripts/test.sh              Release build in build/, all tests (ctest).
+#   scripts/test.sh --sanitize   AddressSanitizer + UBSan build in build-sanitize/, unit tests.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+
+if [ "${1:-}" = "--sanitize" ]; then
+  build=build-sanitize
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCONVEXSTITCH_SANITIZE=ON
+  cmake --build "$build" -j "$(nproc)"
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1
+  # The install test rebuilds a consumer outside the sanitizer flags: skip it here.
+  ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900 -E '^install/'
+else
+  build=build
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  cmake --build "$build" -j "$(nproc)"
+  ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900
+fi
