@@ -6,6 +6,7 @@
 
 #include "cli_util.h"
 #include "homography_command.h"
+#include "match_command.h"
 
 namespace {
 
@@ -13,6 +14,7 @@ constexpr const char* kUsage = R"(usage: convexstitch COMMAND [options]
 
 commands:
   homography   estimate a homography from a correspondence file (prints JSON)
+  match        detect and match SIFT features of two images (writes correspondences)
 
 Run 'convexstitch COMMAND --help' for the options of a command.
 exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.
@@ -31,6 +33,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   try {
     if (command == "homography") return RunHomographyCommand(rest);
+    if (command == "match") return RunMatchCommand(rest);
     throw UsageError("unknown command '" + command + "'");
   } catch (const UsageError& e) {
     // Usage errors of a JSON-printing command still print valid JSON on stdout.

@@ -23,10 +23,11 @@ convexstitch_set_warnings(bench_solvers)
 # ---------------------------------------------------------------------------------------------
 # bench_oxford: robust estimation on the Oxford affine pairs (real SIFT matches, ground-truth H).
 # Plain main; reads the images from a dataset folder given on the command line (never copied).
-# features2d: cv::SIFT + BFMatcher; imgcodecs: cv::imread (bench-only image loading).
-find_package(OpenCV REQUIRED COMPONENTS core calib3d features2d imgcodecs)
+# Images: convexstitch::io (LoadImage); features2d: cv::SIFT + BFMatcher, run directly with the
+# protocol's settings.
+find_package(OpenCV REQUIRED COMPONENTS core calib3d features2d)
 add_executable(bench_oxford oxford_eval.cc)
 target_link_libraries(bench_oxford PRIVATE convexstitch::convexstitch opencv_core opencv_calib3d
-                                           opencv_features2d opencv_imgcodecs)
+                                           opencv_features2d)
 convexstitch_set_warnings(bench_oxford)
 # ---------------------------------------------------------------------------------------------

@@ -6,11 +6,10 @@
 // Per (phi, n, method) it reports the mean (and median) NSPT (Sec. 6), the rate of outputs
 // that do not map a convex region to a convex region (over the minimum-area rectangle of the
 // source points, i.e. the region ConvexDLT+minrect protects, and over the image-1 frame), and
-// the mean time per solve. Failed solves count as NSPT = 1 and as non-convex.
+// the mean thread CPU time per solve. Failed solves count as NSPT = 1 and as non-convex.
 //
 // Usage: bench_fig6 [--trials T] [--csv PATH] [--quick] [--seed S]
 #include <algorithm>
-#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +17,8 @@
 #include <functional>
 #include <string>
 #include <vector>
+
+#include <time.h>  // clock_gettime(CLOCK_THREAD_CPUTIME_ID)
 
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/refine.h"
@@ -33,6 +34,15 @@ namespace {
 
 constexpr double kNoiseSigmaPx = 2.0;  // Sec. 6.1.
 constexpr int kImageSizePx = 1000;     // Both images, Sec. 6.1.
+
+// CPU time of this thread, in microseconds. Thread CPU time rather than wall time, so that
+// preemption on a shared machine does not count as solver time (it still includes cache and
+// frequency effects of other load).
+double ThreadCpuMicros() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
+}
 
 struct Flags {
   int trials = 1000;  // Sec. 6.1: 1000 independent trials per n.
@@ -216,11 +226,9 @@ int Main(int argc, char** argv) {
           if (!MapsConvexPolygonToConvex(s.H, frame)) ++a.nonconvex_frame;
         };
         for (size_t m = 0; m < methods.size(); ++m) {
-          const auto start = std::chrono::steady_clock::now();
+          const double start_us = ThreadCpuMicros();
           const Solve s = methods[m].run(scene);
-          const auto stop = std::chrono::steady_clock::now();
-          record(acc[m], s,
-                 std::chrono::duration<double, std::micro>(stop - start).count());
+          record(acc[m], s, ThreadCpuMicros() - start_us);
         }
         record(truth, Solve{true, scene.H_dst_from_src}, 0.0);
       }
@@ -265,7 +273,7 @@ int Main(int argc, char** argv) {
                  return Format("%.1f%%", 100.0 * r.nonconvex_minrect_rate) + " / " +
                         Format("%.1f%%", 100.0 * r.nonconvex_frame_rate);
                });
-    PrintTable(rows, phi, methods, sizes, "mean time per solve [us]",
+    PrintTable(rows, phi, methods, sizes, "mean thread CPU time per solve [us]",
                [](const Row& r) { return Format("%.1f", r.time_us_mean); });
   }
   int total_failures = 0;

@@ -40,7 +40,6 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -48,6 +47,8 @@
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/homography.h"
+#include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
 
 // Build with -DCONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY to compile only the OpenCV baselines (for
 // trees in which the robust estimators are not implemented yet).
@@ -76,6 +77,8 @@ struct Flags {
   std::string pairs_csv_path;
   std::string markdown_path;
   std::string methods = "all";
+  int time_repeats = 1;
+  int min_gt_inliers = 10;
 };
 
 [[noreturn]] void Usage(const char* argv0, const std::string& method_names) {
@@ -88,7 +91,12 @@ struct Flags {
                "  --csv PATH   summary table as CSV (one row per method)\n"
                "  --pairs-csv PATH  one row per (method, pair, seed)\n"
                "  --markdown PATH   the printed Markdown tables, also written to a file\n"
-               "  --methods LIST    comma-separated; groups all, ours, opencv; methods:\n    %s\n",
+               "  --time-repeats R  call each estimator R times per (pair, seed) and keep the\n"
+               "                    fastest call's time (the output is identical; default 1)\n"
+               "  --min-gt-inliers N  second table over the pairs with >= N GT inliers "
+               "(default 10)\n"
+               "  --methods LIST    comma-separated; groups all, ours, opencv, ablation, extra;\n"
+               "                    methods:\n    %s\n",
                argv0, method_names.c_str());
   std::exit(2);
 }
@@ -96,7 +104,7 @@ struct Flags {
 // ---------------------------------------------------------------------------------------------
 // Data: sequences, pairs, SIFT matches.
 
-struct ImageFeatures {
+struct SiftFeatures {
   ImageSize size;
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
@@ -134,10 +142,28 @@ bool ReadMatrix3(const fs::path& path, Eigen::Matrix3d* H) {
   return H->allFinite();
 }
 
-// Bench tool: images are read with cv::imread (the library has no image I/O module).
+// Images are read with the library's LoadImage (OpenImageIO) and converted with ToGray (Rec. 601
+// luma), then quantised to 8 bits for OpenCV's SIFT (the same path as DetectFeatures).
+cv::Mat LoadGray8(const std::string& path) {
+  const LoadImageResult loaded = LoadImage(path);
+  if (!loaded.ok()) {
+    std::fprintf(stderr, "%s\n", loaded.message.c_str());
+    return {};
+  }
+  const Image gray = ToGray(loaded.image);
+  cv::Mat out(gray.height_px, gray.width_px, CV_8U);
+  for (int y = 0; y < gray.height_px; ++y) {
+    for (int x = 0; x < gray.width_px; ++x) {
+      const float v = std::clamp(gray.at(x, y), 0.0f, 1.0f);
+      out.at<uchar>(y, x) = static_cast<uchar>(std::lround(v * 255.0f));
+    }
+  }
+  return out;
+}
+
 bool ComputeFeatures(const std::string& path, const cv::Ptr<cv::SIFT>& sift,
-                     ImageFeatures* features) {
-  const cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
+                     SiftFeatures* features) {
+  const cv::Mat gray = LoadGray8(path);
   if (gray.empty()) return false;
   features->size = ImageSize{gray.cols, gray.rows};
   std::vector<cv::KeyPoint> keypoints;
@@ -165,7 +191,7 @@ bool ComputeFeatures(const std::string& path, const cv::Ptr<cv::SIFT>& sift,
   return true;
 }
 
-void MatchPair(const ImageFeatures& f1, const ImageFeatures& f2, PairData* pair) {
+void MatchPair(const SiftFeatures& f1, const SiftFeatures& f2, PairData* pair) {
   cv::BFMatcher matcher(cv::NORM_L2);
   std::vector<std::vector<cv::DMatch>> knn;
   if (!f1.descriptors.empty() && !f2.descriptors.empty()) {
@@ -207,7 +233,7 @@ std::vector<PairData> LoadDataset(const std::string& dir, double* feature_second
         indices.push_back(n);
     }
     if (indices.empty()) continue;
-    ImageFeatures f1;
+    SiftFeatures f1;
     if (!ComputeFeatures(img1, sift, &f1)) {
       std::fprintf(stderr, "cannot read %s, skipping the sequence\n", img1.c_str());
       continue;
@@ -220,7 +246,7 @@ std::vector<PairData> LoadDataset(const std::string& dir, double* feature_second
         std::fprintf(stderr, "cannot parse %s/H1to%dp, skipping\n", seq.c_str(), n);
         continue;
       }
-      ImageFeatures fn;
+      SiftFeatures fn;
       if (!ComputeFeatures(FindImage(seq, n), sift, &fn)) {
         std::fprintf(stderr, "cannot read %s img%d, skipping\n", seq.c_str(), n);
         continue;
@@ -231,7 +257,8 @@ std::vector<PairData> LoadDataset(const std::string& dir, double* feature_second
       std::fprintf(stderr, "  %-10s kp %5zu / %5zu  matches %5zu  gt inliers %5d (%.1f%%)\n",
                    pair.Name().c_str(), f1.keypoints.size(), fn.keypoints.size(),
                    pair.src.size(), pair.num_gt_inliers,
-                   pair.src.empty() ? 0.0 : 100.0 * pair.num_gt_inliers / pair.src.size());
+                   pair.src.empty() ? 0.0
+                                   : 100.0 * pair.num_gt_inliers / static_cast<double>(pair.src.size()));
       pairs.push_back(std::move(pair));
     }
   }
@@ -330,6 +357,11 @@ std::vector<Method> AllMethods() {
     HomographyEstimationOptions o;  // Product defaults, with the image-1 frame for the guard.
     ours("ours-default", o, o.seed_gnc_with_lo_ransac || o.method == RobustMethod::kLoRansac,
          true);
+    // Diagnostic (group "extra", not in "all"): the default with the seeding LO-RANSAC allowed
+    // the full iteration budget of lo_ransac (2500) instead of seed_max_iterations.
+    o.seed_max_iterations = o.lo_ransac.max_iterations;
+    ours("ours-default-seed" + std::to_string(o.seed_max_iterations), o, true, true);
+    methods.back().group = "extra";
   }
   const EllipseFitMethod fits[] = {EllipseFitMethod::kBoundingBox, EllipseFitMethod::kMinRect,
                                    EllipseFitMethod::kMinQuad};
@@ -363,9 +395,32 @@ std::vector<Method> AllMethods() {
            o, true, false);
     }
   }
+  // Ablation: the same estimators without the final Levenberg-Marquardt polish (shows what the
+  // polish adds, and the linear solvers' own accuracy).
+  const auto ablation = [&](std::string name, HomographyEstimationOptions options) {
+    options.polish = false;
+    methods.push_back(Method{std::move(name), "ablation", true,
+                             [options](const PairData& p, std::uint64_t seed) {
+                               return RunOurs(p, options, false, seed);
+                             }});
+  };
+  {
+    HomographyEstimationOptions o;
+    o.method = RobustMethod::kMEstimator;
+    o.gnc.solver = LinearSolver::kConvexDlt;
+    ablation("mest-convexdlt-minrect-nopolish", o);
+    o.gnc.solver = LinearSolver::kDlt;
+    ablation("mest-dlt-nopolish", o);
+    o.method = RobustMethod::kLoRansac;
+    o.lo_ransac.lo_solver = LinearSolver::kConvexDlt;
+    ablation("lo-ransac-convexdlt-nopolish", o);
+    o.lo_ransac.lo_solver = LinearSolver::kDlt;
+    ablation("lo-ransac-dlt-nopolish", o);
+  }
 #endif
   const auto opencv = [&](std::string name, int flag, double thr, int iters, double conf) {
-    methods.push_back(Method{std::move(name), "opencv", false,
+    const bool extra = name.find("-t5") != std::string::npos;
+    methods.push_back(Method{std::move(name), extra ? "extra" : "opencv", false,
                              [=](const PairData& p, std::uint64_t) {
                                return RunOpenCv(p, flag, thr, iters, conf);
                              }});
@@ -381,7 +436,7 @@ std::vector<Method> AllMethods() {
   return methods;
 }
 
-bool InDefaultSet(const Method& m) { return m.name.find("-t5") == std::string::npos; }
+bool InDefaultSet(const Method& m) { return m.group != "extra"; }
 
 std::vector<Method> SelectMethods(const std::string& list, std::vector<Method> all,
                                   const char* argv0) {
@@ -399,8 +454,7 @@ std::vector<Method> SelectMethods(const std::string& list, std::vector<Method> a
     if (token.empty()) continue;
     bool found = false;
     for (const Method& m : all) {
-      if ((token == "all" && InDefaultSet(m)) || (token == m.group && InDefaultSet(m)) ||
-          token == m.name) {
+      if ((token == "all" && InDefaultSet(m)) || token == m.group || token == m.name) {
         add(m);
         found = true;
       }
@@ -517,9 +571,15 @@ struct MethodResult {
   Summary min, max;                          // Per field over runs (counts of interest).
 };
 
-void Aggregate(MethodResult* mr) {
+// Fills mean/min/max from the records of the pairs with keep[p] (all when keep is empty).
+void Aggregate(MethodResult* mr, const std::vector<char>& keep = {}) {
   std::vector<Summary> s;
-  for (const auto& run : mr->records) s.push_back(Summarize(run));
+  for (const auto& run : mr->records) {
+    std::vector<Record> subset;
+    for (size_t p = 0; p < run.size(); ++p)
+      if (keep.empty() || keep[p]) subset.push_back(run[p]);
+    s.push_back(Summarize(subset));
+  }
   const auto field = [&](double Summary::*f, Summary* mean, Summary* mn, Summary* mx) {
     std::vector<double> v;
     for (const Summary& x : s) v.push_back(x.*f);
@@ -574,6 +634,63 @@ std::string SummaryTable(const std::vector<MethodResult>& results, size_t num_pa
   return md.str();
 }
 
+// The targets of our issue, for ours-default against the OpenCV methods of the default set.
+std::string TargetReport(const std::vector<MethodResult>& results, size_t num_pairs,
+                         const char* scope) {
+  const MethodResult* ours = nullptr;
+  std::vector<const MethodResult*> cv;
+  for (const MethodResult& mr : results) {
+    if (mr.method->name == "ours-default") ours = &mr;
+    if (mr.method->group == "opencv") cv.push_back(&mr);
+  }
+  if (ours == nullptr || cv.empty()) return {};
+  const double n = static_cast<double>(num_pairs);
+  std::ostringstream md;
+  md << "Targets (" << scope << "), ours-default vs OpenCV:\n\n";
+  const auto verdict = [](bool met) { return met ? "**met**" : "**missed**"; };
+  // 1. Implausible outputs.
+  md << "- zero implausible outputs: ours " << Format("%.1f", ours->mean.implausible)
+     << " (OpenCV:";
+  for (const MethodResult* c : cv)
+    md << " " << c->method->name << " " << Format("%.0f", c->mean.implausible);
+  md << ") -> " << verdict(ours->max.implausible == 0) << "; failures of ours: "
+     << Format("%.1f", ours->mean.failures) << " (guard rejections "
+     << Format("%.1f", ours->mean.guard_rejected) << ")\n";
+  // 2. Pairs under 3 px and mean NSPT.
+  const MethodResult* best3 = cv.front();
+  const MethodResult* best_nspt = cv.front();
+  for (const MethodResult* c : cv) {
+    if (c->mean.below3 > best3->mean.below3) best3 = c;
+    if (c->mean.nspt_mean < best_nspt->mean.nspt_mean) best_nspt = c;
+  }
+  const double ours3 = ours->mean.below3 * n, cv3 = best3->mean.below3 * n;
+  md << "- corner error < 3 px on at least as many pairs as the best OpenCV method: ours "
+     << Format("%.1f", ours3) << " vs " << best3->method->name << " " << Format("%.0f", cv3)
+     << " -> " << verdict(ours3 >= cv3);
+  if (ours3 < cv3) md << " by " << Format("%.1f", cv3 - ours3) << " pair(s)";
+  md << "\n";
+  md << "- lower mean NSPT than the best OpenCV method: ours "
+     << Format("%.5f", ours->mean.nspt_mean) << " vs " << best_nspt->method->name << " "
+     << Format("%.5f", best_nspt->mean.nspt_mean) << " -> "
+     << verdict(ours->mean.nspt_mean < best_nspt->mean.nspt_mean);
+  if (!(ours->mean.nspt_mean < best_nspt->mean.nspt_mean))
+    md << " by " << Format("%.5f", ours->mean.nspt_mean - best_nspt->mean.nspt_mean) << " ("
+       << Format("%.2f", ours->mean.nspt_mean / best_nspt->mean.nspt_mean) << "x)";
+  md << "\n";
+  // 3. Time.
+  for (const MethodResult* c : cv) {
+    if (c->method->name != "opencv-usac-magsac") continue;
+    md << "- median time per pair <= USAC_MAGSAC: ours " << Format("%.3f", ours->mean.time_median_ms)
+       << " ms vs " << Format("%.3f", c->mean.time_median_ms) << " ms -> "
+       << verdict(ours->mean.time_median_ms <= c->mean.time_median_ms);
+    if (ours->mean.time_median_ms > c->mean.time_median_ms)
+      md << " by " << Format("%.3f", ours->mean.time_median_ms - c->mean.time_median_ms) << " ms ("
+         << Format("%.2f", ours->mean.time_median_ms / c->mean.time_median_ms) << "x)";
+    md << "\n";
+  }
+  return md.str();
+}
+
 // Per-pair table: mean corner error over runs; "xK" = K runs failed, "!K" = K runs implausible.
 std::string PairTable(const std::vector<MethodResult>& results,
                       const std::vector<PairData>& pairs) {
@@ -588,7 +705,8 @@ std::string PairTable(const std::vector<MethodResult>& results,
        << pairs[p].num_gt_inliers << " (" +
               Format("%.0f", pairs[p].src.empty()
                                  ? 0.0
-                                 : 100.0 * pairs[p].num_gt_inliers / pairs[p].src.size()) +
+                                 : 100.0 * pairs[p].num_gt_inliers /
+                                       static_cast<double>(pairs[p].src.size())) +
               "%) |";
     for (const MethodResult& mr : results) {
       std::vector<double> corner;
@@ -629,6 +747,11 @@ int Main(int argc, char** argv) {
       flags.pairs_csv_path = value();
     } else if (arg == "--markdown") {
       flags.markdown_path = value();
+    } else if (arg == "--time-repeats") {
+      flags.time_repeats = std::atoi(value().c_str());
+      if (flags.time_repeats < 1) Usage(argv[0], names);
+    } else if (arg == "--min-gt-inliers") {
+      flags.min_gt_inliers = std::atoi(value().c_str());
     } else if (arg == "--methods") {
       flags.methods = value();
     } else if (arg == "--help" || arg == "-h" || (!arg.empty() && arg[0] == '-')) {
@@ -674,11 +797,15 @@ int Main(int argc, char** argv) {
 #endif
       std::vector<Record> records;
       for (const PairData& pair : pairs) {
-        const auto start = std::chrono::steady_clock::now();
-        const Outcome out = m.run(pair, seed);
-        const auto stop = std::chrono::steady_clock::now();
-        records.push_back(
-            Evaluate(pair, out, std::chrono::duration<double, std::milli>(stop - start).count()));
+        Outcome out;
+        double best_ms = std::numeric_limits<double>::infinity();
+        for (int repeat = 0; repeat < flags.time_repeats; ++repeat) {
+          const auto start = std::chrono::steady_clock::now();
+          out = m.run(pair, seed);
+          const auto stop = std::chrono::steady_clock::now();
+          best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(stop - start).count());
+        }
+        records.push_back(Evaluate(pair, out, best_ms));
       }
       mr.records.push_back(std::move(records));
     }
@@ -710,6 +837,26 @@ int Main(int argc, char** argv) {
      << pairs.size() << "; mean over seeds). Implausible: returned H does not map the image-1 "
         "frame to a convex, same-orientation quadrilateral or violates cheirality over it.\n\n";
   md << SummaryTable(results, pairs.size());
+  md << "\n" << TargetReport(results, pairs.size(), "all pairs");
+  std::vector<char> keep(pairs.size());
+  size_t num_kept = 0;
+  std::string dropped;
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    keep[p] = pairs[p].num_gt_inliers >= flags.min_gt_inliers ? 1 : 0;
+    num_kept += keep[p];
+    if (!keep[p]) {
+      if (!dropped.empty()) dropped += ", ";
+      dropped += pairs[p].Name();
+    }
+  }
+  std::vector<MethodResult> subset = results;
+  if (num_kept > 0 && num_kept < pairs.size()) {
+    for (MethodResult& mr : subset) Aggregate(&mr, keep);
+    md << "\nThe " << num_kept << " pairs with >= " << flags.min_gt_inliers
+       << " ground-truth inliers (without " << dropped << "):\n\n";
+    md << SummaryTable(subset, num_kept);
+    md << "\n" << TargetReport(subset, num_kept, "pairs with enough GT inliers");
+  }
   md << "\nPer pair: mean corner error over runs (px, capped at the image-2 diagonal); xK = K runs "
         "failed, !K = K runs implausible.\n\n";
   md << PairTable(results, pairs);

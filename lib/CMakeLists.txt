@@ -27,13 +27,47 @@ convexstitch_add_module(NAME estimation
           src/estimation/estimate_homography.cc
   PUBLIC_LINK convexstitch::geometry Eigen3::Eigen)
 
+# io: the Image type, image files (OpenImageIO) and resizing (OpenCV); both PRIVATE, neither
+# appears in the public headers.
+find_package(OpenImageIO REQUIRED)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
+convexstitch_add_module(NAME io
+  SOURCES src/io/image.cc
+          src/io/image_io.cc
+          src/io/compare.cc
+          src/io/formats.cc
+  PUBLIC_LINK convexstitch::core
+  PRIVATE_LINK OpenImageIO::OpenImageIO opencv_core opencv_imgproc)
+
+# features: SIFT detection and matching. OpenCV only inside the .cc files.
+convexstitch_add_module(NAME features
+  SOURCES src/features/features.cc
+  PUBLIC_LINK convexstitch::io convexstitch::geometry
+  PRIVATE_LINK opencv_core opencv_features2d opencv_imgproc)
+
+# stitching: alignment, compositing, the pipeline. Ceres (bundle adjustment) only inside the
+# .cc files.
+find_package(Ceres 2.1 REQUIRED)
+convexstitch_add_module(NAME stitching
+  SOURCES src/stitching/camera.cc
+          src/stitching/alignment.cc
+          src/stitching/compose.cc
+          src/stitching/pipeline.cc
+  PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io
+              convexstitch::features
+  PRIVATE_LINK Ceres::ceres opencv_core opencv_imgproc)
+
 # Umbrella target.
 add_library(convexstitch INTERFACE)
 add_library(convexstitch::convexstitch ALIAS convexstitch)
 set_target_properties(convexstitch PROPERTIES EXPORT_NAME convexstitch)
 target_link_libraries(convexstitch INTERFACE convexstitch::core convexstitch::geometry
-                                             convexstitch::estimation)
+                                             convexstitch::estimation convexstitch::io
+                                             convexstitch::features convexstitch::stitching)
 install(TARGETS convexstitch EXPORT convexstitchTargets)
 
 # Private dependencies that a consumer of the static libraries must also find.
-set(CONVEXSTITCH_CONFIG_PRIVATE_DEPS "find_dependency(CGAL)" PARENT_SCOPE)
+set(CONVEXSTITCH_CONFIG_PRIVATE_DEPS "find_dependency(CGAL)
+find_dependency(OpenImageIO)
+find_dependency(OpenCV 4.6 COMPONENTS core imgproc features2d)
+find_dependency(Ceres)" PARENT_SCOPE)

@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Test support: synthetic scenes with known ground truth.
-add_library(convexstitch_test_support STATIC support/synthetic_scene.cc)
+add_library(convexstitch_test_support STATIC support/synthetic_scene.cc
+                                             support/synthetic_panorama.cc)
 target_include_directories(convexstitch_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(convexstitch_test_support PUBLIC convexstitch::convexstitch)
 convexstitch_set_warnings(convexstitch_test_support)
@@ -41,7 +42,24 @@ convexstitch_add_test(NAME estimation_gnc_test MODULE estimation
   SOURCES estimation/gnc_test.cc)
 convexstitch_add_test(NAME estimation_estimate_homography_test MODULE estimation
   SOURCES estimation/estimate_homography_test.cc)
+convexstitch_add_test(NAME stitching_alignment_test MODULE stitching
+  SOURCES stitching/alignment_test.cc)
+convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
+  SOURCES stitching/pipeline_test.cc)
+convexstitch_add_test(NAME stitching_compose_test MODULE stitching
+  SOURCES stitching/compose_test.cc)
 target_include_directories(estimation_refine_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
+
+# io and features: OpenImageIO / OpenCV are used directly by the tests to write files with
+# EXIF tags and to render and warp synthetic images.
+find_package(OpenImageIO REQUIRED)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
+convexstitch_add_test(NAME io_image_io_test MODULE io
+  SOURCES io/image_io_test.cc
+  LINK OpenImageIO::OpenImageIO)
+convexstitch_add_test(NAME features_features_test MODULE features
+  SOURCES features/features_test.cc features/synthetic_image.cc
+  LINK opencv_core opencv_imgproc)
 
 if(CONVEXSTITCH_BUILD_APP)
   add_subdirectory(app)

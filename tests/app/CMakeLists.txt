@@ -5,3 +5,10 @@ convexstitch_add_test(NAME app_cli_test MODULE app
 target_compile_definitions(app_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
 add_dependencies(app_cli_test convexstitch_cli)
+
+convexstitch_add_test(NAME app_match_cli_test MODULE app
+  SOURCES match_cli_test.cc ../features/synthetic_image.cc
+  LINK nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
+target_compile_definitions(app_match_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+add_dependencies(app_match_cli_test convexstitch_cli)

@@ -4,10 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 
+#include "convexstitch/geometry/checks.h"
 #include "support/synthetic_scene.h"
 #include "support/test_util.h"
 

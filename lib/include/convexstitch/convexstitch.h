@@ -16,3 +16,8 @@
 #include "convexstitch/estimation/gnc.h"
 #include "convexstitch/estimation/guard.h"
 #include "convexstitch/estimation/lo_ransac.h"
+#include "convexstitch/features/features.h"
+#include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
+#include "convexstitch/io/compare.h"
+#include "convexstitch/io/formats.h"

@@ -111,22 +111,41 @@ class LoRansac {
     return have_model_;
   }
 
-  // The final model: the LO solver re-fitted to all inliers of the best model, kept unless it
-  // supports fewer points (it wins ties: it averages the noise of every inlier, where LO
-  // models saw half of them). Scores are not compared beyond the count because the returned
-  // mask is recomputed from the returned H anyway.
+  // The final model (final_refit): the LO solver re-fitted to all inliers of the current
+  // model, the inliers recomputed and the re-fit repeated until the inlier set is stable (at
+  // most kMaxRefitRounds, cf. COLMAP's recursive re-fits), i.e. the IRLS iteration of the
+  // truncated-quadratic (MSAC) cost. A round is kept only if it does not raise that cost
+  // sum_i min(e_i^2, t^2). We do not require "no inlier lost": at noise comparable to the
+  // threshold the count-maximizing model is several pixels off and an all-inlier fit, which
+  // averages the noise of every inlier, routinely trades a few boundary points for a much
+  // better model (measured on synthetic scenes at sigma = 3 px, t = 5 px: 7-17% lower mean
+  // RMS to ground truth than keeping only re-fits that lose no inlier).
+  // The returned mask is recomputed from the returned H by the caller in any case.
   Eigen::Matrix3d FinalModel() {
-    if (!options_.final_refit || best_.num_inliers <= kMinimalSampleSize) return best_H_;
-    const int m = GatherSubset(best_inliers_, static_cast<int>(best_inliers_.size()));
-    const HomographySolverResult refit = SolveLo(m);
-    if (!refit.ok()) return best_H_;
-    const Score score = ScoreModel(refit.H_dst_from_src, /*to_reach=*/best_.num_inliers);
-    return score.num_inliers >= best_.num_inliers ? refit.H_dst_from_src : best_H_;
+    if (!options_.final_refit) return best_H_;
+    constexpr int kMaxRefitRounds = 10;
+    Eigen::Matrix3d H = best_H_;
+    double cost = TruncatedCost(H);
+    // best_inliers_ is not needed after the loop: it now tracks the inliers of H.
+    for (int round = 0; round < kMaxRefitRounds; ++round) {
+      const int m = static_cast<int>(best_inliers_.size());
+      // Four inliers: the fit reproduces the minimal model.
+      if (m <= kMinimalSampleSize) break;
+      const HomographySolverResult refit = SolveLo(GatherSubset(best_inliers_, m));
+      if (!refit.ok()) break;
+      const double refit_cost = TruncatedCost(refit.H_dst_from_src);
+      if (!(refit_cost <= cost)) break;
+      H = refit.H_dst_from_src;
+      cost = refit_cost;
+      CollectInliers(H, &lo_pool_);  // Scratch: the new inlier set.
+      if (lo_pool_ == best_inliers_) break;  // Fixed point reached.
+      best_inliers_.swap(lo_pool_);
+    }
+    return H;
   }
 
   int iterations() const { return iterations_; }
   int num_lo_runs() const { return num_lo_runs_; }
-  int best_num_inliers() const { return best_.num_inliers; }
 
  private:
   // Uniform ordered 4-tuple of distinct indices by a partial Fisher-Yates shuffle of the
@@ -160,6 +179,18 @@ class LoRansac {
       }
     }
     return score;
+  }
+
+  // MSAC cost sum_i min(e_i^2, t^2) of H on all points (Torr & Zisserman 2000).
+  double TruncatedCost(const Eigen::Matrix3d& H) const {
+    const ModelCoefficients h = Coefficients(H);
+    double cost = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      // NaN/inf errors (points at infinity) cost t^2 like any outlier.
+      const double e2 = SquaredTransferError(h, src_[i], dst_[i]);
+      cost += e2 <= threshold_sq_ ? e2 : threshold_sq_;
+    }
+    return cost;
   }
 
   // Indices of the inliers of H, with the arithmetic of ScoreModel (so the counts agree).
@@ -250,7 +281,7 @@ class LoRansac {
   Rng rng_;  // Local to the call: no global state, thread-safe, reproducible.
 
   std::vector<int> sample_indices_;     // Permutation of 0..n-1 for minimal samples.
-  std::vector<int> best_inliers_;       // Inlier indices of best_H_, ascending.
+  std::vector<int> best_inliers_;       // Inliers of best_H_ (of the re-fit in FinalModel).
   std::vector<int> lo_pool_;            // Permutation of best_inliers_ for LO subsets.
   Points2 subset_src_;                  // LO / re-fit inputs (first k entries used).
   Points2 subset_dst_;
@@ -262,9 +293,10 @@ class LoRansac {
   int num_lo_runs_ = 0;
 };
 
-RobustHomographyResult& Finish(RobustHomographyResult& result, Status status,
-                               std::string message,
-                               std::chrono::steady_clock::time_point start) {
+// Sets the status, message and wall time (steady_clock) and hands the result back.
+RobustHomographyResult Finish(RobustHomographyResult&& result, Status status,
+                              std::string message,
+                              std::chrono::steady_clock::time_point start) {
   result.status = status;
   result.message = std::move(message);
   result.time_ms =
@@ -346,14 +378,14 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   result.seed = options.seed;
   result.inlier_mask.assign(src.size(), 0);
   if (src.size() < static_cast<size_t>(kMinimalSampleSize)) {
-    return Finish(result, Status::kTooFewPoints,
+    return Finish(std::move(result), Status::kTooFewPoints,
                   "LO-RANSAC needs at least 4 correspondences to define a homography, got " +
                       std::to_string(src.size()),
                   start);
   }
   for (size_t i = 0; i < src.size(); ++i) {
     if (!src[i].allFinite() || !dst[i].allFinite()) {
-      return Finish(result, Status::kInvalidInput,
+      return Finish(std::move(result), Status::kInvalidInput,
                     "correspondence " + std::to_string(i) +
                         " has a non-finite (NaN or Inf) coordinate",
                     start);
@@ -365,7 +397,7 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   result.iterations = ransac.iterations();
   result.num_lo_runs = ransac.num_lo_runs();
   if (!found) {
-    return Finish(result, Status::kNoConsensus,
+    return Finish(std::move(result), Status::kNoConsensus,
                   "no non-degenerate minimal sample in " + std::to_string(result.iterations) +
                       " draws (every sample had three collinear points" +
                       (options.signed_area_test ? " or failed the signed-area test)" : ")"),
@@ -383,7 +415,7 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   }
   if (num_inliers < kMinimalSampleSize) {
     result.inlier_mask.assign(src.size(), 0);
-    return Finish(result, Status::kNoConsensus,
+    return Finish(std::move(result), Status::kNoConsensus,
                   "the best model is supported by only " + std::to_string(num_inliers) +
                       " correspondences within " + std::to_string(options.max_error_px) +
                       " px; at least 4 are needed",
@@ -391,7 +423,7 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   }
   result.H_dst_from_src = H;
   result.num_inliers = num_inliers;
-  return Finish(result, Status::kOk, "ok", start);
+  return Finish(std::move(result), Status::kOk, "ok", start);
 }
 
 }  // namespace convexstitch

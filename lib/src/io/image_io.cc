@@ -103,11 +103,10 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   // OpenImageIO's message for these cases is a generic "could not open"; say what is wrong.
   std::error_code ec;
   const fs::file_status file_status = fs::status(path, ec);
-  if (ec || !fs::exists(file_status)) {
-    return LoadFailure(Status::kIoError,
-                       path + ": cannot read image: " +
-                           (ec ? ec.message() : std::string("no such file")));
+  if (file_status.type() == fs::file_type::not_found) {
+    return LoadFailure(Status::kIoError, path + ": cannot read image: no such file");
   }
+  if (ec) return LoadFailure(Status::kIoError, path + ": cannot read image: " + ec.message());
   if (fs::is_directory(file_status)) {
     return LoadFailure(Status::kIoError, path + ": cannot read image: is a directory");
   }

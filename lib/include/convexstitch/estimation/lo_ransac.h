@@ -43,8 +43,10 @@ struct LoRansacOptions {
   // Reject minimal samples that fail the signed-area test (Eq. 9) before solving. Rejected
   // samples still count as iterations (see EstimateHomographyLoRansac).
   bool signed_area_test = false;
-  // Final re-fit of the LO solver on all inliers of the best model, kept unless it has fewer
-  // inliers than that model. Either way the returned mask is recomputed from the final H.
+  // Final re-fit: the LO solver on all inliers of the best model, repeated on the new inliers
+  // until the set is stable (at most 10 rounds); each round is kept only if it does not raise
+  // the truncated-quadratic (MSAC) cost. Either way the returned mask is recomputed from the
+  // final H.
   bool final_refit = true;
   // Seed of the sampler. Equal seeds and inputs give bit-identical results.
   std::uint64_t seed = kDefaultSeed;

@@ -6,15 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "convexstitch/core/image_size.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/geometry/homography.h"
 
 namespace convexstitch {
 
-struct ImageSize {
-  int width_px = 0;
-  int height_px = 0;
-};
 
 struct NsptOptions {
   // Spacing of the pixel grid sampled over each image, in pixels.

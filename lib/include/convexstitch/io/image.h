@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "convexstitch/core/image_size.h"
+
 namespace convexstitch {
 
 // Sample type of an image file. Pixels in memory are always float; the format records the
@@ -73,10 +75,6 @@ Image ResizeImage(const Image& image, int width_px, int height_px);
 
 // Size that keeps the aspect ratio and has at most `megapixels` * 1e6 pixels, never larger
 // than the input (no upscaling) and at least 1 x 1. Returns the input size when megapixels <= 0.
-struct ImageSize {
-  int width_px = 0;
-  int height_px = 0;
-};
 ImageSize SizeForMegapixels(int width_px, int height_px, double megapixels);
 
 // ResizeImage to SizeForMegapixels(...): area-averaged downscaling to at most `megapixels`

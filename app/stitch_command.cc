@@ -1,0 +1,618 @@
+#include "stitch_command.h"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "cli_util.h"
+#include "convexstitch/io/compare.h"
+#include "convexstitch/io/formats.h"
+#include "convexstitch/io/image_io.h"
+#include "convexstitch/stitching/pipeline.h"
+
+namespace convexstitch::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kStitchUsage = R"(usage: convexstitch stitch INPUT... -o OUTPUT [options]
+
+Stitches overlapping images into panoramas. INPUT is a folder (its image files, sorted by
+name; other files are skipped with a warning) or image files. Every connected group of two or
+more overlapping images becomes a panorama: OUTPUT, then OUTPUT with ".1", ".2", ... before
+the extension. The format follows OUTPUT's extension (png, jpg, tif, exr, ...); an alpha
+(coverage) channel is written where the format has one.
+
+options:
+  -o, --output FILE        output panorama (required)
+  --report FILE            write a JSON report (inputs, pairs, panoramas, transforms, timings)
+  --model NAME             auto (default) | planar | rotation
+  --projection NAME        plane | cylindrical | spherical (default: plane for planar,
+                           spherical for rotation)
+  --estimator NAME         mestimator (default) | lo-ransac: pairwise homography estimator
+  --solver NAME            dlt | convexdlt-bbox | convexdlt-minrect (default) | convexdlt-minquad
+  --threads N              worker threads (default 1); output is identical for every N
+  --seed N                 seed of the randomized parts (default 1592639710)
+  --max-megapixels M       canvas budget: larger panoramas are not rendered (default 250)
+  --work-megapixels W      registration resolution for features (default 0.6)
+  --match-neighbors K      match only images at most K apart in name order (default 0 = all)
+  --min-confidence C       pair confidence threshold, inliers/(8+0.3*matches) (default 1)
+  --blend NAME             multiband (default) | feather | none
+  --seam NAME              distance (default) | graphcut
+  --no-gain                disable gain compensation
+  --crop                   crop to the largest fully covered rectangle
+  --jpeg-quality Q         1..100 (default 95)
+  --quiet                  no progress output
+  -h, --help               this help
+
+exit codes: 0 ok, 1 stitching failed (no overlap, over budget, alignment failed),
+2 usage, 3 I/O (missing or unreadable input, unwritable output), 4 invalid input (no images,
+a single image).
+)";
+
+constexpr const char* kBatchUsage = R"(usage: convexstitch batch ROOT -o OUTDIR [--jobs N] [--format EXT] [stitch options]
+
+Stitches every subfolder of ROOT that contains images into OUTDIR/<subfolder>.<EXT> (default
+EXT png). One failing folder does not stop the others. Prints a summary table on stderr and
+writes OUTDIR/summary.json. --jobs runs that many folders at once (default 1). Accepts every
+option of 'convexstitch stitch' except -o and --report (each folder's report is written as
+OUTDIR/<subfolder>.json).
+
+exit codes: 0 only if every folder succeeded, 1 if any failed, 2 usage, 3 I/O.
+)";
+
+constexpr const char* kCompareUsage = R"(usage: convexstitch compare A B [options]
+
+Compares two images sample by sample (OpenImageIO; integer files are scaled to [0, 1]) and
+prints one JSON object. Exit 0 when they agree: same size and channels, at most P percent of
+samples differ by more than T, and none by more than H.
+
+options:
+  --fail T          per-sample threshold (default 1e-6)
+  --failpercent P   allowed percentage of samples over T (default 0)
+  --hardfail H      no sample may differ by more than H (default: no limit)
+  --diff FILE       write |A - B| to FILE
+  -h, --help        this help
+
+exit codes: 0 agree, 1 differ, 2 usage, 3 I/O.
+)";
+
+struct StitchCliOptions {
+  std::vector<std::string> inputs;
+  std::string output;
+  std::string report;
+  bool quiet = false;
+  int jpeg_quality = 95;
+  StitchOptions stitch;
+};
+
+// Parses the stitch options shared by `stitch` and `batch`; returns false if `token` is not
+// one of them.
+bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o) {
+  StitchOptions& s = o->stitch;
+  if (token == "--model") {
+    const std::string v = args->Value(token);
+    if (v == "auto") {
+      s.alignment.auto_model = true;
+    } else if (v == "planar" || v == "rotation") {
+      s.alignment.auto_model = false;
+      s.alignment.model = v == "planar" ? MotionModel::kPlanar : MotionModel::kRotation;
+    } else {
+      throw UsageError("unknown --model '" + v + "'");
+    }
+  } else if (token == "--projection") {
+    ProjectionKind kind;
+    const std::string v = args->Value(token);
+    if (!ProjectionKindFromString(v, &kind)) throw UsageError("unknown --projection '" + v + "'");
+    s.projection = kind;
+  } else if (token == "--estimator") {
+    const std::string v = args->Value(token);
+    if (v != "mestimator" && v != "lo-ransac") throw UsageError("unknown --estimator '" + v + "'");
+    RobustMethodFromString(v, &s.estimation.method);
+  } else if (token == "--solver") {
+    const std::string v = args->Value(token);
+    if (v == "dlt") {
+      s.estimation.gnc.solver = LinearSolver::kDlt;
+      s.estimation.lo_ransac.lo_solver = LinearSolver::kDlt;
+    } else if (v.rfind("convexdlt-", 0) == 0 &&
+               EllipseFitMethodFromString(v.substr(10), &s.estimation.gnc.convex_dlt.fit)) {
+      s.estimation.lo_ransac.convex_dlt.fit = s.estimation.gnc.convex_dlt.fit;
+    } else {
+      throw UsageError("unknown --solver '" + v + "'");
+    }
+  } else if (token == "--threads") {
+    s.num_threads = static_cast<int>(args->IntValue(token));
+    if (s.num_threads < 1) throw UsageError("--threads must be >= 1");
+  } else if (token == "--seed") {
+    const long long v = args->IntValue(token);
+    if (v < 0) throw UsageError("--seed must be >= 0");
+    s.seed = static_cast<std::uint64_t>(v);
+  } else if (token == "--max-megapixels") {
+    s.max_megapixels = args->DoubleValue(token);
+    if (!(s.max_megapixels > 0)) throw UsageError("--max-megapixels must be > 0");
+  } else if (token == "--work-megapixels") {
+    s.work_megapixels = args->DoubleValue(token);
+    if (!(s.work_megapixels > 0)) throw UsageError("--work-megapixels must be > 0");
+  } else if (token == "--match-neighbors") {
+    s.match_neighbors = static_cast<int>(args->IntValue(token));
+    if (s.match_neighbors < 0) throw UsageError("--match-neighbors must be >= 0");
+  } else if (token == "--min-confidence") {
+    s.min_pair_confidence = args->DoubleValue(token);
+    if (!(s.min_pair_confidence >= 0)) throw UsageError("--min-confidence must be >= 0");
+  } else if (token == "--blend") {
+    const std::string v = args->Value(token);
+    if (v == "multiband") s.compose.blend = BlendMode::kMultiband;
+    else if (v == "feather") s.compose.blend = BlendMode::kFeather;
+    else if (v == "none") s.compose.blend = BlendMode::kNone;
+    else throw UsageError("unknown --blend '" + v + "'");
+  } else if (token == "--seam") {
+    const std::string v = args->Value(token);
+    if (v == "distance") s.compose.seam = SeamMode::kDistance;
+    else if (v == "graphcut") s.compose.seam = SeamMode::kGraphCut;
+    else throw UsageError("unknown --seam '" + v + "'");
+  } else if (token == "--no-gain") {
+    s.compose.gain_compensation = false;
+  } else if (token == "--crop") {
+    s.compose.crop = true;
+  } else if (token == "--jpeg-quality") {
+    o->jpeg_quality = static_cast<int>(args->IntValue(token));
+    if (o->jpeg_quality < 1 || o->jpeg_quality > 100) throw UsageError("--jpeg-quality: 1..100");
+  } else if (token == "--quiet") {
+    o->quiet = true;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// Expands folders into their image files (sorted by name); warns about skipped files.
+bool CollectInputs(const std::vector<std::string>& inputs, std::vector<std::string>* images,
+                   std::string* error, bool quiet) {
+  for (const std::string& input : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(input, ec)) {
+      std::vector<std::string> files;
+      for (const auto& entry : fs::directory_iterator(input, ec)) {
+        if (!entry.is_regular_file()) continue;
+        const std::string path = entry.path().string();
+        if (HasImageFileExtension(path)) {
+          files.push_back(path);
+        } else if (!quiet) {
+          std::cerr << "convexstitch: skipping " << path << " (not an image file)\n";
+        }
+      }
+      if (ec) {
+        *error = input + ": cannot list the folder: " + ec.message();
+        return false;
+      }
+      std::sort(files.begin(), files.end());
+      images->insert(images->end(), files.begin(), files.end());
+    } else if (fs::exists(input, ec)) {
+      images->push_back(input);
+    } else {
+      *error = input + ": no such file or folder";
+      return false;
+    }
+  }
+  return true;
+}
+
+// "out/pano.jpg" + ".1" -> "out/pano.1.jpg".
+std::string ComponentPath(const std::string& output, const std::string& suffix) {
+  if (suffix.empty()) return output;
+  const fs::path p(output);
+  return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+}
+
+bool WriteTextAtomically(const std::string& path, const std::string& text, std::string* error) {
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out.good()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      *error = path + ": cannot write";
+      return false;
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    *error = path + ": cannot write (" + ec.message() + ")";
+    return false;
+  }
+  return true;
+}
+
+double PeakRssMegabytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes.
+}
+
+nlohmann::ordered_json MatrixJson(const Eigen::Matrix3d& M) {
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back({M(r, 0), M(r, 1), M(r, 2)});
+  return rows;
+}
+
+nlohmann::ordered_json ReportJson(const StitchResult& result,
+                                  const std::vector<std::string>& written) {
+  nlohmann::ordered_json j;
+  j["status"] = StatusToString(result.status);
+  j["message"] = result.message;
+  for (const StitchInputReport& in : result.inputs) {
+    j["inputs"].push_back({{"path", in.path},
+                           {"width", in.size.width_px},
+                           {"height", in.size.height_px},
+                           {"used", in.used},
+                           {"features", in.num_features},
+                           {"reason", in.reason}});
+  }
+  j["pairs"] = nlohmann::ordered_json::array();
+  for (const StitchPairReport& p : result.pairs) {
+    j["pairs"].push_back({{"a", p.image_a},
+                          {"b", p.image_b},
+                          {"matches", p.num_matches},
+                          {"inliers", p.num_inliers},
+                          {"confidence", p.confidence},
+                          {"accepted", p.accepted},
+                          {"reason", p.reason}});
+  }
+  for (size_t k = 0; k < result.panoramas.size(); ++k) {
+    const StitchPanorama& pano = result.panoramas[k];
+    nlohmann::ordered_json pj;
+    pj["output"] = k < written.size() ? written[k] : "";
+    pj["rendered"] = pano.rendered;
+    pj["message"] = pano.status_message;
+    pj["images"] = pano.images;
+    pj["model"] = MotionModelToString(pano.alignment.model);
+    pj["model_reason"] = pano.alignment.model_reason;
+    pj["projection"] = ProjectionKindToString(pano.mapping.projection);
+    pj["reference_image"] =
+        pano.images.empty() ? -1 : pano.images[std::min<size_t>(pano.alignment.reference_image,
+                                                                pano.images.size() - 1)];
+    pj["rms_error_initial_px"] = pano.alignment.rms_error_initial_px;
+    pj["rms_error_final_px"] = pano.alignment.rms_error_final_px;
+    if (pano.rendered) {
+      pj["width"] = pano.composed.panorama.width_px;
+      pj["height"] = pano.composed.panorama.height_px;
+      pj["num_bands"] = pano.composed.num_bands;
+      // Per image, the transform into OUTPUT pixel coordinates.
+      const CanvasBounds& c = pano.composed.canvas;
+      Eigen::Matrix3d T_pano_from_surface = Eigen::Matrix3d::Identity();
+      T_pano_from_surface(0, 2) = -c.x0;
+      T_pano_from_surface(1, 2) = -c.y0;
+      for (size_t i = 0; i < pano.images.size(); ++i) {
+        const ImageCamera& cam = pano.mapping.cameras[i];
+        nlohmann::ordered_json ij;
+        ij["image"] = pano.images[i];
+        if (pano.mapping.projection == ProjectionKind::kPlane &&
+            pano.mapping.model == MotionModel::kPlanar) {
+          Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+          S(0, 0) = S(1, 1) = pano.mapping.scale;
+          ij["H_pano_from_image"] = MatrixJson(T_pano_from_surface * S * cam.H_ref_from_image);
+        } else {
+          ij["K"] = MatrixJson(cam.K());
+          ij["R_camera_from_ref"] = MatrixJson(cam.R_camera_from_ref);
+          ij["surface_scale"] = pano.mapping.scale;
+          ij["surface_origin"] = {c.x0, c.y0};
+        }
+        if (i < pano.composed.gains.size()) ij["gains"] = pano.composed.gains[i];
+        pj["transforms"].push_back(ij);
+      }
+    }
+    j["panoramas"].push_back(pj);
+  }
+  for (const StitchStageTiming& t : result.timings) {
+    j["timings_s"].push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+  }
+  j["peak_rss_mb"] = PeakRssMegabytes();
+  return j;
+}
+
+// Runs one stitch job; returns the exit code. `log` receives progress and messages.
+int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary) {
+  std::vector<std::string> images;
+  std::string error;
+  if (!CollectInputs(o.inputs, &images, &error, o.quiet)) {
+    *summary = error;
+    log << "convexstitch: " << error << '\n';
+    return kExitIo;
+  }
+  if (images.size() < 2) {
+    *summary = images.empty() ? "no image files found" : "a single image: nothing to stitch";
+    log << "convexstitch: " << *summary << '\n';
+    return kExitInvalidInput;
+  }
+  if (!CanWriteImageFile(o.output, &error)) {
+    *summary = error;
+    log << "convexstitch: " << error << '\n';
+    return kExitIo;
+  }
+  const fs::path out_dir = fs::absolute(o.output).parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(out_dir, ec) || ::access(out_dir.c_str(), W_OK) != 0) {
+    *summary = o.output + ": the output folder does not exist or is not writable";
+    log << "convexstitch: " << *summary << '\n';
+    return kExitIo;
+  }
+  const bool tty = !o.quiet && ::isatty(STDERR_FILENO) && &log == &std::cerr;
+  StitchProgress progress;
+  if (!o.quiet) {
+    progress = [&log, tty](const std::string& stage, int done, int total) {
+      if (tty) {
+        log << "\r" << stage << " " << done << "/" << total << "      " << std::flush;
+        if (done == total) log << '\n';
+      } else if (done == 0 || done == total) {
+        log << "convexstitch: " << stage << " " << done << "/" << total << '\n';
+      }
+    };
+  }
+  const StitchResult result = Stitch(images, o.stitch, progress);
+  std::vector<std::string> written;
+  int code = result.ok() ? kExitOk : (result.status == Status::kIoError ? kExitIo : kExitFailed);
+  for (const StitchPanorama& pano : result.panoramas) {
+    if (!pano.rendered) {
+      written.emplace_back("");
+      if (!o.quiet) log << "convexstitch: panorama not rendered: " << pano.status_message << '\n';
+      continue;
+    }
+    const std::string path = ComponentPath(o.output, pano.name);
+    SaveImageOptions save;
+    save.jpeg_quality = o.jpeg_quality;
+    const SaveImageResult saved = SaveImage(path, pano.composed.panorama, save);
+    if (!saved.ok()) {
+      log << "convexstitch: " << saved.message << '\n';
+      written.emplace_back("");
+      code = kExitIo;
+      continue;
+    }
+    written.push_back(path);
+  }
+  for (const StitchInputReport& in : result.inputs) {
+    if (!in.used && !o.quiet) log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';
+  }
+  if (!result.ok()) log << "convexstitch: " << result.message << '\n';
+  if (!o.report.empty()) {
+    if (!WriteTextAtomically(o.report, ReportJson(result, written).dump(2) + "\n", &error)) {
+      log << "convexstitch: " << error << '\n';
+      code = kExitIo;
+    }
+  }
+  const size_t num_written =
+      std::count_if(written.begin(), written.end(), [](const std::string& s) { return !s.empty(); });
+  *summary = result.ok() ? std::to_string(num_written) + " panorama(s)" : result.message;
+  return code;
+}
+
+StitchCliOptions ParseStitchArgs(const std::vector<std::string>& argv, bool batch,
+                                 int* jobs, std::string* format) {
+  StitchCliOptions o;
+  Args args(argv);
+  while (!args.Done()) {
+    const std::string token = args.Next();
+    if (token == "-o" || token == "--output") {
+      o.output = args.Value(token);
+    } else if (!batch && token == "--report") {
+      o.report = args.Value(token);
+    } else if (batch && token == "--jobs") {
+      *jobs = static_cast<int>(args.IntValue(token));
+      if (*jobs < 1) throw UsageError("--jobs must be >= 1");
+    } else if (batch && token == "--format") {
+      *format = args.Value(token);
+    } else if (ParseStitchOption(token, &args, &o)) {
+    } else if (args.IsFlag(token)) {
+      throw UsageError("unknown option " + token);
+    } else {
+      o.inputs.push_back(token);
+    }
+  }
+  if (o.output.empty()) throw UsageError(batch ? "missing -o OUTDIR" : "missing -o OUTPUT");
+  if (o.inputs.empty()) throw UsageError(batch ? "missing ROOT" : "missing INPUT");
+  if (batch && o.inputs.size() != 1) throw UsageError("batch takes exactly one ROOT folder");
+  return o;
+}
+
+bool HasHelp(const std::vector<std::string>& args) {
+  return std::any_of(args.begin(), args.end(),
+                     [](const std::string& a) { return a == "-h" || a == "--help"; });
+}
+
+}  // namespace
+
+int RunStitchCommand(const std::vector<std::string>& args) {
+  if (HasHelp(args)) {
+    std::cout << kStitchUsage;
+    return kExitOk;
+  }
+  const StitchCliOptions o = ParseStitchArgs(args, false, nullptr, nullptr);
+  std::string summary;
+  return StitchJob(o, std::cerr, &summary);
+}
+
+int RunBatchCommand(const std::vector<std::string>& args) {
+  if (HasHelp(args)) {
+    std::cout << kBatchUsage;
+    return kExitOk;
+  }
+  int jobs = 1;
+  std::string format = "png";
+  StitchCliOptions base = ParseStitchArgs(args, true, &jobs, &format);
+  const std::string root = base.inputs[0];
+  const std::string outdir = base.output;
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) {
+    std::cerr << "convexstitch: " << root << ": no such folder\n";
+    return kExitIo;
+  }
+  fs::create_directories(outdir, ec);
+  if (!fs::is_directory(outdir, ec)) {
+    std::cerr << "convexstitch: " << outdir << ": cannot create the output folder\n";
+    return kExitIo;
+  }
+  std::vector<std::string> folders;
+  for (const auto& entry : fs::directory_iterator(root, ec)) {
+    if (!entry.is_directory()) continue;
+    bool has_image = false;
+    for (const auto& f : fs::directory_iterator(entry.path(), ec)) {
+      if (f.is_regular_file() && HasImageFileExtension(f.path().string())) {
+        has_image = true;
+        break;
+      }
+    }
+    if (has_image) folders.push_back(entry.path().string());
+  }
+  std::sort(folders.begin(), folders.end());
+  struct JobResult {
+    int code = 0;
+    std::string summary;
+    std::string log;
+    double seconds = 0.0;
+  };
+  std::vector<JobResult> results(folders.size());
+  std::atomic<size_t> next{0};
+  const auto worker = [&]() {
+    for (size_t k = next++; k < folders.size(); k = next++) {
+      StitchCliOptions o = base;
+      const std::string name = fs::path(folders[k]).filename().string();
+      o.inputs = {folders[k]};
+      o.output = (fs::path(outdir) / (name + "." + format)).string();
+      o.report = (fs::path(outdir) / (name + ".json")).string();
+      o.quiet = true;
+      std::ostringstream log;
+      const auto start = std::chrono::steady_clock::now();
+      try {
+        results[k].code = StitchJob(o, log, &results[k].summary);
+      } catch (const std::exception& e) {
+        results[k].code = kExitFailed;
+        results[k].summary = std::string("internal error: ") + e.what();
+      }
+      results[k].seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      results[k].log = log.str();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min<int>(jobs, static_cast<int>(folders.size())); ++t) {
+    pool.emplace_back(worker);
+  }
+  worker();
+  for (std::thread& t : pool) t.join();
+
+  nlohmann::ordered_json summary;
+  summary["root"] = root;
+  int failed = 0;
+  std::cerr << "folder                           exit  seconds  result\n";
+  for (size_t k = 0; k < folders.size(); ++k) {
+    const std::string name = fs::path(folders[k]).filename().string();
+    failed += results[k].code != 0;
+    char line[512];
+    std::snprintf(line, sizeof(line), "%-32s %4d %8.2f  %s\n", name.c_str(), results[k].code,
+                  results[k].seconds, results[k].summary.c_str());
+    std::cerr << line;
+    summary["folders"].push_back({{"folder", name},
+                                  {"exit_code", results[k].code},
+                                  {"ok", results[k].code == 0},
+                                  {"seconds", results[k].seconds},
+                                  {"summary", results[k].summary},
+                                  {"log", results[k].log}});
+  }
+  summary["num_folders"] = folders.size();
+  summary["num_failed"] = failed;
+  std::string error;
+  if (!WriteTextAtomically((fs::path(outdir) / "summary.json").string(), summary.dump(2) + "\n",
+                           &error)) {
+    std::cerr << "convexstitch: " << error << '\n';
+    return kExitIo;
+  }
+  if (folders.empty()) {
+    std::cerr << "convexstitch: no subfolder of " << root << " contains images\n";
+    return kExitInvalidInput;
+  }
+  return failed == 0 ? kExitOk : kExitFailed;
+}
+
+int RunCompareCommand(const std::vector<std::string>& argv) {
+  if (HasHelp(argv)) {
+    std::cout << kCompareUsage;
+    return kExitOk;
+  }
+  CompareOptions options;
+  std::string diff;
+  std::vector<std::string> files;
+  Args args(argv);
+  while (!args.Done()) {
+    const std::string token = args.Next();
+    if (token == "--fail") {
+      options.fail_threshold = args.DoubleValue(token);
+    } else if (token == "--failpercent") {
+      options.fail_percent = args.DoubleValue(token);
+    } else if (token == "--hardfail") {
+      options.hard_fail = args.DoubleValue(token);
+    } else if (token == "--diff") {
+      diff = args.Value(token);
+    } else if (args.IsFlag(token)) {
+      throw UsageError("unknown option " + token);
+    } else {
+      files.push_back(token);
+    }
+  }
+  if (files.size() != 2) throw UsageError("compare needs exactly two images A B");
+  std::string why;
+  if (!options.Validate(&why)) throw UsageError(why);
+  nlohmann::ordered_json out;
+  LoadImageResult a = LoadImage(files[0]);
+  LoadImageResult b = a.ok() ? LoadImage(files[1]) : LoadImageResult{};
+  if (!a.ok() || !b.ok()) {
+    out["status"] = "io_error";
+    out["message"] = !a.ok() ? a.message : b.message;
+    PrintJson(out);
+    return kExitIo;
+  }
+  const CompareResult r = CompareImages(a.image, b.image, options);
+  out["status"] = StatusToString(r.status);
+  out["message"] = r.message;
+  out["agree"] = r.agree;
+  out["same_size"] = r.same_size;
+  out["a"] = {{"path", files[0]}, {"width", a.image.width_px}, {"height", a.image.height_px},
+              {"channels", a.image.channels}};
+  out["b"] = {{"path", files[1]}, {"width", b.image.width_px}, {"height", b.image.height_px},
+              {"channels", b.image.channels}};
+  if (r.same_size) {
+    out["mean_error"] = r.mean_error;
+    out["max_error"] = r.max_error;
+    out["rms_error"] = r.rms_error;
+    out["psnr_db"] = std::isfinite(r.psnr_db) ? nlohmann::ordered_json(r.psnr_db)
+                                              : nlohmann::ordered_json("inf");
+    out["failing_samples"] = r.num_failing;
+    out["failing_percent"] = r.failing_percent;
+    out["max_error_at"] = {r.max_error_x, r.max_error_y, r.max_error_channel};
+    if (!diff.empty()) {
+      const SaveImageResult saved = SaveImage(diff, AbsoluteDifference(a.image, b.image));
+      if (!saved.ok()) {
+        out["diff_error"] = saved.message;
+        PrintJson(out);
+        return kExitIo;
+      }
+      out["diff"] = diff;
+    }
+  }
+  PrintJson(out);
+  return r.agree ? kExitOk : kExitFailed;
+}
+
+}  // namespace convexstitch::cli

@@ -1,0 +1,14 @@
+// Which files are images, and which output paths OpenImageIO can write.
+#pragma once
+
+#include <string>
+
+namespace convexstitch {
+
+// True if the file name's extension is one that OpenImageIO reads (case-insensitive).
+bool HasImageFileExtension(const std::string& path);
+
+// True if OpenImageIO has a writer for the path's extension; otherwise *why says so.
+bool CanWriteImageFile(const std::string& path, std::string* why);
+
+}  // namespace convexstitch

@@ -1,0 +1,123 @@
+// Global alignment of a connected set of images from verified pairwise matches.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "convexstitch/core/image_size.h"
+#include "convexstitch/core/status.h"
+#include "convexstitch/geometry/homography.h"
+#include "convexstitch/stitching/camera.h"
+
+namespace convexstitch {
+
+// The verified matches of one accepted image pair, in FULL-RESOLUTION pixels of each image.
+struct PairMatches {
+  int image_a = 0;  // Index into the image list given to AlignImages.
+  int image_b = 0;
+  Eigen::Matrix3d H_b_from_a = Eigen::Matrix3d::Identity();  // Pairwise robust estimate.
+  Points2 inliers_a;  // inliers_a[k] in image a matches inliers_b[k] in image b.
+  Points2 inliers_b;
+  int num_matches = 0;      // Ratio-test matches before robust estimation.
+  double confidence = 0.0;  // num_inliers / (8 + 0.3 num_matches) (Brown & Lowe 2007).
+};
+
+// Straightening of rotation-model panoramas (Brown & Lowe 2007, Sec. 5.1), on the assumption
+// that the photographer kept the camera's x axis level.
+//   kHorizontal: the up vector is the direction orthogonal to all camera x axes (the null
+//                direction of their summed outer products); it becomes the world's y axis
+//                (pointing down, like the images' y), so that the horizon is straight.
+//   kVertical:   for a sweep that tilts about a common x axis: that axis becomes the world's
+//                x axis, so the images stay upright and the sweep runs along the output's y
+//                axis (OpenCV's WAVE_CORRECT_VERT instead lays it along the equator, turned
+//                by 90 deg).
+//   kAuto:       vertical if the viewing directions spread more in pitch than in yaw (as
+//                OpenCV's autoDetectWaveCorrectKind), else horizontal.
+// In both cases the world's z axis is the reference camera's viewing direction made
+// orthogonal to the fixed axis: the reference keeps only its tilt relative to the horizon.
+// Skipped (reported as kNone) when the axes do not determine the up vector, e.g. two images
+// with the same x axis under kHorizontal.
+enum class WaveCorrection { kNone, kHorizontal, kVertical, kAuto };
+std::string_view WaveCorrectionToString(WaveCorrection kind);  // "none", "horizontal", ...
+
+struct AlignmentOptions {
+  // kPlanar, kRotation, or (auto = true) both, choosing per component (see AlignmentResult).
+  bool auto_model = true;
+  MotionModel model = MotionModel::kPlanar;  // Used when auto_model is false.
+  // Bundle adjustment after chaining over the maximum spanning tree of confidences.
+  bool bundle_adjust = true;
+  // Robust loss scale of the bundle adjustment (Cauchy, rho(s) = c^2 log(1 + s / c^2) on the
+  // squared 2-D transfer error s of each match and direction), in pixels; 0 = least squares.
+  double loss_scale_px = 2.0;
+  // Levenberg-Marquardt iterations (accepted or rejected steps) of each bundle adjustment.
+  // Reaching the limit is not an error.
+  int max_iterations = 100;
+  // Rotation model: straighten the panorama (Brown & Lowe 2007, Sec. 5.1).
+  WaveCorrection wave_correction = WaveCorrection::kAuto;
+  // False, with the reason in *why, for a negative or non-finite loss_scale_px, a negative
+  // max_iterations or an out-of-range enum value.
+  bool Validate(std::string* why) const;
+};
+
+struct AlignmentResult {
+  Status status = Status::kInvalidInput;
+  std::string message = "AlignImages() was not called.";
+  MotionModel model = MotionModel::kPlanar;
+  std::string model_reason;  // Why auto selection picked this model (or "requested").
+  int reference_image = 0;   // The image at the centre of the match graph.
+  std::vector<ImageCamera> cameras;  // One per input image (same order).
+  // RMS of the transfer error over all inlier matches, in pixels of the matched images,
+  // after chaining and after bundle adjustment.
+  double rms_error_initial_px = 0.0;
+  double rms_error_final_px = 0.0;
+  int iterations = 0;  // Bundle adjustment steps (accepted or rejected) of the chosen model.
+  // Rotation model: the wave correction actually applied (kAuto resolved; kNone if skipped).
+  WaveCorrection wave_correction_applied = WaveCorrection::kNone;
+  bool ok() const { return status == Status::kOk; }
+};
+
+// Aligns `image_sizes.size()` images that form ONE connected component of `pairs`.
+//
+// Reference image: the centre of the match graph (minimal maximum hop distance, ties -> the
+// smallest summed distance -> the lowest index). Tree: the maximum spanning tree of the
+// confidences (Kruskal; ties -> more inliers -> lower image indices -> earlier pair).
+//
+// Planar: H_ref_from_image chained over the tree from the pairwise H_b_from_a, then bundle
+// adjustment of all homographies (8 dof each on the unit sphere of conditioned coordinates;
+// the reference stays the identity) on the symmetric transfer error in image pixels: for each
+// match, x_b vs H_ref_b^-1 H_ref_a x_a in image b and x_a vs H_ref_a^-1 H_ref_b x_b in image a.
+//
+// Rotation: focal lengths from each pairwise homography after shifting the principal points to
+// the image centres (Szeliski & Shum 1997, as OpenCV's focalsFromHomography), their median
+// over the pairs as the initial focal of every image; rotations R_b_from_a = the nearest
+// rotation to K_b^-1 H_b_from_a K_a, chained over the tree; bundle adjustment of one focal
+// and one rotation (angle-axis) per image (reference rotation fixed, principal points at the
+// image centres) on the same symmetric transfer error in pixels, i.e. the reprojection
+// x_b vs K_b R_b R_a^T K_a^-1 x_a (like OpenCV's BundleAdjusterReproj rather than its ray
+// adjuster: errors in pixels and comparable with the planar model's); then wave correction.
+// Without wave correction the reference camera is the identity rotation.
+//
+// Both adjustments use Ceres (Levenberg-Marquardt, one thread: bit-identical results), at
+// most 200 evenly spaced inliers per pair, and the Cauchy loss of `loss_scale_px`. The RMS
+// errors are over ALL inliers.
+//
+// Auto: both models; the rotation model is chosen if it succeeded, its final RMS <= 1.5 x the
+// planar one + 0.5 px, every focal is within a factor 2 of the median focal, and at least one
+// pairwise homography has perspective (its homogeneous depth varies by >= 1 % between the
+// image centre and border; otherwise every pair is affine -- scans, a camera translating over
+// a plane -- and tiny rotations at a huge focal would merely mimic shifts); else planar.
+// model_reason gives the numbers.
+//
+// Statuses: kInvalidOptions; kInvalidInput (fewer than 2 images, no pairs, not connected, an
+// empty image, a pair with < 4 inliers, non-finite data or a singular pairwise H);
+// kNotConverged (Ceres failed; the chained cameras are returned); kDegenerateConfiguration (no
+// valid focal, a non-positive focal after adjustment, an image centre mapped to infinity).
+// Pair indices out of range, a pair linking an image to itself and inliers_a/inliers_b of
+// different sizes throw PreconditionError.
+AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
+                            const std::vector<PairMatches>& pairs,
+                            const AlignmentOptions& options = {});
+
+}  // namespace convexstitch

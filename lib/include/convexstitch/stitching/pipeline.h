@@ -1,0 +1,91 @@
+// The stitching pipeline: image files -> panoramas, with an honest report.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/estimation/estimate_homography.h"
+#include "convexstitch/features/features.h"
+#include "convexstitch/io/image.h"
+#include "convexstitch/stitching/alignment.h"
+#include "convexstitch/stitching/camera.h"
+#include "convexstitch/stitching/compose.h"
+
+namespace convexstitch {
+
+struct StitchOptions {
+  // Features are detected on a copy of about this many megapixels (registration resolution).
+  double work_megapixels = 0.6;
+  FeatureOptions features;
+  MatchOptions matching;
+  // 0 = match all pairs; k > 0 = only pairs at most k apart in file order (long sequences).
+  int match_neighbors = 0;
+  HomographyEstimationOptions estimation;  // Pairwise geometry (default: M-estimator+ConvexDLT).
+  // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
+  double min_pair_confidence = 1.0;
+  AlignmentOptions alignment;
+  // Projection; unset = plane for the planar model, spherical for the rotation model.
+  std::optional<ProjectionKind> projection;
+  ComposeOptions compose;
+  // Canvas budget: a component whose canvas exceeds this many megapixels is not rendered.
+  double max_megapixels = 250.0;
+  int num_threads = 1;  // Results are bit-identical for every value.
+  std::uint64_t seed = kDefaultSeed;
+  bool Validate(std::string* why) const;
+};
+
+struct StitchInputReport {
+  std::string path;
+  ImageSize size;
+  bool used = false;
+  std::string reason;  // Why not used (unreadable, no accepted pair, dropped by the guard...).
+  int num_features = 0;
+};
+
+struct StitchPairReport {
+  int image_a = 0, image_b = 0;
+  int num_matches = 0, num_inliers = 0;
+  double confidence = 0.0;
+  bool accepted = false;
+  std::string reason;  // Rejection reason (guard, low confidence, estimator status).
+};
+
+struct StitchPanorama {
+  std::string name;         // "" for the first component, then ".1", ".2", ... suffixes.
+  std::vector<int> images;  // Input indices, in input order.
+  AlignmentResult alignment;
+  PanoramaMapping mapping;  // Cameras in the order of `images`.
+  ComposeResult composed;   // The rendered panorama (with alpha).
+  std::string status_message;
+  bool rendered = false;
+};
+
+struct StitchStageTiming {
+  std::string stage;
+  double seconds = 0.0;
+};
+
+struct StitchResult {
+  Status status = Status::kInvalidInput;
+  std::string message = "Stitch() was not called.";
+  std::vector<StitchInputReport> inputs;
+  std::vector<StitchPairReport> pairs;
+  std::vector<StitchPanorama> panoramas;
+  std::vector<StitchStageTiming> timings;
+  bool ok() const { return status == Status::kOk; }
+};
+
+// Progress callback: stage name, items done, items total. Called from the calling thread.
+using StitchProgress = std::function<void(const std::string& stage, int done, int total)>;
+
+// Loads, matches, aligns and composes `image_paths`. Every connected component of two or more
+// images becomes a panorama. Expected failures (unreadable files, no overlap, canvas over
+// budget) are statuses with messages; partial success keeps the panoramas that worked.
+StitchResult Stitch(const std::vector<std::string>& image_paths, const StitchOptions& options = {},
+                    const StitchProgress& progress = {});
+
+}  // namespace convexstitch

@@ -1,0 +1,906 @@
+#include "convexstitch/stitching/alignment.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <ceres/sphere_manifold.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <numeric>
+#include <optional>
+#include <queue>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace convexstitch {
+namespace {
+
+// A pair needs at least this many inlier matches to constrain a homography (4 points).
+constexpr int kMinInliersPerPair = 4;
+// The bundle adjustments use at most this many (evenly spaced) inliers of each pair: enough
+// to constrain 8 dof many times over while bounding the time for dense image sets.
+constexpr int kMaxBundleMatchesPerPair = 200;
+// Auto selection (Brown & Lowe's rotation model is preferred when it explains the data about
+// as well as the more flexible planar model): rotation RMS <= ratio * planar RMS + slack.
+constexpr double kAutoRmsRatio = 1.5;
+constexpr double kAutoRmsSlackPx = 0.5;
+// Every focal length within this factor of the median (a consistent camera).
+constexpr double kAutoMaxFocalSpread = 2.0;
+// The rotation model needs perspective to be identifiable: a pairwise homography whose
+// homogeneous depth changes by less than this fraction between the image centre and its
+// border (|(h31, h32)| s / |h33| in coordinates centred on the image, s = half its larger
+// side) is affine, and a rotating camera only produces that at a focal of many image widths,
+// where tiny rotations mimic shifts. Data that is affine for every pair (flat-bed scans, a
+// camera translating over a plane, extreme telephoto) is no evidence of rotation: planar. A
+// rotation of theta gives s tan(theta) / f, e.g. 0.2 for 18 deg at f = 800 px, s = 500 px.
+constexpr double kAutoMinPerspective = 0.01;
+// Homogeneous depths below this are treated as infinity.
+constexpr double kMinDepth = 1e-12;
+// Wave correction is skipped when the camera x axes do not span a plane (their moment's
+// middle eigenvalue, per camera, below this): the up vector would be undetermined.
+constexpr double kMinWaveSpread = 1e-5;
+
+std::string Format(const char* format, double a, double b = 0.0, double c = 0.0,
+                   double d = 0.0) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof(buffer), format, a, b, c, d);
+  return buffer;
+}
+
+Point2 ImageCentre(const ImageSize& size) {
+  return Point2(0.5 * (size.width_px - 1), 0.5 * (size.height_px - 1));
+}
+
+// Similarity T with T x = (x - c) / s: image pixels -> coordinates of order 1, so that all
+// nine entries of a homography have comparable magnitudes in the bundle adjustment.
+struct Conditioner {
+  Point2 centre = Point2::Zero();
+  double scale = 1.0;
+  Eigen::Matrix3d T() const {
+    Eigen::Matrix3d t;
+    t << 1.0 / scale, 0.0, -centre.x() / scale, 0.0, 1.0 / scale, -centre.y() / scale, 0.0,
+        0.0, 1.0;
+    return t;
+  }
+  Eigen::Matrix3d TInverse() const {
+    Eigen::Matrix3d t;
+    t << scale, 0.0, centre.x(), 0.0, scale, centre.y(), 0.0, 0.0, 1.0;
+    return t;
+  }
+  Point2 Apply(const Point2& x) const { return (x - centre) / scale; }
+};
+
+Conditioner MakeConditioner(const ImageSize& size) {
+  Conditioner c;
+  c.centre = ImageCentre(size);
+  c.scale = 0.5 * std::max(size.width_px, size.height_px);
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// Match graph.
+
+struct MatchGraph {
+  int reference = 0;
+  // Tree over the images, rooted at the reference: parent image and the pair linking them
+  // (-1 for the reference); `order` lists the images parents-first.
+  std::vector<int> parent;
+  std::vector<int> parent_pair;
+  std::vector<int> order;
+};
+
+std::vector<int> HopDistances(const std::vector<std::vector<int>>& neighbours, int source) {
+  std::vector<int> distance(neighbours.size(), -1);
+  std::queue<int> queue;
+  distance[source] = 0;
+  queue.push(source);
+  while (!queue.empty()) {
+    const int u = queue.front();
+    queue.pop();
+    for (int v : neighbours[u]) {
+      if (distance[v] < 0) {
+        distance[v] = distance[u] + 1;
+        queue.push(v);
+      }
+    }
+  }
+  return distance;
+}
+
+int FindRoot(std::vector<int>* parent, int i) {
+  while ((*parent)[i] != i) {
+    (*parent)[i] = (*parent)[(*parent)[i]];  // Path halving.
+    i = (*parent)[i];
+  }
+  return i;
+}
+
+// Reference = graph centre; tree = maximum spanning tree of the confidences. Returns an
+// error message when the graph is not connected.
+std::optional<std::string> BuildMatchGraph(int num_images, const std::vector<PairMatches>& pairs,
+                                           MatchGraph* graph) {
+  std::vector<std::vector<int>> neighbours(num_images);
+  for (const PairMatches& p : pairs) {
+    neighbours[p.image_a].push_back(p.image_b);
+    neighbours[p.image_b].push_back(p.image_a);
+  }
+  // Centre: minimal eccentricity (max hop distance), then minimal summed distance, then the
+  // lowest index. All-pairs BFS is O(n (n + m)), negligible next to the bundle adjustment.
+  int best = -1;
+  int best_eccentricity = std::numeric_limits<int>::max();
+  long best_sum = std::numeric_limits<long>::max();
+  for (int i = 0; i < num_images; ++i) {
+    const std::vector<int> distance = HopDistances(neighbours, i);
+    int eccentricity = 0;
+    long sum = 0;
+    std::vector<int> unreached;
+    for (int j = 0; j < num_images; ++j) {
+      if (distance[j] < 0) unreached.push_back(j);
+      eccentricity = std::max(eccentricity, distance[j]);
+      sum += distance[j];
+    }
+    if (!unreached.empty()) {
+      std::string list;
+      for (size_t k = 0; k < unreached.size() && k < 20; ++k) {
+        list += (k == 0 ? "" : ", ") + std::to_string(unreached[k]);
+      }
+      if (unreached.size() > 20) list += ", ...";
+      return "the match graph is not connected: images " + list + " are not reachable from image " +
+             std::to_string(i);
+    }
+    if (eccentricity < best_eccentricity ||
+        (eccentricity == best_eccentricity && sum < best_sum)) {
+      best = i;
+      best_eccentricity = eccentricity;
+      best_sum = sum;
+    }
+  }
+  graph->reference = best;
+
+  // Kruskal on confidences, descending; ties by inlier count, then by the (ordered) image
+  // indices and the pair's position, so that the tree does not depend on sort stability.
+  std::vector<int> edge_order(pairs.size());
+  std::iota(edge_order.begin(), edge_order.end(), 0);
+  auto key = [&](int e) {
+    const PairMatches& p = pairs[e];
+    return std::make_tuple(-p.confidence, -static_cast<long>(p.inliers_a.size()),
+                           std::min(p.image_a, p.image_b), std::max(p.image_a, p.image_b), e);
+  };
+  std::sort(edge_order.begin(), edge_order.end(),
+            [&](int x, int y) { return key(x) < key(y); });
+  std::vector<int> component(num_images);
+  std::iota(component.begin(), component.end(), 0);
+  std::vector<std::vector<std::pair<int, int>>> tree(num_images);  // (neighbour, pair)
+  for (int e : edge_order) {
+    const int ra = FindRoot(&component, pairs[e].image_a);
+    const int rb = FindRoot(&component, pairs[e].image_b);
+    if (ra == rb) continue;
+    component[ra] = rb;
+    tree[pairs[e].image_a].emplace_back(pairs[e].image_b, e);
+    tree[pairs[e].image_b].emplace_back(pairs[e].image_a, e);
+  }
+  for (auto& list : tree) std::sort(list.begin(), list.end());
+
+  graph->parent.assign(num_images, -1);
+  graph->parent_pair.assign(num_images, -1);
+  graph->order.clear();
+  std::vector<char> visited(num_images, 0);
+  std::queue<int> queue;
+  queue.push(graph->reference);
+  visited[graph->reference] = 1;
+  while (!queue.empty()) {
+    const int u = queue.front();
+    queue.pop();
+    graph->order.push_back(u);
+    for (const auto& [v, e] : tree[u]) {
+      if (visited[v]) continue;
+      visited[v] = 1;
+      graph->parent[v] = u;
+      graph->parent_pair[v] = e;
+      queue.push(v);
+    }
+  }
+  return std::nullopt;
+}
+
+// Evenly spaced indices of at most kMaxBundleMatchesPerPair of n matches (deterministic, no
+// RNG: matches come in detector order, which has no spatial bias worth randomizing away).
+std::vector<int> SubsampleMatches(int n) {
+  std::vector<int> indices;
+  const int m = std::min(n, kMaxBundleMatchesPerPair);
+  indices.reserve(m);
+  for (int k = 0; k < m; ++k) {
+    indices.push_back(static_cast<int>(static_cast<long>(k) * n / m));
+  }
+  return indices;
+}
+
+// ---------------------------------------------------------------------------------------
+// Error metric shared by both models: symmetric transfer through H_b_from_a in pixels.
+
+Eigen::Matrix3d TransferHomography(MotionModel model, const ImageCamera& a,
+                                   const ImageCamera& b) {
+  if (model == MotionModel::kPlanar) {
+    return b.H_ref_from_image.inverse() * a.H_ref_from_image;
+  }
+  return b.K() * b.R_camera_from_ref * a.R_camera_from_ref.transpose() * a.K().inverse();
+}
+
+// sqrt(sum_k (|e_fwd,k|^2 + |e_bwd,k|^2) / (2 N)) over all inliers of all pairs: the RMS of
+// the 2-D transfer errors, forward in image b pixels and backward in image a pixels.
+double RmsTransferError(MotionModel model, const std::vector<ImageCamera>& cameras,
+                        const std::vector<PairMatches>& pairs) {
+  double sum = 0.0;
+  long count = 0;
+  for (const PairMatches& p : pairs) {
+    const Eigen::Matrix3d H_b_from_a =
+        TransferHomography(model, cameras[p.image_a], cameras[p.image_b]);
+    const Eigen::Matrix3d H_a_from_b = H_b_from_a.inverse();
+    for (size_t k = 0; k < p.inliers_a.size(); ++k) {
+      const double forward = ForwardTransferError(H_b_from_a, p.inliers_a[k], p.inliers_b[k]);
+      const double backward = ForwardTransferError(H_a_from_b, p.inliers_b[k], p.inliers_a[k]);
+      sum += forward * forward + backward * backward;
+      count += 2;
+    }
+  }
+  if (count == 0) return 0.0;
+  return std::sqrt(sum / static_cast<double>(count));
+}
+
+// ---------------------------------------------------------------------------------------
+// Ceres plumbing.
+
+ceres::Solver::Options MakeSolverOptions(int num_parameters, int max_iterations) {
+  ceres::Solver::Options options;
+  options.minimizer_type = ceres::TRUST_REGION;
+  options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  // One thread and a fixed linear solver: bit-identical results run to run.
+  options.num_threads = 1;
+  options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  constexpr int kMaxDenseParameters = 1200;
+  if (num_parameters > kMaxDenseParameters) {
+    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
+      options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
+      options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    }
+  }
+  options.max_num_iterations = max_iterations;
+  options.function_tolerance = 1e-10;
+  options.parameter_tolerance = 1e-10;
+  options.gradient_tolerance = 1e-12;
+  // The library never prints.
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  return options;
+}
+
+struct BundleOutcome {
+  bool usable = false;
+  int iterations = 0;
+  std::string message;
+};
+
+BundleOutcome RunSolver(const ceres::Solver::Options& options, ceres::Problem* problem) {
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, problem, &summary);
+  BundleOutcome outcome;
+  outcome.usable = summary.IsSolutionUsable() && std::isfinite(summary.final_cost);
+  outcome.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  outcome.message = summary.termination_type == ceres::NO_CONVERGENCE
+                        ? "bundle adjustment stopped at the iteration limit"
+                        : "bundle adjustment: " + summary.message;
+  return outcome;
+}
+
+// x_dst ~ adj(H_ref_from_dst) H_ref_from_src x_src in conditioned coordinates (the adjugate
+// is the inverse up to scale, which the dehomogenization removes); residual in dst pixels.
+struct PlanarTransferResidual {
+  PlanarTransferResidual(const Point2& src, const Point2& dst, double dst_scale_px)
+      : src_(src), dst_(dst), dst_scale_px_(dst_scale_px) {}
+
+  template <typename T>
+  bool operator()(const T* h_src, const T* h_dst, T* residual) const {
+    const T x = T(src_.x());
+    const T y = T(src_.y());
+    T q[3];
+    for (int i = 0; i < 3; ++i) q[i] = h_src[3 * i] * x + h_src[3 * i + 1] * y + h_src[3 * i + 2];
+    const T* m = h_dst;  // Row-major 3x3.
+    T adj[9];
+    adj[0] = m[4] * m[8] - m[5] * m[7];
+    adj[1] = m[2] * m[7] - m[1] * m[8];
+    adj[2] = m[1] * m[5] - m[2] * m[4];
+    adj[3] = m[5] * m[6] - m[3] * m[8];
+    adj[4] = m[0] * m[8] - m[2] * m[6];
+    adj[5] = m[2] * m[3] - m[0] * m[5];
+    adj[6] = m[3] * m[7] - m[4] * m[6];
+    adj[7] = m[1] * m[6] - m[0] * m[7];
+    adj[8] = m[0] * m[4] - m[1] * m[3];
+    T p[3];
+    for (int i = 0; i < 3; ++i) p[i] = adj[3 * i] * q[0] + adj[3 * i + 1] * q[1] + adj[3 * i + 2] * q[2];
+    residual[0] = T(dst_scale_px_) * (p[0] / p[2] - T(dst_.x()));
+    residual[1] = T(dst_scale_px_) * (p[1] / p[2] - T(dst_.y()));
+    return true;
+  }
+
+ private:
+  Point2 src_;  // Conditioned coordinates.
+  Point2 dst_;
+  double dst_scale_px_;
+};
+
+// x_dst = f_dst pi(R_dst R_src^T [(x_src - c_src) / f_src; 1]) + c_dst; the residual is the
+// difference to the observation in dst pixels (centred coordinates are passed in).
+struct RotationTransferResidual {
+  RotationTransferResidual(const Point2& src_centred, const Point2& dst_centred)
+      : src_(src_centred), dst_(dst_centred) {}
+
+  template <typename T>
+  bool operator()(const T* aa_src, const T* f_src, const T* aa_dst, const T* f_dst,
+                  T* residual) const {
+    const T ray_src[3] = {T(src_.x()) / f_src[0], T(src_.y()) / f_src[0], T(1.0)};
+    const T aa_src_inverse[3] = {-aa_src[0], -aa_src[1], -aa_src[2]};
+    T ray_ref[3];
+    ceres::AngleAxisRotatePoint(aa_src_inverse, ray_src, ray_ref);
+    T ray_dst[3];
+    ceres::AngleAxisRotatePoint(aa_dst, ray_ref, ray_dst);
+    residual[0] = f_dst[0] * ray_dst[0] / ray_dst[2] - T(dst_.x());
+    residual[1] = f_dst[0] * ray_dst[1] / ray_dst[2] - T(dst_.y());
+    return true;
+  }
+
+ private:
+  Point2 src_;
+  Point2 dst_;
+};
+
+// Robust loss shared by all residual blocks (the Problem deletes it once), or nullptr for
+// plain least squares.
+ceres::LossFunction* MakeLoss(double loss_scale_px) {
+  if (loss_scale_px <= 0.0) return nullptr;
+  return new ceres::CauchyLoss(loss_scale_px);
+}
+
+// ---------------------------------------------------------------------------------------
+// The two models.
+
+struct ModelFit {
+  Status status = Status::kOk;
+  std::string message;
+  std::vector<ImageCamera> cameras;
+  double rms_initial_px = 0.0;
+  double rms_final_px = 0.0;
+  int iterations = 0;
+  WaveCorrection wave_correction_applied = WaveCorrection::kNone;
+  double median_focal_px = 0.0;
+};
+
+// Scales H so that the image centre has homogeneous depth +1 (see camera.h).
+bool NormalizeDepthAtCentre(const Point2& centre, Eigen::Matrix3d* H) {
+  const double depth = H->row(2).dot(centre.homogeneous());
+  if (!(std::abs(depth) > kMinDepth * H->norm())) return false;
+  *H /= depth;
+  return H->allFinite();
+}
+
+ModelFit FitPlanar(const std::vector<ImageSize>& sizes, const std::vector<PairMatches>& pairs,
+                   const MatchGraph& graph, const AlignmentOptions& options) {
+  const int n = static_cast<int>(sizes.size());
+  ModelFit fit;
+  fit.cameras.resize(n);
+  for (int i = 0; i < n; ++i) fit.cameras[i].principal_point_px = ImageCentre(sizes[i]);
+
+  // Chain H_ref_from_image over the tree, parents first.
+  for (int i : graph.order) {
+    if (i == graph.reference) continue;
+    const PairMatches& p = pairs[graph.parent_pair[i]];
+    const Eigen::Matrix3d& H_parent = fit.cameras[graph.parent[i]].H_ref_from_image;
+    Eigen::Matrix3d H = p.image_a == i ? H_parent * p.H_b_from_a
+                                       : Eigen::Matrix3d(H_parent * p.H_b_from_a.inverse());
+    if (!NormalizeDepthAtCentre(ImageCentre(sizes[i]), &H)) {
+      fit.status = Status::kDegenerateConfiguration;
+      fit.message = "planar: the centre of image " + std::to_string(i) +
+                    " maps to infinity in the reference plane";
+      return fit;
+    }
+    fit.cameras[i].H_ref_from_image = H;
+  }
+  fit.rms_initial_px = RmsTransferError(MotionModel::kPlanar, fit.cameras, pairs);
+  fit.rms_final_px = fit.rms_initial_px;
+  if (!options.bundle_adjust) {
+    fit.message = "planar: chained over the maximum spanning tree (no bundle adjustment)";
+    return fit;
+  }
+
+  // Bundle adjustment of the conditioned homographies Hc_i = T_ref H_i T_i^-1, each on the
+  // unit sphere of R^9 (8 dof, no h33 = 1 singularity); the reference stays the identity.
+  std::vector<Conditioner> conditioners(n);
+  for (int i = 0; i < n; ++i) conditioners[i] = MakeConditioner(sizes[i]);
+  const Eigen::Matrix3d T_ref = conditioners[graph.reference].T();
+  std::vector<std::array<double, 9>> parameters(n);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Matrix3d Hc = T_ref * fit.cameras[i].H_ref_from_image * conditioners[i].TInverse();
+    Hc /= Hc.norm();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) parameters[i][3 * r + c] = Hc(r, c);
+    }
+  }
+  ceres::Problem problem;
+  ceres::LossFunction* loss = MakeLoss(options.loss_scale_px);
+  for (const PairMatches& p : pairs) {
+    const Conditioner& ca = conditioners[p.image_a];
+    const Conditioner& cb = conditioners[p.image_b];
+    for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
+      const Point2 xa = ca.Apply(p.inliers_a[k]);
+      const Point2 xb = cb.Apply(p.inliers_b[k]);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
+              new PlanarTransferResidual(xa, xb, cb.scale)),
+          loss, parameters[p.image_a].data(), parameters[p.image_b].data());
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
+              new PlanarTransferResidual(xb, xa, ca.scale)),
+          loss, parameters[p.image_b].data(), parameters[p.image_a].data());
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (i == graph.reference) {
+      problem.SetParameterBlockConstant(parameters[i].data());
+    } else {
+      problem.SetManifold(parameters[i].data(), new ceres::SphereManifold<9>());
+    }
+  }
+  const BundleOutcome outcome =
+      RunSolver(MakeSolverOptions(9 * (n - 1), options.max_iterations), &problem);
+  fit.iterations = outcome.iterations;
+  if (!outcome.usable) {
+    fit.status = Status::kNotConverged;
+    fit.message = "planar: " + outcome.message;
+    return fit;
+  }
+  const Eigen::Matrix3d T_ref_inverse = conditioners[graph.reference].TInverse();
+  std::vector<ImageCamera> adjusted = fit.cameras;
+  for (int i = 0; i < n; ++i) {
+    if (i == graph.reference) continue;
+    Eigen::Matrix3d Hc;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) Hc(r, c) = parameters[i][3 * r + c];
+    }
+    Eigen::Matrix3d H = T_ref_inverse * Hc * conditioners[i].T();
+    if (!NormalizeDepthAtCentre(ImageCentre(sizes[i]), &H)) {
+      fit.status = Status::kNotConverged;
+      fit.message = "planar: bundle adjustment sent the centre of image " + std::to_string(i) +
+                    " to infinity";
+      return fit;
+    }
+    adjusted[i].H_ref_from_image = H;
+  }
+  fit.cameras = std::move(adjusted);
+  fit.rms_final_px = RmsTransferError(MotionModel::kPlanar, fit.cameras, pairs);
+  fit.message = "planar: " + outcome.message;
+  return fit;
+}
+
+// Focal lengths of the source (f_a) and destination (f_b) of a homography between centred
+// image coordinates of a rotating camera, H ~ K_b R K_a^-1 (Szeliski & Shum 1997; the formula
+// of OpenCV's detail::focalsFromHomography): the first two columns of K_b^-1 H K_a are
+// orthogonal and of equal norm (f_b), and so are its first two rows (f_a).
+bool FocalsFromHomography(const Eigen::Matrix3d& H, double* f_a, double* f_b) {
+  const auto pick = [](double d1, double d2, double v1, double v2, double* f) {
+    if (v1 < v2) std::swap(v1, v2);
+    if (v1 > 0.0 && v2 > 0.0) {
+      *f = std::sqrt(std::abs(d1) > std::abs(d2) ? v1 : v2);
+    } else if (v1 > 0.0) {
+      *f = std::sqrt(v1);
+    } else {
+      return false;
+    }
+    return std::isfinite(*f) && *f > 0.0;
+  };
+  const double h0 = H(0, 0), h1 = H(0, 1), h2 = H(0, 2);
+  const double h3 = H(1, 0), h4 = H(1, 1), h5 = H(1, 2);
+  const double h6 = H(2, 0), h7 = H(2, 1);
+  // Destination focal.
+  double d1 = h6 * h7;
+  double d2 = (h7 - h6) * (h7 + h6);
+  double v1 = -(h0 * h1 + h3 * h4) / d1;
+  double v2 = (h0 * h0 + h3 * h3 - h1 * h1 - h4 * h4) / d2;
+  const bool ok_b = pick(d1, d2, v1, v2, f_b);
+  // Source focal.
+  d1 = h0 * h3 + h1 * h4;
+  d2 = h0 * h0 + h1 * h1 - h3 * h3 - h4 * h4;
+  v1 = -h2 * h5 / d1;
+  v2 = (h5 * h5 - h2 * h2) / d2;
+  const bool ok_a = pick(d1, d2, v1, v2, f_a);
+  return ok_a && ok_b;
+}
+
+double Median(std::vector<double> values) {
+  const size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  double median = values[mid];
+  if (values.size() % 2 == 0) {
+    median = 0.5 * (median + *std::max_element(values.begin(), values.begin() + mid));
+  }
+  return median;
+}
+
+// The nearest rotation to M (or to -M: a homography has an arbitrary sign).
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& M) {
+  const Eigen::Matrix3d A = M.determinant() < 0.0 ? Eigen::Matrix3d(-M) : M;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+// Brown & Lowe 2007, Sec. 5.1, on R_camera_from_ref (row 0 = camera x axis, row 1 = y, row 2
+// = viewing direction, in the reference frame). Returns the kind applied.
+WaveCorrection ApplyWaveCorrection(WaveCorrection kind, int reference,
+                                   std::vector<ImageCamera>* cameras) {
+  const int n = static_cast<int>(cameras->size());
+  if (kind == WaveCorrection::kNone || n < 2) return WaveCorrection::kNone;
+  if (kind == WaveCorrection::kAuto) {
+    // Like OpenCV's autoDetectWaveCorrectKind: a sweep mostly along the pitch is vertical.
+    // Angles instead of tangents, so that views beyond 90 deg do not wrap.
+    double min_yaw = 0.0, max_yaw = 0.0, min_pitch = 0.0, max_pitch = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d z = (*cameras)[i].R_camera_from_ref.row(2).transpose();
+      const double yaw = std::atan2(z.x(), z.z());
+      const double pitch = std::asin(std::clamp(z.y(), -1.0, 1.0));
+      min_yaw = i == 0 ? yaw : std::min(min_yaw, yaw);
+      max_yaw = i == 0 ? yaw : std::max(max_yaw, yaw);
+      min_pitch = i == 0 ? pitch : std::min(min_pitch, pitch);
+      max_pitch = i == 0 ? pitch : std::max(max_pitch, pitch);
+    }
+    kind = max_pitch - min_pitch > max_yaw - min_yaw ? WaveCorrection::kVertical
+                                                      : WaveCorrection::kHorizontal;
+  }
+  Eigen::Matrix3d moment = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d sum_x = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_y = Eigen::Vector3d::Zero();
+  for (const ImageCamera& c : *cameras) {
+    const Eigen::Vector3d x_axis = c.R_camera_from_ref.row(0).transpose();
+    moment += x_axis * x_axis.transpose();
+    sum_x += x_axis;
+    sum_y += c.R_camera_from_ref.row(1).transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(moment);  // Ascending.
+  const Eigen::Vector3d forward = (*cameras)[reference].R_camera_from_ref.row(2).transpose();
+  Eigen::Vector3d x_w, y_w, z_w;
+  if (kind == WaveCorrection::kHorizontal) {
+    // Up (here: down, the y axis) is the direction orthogonal to every camera's x axis.
+    if (eigen.eigenvalues()(1) < kMinWaveSpread * n) return WaveCorrection::kNone;
+    y_w = eigen.eigenvectors().col(0);
+    if (y_w.dot(sum_y) < 0.0) y_w = -y_w;  // Keep the images' "down" pointing down.
+    z_w = forward - forward.dot(y_w) * y_w;
+    if (z_w.norm() < 1e-6) return WaveCorrection::kNone;  // Reference looks straight up.
+    z_w.normalize();
+    x_w = y_w.cross(z_w);
+  } else {
+    // Vertical sweep (the camera tilts about a common x axis): that axis becomes the world's
+    // x axis, so that the images stay upright and the sweep runs along the output's y axis.
+    // (OpenCV's WAVE_CORRECT_VERT makes it the y axis instead, which lays the sweep along the
+    // equator with every image turned by 90 deg.)
+    x_w = eigen.eigenvectors().col(2);
+    if (x_w.dot(sum_x) < 0.0) x_w = -x_w;
+    z_w = forward - forward.dot(x_w) * x_w;
+    if (z_w.norm() < 1e-6) return WaveCorrection::kNone;
+    z_w.normalize();
+    y_w = z_w.cross(x_w);
+  }
+  Eigen::Matrix3d R_world_from_ref;
+  R_world_from_ref.row(0) = x_w.transpose();
+  R_world_from_ref.row(1) = y_w.transpose();
+  R_world_from_ref.row(2) = z_w.transpose();
+  for (ImageCamera& c : *cameras) {
+    c.R_camera_from_ref = c.R_camera_from_ref * R_world_from_ref.transpose();
+  }
+  return kind;
+}
+
+Eigen::Vector3d AngleAxisOf(const Eigen::Matrix3d& R) {
+  Eigen::Vector3d aa;
+  ceres::RotationMatrixToAngleAxis(R.data(), aa.data());  // Column-major, as Eigen.
+  return aa;
+}
+
+Eigen::Matrix3d RotationOf(const Eigen::Vector3d& aa) {
+  Eigen::Matrix3d R;
+  ceres::AngleAxisToRotationMatrix(aa.data(), R.data());
+  return R;
+}
+
+// The induced homography into the reference image (see ImageCamera::H_ref_from_image).
+void FillInducedHomographies(int reference, const std::vector<ImageSize>& sizes,
+                             std::vector<ImageCamera>* cameras) {
+  const ImageCamera& ref = (*cameras)[reference];
+  const Eigen::Matrix3d KR_ref = ref.K() * ref.R_camera_from_ref;
+  for (size_t i = 0; i < cameras->size(); ++i) {
+    ImageCamera& c = (*cameras)[i];
+    Eigen::Matrix3d H = KR_ref * c.R_camera_from_ref.transpose() * c.K().inverse();
+    if (static_cast<int>(i) == reference) H = Eigen::Matrix3d::Identity();
+    if (NormalizeDepthAtCentre(ImageCentre(sizes[i]), &H)) c.H_ref_from_image = H;
+  }
+}
+
+ModelFit FitRotation(const std::vector<ImageSize>& sizes, const std::vector<PairMatches>& pairs,
+                     const MatchGraph& graph, const AlignmentOptions& options) {
+  const int n = static_cast<int>(sizes.size());
+  ModelFit fit;
+  fit.cameras.resize(n);
+  for (int i = 0; i < n; ++i) fit.cameras[i].principal_point_px = ImageCentre(sizes[i]);
+
+  // Initial focal: median over the pairs of sqrt(f_a f_b), from the homographies between
+  // centred coordinates.
+  std::vector<double> focals;
+  for (const PairMatches& p : pairs) {
+    Eigen::Matrix3d shift_a = Eigen::Matrix3d::Identity();
+    shift_a.topRightCorner<2, 1>() = ImageCentre(sizes[p.image_a]);
+    Eigen::Matrix3d unshift_b = Eigen::Matrix3d::Identity();
+    unshift_b.topRightCorner<2, 1>() = -ImageCentre(sizes[p.image_b]);
+    double f_a = 0.0, f_b = 0.0;
+    if (FocalsFromHomography(unshift_b * p.H_b_from_a * shift_a, &f_a, &f_b)) {
+      focals.push_back(std::sqrt(f_a * f_b));
+    }
+  }
+  if (focals.empty()) {
+    fit.status = Status::kDegenerateConfiguration;
+    fit.message = "rotation: no pairwise homography yields a valid focal length";
+    return fit;
+  }
+  const double f0 = Median(focals);
+  for (ImageCamera& c : fit.cameras) c.focal_px = f0;
+
+  // Chain the rotations: R_b_from_a = nearest rotation to K_b^-1 H_b_from_a K_a.
+  for (int i : graph.order) {
+    if (i == graph.reference) continue;
+    const PairMatches& p = pairs[graph.parent_pair[i]];
+    const Eigen::Matrix3d R_b_from_a =
+        NearestRotation(fit.cameras[p.image_b].K().inverse() * p.H_b_from_a *
+                        fit.cameras[p.image_a].K());
+    const Eigen::Matrix3d& R_parent = fit.cameras[graph.parent[i]].R_camera_from_ref;
+    fit.cameras[i].R_camera_from_ref = p.image_a == i
+                                           ? Eigen::Matrix3d(R_b_from_a.transpose() * R_parent)
+                                           : Eigen::Matrix3d(R_b_from_a * R_parent);
+  }
+  fit.rms_initial_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
+  fit.rms_final_px = fit.rms_initial_px;
+  fit.message = "rotation: chained over the maximum spanning tree (no bundle adjustment)";
+
+  if (options.bundle_adjust) {
+    // Angle-axis of R_camera_from_ref and the focal per image; the reference rotation is fixed
+    // (gauge), all focals are free; principal points stay at the image centres.
+    std::vector<Eigen::Vector3d> angle_axis(n);
+    std::vector<double> focal(n, f0);
+    for (int i = 0; i < n; ++i) angle_axis[i] = AngleAxisOf(fit.cameras[i].R_camera_from_ref);
+    ceres::Problem problem;
+    ceres::LossFunction* loss = MakeLoss(options.loss_scale_px);
+    for (const PairMatches& p : pairs) {
+      const Point2 ca = ImageCentre(sizes[p.image_a]);
+      const Point2 cb = ImageCentre(sizes[p.image_b]);
+      for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
+        const Point2 xa = p.inliers_a[k] - ca;
+        const Point2 xb = p.inliers_b[k] - cb;
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
+                new RotationTransferResidual(xa, xb)),
+            loss, angle_axis[p.image_a].data(), &focal[p.image_a],
+            angle_axis[p.image_b].data(), &focal[p.image_b]);
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
+                new RotationTransferResidual(xb, xa)),
+            loss, angle_axis[p.image_b].data(), &focal[p.image_b],
+            angle_axis[p.image_a].data(), &focal[p.image_a]);
+      }
+    }
+    problem.SetParameterBlockConstant(angle_axis[graph.reference].data());
+    const BundleOutcome outcome =
+        RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations), &problem);
+    fit.iterations = outcome.iterations;
+    if (!outcome.usable) {
+      fit.status = Status::kNotConverged;
+      fit.message = "rotation: " + outcome.message;
+      return fit;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!(std::isfinite(focal[i]) && focal[i] > 0.0)) {
+        fit.status = Status::kDegenerateConfiguration;
+        fit.message = "rotation: bundle adjustment made the focal length of image " +
+                      std::to_string(i) + " non-positive";
+        return fit;
+      }
+      fit.cameras[i].focal_px = focal[i];
+      if (i != graph.reference) fit.cameras[i].R_camera_from_ref = RotationOf(angle_axis[i]);
+    }
+    fit.rms_final_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
+    fit.message = "rotation: " + outcome.message;
+  }
+
+  std::vector<double> final_focals;
+  for (const ImageCamera& c : fit.cameras) final_focals.push_back(c.focal_px);
+  fit.median_focal_px = Median(final_focals);
+  fit.wave_correction_applied =
+      ApplyWaveCorrection(options.wave_correction, graph.reference, &fit.cameras);
+  FillInducedHomographies(graph.reference, sizes, &fit.cameras);
+  return fit;
+}
+
+// Why the rotation fit is not acceptable in auto mode, or nullopt if it is.
+std::optional<std::string> RotationRejection(const ModelFit& rotation, const ModelFit& planar,
+                                             const std::vector<ImageSize>& sizes,
+                                             const std::vector<PairMatches>& pairs) {
+  if (rotation.status != Status::kOk) return "the rotation model failed (" + rotation.message + ")";
+  const double limit = kAutoRmsRatio * planar.rms_final_px + kAutoRmsSlackPx;
+  if (!(rotation.rms_final_px <= limit)) {
+    return Format("rotation RMS %.3g px > %.3g x planar RMS %.3g px + %.3g px",
+                  rotation.rms_final_px, kAutoRmsRatio, planar.rms_final_px, kAutoRmsSlackPx);
+  }
+  const double median = rotation.median_focal_px;
+  for (size_t i = 0; i < rotation.cameras.size(); ++i) {
+    const double f = rotation.cameras[i].focal_px;
+    if (!(f > 0.0) || f > kAutoMaxFocalSpread * median || f * kAutoMaxFocalSpread < median) {
+      return Format("inconsistent focal lengths: %.4g px (image %.0f) vs median %.4g px", f,
+                    static_cast<double>(i), median);
+    }
+  }
+  double max_perspective = 0.0;
+  for (const PairMatches& p : pairs) {
+    const Conditioner ca = MakeConditioner(sizes[p.image_a]);
+    const Conditioner cb = MakeConditioner(sizes[p.image_b]);
+    const Eigen::Matrix3d Hc = cb.T() * p.H_b_from_a * ca.TInverse();
+    max_perspective =
+        std::max(max_perspective, std::hypot(Hc(2, 0), Hc(2, 1)) / std::abs(Hc(2, 2)));
+  }
+  if (!(max_perspective >= kAutoMinPerspective)) {
+    return Format("every pairwise homography is affine (max perspective %.3g < %.3g): no "
+                  "evidence of a rotating camera (rotation RMS %.3g px, median focal %.4g px)",
+                  max_perspective, kAutoMinPerspective, rotation.rms_final_px, median);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+bool AlignmentOptions::Validate(std::string* why) const {
+  auto fail = [why](const char* reason) {
+    if (why != nullptr) *why = reason;
+    return false;
+  };
+  if (model != MotionModel::kPlanar && model != MotionModel::kRotation) {
+    return fail("model must be kPlanar or kRotation");
+  }
+  if (!(std::isfinite(loss_scale_px) && loss_scale_px >= 0.0)) {
+    return fail("loss_scale_px must be finite and >= 0 (0 = plain least squares)");
+  }
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (wave_correction != WaveCorrection::kNone && wave_correction != WaveCorrection::kHorizontal &&
+      wave_correction != WaveCorrection::kVertical && wave_correction != WaveCorrection::kAuto) {
+    return fail("wave_correction is not a WaveCorrection value");
+  }
+  return true;
+}
+
+std::string_view WaveCorrectionToString(WaveCorrection kind) {
+  switch (kind) {
+    case WaveCorrection::kNone:
+      return "none";
+    case WaveCorrection::kHorizontal:
+      return "horizontal";
+    case WaveCorrection::kVertical:
+      return "vertical";
+    case WaveCorrection::kAuto:
+      return "auto";
+  }
+  return "unknown";
+}
+
+AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
+                            const std::vector<PairMatches>& pairs,
+                            const AlignmentOptions& options) {
+  AlignmentResult result;
+  const int n = static_cast<int>(image_sizes.size());
+  for (const PairMatches& p : pairs) {
+    CONVEXSTITCH_CHECK(p.image_a >= 0 && p.image_a < n && p.image_b >= 0 && p.image_b < n,
+                       "pair image index out of range");
+    CONVEXSTITCH_CHECK(p.image_a != p.image_b, "a pair must link two different images");
+    CONVEXSTITCH_CHECK(p.inliers_a.size() == p.inliers_b.size(),
+                       "inliers_a and inliers_b must have the same size");
+  }
+  std::string why;
+  if (!options.Validate(&why)) {
+    result.status = Status::kInvalidOptions;
+    result.message = "invalid AlignmentOptions: " + why;
+    return result;
+  }
+  result.status = Status::kInvalidInput;
+  if (n < 2) {
+    result.message = "alignment needs at least two images";
+    return result;
+  }
+  if (pairs.empty()) {
+    result.message = "no image pairs";
+    return result;
+  }
+  for (int i = 0; i < n; ++i) {
+    if (image_sizes[i].width_px <= 0 || image_sizes[i].height_px <= 0) {
+      result.message = "image " + std::to_string(i) + " has an empty size";
+      return result;
+    }
+  }
+  for (size_t e = 0; e < pairs.size(); ++e) {
+    const PairMatches& p = pairs[e];
+    const std::string name =
+        "pair " + std::to_string(p.image_a) + "-" + std::to_string(p.image_b);
+    if (static_cast<int>(p.inliers_a.size()) < kMinInliersPerPair) {
+      result.message = name + " has fewer than 4 inlier matches";
+      return result;
+    }
+    if (!p.H_b_from_a.allFinite() || std::abs(p.H_b_from_a.determinant()) <= 0.0 ||
+        !std::isfinite(p.confidence)) {
+      result.message = name + " has a non-finite or singular homography or confidence";
+      return result;
+    }
+    for (size_t k = 0; k < p.inliers_a.size(); ++k) {
+      if (!p.inliers_a[k].allFinite() || !p.inliers_b[k].allFinite()) {
+        result.message = name + " has non-finite inlier coordinates";
+        return result;
+      }
+    }
+  }
+
+  MatchGraph graph;
+  if (std::optional<std::string> error = BuildMatchGraph(n, pairs, &graph)) {
+    result.message = *error;
+    return result;
+  }
+  result.reference_image = graph.reference;
+
+  const bool run_planar = options.auto_model || options.model == MotionModel::kPlanar;
+  const bool run_rotation = options.auto_model || options.model == MotionModel::kRotation;
+  ModelFit planar, rotation;
+  if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options);
+  if (run_rotation) rotation = FitRotation(image_sizes, pairs, graph, options);
+
+  const ModelFit* chosen = nullptr;
+  if (!options.auto_model) {
+    result.model = options.model;
+    result.model_reason = "requested";
+    chosen = options.model == MotionModel::kPlanar ? &planar : &rotation;
+  } else if (planar.status != Status::kOk) {
+    // Rare (the planar model is the most flexible): fall back to the rotation model if it
+    // worked at all.
+    result.model = MotionModel::kRotation;
+    result.model_reason = "auto: the planar model failed (" + planar.message + ")";
+    chosen = &rotation;
+  } else if (std::optional<std::string> rejection =
+                 RotationRejection(rotation, planar, image_sizes, pairs)) {
+    result.model = MotionModel::kPlanar;
+    result.model_reason = "auto: planar, because " + *rejection;
+    chosen = &planar;
+  } else {
+    result.model = MotionModel::kRotation;
+    result.model_reason =
+        Format("auto: rotation (RMS %.3g px vs planar %.3g px, median focal %.4g px)",
+               rotation.rms_final_px, planar.rms_final_px, rotation.median_focal_px);
+    chosen = &rotation;
+  }
+  result.status = chosen->status;
+  result.message = chosen->message;
+  result.cameras = chosen->cameras;
+  result.rms_error_initial_px = chosen->rms_initial_px;
+  result.rms_error_final_px = chosen->rms_final_px;
+  result.iterations = chosen->iterations;
+  result.wave_correction_applied = chosen->wave_correction_applied;
+  return result;
+}
+
+}  // namespace convexstitch

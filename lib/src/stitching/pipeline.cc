@@ -1,0 +1,331 @@
+#include "convexstitch/stitching/pipeline.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "convexstitch/estimation/rng.h"
+#include "convexstitch/geometry/checks.h"
+#include "convexstitch/io/image_io.h"
+#include "internal/parallel.h"
+
+namespace convexstitch {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Registration-resolution pixel -> full-resolution pixel, for the pixel-centre convention of
+// io/image.h: x_full + 0.5 = (x_reg + 0.5) * full / reg.
+Point2 ToFullResolution(const Point2& p, double sx, double sy) {
+  return Point2((p.x() + 0.5) * sx - 0.5, (p.y() + 0.5) * sy - 0.5);
+}
+
+struct LoadedImage {
+  Image full;
+  ImageFeatures features;  // Keypoints already in full-resolution pixels.
+};
+
+// Union-find over image indices.
+int Find(std::vector<int>* parent, int i) {
+  while ((*parent)[i] != i) i = (*parent)[i] = (*parent)[(*parent)[i]];
+  return i;
+}
+
+}  // namespace
+
+bool StitchOptions::Validate(std::string* why) const {
+  const auto fail = [why](const char* text) {
+    if (why != nullptr) *why = text;
+    return false;
+  };
+  if (!(work_megapixels > 0.0)) return fail("StitchOptions::work_megapixels must be > 0");
+  if (match_neighbors < 0) return fail("StitchOptions::match_neighbors must be >= 0");
+  if (!(min_pair_confidence >= 0.0)) return fail("StitchOptions::min_pair_confidence must be >= 0");
+  if (!(max_megapixels > 0.0)) return fail("StitchOptions::max_megapixels must be > 0");
+  if (num_threads < 1) return fail("StitchOptions::num_threads must be >= 1");
+  return features.Validate(why) && matching.Validate(why) && estimation.Validate(why) &&
+         alignment.Validate(why) && compose.Validate(why);
+}
+
+StitchResult Stitch(const std::vector<std::string>& image_paths, const StitchOptions& options,
+                    const StitchProgress& progress) {
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  const auto report = [&progress](const std::string& stage, int done, int total) {
+    if (progress) progress(stage, done, total);
+  };
+  StitchResult result;
+  const int n = static_cast<int>(image_paths.size());
+  result.inputs.resize(n);
+  for (int i = 0; i < n; ++i) result.inputs[i].path = image_paths[i];
+  if (n < 2) {
+    result.status = Status::kInvalidInput;
+    result.message = "need at least 2 images, got " + std::to_string(n);
+    return result;
+  }
+
+  // 1-2. Load at full resolution, detect features on a registration-resolution copy.
+  auto start = Clock::now();
+  std::vector<LoadedImage> images(n);
+  std::vector<std::string> load_errors(n);
+  int loaded_count = 0;
+  report("load+features", 0, n);
+  internal::ParallelFor(n, options.num_threads, [&](int i) {
+    LoadImageResult loaded = LoadImage(image_paths[i]);
+    if (!loaded.ok()) {
+      load_errors[i] = loaded.message;
+      return;
+    }
+    const Image work = ResizeToMegapixels(loaded.image, options.work_megapixels);
+    DetectFeaturesResult detected = DetectFeatures(work, options.features);
+    if (!detected.ok()) {
+      load_errors[i] = "feature detection failed: " + detected.message;
+      return;
+    }
+    const double sx = double(loaded.image.width_px) / work.width_px;
+    const double sy = double(loaded.image.height_px) / work.height_px;
+    for (Point2& p : detected.features.keypoints_px) p = ToFullResolution(p, sx, sy);
+    images[i].features = std::move(detected.features);
+    images[i].full = std::move(loaded.image);
+  });
+  for (int i = 0; i < n; ++i) {
+    StitchInputReport& in = result.inputs[i];
+    if (!load_errors[i].empty()) {
+      in.reason = load_errors[i];
+      continue;
+    }
+    ++loaded_count;
+    in.size = ImageSize{images[i].full.width_px, images[i].full.height_px};
+    in.num_features = images[i].features.size();
+  }
+  report("load+features", n, n);
+  result.timings.push_back({"load+features", SecondsSince(start)});
+  if (loaded_count < 2) {
+    result.status = Status::kIoError;
+    result.message = "fewer than 2 readable images (" + std::to_string(loaded_count) + " of " +
+                     std::to_string(n) + ")";
+    return result;
+  }
+
+  // 3-4. Match pairs and estimate their homographies, in parallel, one output slot per pair.
+  start = Clock::now();
+  std::vector<std::pair<int, int>> pair_list;
+  for (int a = 0; a < n; ++a) {
+    if (!load_errors[a].empty()) continue;
+    for (int b = a + 1; b < n; ++b) {
+      if (!load_errors[b].empty()) continue;
+      if (options.match_neighbors > 0 && b - a > options.match_neighbors) continue;
+      pair_list.emplace_back(a, b);
+    }
+  }
+  const int num_pairs = static_cast<int>(pair_list.size());
+  std::vector<StitchPairReport> pair_reports(num_pairs);
+  std::vector<PairMatches> pair_matches(num_pairs);
+  report("match", 0, num_pairs);
+  internal::ParallelFor(num_pairs, options.num_threads, [&](int k) {
+    const auto [a, b] = pair_list[k];
+    StitchPairReport& rep = pair_reports[k];
+    rep.image_a = a;
+    rep.image_b = b;
+    const std::vector<FeatureMatch> matches =
+        MatchFeatures(images[a].features, images[b].features, options.matching);
+    rep.num_matches = static_cast<int>(matches.size());
+    Points2 src, dst;
+    src.reserve(matches.size());
+    dst.reserve(matches.size());
+    for (const FeatureMatch& m : matches) {
+      src.push_back(images[a].features.keypoints_px[m.index1]);
+      dst.push_back(images[b].features.keypoints_px[m.index2]);
+    }
+    HomographyEstimationOptions estimation = options.estimation;
+    // A seed per pair: results do not depend on the order or thread the pairs run in.
+    estimation.lo_ransac.seed = DeriveSeed(options.seed, static_cast<std::uint64_t>(a),
+                                           static_cast<std::uint64_t>(b));
+    estimation.image1 = ImageSize{images[a].full.width_px, images[a].full.height_px};
+    if (src.size() < 4) {
+      rep.reason = "too few matches (" + std::to_string(src.size()) + ")";
+      return;
+    }
+    const RobustHomographyResult h = EstimateHomography(src, dst, estimation);
+    rep.num_inliers = h.num_inliers;
+    // Brown & Lowe 2007, Sec. 3.2: confidence of a pair from its inlier count.
+    rep.confidence = h.num_inliers / (8.0 + 0.3 * rep.num_matches);
+    if (!h.ok()) {
+      rep.reason = h.message;
+    } else if (rep.confidence < options.min_pair_confidence) {
+      rep.reason = "confidence " + std::to_string(rep.confidence) + " below " +
+                   std::to_string(options.min_pair_confidence);
+    } else {
+      rep.accepted = true;
+      PairMatches& pm = pair_matches[k];
+      pm.image_a = a;
+      pm.image_b = b;
+      pm.H_b_from_a = h.H_dst_from_src;
+      pm.num_matches = rep.num_matches;
+      pm.confidence = rep.confidence;
+      for (size_t i = 0; i < src.size(); ++i) {
+        if (!h.inlier_mask[i]) continue;
+        pm.inliers_a.push_back(src[i]);
+        pm.inliers_b.push_back(dst[i]);
+      }
+    }
+  });
+  report("match", num_pairs, num_pairs);
+  result.pairs = pair_reports;
+  result.timings.push_back({"match+pairwise", SecondsSince(start)});
+
+  // 5. Connected components of the accepted pairs (deterministic: ordered by lowest index).
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int k = 0; k < num_pairs; ++k) {
+    if (!pair_reports[k].accepted) continue;
+    parent[Find(&parent, pair_list[k].first)] = Find(&parent, pair_list[k].second);
+  }
+  std::map<int, std::vector<int>> by_root;
+  for (int i = 0; i < n; ++i) {
+    if (load_errors[i].empty()) by_root[Find(&parent, i)].push_back(i);
+  }
+  std::vector<std::vector<int>> components;
+  for (auto& [root, members] : by_root) {
+    if (members.size() >= 2) {
+      components.push_back(members);
+    } else {
+      result.inputs[members[0]].reason = "no accepted overlap with any other image";
+    }
+  }
+  std::sort(components.begin(), components.end());
+  if (components.empty()) {
+    result.status = Status::kNoConsensus;
+    result.message = "no pair of images overlaps with enough confidence";
+    return result;
+  }
+
+  // 6-8. Per component: align, guard every warp, compose.
+  for (size_t c = 0; c < components.size(); ++c) {
+    StitchPanorama pano;
+    pano.name = c == 0 ? "" : "." + std::to_string(c);
+    std::vector<int> members = components[c];
+    // Dropping an image whose warp fails the guard may disconnect the rest; iterate.
+    for (int attempt = 0; attempt < 8 && members.size() >= 2; ++attempt) {
+      start = Clock::now();
+      std::map<int, int> local;
+      for (size_t i = 0; i < members.size(); ++i) local[members[i]] = static_cast<int>(i);
+      std::vector<ImageSize> sizes;
+      for (int i : members) sizes.push_back(result.inputs[i].size);
+      std::vector<PairMatches> local_pairs;
+      for (int k = 0; k < num_pairs; ++k) {
+        if (!pair_reports[k].accepted) continue;
+        const auto ia = local.find(pair_list[k].first), ib = local.find(pair_list[k].second);
+        if (ia == local.end() || ib == local.end()) continue;
+        PairMatches pm = pair_matches[k];
+        pm.image_a = ia->second;
+        pm.image_b = ib->second;
+        local_pairs.push_back(std::move(pm));
+      }
+      pano.alignment = AlignImages(sizes, local_pairs, options.alignment);
+      result.timings.push_back({"align", SecondsSince(start)});
+      if (!pano.alignment.ok()) break;
+      // Every image's final warp must be plausible over its own frame.
+      std::vector<int> dropped;
+      if (pano.alignment.model == MotionModel::kPlanar) {
+        for (size_t i = 0; i < members.size(); ++i) {
+          const auto corners = ImageCorners(sizes[i].width_px, sizes[i].height_px);
+          if (!MapsConvexPolygonToConvex(pano.alignment.cameras[i].H_ref_from_image, corners)) {
+            dropped.push_back(static_cast<int>(i));
+          }
+        }
+      }
+      if (dropped.empty()) break;
+      std::vector<int> kept;
+      for (size_t i = 0; i < members.size(); ++i) {
+        if (std::find(dropped.begin(), dropped.end(), static_cast<int>(i)) != dropped.end()) {
+          result.inputs[members[i]].reason =
+              "dropped: its global warp maps its frame to a non-convex or flipped region";
+        } else {
+          kept.push_back(members[i]);
+        }
+      }
+      members = kept;
+    }
+    pano.images = members;
+    if (members.size() < 2 || !pano.alignment.ok()) {
+      pano.status_message = members.size() < 2 ? "fewer than 2 images left after the guard"
+                                               : "alignment failed: " + pano.alignment.message;
+      result.panoramas.push_back(std::move(pano));
+      continue;
+    }
+
+    PanoramaMapping& mapping = pano.mapping;
+    mapping.model = pano.alignment.model;
+    mapping.cameras = pano.alignment.cameras;
+    for (int i : members) mapping.image_sizes.push_back(result.inputs[i].size);
+    if (mapping.model == MotionModel::kPlanar) {
+      mapping.projection = ProjectionKind::kPlane;
+      mapping.scale = 1.0;
+    } else {
+      mapping.projection = options.projection.value_or(ProjectionKind::kSpherical);
+      std::vector<double> focals;
+      for (const ImageCamera& cam : mapping.cameras) focals.push_back(cam.focal_px);
+      std::nth_element(focals.begin(), focals.begin() + focals.size() / 2, focals.end());
+      mapping.scale = focals[focals.size() / 2];
+    }
+    if (options.projection && mapping.model == MotionModel::kPlanar &&
+        *options.projection != ProjectionKind::kPlane) {
+      pano.status_message = "the planar model supports only the plane projection";
+      result.panoramas.push_back(std::move(pano));
+      continue;
+    }
+    const CanvasResult canvas = ComputeCanvas(mapping);
+    if (!canvas.ok()) {
+      pano.status_message = "canvas: " + canvas.message;
+      result.panoramas.push_back(std::move(pano));
+      continue;
+    }
+    const double canvas_mp =
+        double(canvas.bounds.width_px) * double(canvas.bounds.height_px) / 1e6;
+    if (canvas_mp > options.max_megapixels) {
+      pano.status_message = "canvas of " + std::to_string(canvas.bounds.width_px) + " x " +
+                            std::to_string(canvas.bounds.height_px) + " px (" +
+                            std::to_string(canvas_mp) + " MP) exceeds the budget of " +
+                            std::to_string(options.max_megapixels) + " MP";
+      result.panoramas.push_back(std::move(pano));
+      continue;
+    }
+    start = Clock::now();
+    std::vector<const Image*> inputs;
+    for (int i : members) inputs.push_back(&images[i].full);
+    ComposeOptions compose = options.compose;
+    compose.num_threads = options.num_threads;
+    report("compose", static_cast<int>(c), static_cast<int>(components.size()));
+    pano.composed = Compose(inputs, mapping, canvas.bounds, compose);
+    result.timings.push_back({"compose", SecondsSince(start)});
+    if (!pano.composed.ok()) {
+      pano.status_message = "compositing failed: " + pano.composed.message;
+    } else {
+      pano.rendered = true;
+      pano.status_message = "ok";
+      for (int i : members) result.inputs[i].used = true;
+    }
+    result.panoramas.push_back(std::move(pano));
+  }
+
+  const bool any = std::any_of(result.panoramas.begin(), result.panoramas.end(),
+                               [](const StitchPanorama& p) { return p.rendered; });
+  if (any) {
+    result.status = Status::kOk;
+    result.message = "ok";
+  } else {
+    result.status = Status::kNoConsensus;
+    result.message = "no panorama could be rendered: " + result.panoramas.front().status_message;
+  }
+  return result;
+}
+
+}  // namespace convexstitch

@@ -1,0 +1,248 @@
+// Tests of SIFT detection and matching on a procedural image and its warp by a known
+// homography (ground truth), including determinism across OpenCV thread counts.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <iostream>
+#include <opencv2/core.hpp>
+
+#include "convexstitch/features/features.h"
+#include "convexstitch/geometry/homography.h"
+#include "features/synthetic_image.h"
+
+namespace convexstitch {
+namespace {
+
+constexpr int kWidth = 640;
+constexpr int kHeight = 480;
+// A match is "correct" if the ground-truth H maps its image-1 point within this distance of
+// its image-2 point: SIFT localisation on a blurred, bilinearly resampled image is sub-pixel,
+// 3 px leaves room for large-scale keypoints.
+constexpr double kCorrectMatchPx = 3.0;
+// Lowe's ratio test at 0.8 on this synthetic pair; the measured rate is printed.
+constexpr double kMinCorrectFraction = 0.8;
+
+// Restores OpenCV's global thread count when a test changes it.
+class ScopedNumThreads {
+ public:
+  explicit ScopedNumThreads(int n) : saved_(cv::getNumThreads()) { cv::setNumThreads(n); }
+  ~ScopedNumThreads() { cv::setNumThreads(saved_); }
+
+ private:
+  int saved_;
+};
+
+class FeaturesTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    image1_ = new Image(test::MakeTexturedImage(kWidth, kHeight, 11));
+    image2_ = new Image(test::WarpImage(*image1_, test::ModerateHomography(), kWidth, kHeight));
+  }
+  static void TearDownTestSuite() {
+    delete image1_;
+    delete image2_;
+  }
+  static Image* image1_;
+  static Image* image2_;
+};
+Image* FeaturesTest::image1_ = nullptr;
+Image* FeaturesTest::image2_ = nullptr;
+
+ImageFeatures Detect(const Image& image, const FeatureOptions& options = {}) {
+  DetectFeaturesResult result = DetectFeatures(image, options);
+  EXPECT_TRUE(result.ok()) << result.message;
+  EXPECT_TRUE(result.features.IsConsistent());
+  return std::move(result.features);
+}
+
+void ExpectBitIdentical(const ImageFeatures& a, const ImageFeatures& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (int i = 0; i < a.size(); ++i) {
+    // Exact comparisons on purpose: determinism means bit-identical.
+    ASSERT_EQ(a.keypoints_px[i].x(), b.keypoints_px[i].x()) << i;
+    ASSERT_EQ(a.keypoints_px[i].y(), b.keypoints_px[i].y()) << i;
+  }
+  EXPECT_EQ(a.sizes_px, b.sizes_px);
+  EXPECT_EQ(a.orientations_deg, b.orientations_deg);
+  EXPECT_EQ(a.responses, b.responses);
+  EXPECT_EQ(a.descriptors, b.descriptors);
+}
+
+TEST_F(FeaturesTest, RatioTestMatchesAgreeWithTheKnownHomography) {
+  const ImageFeatures f1 = Detect(*image1_);
+  const ImageFeatures f2 = Detect(*image2_);
+  EXPECT_GT(f1.size(), 500);
+  EXPECT_GT(f2.size(), 500);
+  EXPECT_EQ(f1.descriptor_size, 128);
+  EXPECT_EQ(f1.image_width_px, kWidth);
+  for (const Point2& p : f1.keypoints_px) {
+    EXPECT_TRUE(p.x() >= -0.5 && p.x() <= kWidth - 0.5 && p.y() >= -0.5 && p.y() <= kHeight - 0.5)
+        << p.transpose();
+  }
+  const std::vector<FeatureMatch> matches = MatchFeatures(f1, f2);
+  ASSERT_GT(matches.size(), 200u);
+  const Eigen::Matrix3d H = test::ModerateHomography();
+  int correct = 0;
+  for (const FeatureMatch& m : matches) {
+    if (ForwardTransferError(H, f1.keypoints_px[m.index1], f2.keypoints_px[m.index2]) <
+        kCorrectMatchPx) {
+      ++correct;
+    }
+  }
+  const double fraction = static_cast<double>(correct) / static_cast<double>(matches.size());
+  std::cout << "[ measured ] features " << f1.size() << " / " << f2.size() << ", matches "
+            << matches.size() << ", within " << kCorrectMatchPx << " px of H: " << correct
+            << " (" << 100.0 * fraction << " %)\n";
+  EXPECT_GE(fraction, kMinCorrectFraction);
+}
+
+TEST_F(FeaturesTest, DeterministicAcrossRunsAndOpenCvThreadCounts) {
+  // OpenCV here runs on TBB, which never uses more threads than cores (2 on the CI machine),
+  // so 1 vs 2 is the meaningful comparison.
+  ImageFeatures one_thread, two_threads, two_threads_again;
+  {
+    ScopedNumThreads threads(1);
+    one_thread = Detect(*image1_);
+  }
+  {
+    ScopedNumThreads threads(2);
+    two_threads = Detect(*image1_);
+    two_threads_again = Detect(*image1_);
+  }
+  ExpectBitIdentical(one_thread, two_threads);
+  ExpectBitIdentical(two_threads, two_threads_again);
+
+  // The cap must not depend on the thread count either.
+  FeatureOptions capped;
+  capped.max_features = 300;
+  ImageFeatures capped1, capped2;
+  {
+    ScopedNumThreads threads(1);
+    capped1 = Detect(*image2_, capped);
+  }
+  {
+    ScopedNumThreads threads(2);
+    capped2 = Detect(*image2_, capped);
+  }
+  ExpectBitIdentical(capped1, capped2);
+
+  const ImageFeatures other = Detect(*image2_);
+  std::vector<FeatureMatch> m1, m2;
+  {
+    ScopedNumThreads threads(1);
+    m1 = MatchFeatures(one_thread, other);
+  }
+  {
+    ScopedNumThreads threads(2);
+    m2 = MatchFeatures(two_threads, other);
+  }
+  ASSERT_EQ(m1.size(), m2.size());
+  for (std::size_t i = 0; i < m1.size(); ++i) {
+    EXPECT_EQ(m1[i].index1, m2[i].index1);
+    EXPECT_EQ(m1[i].index2, m2[i].index2);
+    EXPECT_EQ(m1[i].distance, m2[i].distance);
+  }
+}
+
+TEST_F(FeaturesTest, MaxFeaturesKeepsTheStrongestInRankOrder) {
+  FeatureOptions uncapped;
+  uncapped.max_features = 1000000;
+  const DetectFeaturesResult all = DetectFeatures(*image1_, uncapped);
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all.features.size(), all.num_detected);
+  for (int i = 1; i < all.features.size(); ++i) {
+    EXPECT_GE(all.features.responses[i - 1], all.features.responses[i]);
+  }
+  constexpr int kCap = 150;
+  ASSERT_GT(all.num_detected, kCap);
+  FeatureOptions capped;
+  capped.max_features = kCap;
+  const DetectFeaturesResult few = DetectFeatures(*image1_, capped);
+  ASSERT_TRUE(few.ok());
+  EXPECT_EQ(few.features.size(), kCap);
+  EXPECT_EQ(few.num_detected, all.num_detected);
+  // The capped set is exactly the strongest prefix of the uncapped ranking.
+  for (int i = 0; i < kCap; ++i) {
+    EXPECT_EQ(few.features.keypoints_px[i], all.features.keypoints_px[i]);
+    EXPECT_EQ(few.features.responses[i], all.features.responses[i]);
+  }
+  EXPECT_TRUE(std::equal(few.features.descriptors.begin(), few.features.descriptors.end(),
+                         all.features.descriptors.begin()));
+}
+
+TEST_F(FeaturesTest, MutualAndStricterRatioGiveSubsetsInIndexOrder) {
+  const ImageFeatures f1 = Detect(*image1_);
+  const ImageFeatures f2 = Detect(*image2_);
+  const std::vector<FeatureMatch> plain = MatchFeatures(f1, f2);
+  MatchOptions mutual_options;
+  mutual_options.mutual = true;
+  MatchOptions strict_options;
+  strict_options.ratio = 0.6;
+  const std::vector<FeatureMatch> mutual = MatchFeatures(f1, f2, mutual_options);
+  const std::vector<FeatureMatch> strict = MatchFeatures(f1, f2, strict_options);
+  EXPECT_LE(mutual.size(), plain.size());
+  EXPECT_LT(strict.size(), plain.size());
+  EXPECT_GT(mutual.size(), plain.size() / 2);
+  auto contains = [&plain](const FeatureMatch& m) {
+    const auto it = std::lower_bound(
+        plain.begin(), plain.end(), m.index1,
+        [](const FeatureMatch& a, int index1) { return a.index1 < index1; });
+    return it != plain.end() && it->index1 == m.index1 && it->index2 == m.index2 &&
+           it->distance == m.distance;
+  };
+  for (const auto* list : {&plain, &mutual, &strict}) {
+    for (std::size_t i = 1; i < list->size(); ++i) {
+      EXPECT_LT((*list)[i - 1].index1, (*list)[i].index1);
+    }
+    for (const FeatureMatch& m : *list) EXPECT_TRUE(contains(m));
+  }
+  // Mutual: no image-2 feature is used twice.
+  std::vector<int> used;
+  for (const FeatureMatch& m : mutual) used.push_back(m.index2);
+  std::sort(used.begin(), used.end());
+  EXPECT_EQ(std::adjacent_find(used.begin(), used.end()), used.end());
+}
+
+TEST(FeaturesEdgeCases, FlatAndTinyImagesGiveNoFeaturesWithoutError) {
+  const Image flat = Image::Zeros(64, 64, 3);
+  const DetectFeaturesResult r = DetectFeatures(flat);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.features.size(), 0);
+  EXPECT_TRUE(r.features.IsConsistent());
+  EXPECT_TRUE(MatchFeatures(r.features, r.features).empty());
+  const DetectFeaturesResult tiny = DetectFeatures(test::MakeTexturedImage(3, 2, 1));
+  EXPECT_TRUE(tiny.ok() || tiny.status == Status::kInvalidInput) << tiny.message;
+  const DetectFeaturesResult empty = DetectFeatures(Image{});
+  EXPECT_EQ(empty.status, Status::kInvalidInput);
+}
+
+TEST(FeaturesEdgeCases, InvalidOptionsAreReported) {
+  std::string why;
+  EXPECT_TRUE(FeatureOptions{}.Validate(&why));
+  EXPECT_TRUE(why.empty());
+  EXPECT_TRUE(MatchOptions{}.Validate(&why));
+  const Image image = test::MakeTexturedImage(32, 32, 2);
+  std::vector<FeatureOptions> bad_options(5);
+  bad_options[0].max_features = 0;
+  bad_options[1].num_octave_layers = 0;
+  bad_options[2].contrast_threshold = -1.0;
+  bad_options[3].edge_threshold = 0.0;
+  bad_options[4].sigma = 0.0;
+  for (const FeatureOptions& bad : bad_options) {
+    EXPECT_FALSE(bad.Validate(&why));
+    EXPECT_FALSE(why.empty());
+    EXPECT_EQ(DetectFeatures(image, bad).status, Status::kInvalidOptions);
+  }
+  MatchOptions bad_match;
+  bad_match.ratio = 0.0;
+  EXPECT_FALSE(bad_match.Validate(&why));
+  bad_match.ratio = 1.5;
+  EXPECT_FALSE(bad_match.Validate(&why));
+  ImageFeatures a, b;
+  EXPECT_THROW(MatchFeatures(a, b, bad_match), PreconditionError);
+  b.descriptor_size = 64;
+  EXPECT_THROW(MatchFeatures(a, b), PreconditionError);
+}
+
+}  // namespace
+}  // namespace convexstitch

@@ -1,0 +1,382 @@
+// Tests of the io module: file round trips, EXIF orientation, failure reporting, atomic saves,
+// grayscale conversion and resizing. All images are generated here; files go to a temp dir.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Integer samples come back as k / (2^bits - 1) computed by OpenImageIO; allow a quarter of a
+// quantisation step so that a one-ulp difference in the float conversion does not matter while
+// an off-by-one code would.
+constexpr float kQuarterStep8 = 0.25f / 255.0f;
+constexpr float kQuarterStep16 = 0.25f / 65535.0f;
+
+class ImageIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("convexstitch_io_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ec);
+    fs::remove_all(dir_, ec);
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  std::vector<std::string> DirEntries() const {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir_)) {
+      names.push_back(entry.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  fs::path dir_;
+};
+
+// Random samples on the grid k / levels (exactly representable by the integer format).
+Image QuantizedImage(int w, int h, int channels, int levels, PixelFormat format, int seed) {
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  Image image = Image::Zeros(w, h, channels, format);
+  for (float& v : image.pixels) {
+    v = static_cast<float>(rng() % static_cast<unsigned>(levels + 1)) / static_cast<float>(levels);
+  }
+  return image;
+}
+
+float MaxAbsDifference(const Image& a, const Image& b) {
+  EXPECT_EQ(a.pixels.size(), b.pixels.size());
+  float max_diff = 0.0f;
+  for (std::size_t i = 0; i < std::min(a.pixels.size(), b.pixels.size()); ++i) {
+    max_diff = std::max(max_diff, std::abs(a.pixels[i] - b.pixels[i]));
+  }
+  return max_diff;
+}
+
+SaveImageOptions WithFormat(PixelFormat format) {
+  SaveImageOptions options;
+  options.format = format;
+  return options;
+}
+
+SaveImageOptions WithQuality(int jpeg_quality) {
+  SaveImageOptions options;
+  options.jpeg_quality = jpeg_quality;
+  return options;
+}
+
+void ExpectSameShape(const Image& a, const Image& b) {
+  EXPECT_EQ(a.width_px, b.width_px);
+  EXPECT_EQ(a.height_px, b.height_px);
+  EXPECT_EQ(a.channels, b.channels);
+}
+
+TEST_F(ImageIoTest, Png8BitRoundTripIsExact) {
+  const Image image = QuantizedImage(37, 23, 3, 255, PixelFormat::kUInt8, 1);
+  const SaveImageResult saved = SaveImage(Path("a.png"), image);
+  ASSERT_TRUE(saved.ok()) << saved.message;
+  EXPECT_EQ(saved.written_format, PixelFormat::kUInt8);
+  const LoadImageResult loaded = LoadImage(Path("a.png"));
+  ASSERT_TRUE(loaded.ok()) << loaded.message;
+  EXPECT_EQ(loaded.format_name, "png");
+  EXPECT_EQ(loaded.image.source_format, PixelFormat::kUInt8);
+  ExpectSameShape(loaded.image, image);
+  EXPECT_LT(MaxAbsDifference(loaded.image, image), kQuarterStep8);
+}
+
+TEST_F(ImageIoTest, SixteenBitPngAndTiffKeepValuesThatEightBitsCannotRepresent) {
+  const Image image = QuantizedImage(31, 17, 1, 65535, PixelFormat::kUInt16, 2);
+  // The data must really need 16 bits, or the test would pass for an 8-bit file too.
+  int off_8bit_grid = 0;
+  for (float v : image.pixels) {
+    if (std::abs(v * 255.0f - std::round(v * 255.0f)) > 0.01f) ++off_8bit_grid;
+  }
+  ASSERT_GT(off_8bit_grid, static_cast<int>(image.pixels.size()) / 2);
+  for (const char* name : {"b.png", "b.tif"}) {
+    SCOPED_TRACE(name);
+    const SaveImageResult saved = SaveImage(Path(name), image);
+    ASSERT_TRUE(saved.ok()) << saved.message;
+    EXPECT_EQ(saved.written_format, PixelFormat::kUInt16);
+    const LoadImageResult loaded = LoadImage(Path(name));
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    EXPECT_EQ(loaded.image.source_format, PixelFormat::kUInt16);
+    ExpectSameShape(loaded.image, image);
+    EXPECT_LT(MaxAbsDifference(loaded.image, image), kQuarterStep16);
+  }
+}
+
+TEST_F(ImageIoTest, FloatExrAndTiffRoundTripsAreBitExactIncludingHdrValues) {
+  Image image = Image::Zeros(19, 11, 3, PixelFormat::kFloat32);
+  std::mt19937 rng(3);
+  for (float& v : image.pixels) v = static_cast<float>(rng() % 100000) / 9999.0f - 2.0f;
+  image.pixels[0] = 1234.5678f;   // HDR
+  image.pixels[1] = -0.001234f;   // negative
+  image.pixels[2] = 1e-7f;        // tiny
+  for (const char* name : {"c.exr", "c.tif"}) {
+    SCOPED_TRACE(name);
+    const SaveImageResult saved = SaveImage(Path(name), image);
+    ASSERT_TRUE(saved.ok()) << saved.message;
+    EXPECT_EQ(saved.written_format, PixelFormat::kFloat32);
+    const LoadImageResult loaded = LoadImage(Path(name));
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    EXPECT_EQ(loaded.image.source_format, PixelFormat::kFloat32);
+    ExpectSameShape(loaded.image, image);
+    EXPECT_EQ(loaded.image.pixels, image.pixels);
+  }
+}
+
+TEST_F(ImageIoTest, DefaultDepthFollowsTheFileFormatAndExplicitDepthIsEnforced) {
+  Image image = QuantizedImage(8, 8, 3, 65535, PixelFormat::kFloat32, 4);
+  EXPECT_EQ(SaveImage(Path("f.png"), image).written_format, PixelFormat::kUInt16);
+  image.source_format = PixelFormat::kUInt16;
+  EXPECT_EQ(SaveImage(Path("g.jpg"), image).written_format, PixelFormat::kUInt8);
+  image.source_format = PixelFormat::kUInt8;
+  EXPECT_EQ(SaveImage(Path("h.exr"), image).written_format, PixelFormat::kFloat32);
+  EXPECT_EQ(SaveImage(Path("i.tif"), image, WithFormat(PixelFormat::kUInt16)).written_format,
+            PixelFormat::kUInt16);
+  EXPECT_EQ(LoadImage(Path("i.tif")).image.source_format, PixelFormat::kUInt16);
+
+  // PNG cannot store float samples: explicit request fails and leaves nothing behind.
+  const auto before = DirEntries();
+  const SaveImageResult r = SaveImage(Path("j.png"), image, WithFormat(PixelFormat::kFloat32));
+  EXPECT_EQ(r.status, Status::kInvalidOptions);
+  EXPECT_NE(r.message.find("float32"), std::string::npos) << r.message;
+  EXPECT_EQ(DirEntries(), before);
+}
+
+TEST_F(ImageIoTest, JpegQualityOptionChangesSizeAndHighQualityIsClose) {
+  const Image image = QuantizedImage(64, 64, 3, 255, PixelFormat::kUInt8, 5);
+  ASSERT_TRUE(SaveImage(Path("q10.jpg"), image, WithQuality(10)).ok());
+  ASSERT_TRUE(SaveImage(Path("q100.jpg"), image, WithQuality(100)).ok());
+  EXPECT_LT(fs::file_size(Path("q10.jpg")), fs::file_size(Path("q100.jpg")));
+  // Smooth content is needed for a meaningful closeness check: a horizontal ramp.
+  Image ramp = Image::Zeros(64, 64, 1, PixelFormat::kUInt8);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) ramp.at(x, y) = static_cast<float>(x) / 63.0f;
+  ASSERT_TRUE(SaveImage(Path("ramp.jpg"), ramp, WithQuality(100)).ok());
+  const LoadImageResult loaded = LoadImage(Path("ramp.jpg"));
+  ASSERT_TRUE(loaded.ok()) << loaded.message;
+  EXPECT_EQ(loaded.format_name, "jpeg");
+  EXPECT_LT(MaxAbsDifference(loaded.image, ramp), 3.0f / 255.0f);
+  EXPECT_EQ(SaveImage(Path("bad.jpg"), image, WithQuality(0)).status,
+            Status::kInvalidOptions);
+  EXPECT_FALSE(fs::exists(Path("bad.jpg")));
+}
+
+// Writes a single-channel image with EXIF Orientation directly through OpenImageIO (SaveImage
+// never writes orientation tags).
+void WriteWithOrientation(const std::string& path, const Image& image, int orientation) {
+  auto out = OIIO::ImageOutput::create(path);
+  ASSERT_TRUE(out) << OIIO::geterror();
+  OIIO::ImageSpec spec(image.width_px, image.height_px, image.channels, OIIO::TypeDesc::UINT8);
+  spec.attribute("Orientation", orientation);
+  ASSERT_TRUE(out->open(path, spec)) << out->geterror();
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data())) << out->geterror();
+  ASSERT_TRUE(out->close()) << out->geterror();
+}
+
+TEST_F(ImageIoTest, ExifOrientationSixIsHonoured) {
+  // Stored 40 x 30; orientation 6 means "rotate 90 degrees clockwise for display", so the
+  // upright image is 30 x 40 and stored (x, y) appears at (H - 1 - y, x).
+  constexpr int kW = 40, kH = 30;
+  const int marker_x = 3, marker_y = 7;
+  Image stored = Image::Zeros(kW, kH, 1, PixelFormat::kUInt8);
+  stored.at(marker_x, marker_y) = 1.0f;
+  WriteWithOrientation(Path("o6.tif"), stored, 6);
+
+  const LoadImageResult upright = LoadImage(Path("o6.tif"));
+  ASSERT_TRUE(upright.ok()) << upright.message;
+  EXPECT_EQ(upright.file_orientation, 6);
+  EXPECT_EQ(upright.file_width_px, kW);
+  EXPECT_EQ(upright.file_height_px, kH);
+  ASSERT_EQ(upright.image.width_px, kH);
+  ASSERT_EQ(upright.image.height_px, kW);
+  const int expected_x = kH - 1 - marker_y, expected_y = marker_x;
+  for (int y = 0; y < upright.image.height_px; ++y) {
+    for (int x = 0; x < upright.image.width_px; ++x) {
+      EXPECT_EQ(upright.image.at(x, y), (x == expected_x && y == expected_y) ? 1.0f : 0.0f)
+          << "at " << x << "," << y;
+    }
+  }
+
+  const LoadImageResult raw = LoadImage(Path("o6.tif"), {.apply_orientation = false});
+  ASSERT_TRUE(raw.ok()) << raw.message;
+  EXPECT_EQ(raw.image.width_px, kW);
+  EXPECT_EQ(raw.image.at(marker_x, marker_y), 1.0f);
+
+  // JPEG carries the tag in EXIF; lossy, so use a 8 x 8 marker block and a threshold.
+  Image block = Image::Zeros(64, 48, 1, PixelFormat::kUInt8);
+  for (int y = 8; y < 16; ++y)
+    for (int x = 0; x < 8; ++x) block.at(x, y) = 1.0f;
+  WriteWithOrientation(Path("o6.jpg"), block, 6);
+  const LoadImageResult jpeg = LoadImage(Path("o6.jpg"));
+  ASSERT_TRUE(jpeg.ok()) << jpeg.message;
+  EXPECT_EQ(jpeg.file_orientation, 6);
+  ASSERT_EQ(jpeg.image.width_px, 48);
+  ASSERT_EQ(jpeg.image.height_px, 64);
+  // Block centre (3.5, 11.5) -> (47 - 11.5, 3.5) = (35.5, 3.5).
+  EXPECT_GT(jpeg.image.at(35, 3), 0.8f);
+  EXPECT_LT(jpeg.image.at(3, 11), 0.2f);
+}
+
+TEST_F(ImageIoTest, UnreadableFilesGiveIoErrorWithMessage) {
+  // A valid JPEG cut in half.
+  const Image image = QuantizedImage(128, 96, 3, 255, PixelFormat::kUInt8, 6);
+  ASSERT_TRUE(SaveImage(Path("full.jpg"), image).ok());
+  std::string bytes;
+  {
+    std::ifstream in(Path("full.jpg"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::ofstream(Path("truncated.jpg"), std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  ASSERT_TRUE(SaveImage(Path("full.png"), image).ok());
+  {
+    std::ifstream in(Path("full.png"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::ofstream(Path("truncated.png"), std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  std::ofstream(Path("text.png")) << "this is not an image\n";
+  std::ofstream(Path("empty.png"));
+  fs::create_directories(Path("folder.png"));
+
+  struct Case {
+    std::string name;
+    std::string message_part;
+  };
+  for (const Case& c : {Case{"truncated.jpg", "truncated.jpg"}, Case{"truncated.png", "truncated.png"},
+                        Case{"text.png", "text.png"}, Case{"empty.png", "empty.png"},
+                        Case{"missing.png", "no such file"}, Case{"folder.png", "directory"}}) {
+    SCOPED_TRACE(c.name);
+    const LoadImageResult r = LoadImage(Path(c.name));
+    EXPECT_EQ(r.status, Status::kIoError);
+    EXPECT_FALSE(r.ok());
+    EXPECT_NE(r.message.find(c.message_part), std::string::npos) << r.message;
+    EXPECT_TRUE(r.image.pixels.empty());
+    std::cout << "  " << c.name << ": " << r.message << "\n";
+  }
+}
+
+TEST_F(ImageIoTest, SaveFailuresLeaveNoFile) {
+  const Image image = QuantizedImage(8, 8, 3, 255, PixelFormat::kUInt8, 7);
+  const SaveImageResult missing_dir = SaveImage(Path("no/such/dir/out.png"), image);
+  EXPECT_EQ(missing_dir.status, Status::kIoError);
+  EXPECT_NE(missing_dir.message.find("out.png"), std::string::npos) << missing_dir.message;
+  EXPECT_FALSE(fs::exists(Path("no")));
+
+  const SaveImageResult unknown = SaveImage(Path("out.xyz"), image);
+  EXPECT_EQ(unknown.status, Status::kIoError);
+  EXPECT_NE(unknown.message.find(".xyz"), std::string::npos) << unknown.message;
+  EXPECT_EQ(SaveImage(Path("no_extension"), image).status, Status::kIoError);
+  EXPECT_TRUE(DirEntries().empty());
+
+  // Target is an existing directory: the temporary is written, the rename fails, and the
+  // temporary is removed again.
+  fs::create_directories(Path("taken.png"));
+  const SaveImageResult onto_dir = SaveImage(Path("taken.png"), image);
+  EXPECT_EQ(onto_dir.status, Status::kIoError);
+  EXPECT_EQ(DirEntries(), std::vector<std::string>{"taken.png"});
+
+  // A read-only directory (meaningless for root, who may write anyway).
+  if (::geteuid() != 0) {
+    const fs::path ro = dir_ / "ro";
+    fs::create_directories(ro);
+    fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+    EXPECT_EQ(SaveImage((ro / "out.png").string(), image).status, Status::kIoError);
+    fs::permissions(ro, fs::perms::owner_all);
+    EXPECT_TRUE(fs::is_empty(ro));
+  }
+}
+
+TEST_F(ImageIoTest, SaveReplacesExistingFileAndLeavesNoTemporary) {
+  const Image first = QuantizedImage(8, 8, 1, 255, PixelFormat::kUInt8, 8);
+  const Image second = QuantizedImage(16, 4, 3, 255, PixelFormat::kUInt8, 9);
+  ASSERT_TRUE(SaveImage(Path("x.png"), first).ok());
+  ASSERT_TRUE(SaveImage(Path("x.png"), second).ok());
+  EXPECT_EQ(DirEntries(), std::vector<std::string>{"x.png"});
+  const LoadImageResult loaded = LoadImage(Path("x.png"));
+  ASSERT_TRUE(loaded.ok());
+  ExpectSameShape(loaded.image, second);
+}
+
+TEST(ImageTest, ShapeAccessorsAndPreconditions) {
+  Image image = Image::Zeros(4, 3, 2);
+  EXPECT_EQ(image.pixels.size(), 24u);
+  EXPECT_EQ(image.Index(1, 2, 1), (2u * 4u + 1u) * 2u + 1u);
+  image.at(3, 2, 1) = 5.0f;
+  EXPECT_EQ(image.pixels.back(), 5.0f);
+  EXPECT_TRUE(image.IsConsistent());
+  image.pixels.pop_back();
+  EXPECT_FALSE(image.IsConsistent());
+  EXPECT_THROW(ToGray(image), PreconditionError);
+  EXPECT_THROW(Image::Zeros(-1, 3, 1), PreconditionError);
+  EXPECT_THROW(Image::Zeros(1, 3, 0), PreconditionError);
+  EXPECT_THROW(SaveImage("/tmp/never.png", Image{}), PreconditionError);
+  EXPECT_EQ(PixelFormatToString(PixelFormat::kUInt16), "uint16");
+}
+
+TEST(ImageTest, ToGrayUsesRec601AndIgnoresAlpha) {
+  Image rgba = Image::Zeros(2, 1, 4, PixelFormat::kUInt16);
+  rgba.pixels = {1.0f, 0.0f, 0.0f, 0.5f, 0.2f, 0.4f, 0.6f, 1.0f};
+  const Image gray = ToGray(rgba);
+  ASSERT_EQ(gray.channels, 1);
+  EXPECT_EQ(gray.source_format, PixelFormat::kUInt16);
+  EXPECT_NEAR(gray.pixels[0], 0.299f, 1e-6f);
+  EXPECT_NEAR(gray.pixels[1], 0.299f * 0.2f + 0.587f * 0.4f + 0.114f * 0.6f, 1e-6f);
+  Image gray_alpha = Image::Zeros(1, 1, 2);
+  gray_alpha.pixels = {0.25f, 1.0f};
+  EXPECT_EQ(ToGray(gray_alpha).pixels, std::vector<float>{0.25f});
+}
+
+TEST(ImageTest, ResizeAveragesAreasAndKeepsConstants) {
+  Image image = Image::Zeros(4, 4, 2);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      image.at(x, y, 0) = static_cast<float>(y * 4 + x);
+      image.at(x, y, 1) = 0.5f;
+    }
+  const Image half = ResizeImage(image, 2, 2);
+  ASSERT_EQ(half.width_px, 2);
+  ASSERT_EQ(half.channels, 2);
+  // Mean of the top-left 2 x 2 block {0, 1, 4, 5} and of the bottom-right {10, 11, 14, 15}.
+  EXPECT_NEAR(half.at(0, 0, 0), 2.5f, 1e-5f);
+  EXPECT_NEAR(half.at(1, 1, 0), 12.5f, 1e-5f);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 2; ++x) EXPECT_NEAR(half.at(x, y, 1), 0.5f, 1e-6f);
+  EXPECT_THROW(ResizeImage(image, 0, 2), PreconditionError);
+}
+
+TEST(ImageTest, MegapixelTargetKeepsAspectAndNeverUpscales) {
+  const ImageSize size = SizeForMegapixels(4000, 3000, 3.0);
+  EXPECT_EQ(size.width_px, 2000);
+  EXPECT_EQ(size.height_px, 1500);
+  const ImageSize odd = SizeForMegapixels(1001, 777, 0.5);
+  EXPECT_LE(static_cast<long>(odd.width_px) * odd.height_px, 500000);
+  EXPECT_NEAR(static_cast<double>(odd.width_px) / odd.height_px, 1001.0 / 777.0, 0.01);
+  EXPECT_EQ(SizeForMegapixels(640, 480, 1.0).width_px, 640);
+  EXPECT_EQ(SizeForMegapixels(640, 480, 0.0).width_px, 640);
+  const Image image = Image::Zeros(400, 300, 1);
+  const Image small = ResizeToMegapixels(image, 0.03);
+  EXPECT_EQ(small.width_px, 200);
+  EXPECT_EQ(small.height_px, 150);
+  EXPECT_EQ(ResizeToMegapixels(image, 5.0).width_px, 400);
+}
+
+}  // namespace
+}  // namespace convexstitch

@@ -1,0 +1,638 @@
+// Global alignment (planar and rotation models, auto selection, wave correction) and the
+// panorama mappings, on synthetic ground truth.
+#include "convexstitch/stitching/alignment.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+#include <vector>
+
+#include "convexstitch/estimation/rng.h"
+#include "convexstitch/estimation/solvers/dlt.h"
+#include "convexstitch/geometry/homography.h"
+#include "convexstitch/stitching/camera.h"
+#include "support/synthetic_scene.h"
+#include "support/test_util.h"
+
+namespace convexstitch {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDegToRad = kPi / 180.0;
+
+// Gaussian noise on every matched coordinate (both images).
+constexpr double kNoisePx = 0.5;
+// With noise sigma on both points the 2-D transfer error has an RMS of about 2 sigma (sigma
+// sqrt(2) per image, two coordinates); 1.3 px leaves room for the estimate's own error.
+constexpr double kMaxFinalRmsPx = 1.3;
+// RMS over each image's frame of the recovered vs true H_ref_from_image (the brief's 1 px).
+constexpr double kMaxFrameRmsPx = 1.0;
+// Rotation model: focal within 1 %, relative rotations within 0.1 deg (the brief's bounds).
+constexpr double kFocalRelativeTolerance = 0.01;
+constexpr double kMaxRelativeRotationDeg = 0.1;
+// Wave correction: the recovered world "down" axis vs the truth, per camera. The up vector
+// is fitted to estimated rotations, so a little looser than the relative rotations.
+constexpr double kMaxUpAxisErrorDeg = 0.2;
+// Bundle adjustment from noisy pairwise homographies must at least halve the chained RMS.
+constexpr double kMinBundleImprovementFactor = 2.0;
+// Round trips of the mappings are exact up to rounding of a few transcendental functions.
+constexpr double kRoundTripTolerancePx = 1e-7;
+// Matches per pair in the accuracy scenes and in the timing scene (the brief's 200).
+constexpr int kMatchesPerPair = 150;
+constexpr int kTimingMatchesPerPair = 200;
+// A pair needs this many sampled matches to be included (a real overlap).
+constexpr int kMinMatchesForPair = 40;
+
+// ---------------------------------------------------------------------------------------
+// Synthetic scenes.
+
+struct Scene {
+  std::vector<ImageSize> sizes;
+  std::vector<PairMatches> pairs;
+  // Planar truth: x_world ~ H_world_from_image x (the world is any common plane frame).
+  std::vector<Eigen::Matrix3d> H_world_from_image;
+  // Rotation truth.
+  double focal_px = 0.0;
+  std::vector<Eigen::Matrix3d> R_camera_from_world;
+};
+
+Point2 Centre(const ImageSize& s) { return Point2(0.5 * (s.width_px - 1), 0.5 * (s.height_px - 1)); }
+
+bool Inside(const ImageSize& s, const Point2& x, double margin) {
+  return x.x() >= margin && x.y() >= margin && x.x() <= s.width_px - 1 - margin &&
+         x.y() <= s.height_px - 1 - margin;
+}
+
+Eigen::Matrix3d Rx(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).matrix(); }
+Eigen::Matrix3d Ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).matrix(); }
+Eigen::Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).matrix(); }
+
+Eigen::Matrix3d Intrinsics(double f, const ImageSize& s) {
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  K(0, 0) = K(1, 1) = f;
+  K.topRightCorner<2, 1>() = Centre(s);
+  return K;
+}
+
+double AngleDeg(const Eigen::Matrix3d& R) {
+  return Eigen::AngleAxisd(R).angle() / kDegToRad;
+}
+
+// Samples matches of every pair whose overlap holds enough of them. `transfer(i, j, x)` maps a
+// pixel of image i into image j (nullopt if it has no image there). Pairwise H: DLT on the
+// noisy matches, or on only the first `num_dlt_points` of them (a deliberately noisy start).
+template <typename Transfer>
+void MakePairs(Scene* scene, const Transfer& transfer, int matches_per_pair, std::uint64_t seed,
+               int num_dlt_points = 0) {
+  Rng rng(seed);
+  const int n = static_cast<int>(scene->sizes.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      PairMatches p;
+      p.image_a = i;
+      p.image_b = j;
+      for (int attempt = 0; attempt < 40 * matches_per_pair &&
+                            static_cast<int>(p.inliers_a.size()) < matches_per_pair;
+           ++attempt) {
+        const Point2 xa(rng.Uniform(0.0, scene->sizes[i].width_px - 1.0),
+                        rng.Uniform(0.0, scene->sizes[i].height_px - 1.0));
+        const std::optional<Point2> xb = transfer(i, j, xa);
+        if (!xb || !Inside(scene->sizes[j], *xb, 2.0)) continue;
+        p.inliers_a.push_back(xa + kNoisePx * Point2(rng.Normal(), rng.Normal()));
+        p.inliers_b.push_back(*xb + kNoisePx * Point2(rng.Normal(), rng.Normal()));
+      }
+      const int num_inliers = static_cast<int>(p.inliers_a.size());
+      if (num_inliers < kMinMatchesForPair) continue;
+      const int m = num_dlt_points > 0 ? std::min(num_dlt_points, num_inliers) : num_inliers;
+      const HomographySolverResult dlt = SolveHomographyDlt(
+          std::span<const Point2>(p.inliers_a.data(), m), std::span<const Point2>(p.inliers_b.data(), m));
+      EXPECT_TRUE(dlt.ok()) << dlt.message;
+      p.H_b_from_a = dlt.H_dst_from_src;
+      p.num_matches = num_inliers + num_inliers / 3;
+      p.confidence = num_inliers / (8.0 + 0.3 * p.num_matches);
+      scene->pairs.push_back(std::move(p));
+    }
+  }
+}
+
+// (a) A 2 x 3 grid of 800 x 600 images of a plane, H_world_from_i = offset * (similarity with
+// a little perspective) about the image centre.
+Scene MakePlanarGridScene(std::uint64_t seed, int num_dlt_points = 0) {
+  Rng rng(seed);
+  Scene scene;
+  const ImageSize size{800, 600};
+  for (int row = 0; row < 2; ++row) {
+    for (int col = 0; col < 3; ++col) {
+      const double angle = rng.Uniform(-3.0, 3.0) * kDegToRad;
+      const double s = rng.Uniform(0.95, 1.05);
+      Eigen::Matrix3d A;
+      A << s * std::cos(angle), -s * std::sin(angle), 0.0, s * std::sin(angle),
+          s * std::cos(angle), 0.0, rng.Uniform(-5e-5, 5e-5), rng.Uniform(-5e-5, 5e-5), 1.0;
+      Eigen::Matrix3d to_centre = Eigen::Matrix3d::Identity();
+      to_centre.topRightCorner<2, 1>() = -Centre(size);
+      Eigen::Matrix3d to_world = Eigen::Matrix3d::Identity();
+      to_world.topRightCorner<2, 1>() =
+          Centre(size) + Point2(450.0 * col + rng.Uniform(-20, 20), 350.0 * row + rng.Uniform(-20, 20));
+      scene.sizes.push_back(size);
+      scene.H_world_from_image.push_back(to_world * A * to_centre);
+    }
+  }
+  auto transfer = [&scene](int i, int j, const Point2& x) -> std::optional<Point2> {
+    return ApplyHomography(scene.H_world_from_image[j].inverse() * scene.H_world_from_image[i], x);
+  };
+  MakePairs(&scene, transfer, kMatchesPerPair, DeriveSeed(seed, 1), num_dlt_points);
+  return scene;
+}
+
+// A camera (f = 800 px, 1000 x 700) translating over the plane z = 0 at height 1 with a fixed
+// tilt: strongly planar, not a rotation. `tilt_deg` = 0 is a flat-bed scan (pure shifts).
+Scene MakeTranslatingScene(double tilt_deg, std::uint64_t seed) {
+  Rng rng(seed);
+  Scene scene;
+  const ImageSize size{1000, 700};
+  const Eigen::Matrix3d K = Intrinsics(800.0, size);
+  const Eigen::Matrix3d R = Rx(tilt_deg * kDegToRad);
+  for (int i = 0; i < 5; ++i) {
+    // x ~ K R (P - C), P = (X, Y, 0): H_image_from_plane = K R [e1 e2 -C].
+    const Eigen::Vector3d C(0.45 * i + rng.Uniform(-0.02, 0.02), rng.Uniform(-0.05, 0.05), -1.0);
+    Eigen::Matrix3d M;
+    M.col(0) = Eigen::Vector3d::UnitX();
+    M.col(1) = Eigen::Vector3d::UnitY();
+    M.col(2) = -C;
+    scene.sizes.push_back(size);
+    scene.H_world_from_image.push_back((K * R * M).inverse());
+  }
+  auto transfer = [&scene](int i, int j, const Point2& x) -> std::optional<Point2> {
+    const Eigen::Matrix3d H = scene.H_world_from_image[j].inverse() * scene.H_world_from_image[i];
+    if (HomogeneousDepth(scene.H_world_from_image[i], x) * HomogeneousDepth(H, x) <= 0.0) {
+      return std::nullopt;
+    }
+    return ApplyHomography(H, x);
+  };
+  MakePairs(&scene, transfer, kMatchesPerPair, DeriveSeed(seed, 1));
+  return scene;
+}
+
+// (b) A camera (f = 800 px, 1000 x 700) turning about its centre: yaw steps of `yaw_step_deg`,
+// small per-image pitch and roll, the whole rig pitched by `rig_pitch_deg`. The middle camera
+// has zero yaw, so with wave correction the recovered world frame equals the truth's.
+Scene MakeRotationScene(int num_images, double yaw_step_deg, double rig_pitch_deg,
+                        double jitter_deg, int matches_per_pair, std::uint64_t seed) {
+  Rng rng(seed);
+  Scene scene;
+  scene.focal_px = 800.0;
+  const ImageSize size{1000, 700};
+  const int middle = num_images / 2;
+  for (int i = 0; i < num_images; ++i) {
+    const double yaw = (i - middle) * yaw_step_deg * kDegToRad;
+    const double pitch = rig_pitch_deg * kDegToRad + rng.Uniform(-jitter_deg, jitter_deg) * kDegToRad;
+    // Roll would tilt the x axes out of the horizontal plane, which wave correction (rightly)
+    // assumes level; only the non-wave tests use it.
+    const double roll = rig_pitch_deg == 0.0 ? rng.Uniform(-jitter_deg, jitter_deg) * kDegToRad : 0.0;
+    const Eigen::Matrix3d R_world_from_camera = Ry(yaw) * Rx(pitch) * Rz(roll);
+    scene.sizes.push_back(size);
+    scene.R_camera_from_world.push_back(R_world_from_camera.transpose());
+  }
+  const Eigen::Matrix3d K = Intrinsics(scene.focal_px, size);
+  auto transfer = [&scene, K](int i, int j, const Point2& x) -> std::optional<Point2> {
+    const Eigen::Vector3d d =
+        scene.R_camera_from_world[j] * scene.R_camera_from_world[i].transpose() * K.inverse() *
+        x.homogeneous();
+    if (d.z() <= 0.1) return std::nullopt;
+    return Point2((K * d).hnormalized());
+  };
+  MakePairs(&scene, transfer, matches_per_pair, DeriveSeed(seed, 1));
+  return scene;
+}
+
+AlignmentOptions Requested(MotionModel model) {
+  AlignmentOptions options;
+  options.auto_model = false;
+  options.model = model;
+  return options;
+}
+
+// RMS over image i's frame of the recovered vs true H_ref_from_i, with the truth expressed in
+// the recovered reference's frame (removes the gauge).
+double FrameRmsPx(const Scene& scene, const AlignmentResult& result, int i) {
+  const Eigen::Matrix3d H_true = scene.H_world_from_image[result.reference_image].inverse() *
+                                 scene.H_world_from_image[i];
+  return test::RmsGridTransferDifference(result.cameras[i].H_ref_from_image, H_true,
+                                         scene.sizes[i].width_px, scene.sizes[i].height_px);
+}
+
+// ---------------------------------------------------------------------------------------
+// (a) Planar.
+
+TEST(AlignPlanar, RecoversGridOfHomographies) {
+  for (int trial = 0; trial < 3; ++trial) {
+    const std::uint64_t seed = test::CaseSeed(4101, trial);
+    SCOPED_TRACE(test::SeedTrace(seed));
+    const Scene scene = MakePlanarGridScene(seed);
+    ASSERT_GE(scene.pairs.size(), 7u);  // Horizontal, vertical and diagonal neighbours.
+    const AlignmentResult result = AlignImages(scene.sizes, scene.pairs, Requested(MotionModel::kPlanar));
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.model, MotionModel::kPlanar);
+    EXPECT_EQ(result.model_reason, "requested");
+    // Middle column, top row: eccentricity 1 like image 4, lower index.
+    EXPECT_EQ(result.reference_image, 1);
+    EXPECT_TRUE(result.cameras[result.reference_image].H_ref_from_image.isIdentity(0.0));
+    EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
+    EXPECT_LE(result.rms_error_final_px, result.rms_error_initial_px);
+    EXPECT_GT(result.iterations, 0);
+    for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+      SCOPED_TRACE("image " + std::to_string(i));
+      EXPECT_LT(FrameRmsPx(scene, result, i), kMaxFrameRmsPx);
+      // Depth +1 at the image centre (camera.h).
+      EXPECT_NEAR(HomogeneousDepth(result.cameras[i].H_ref_from_image, Centre(scene.sizes[i])),
+                  1.0, 1e-12);
+    }
+  }
+}
+
+TEST(AlignPlanar, BundleAdjustmentFixesNoisyPairwiseHomographies) {
+  const std::uint64_t seed = test::CaseSeed(4102, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  // Pairwise H from only 6 noisy matches: chaining them drifts by pixels.
+  const Scene scene = MakePlanarGridScene(seed, /*num_dlt_points=*/6);
+  AlignmentOptions options = Requested(MotionModel::kPlanar);
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_GT(result.rms_error_initial_px, kMinBundleImprovementFactor * result.rms_error_final_px);
+  EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
+  for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+    EXPECT_LT(FrameRmsPx(scene, result, i), kMaxFrameRmsPx) << "image " << i;
+  }
+  options.bundle_adjust = false;
+  const AlignmentResult chained = AlignImages(scene.sizes, scene.pairs, options);
+  ASSERT_TRUE(chained.ok()) << chained.message;
+  EXPECT_EQ(chained.iterations, 0);
+  EXPECT_EQ(chained.rms_error_final_px, chained.rms_error_initial_px);
+  EXPECT_EQ(chained.rms_error_initial_px, result.rms_error_initial_px);
+}
+
+TEST(AlignPlanar, ReferenceIsGraphCentreWithLowestIndexTieBreak) {
+  // A chain 0-1-2-3: images 1 and 2 both have eccentricity 2 and summed distance 4.
+  const std::uint64_t seed = test::CaseSeed(4103, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  Scene grid = MakePlanarGridScene(seed);
+  Scene chain;
+  chain.sizes = {grid.sizes[0], grid.sizes[1], grid.sizes[2], grid.sizes[5]};
+  const int map[6] = {0, 1, 2, -1, -1, 3};
+  for (const PairMatches& p : grid.pairs) {
+    const int a = map[p.image_a], b = map[p.image_b];
+    if (a < 0 || b < 0 || std::abs(a - b) != 1) continue;
+    PairMatches q = p;
+    q.image_a = a;
+    q.image_b = b;
+    chain.pairs.push_back(q);
+  }
+  ASSERT_EQ(chain.pairs.size(), 3u);
+  const AlignmentResult result = AlignImages(chain.sizes, chain.pairs, Requested(MotionModel::kPlanar));
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.reference_image, 1);
+}
+
+// ---------------------------------------------------------------------------------------
+// (b) Rotation.
+
+void ExpectRotationTruth(const Scene& scene, const AlignmentResult& result) {
+  const int n = static_cast<int>(scene.sizes.size());
+  for (int i = 0; i < n; ++i) {
+    SCOPED_TRACE("image " + std::to_string(i));
+    EXPECT_NEAR(result.cameras[i].focal_px, scene.focal_px,
+                kFocalRelativeTolerance * scene.focal_px);
+    EXPECT_TRUE(result.cameras[i].principal_point_px.isApprox(Centre(scene.sizes[i])));
+    for (int j = 0; j < n; ++j) {
+      const Eigen::Matrix3d relative_est =
+          result.cameras[j].R_camera_from_ref * result.cameras[i].R_camera_from_ref.transpose();
+      const Eigen::Matrix3d relative_true =
+          scene.R_camera_from_world[j] * scene.R_camera_from_world[i].transpose();
+      EXPECT_LT(AngleDeg(relative_est * relative_true.transpose()), kMaxRelativeRotationDeg)
+          << "pair " << i << "-" << j;
+    }
+  }
+}
+
+TEST(AlignRotation, RecoversFocalAndRotations) {
+  for (int trial = 0; trial < 3; ++trial) {
+    const std::uint64_t seed = test::CaseSeed(4201, trial);
+    SCOPED_TRACE(test::SeedTrace(seed));
+    const Scene scene = MakeRotationScene(5 + trial, 15.0 + 2.5 * trial, 0.0, 3.0,
+                                          kMatchesPerPair, seed);
+    AlignmentOptions options = Requested(MotionModel::kRotation);
+    options.wave_correction = WaveCorrection::kNone;
+    const AlignmentResult result = AlignImages(scene.sizes, scene.pairs, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.model, MotionModel::kRotation);
+    EXPECT_EQ(result.wave_correction_applied, WaveCorrection::kNone);
+    EXPECT_TRUE(result.cameras[result.reference_image].R_camera_from_ref.isIdentity(0.0));
+    EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
+    ExpectRotationTruth(scene, result);
+    // The rays of every match agree: the induced homographies transfer within the noise.
+    for (const PairMatches& p : scene.pairs) {
+      const Eigen::Matrix3d H = result.cameras[p.image_b].H_ref_from_image.inverse() *
+                                result.cameras[p.image_a].H_ref_from_image;
+      double sum = 0.0;
+      for (size_t k = 0; k < p.inliers_a.size(); ++k) {
+        sum += std::pow(ForwardTransferError(H, p.inliers_a[k], p.inliers_b[k]), 2);
+      }
+      EXPECT_LT(std::sqrt(sum / static_cast<double>(p.inliers_a.size())), kMaxFinalRmsPx);
+    }
+  }
+}
+
+TEST(AlignRotation, WaveCorrectionLevelsPitchedRig) {
+  const std::uint64_t seed = test::CaseSeed(4202, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  // Horizontal sweep, every camera pitched by 10 deg (the reference too).
+  const Scene scene = MakeRotationScene(6, 18.0, 10.0, 0.0, kMatchesPerPair, seed);
+  AlignmentOptions options = Requested(MotionModel::kRotation);
+  for (WaveCorrection kind : {WaveCorrection::kHorizontal, WaveCorrection::kAuto}) {
+    SCOPED_TRACE(std::string(WaveCorrectionToString(kind)));
+    options.wave_correction = kind;
+    const AlignmentResult result = AlignImages(scene.sizes, scene.pairs, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.wave_correction_applied, WaveCorrection::kHorizontal);
+    ExpectRotationTruth(scene, result);
+    // The world's y axis is vertical again: each camera's "down" matches the truth's. What
+    // remains is a yaw about it, chosen so that the reference looks along the world's z axis
+    // projected on the horizon (zero yaw, keeping its 10 deg pitch).
+    for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+      const Eigen::Vector3d down_est = result.cameras[i].R_camera_from_ref.col(1);
+      const Eigen::Vector3d down_true = scene.R_camera_from_world[i].col(1);
+      EXPECT_LT(std::acos(std::clamp(down_est.dot(down_true), -1.0, 1.0)) / kDegToRad,
+                kMaxUpAxisErrorDeg)
+          << "image " << i;
+    }
+    const int ref = result.reference_image;
+    const Eigen::Vector3d forward_ref = result.cameras[ref].R_camera_from_ref.row(2).transpose();
+    EXPECT_LT(std::abs(forward_ref.x()), std::sin(kMaxUpAxisErrorDeg * kDegToRad));
+    const double true_yaw_ref = (ref - 3) * 18.0 * kDegToRad;
+    for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+      // R_est = R_true Ry(yaw_ref): the truth's world turned to the reference's heading.
+      EXPECT_LT(AngleDeg(result.cameras[i].R_camera_from_ref *
+                         (scene.R_camera_from_world[i] * Ry(true_yaw_ref)).transpose()),
+                kMaxUpAxisErrorDeg)
+          << "image " << i;
+    }
+  }
+  // Without it, the reference camera is the identity and the rig stays pitched.
+  options.wave_correction = WaveCorrection::kNone;
+  const AlignmentResult raw = AlignImages(scene.sizes, scene.pairs, options);
+  ASSERT_TRUE(raw.ok()) << raw.message;
+  EXPECT_TRUE(raw.cameras[raw.reference_image].R_camera_from_ref.isIdentity(0.0));
+}
+
+TEST(AlignRotation, AutoWaveCorrectionDetectsVerticalSweep) {
+  const std::uint64_t seed = test::CaseSeed(4203, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  // Pitch steps of 20 deg about a common x axis (yaw 0): build the truth directly.
+  Scene scene;
+  scene.focal_px = 800.0;
+  const ImageSize size{1000, 700};
+  for (int i = 0; i < 5; ++i) {
+    scene.sizes.push_back(size);
+    scene.R_camera_from_world.push_back(Rx((i - 2) * 20.0 * kDegToRad).transpose());
+  }
+  const Eigen::Matrix3d K = Intrinsics(scene.focal_px, size);
+  MakePairs(
+      &scene,
+      [&scene, K](int i, int j, const Point2& x) -> std::optional<Point2> {
+        const Eigen::Vector3d d = scene.R_camera_from_world[j] *
+                                  scene.R_camera_from_world[i].transpose() * K.inverse() *
+                                  x.homogeneous();
+        if (d.z() <= 0.1) return std::nullopt;
+        return Point2((K * d).hnormalized());
+      },
+      kMatchesPerPair, seed);
+  AlignmentOptions options = Requested(MotionModel::kRotation);
+  options.wave_correction = WaveCorrection::kAuto;
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.wave_correction_applied, WaveCorrection::kVertical);
+  for (int i = 0; i < 5; ++i) {
+    // Upright: every camera's x axis is the world's x axis.
+    EXPECT_GT(result.cameras[i].R_camera_from_ref(0, 0), std::cos(kMaxUpAxisErrorDeg * kDegToRad))
+        << "image " << i;
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// (c) Auto selection.
+
+TEST(AlignAuto, PicksRotationForRotatingCamera) {
+  const std::uint64_t seed = test::CaseSeed(4301, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  const Scene scene = MakeRotationScene(6, 18.0, 0.0, 2.0, kMatchesPerPair, seed);
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.model, MotionModel::kRotation) << result.model_reason;
+  EXPECT_NE(result.model_reason.find("auto: rotation"), std::string::npos) << result.model_reason;
+  ExpectRotationTruth(scene, result);
+}
+
+TEST(AlignAuto, PicksPlanarForPlanarScenes) {
+  struct Case {
+    const char* name;
+    Scene scene;
+  };
+  const std::uint64_t seed = test::CaseSeed(4302, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  const Case cases[] = {{"grid of homographies", MakePlanarGridScene(seed)},
+                        {"tilted camera translating over a plane", MakeTranslatingScene(25.0, seed)},
+                        {"flat-bed scan (pure shifts)", MakeTranslatingScene(0.0, seed)}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    ASSERT_GE(c.scene.pairs.size(), 4u);
+    const AlignmentResult result = AlignImages(c.scene.sizes, c.scene.pairs);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.model, MotionModel::kPlanar) << result.model_reason;
+    EXPECT_NE(result.model_reason.find("auto: planar, because"), std::string::npos)
+        << result.model_reason;
+    EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
+    for (int i = 0; i < static_cast<int>(c.scene.sizes.size()); ++i) {
+      EXPECT_LT(FrameRmsPx(c.scene, result, i), kMaxFrameRmsPx) << "image " << i;
+    }
+    std::printf("[ reason   ] %s: %s\n", c.name, result.model_reason.c_str());
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// (d) Mappings.
+
+TEST(PanoramaMapping, RoundTripsForAllProjections) {
+  const ImageSize size{1000, 700};
+  PanoramaMapping rotation;
+  rotation.model = MotionModel::kRotation;
+  rotation.scale = 800.0;
+  for (double yaw_deg : {0.0, 40.0, -75.0}) {
+    ImageCamera c;
+    c.focal_px = 800.0;
+    c.principal_point_px = Centre(size);
+    c.R_camera_from_ref = (Ry(yaw_deg * kDegToRad) * Rx(8.0 * kDegToRad)).transpose();
+    rotation.cameras.push_back(c);
+    rotation.image_sizes.push_back(size);
+  }
+  for (ProjectionKind kind :
+       {ProjectionKind::kPlane, ProjectionKind::kCylindrical, ProjectionKind::kSpherical}) {
+    SCOPED_TRACE(std::string(ProjectionKindToString(kind)));
+    rotation.projection = kind;
+    for (int i = 0; i < 3; ++i) {
+      for (double x = 0.0; x < size.width_px; x += 111.0) {
+        for (double y = 0.0; y < size.height_px; y += 97.0) {
+          const Point2 pixel(x, y);
+          const std::optional<Point2> s = rotation.ImageToSurface(i, pixel);
+          // Camera 2 (-75 deg yaw) reaches beyond 90 deg: no plane image for its left part.
+          if (!s) {
+            EXPECT_EQ(kind, ProjectionKind::kPlane);
+            continue;
+          }
+          const std::optional<Point2> back = rotation.SurfaceToImage(i, *s);
+          ASSERT_TRUE(back.has_value());
+          EXPECT_LT((*back - pixel).norm(), kRoundTripTolerancePx);
+        }
+      }
+    }
+  }
+  // Behind the camera and outside the domain.
+  rotation.projection = ProjectionKind::kSpherical;
+  EXPECT_FALSE(rotation.SurfaceToImage(0, rotation.scale * Point2(kPi * 0.99, 0.0)).has_value());
+  EXPECT_FALSE(rotation.SurfaceToImage(0, rotation.scale * Point2(0.0, 1.6)).has_value());
+  rotation.projection = ProjectionKind::kCylindrical;
+  EXPECT_FALSE(rotation.SurfaceToImage(0, rotation.scale * Point2(3.2, 0.0)).has_value());
+  rotation.projection = ProjectionKind::kPlane;
+  EXPECT_FALSE(rotation.ImageToSurface(2, Point2(0.0, 350.0)).has_value());  // > 90 deg.
+
+  // Planar.
+  PanoramaMapping planar;
+  planar.scale = 0.5;
+  ImageCamera c;
+  c.H_ref_from_image << 1.1, 0.05, 300.0, -0.03, 0.95, 40.0, 2e-4, -1e-4, 1.0;
+  planar.cameras = {ImageCamera{}, c};
+  planar.image_sizes = {size, size};
+  for (int i = 0; i < 2; ++i) {
+    for (double x = 0.0; x < size.width_px; x += 111.0) {
+      for (double y = 0.0; y < size.height_px; y += 97.0) {
+        const std::optional<Point2> s = planar.ImageToSurface(i, Point2(x, y));
+        ASSERT_TRUE(s.has_value());
+        const std::optional<Point2> back = planar.SurfaceToImage(i, *s);
+        ASSERT_TRUE(back.has_value());
+        EXPECT_LT((*back - Point2(x, y)).norm(), kRoundTripTolerancePx);
+      }
+    }
+  }
+  // Beyond the horizon (h3^T x <= 0): x = -1e4 gives depth 1 - 2 < 0.
+  EXPECT_FALSE(planar.ImageToSurface(1, Point2(-1e4, 0.0)).has_value());
+  planar.projection = ProjectionKind::kSpherical;
+  EXPECT_THROW(planar.ImageToSurface(0, Point2(0.0, 0.0)), PreconditionError);
+  EXPECT_THROW(planar.ImageToSurface(2, Point2(0.0, 0.0)), PreconditionError);
+}
+
+TEST(PanoramaMapping, EnumNames) {
+  EXPECT_EQ(MotionModelToString(MotionModel::kPlanar), "planar");
+  EXPECT_EQ(MotionModelToString(MotionModel::kRotation), "rotation");
+  for (ProjectionKind kind :
+       {ProjectionKind::kPlane, ProjectionKind::kCylindrical, ProjectionKind::kSpherical}) {
+    ProjectionKind parsed = ProjectionKind::kPlane;
+    EXPECT_TRUE(ProjectionKindFromString(ProjectionKindToString(kind), &parsed));
+    EXPECT_EQ(parsed, kind);
+  }
+  ProjectionKind parsed = ProjectionKind::kCylindrical;
+  EXPECT_FALSE(ProjectionKindFromString("mercator", &parsed));
+  EXPECT_EQ(parsed, ProjectionKind::kCylindrical);
+  EXPECT_EQ(ProjectionKindToString(ProjectionKind::kSpherical), "spherical");
+}
+
+// ---------------------------------------------------------------------------------------
+// (e) Failures, options, determinism, timing.
+
+TEST(AlignImages, DisconnectedInputIsAStatus) {
+  const std::uint64_t seed = test::CaseSeed(4501, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  Scene scene = MakePlanarGridScene(seed);
+  scene.sizes.push_back(ImageSize{640, 480});  // Image 6 has no pair.
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs);
+  EXPECT_EQ(result.status, Status::kInvalidInput);
+  EXPECT_NE(result.message.find("not connected"), std::string::npos) << result.message;
+  EXPECT_EQ(AlignImages(scene.sizes, {}).status, Status::kInvalidInput);
+  EXPECT_EQ(AlignImages({ImageSize{10, 10}}, {}).status, Status::kInvalidInput);
+
+  std::vector<PairMatches> bad = {scene.pairs[0]};
+  bad[0].image_b = 9;
+  EXPECT_THROW(AlignImages(scene.sizes, bad), PreconditionError);
+}
+
+TEST(AlignImages, OptionsValidation) {
+  AlignmentOptions options;
+  std::string why;
+  EXPECT_TRUE(options.Validate(&why));
+  EXPECT_TRUE(options.auto_model);
+  EXPECT_TRUE(options.bundle_adjust);
+  EXPECT_EQ(options.wave_correction, WaveCorrection::kAuto);
+  options.loss_scale_px = -1.0;
+  EXPECT_FALSE(options.Validate(&why));
+  EXPECT_FALSE(why.empty());
+  options.loss_scale_px = 2.0;
+  options.max_iterations = -1;
+  EXPECT_FALSE(options.Validate(nullptr));
+  const Scene scene = MakePlanarGridScene(test::CaseSeed(4502, 0));
+  EXPECT_EQ(AlignImages(scene.sizes, scene.pairs, options).status, Status::kInvalidOptions);
+}
+
+bool SameBits(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return std::memcmp(a.data(), b.data(), sizeof(double) * 9) == 0;
+}
+
+TEST(AlignImages, Deterministic) {
+  const std::uint64_t seed = test::CaseSeed(4503, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  for (const Scene& scene : {MakeRotationScene(6, 18.0, 5.0, 0.0, kMatchesPerPair, seed),
+                             MakePlanarGridScene(seed)}) {
+    const AlignmentResult a = AlignImages(scene.sizes, scene.pairs);
+    const AlignmentResult b = AlignImages(scene.sizes, scene.pairs);
+    ASSERT_TRUE(a.ok()) << a.message;
+    EXPECT_EQ(a.model, b.model);
+    EXPECT_EQ(a.model_reason, b.model_reason);
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(std::memcmp(&a.rms_error_final_px, &b.rms_error_final_px, sizeof(double)), 0);
+    for (size_t i = 0; i < a.cameras.size(); ++i) {
+      EXPECT_TRUE(SameBits(a.cameras[i].H_ref_from_image, b.cameras[i].H_ref_from_image));
+      EXPECT_TRUE(SameBits(a.cameras[i].R_camera_from_ref, b.cameras[i].R_camera_from_ref));
+      EXPECT_EQ(std::memcmp(&a.cameras[i].focal_px, &b.cameras[i].focal_px, sizeof(double)), 0);
+    }
+  }
+}
+
+TEST(AlignImages, TimingSevenImages) {
+  const std::uint64_t seed = test::CaseSeed(4504, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  const Scene scene = MakeRotationScene(7, 15.0, 0.0, 2.0, kTimingMatchesPerPair, seed);
+  const auto start = std::chrono::steady_clock::now();
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs);  // Both models.
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.model, MotionModel::kRotation) << result.model_reason;
+  std::printf("[ timing   ] 7 images, %zu pairs x %d matches, auto (both models): %.3f s\n",
+              scene.pairs.size(), kTimingMatchesPerPair, seconds);
+  RecordProperty("seconds", std::to_string(seconds));
+  for (MotionModel model : {MotionModel::kPlanar, MotionModel::kRotation}) {
+    const auto model_start = std::chrono::steady_clock::now();
+    const AlignmentResult single = AlignImages(scene.sizes, scene.pairs, Requested(model));
+    const double model_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - model_start).count();
+    ASSERT_TRUE(single.ok()) << single.message;
+    std::printf("[ timing   ] %s only: %.3f s, %d iterations, RMS %.3f -> %.3f px\n",
+                std::string(MotionModelToString(model)).c_str(), model_seconds, single.iterations,
+                single.rms_error_initial_px, single.rms_error_final_px);
+  }
+}
+
+}  // namespace
+}  // namespace convexstitch

@@ -1,0 +1,568 @@
+// Compositing against synthetic ground truth: views cut from a procedural "world" image with
+// known homographies are composed back onto the world's own frame, so the panorama, its
+// canvas and its coverage can be compared with the world pixel by pixel.
+#include "convexstitch/stitching/compose.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/io/image.h"
+#include "convexstitch/stitching/camera.h"
+
+namespace convexstitch {
+namespace {
+
+// Two bilinear resamplings (world -> view when rendering, view -> canvas when composing) of a
+// texture whose finest sinusoid has a 23 px period and whose edges are ~2 px wide: the error is
+// a few 1e-3 on the texture and up to ~0.02 on the edges, i.e. PSNR in the mid 40s dB. 35 dB
+// leaves room for the blending and still fails on any misregistration by a pixel.
+constexpr double kMinPsnrDb = 35.0;
+// ComputeCanvas rounds the analytic bounds to pixel centres: at most one pixel apart.
+constexpr int kCanvasTolerancePx = 1;
+// Coverage is compared with the analytic union of the footprints except in a band this wide
+// around each footprint border (bilinear footprints and rounding of the border pixel).
+constexpr double kCoverageBandPx = 2.0;
+// With the prior relaxed (gain_sigma_gain = 1) the B&L gains leave ~0.2 % of a mismatch; 3 %
+// is the requirement, with margin for the texture differences inside overlap cells.
+constexpr double kGainRatioTolerance = 0.03;
+// With the standard prior (sigma_g = 0.1, sigma_N = 10/255) B&L leave about
+// 1 / (1 + 4 I^2 sigma_g^2 / sigma_N^2) ~ 20 % of a pairwise mismatch at I ~ 0.4 (see
+// compose.h), and the chain 0-1-2 accumulates it: the 25 % step 0-1 comes out ~6 % off, the
+// 50 % span 0-2 ~11 %. Asserted: under-corrected by at most this fraction of the mismatch.
+constexpr double kDefaultPriorResidualFraction = 0.3;
+// cv::remap quantizes bilinear weights to 1/32 of a source pixel: a position error of up to
+// 1/64 source px, times the slope of the linear test signal.
+constexpr double kRemapPositionErrorSourcePx = 1.0 / 64.0;
+// Float32 rounding of pyramid sums and products, values in [0, 1].
+constexpr float kFloatSumTolerance = 1e-5f;
+
+struct Scene {
+  Image world;                                 // RGB, float, surface frame = world pixels.
+  std::vector<Eigen::Matrix3d> world_from_view;
+  std::vector<Image> views;
+  PanoramaMapping mapping;
+
+  std::vector<const Image*> ViewPointers() const {
+    std::vector<const Image*> pointers;
+    for (const Image& view : views) pointers.push_back(&view);
+    return pointers;
+  }
+};
+
+// Smooth RGB texture (sinusoids with 23-79 px periods) plus soft straight edges, in [0.1, 0.8]
+// so that gains up to 1.2 never saturate.
+float WorldValue(double x, double y, int channel) {
+  constexpr double kTwoPi = 6.283185307179586;
+  const double phase = 1.7 * channel;
+  double value = 0.45;
+  value += 0.12 * std::sin(kTwoPi * (x / 37.0 + y / 53.0) + phase);
+  value += 0.08 * std::sin(kTwoPi * (x / 23.0 - y / 41.0) + 2.0 * phase);
+  value += 0.05 * std::cos(kTwoPi * (x / 79.0) + y / 61.0 * kTwoPi + 0.5 * phase);
+  // Edges about 2 px wide: a bright band and a diagonal step.
+  value += 0.04 * std::tanh((x * 0.8 + y * 0.6 - 151.0) / 1.0);
+  value += 0.04 * std::tanh((std::fmod(x + 2.0 * y, 97.0) - 48.5) / 1.0) * (channel == 1 ? 1 : -1);
+  return static_cast<float>(value);
+}
+
+float Bilinear(const Image& image, double x, double y, int channel) {
+  const int ix = std::clamp(static_cast<int>(std::floor(x)), 0, image.width_px - 2);
+  const int iy = std::clamp(static_cast<int>(std::floor(y)), 0, image.height_px - 2);
+  const double fx = x - ix, fy = y - iy;
+  const double v = (1 - fy) * ((1 - fx) * image.at(ix, iy, channel) +
+                               fx * image.at(ix + 1, iy, channel)) +
+                   fy * ((1 - fx) * image.at(ix, iy + 1, channel) +
+                         fx * image.at(ix + 1, iy + 1, channel));
+  return static_cast<float>(v);
+}
+
+Point2 Apply(const Eigen::Matrix3d& H, const Point2& p) {
+  return (H * p.homogeneous()).hnormalized();
+}
+
+// Three overlapping views (rotation, scale, perspective), side by side: 0-1 and 1-2 overlap by
+// ~30 % of a view, 0-2 do not. `scale` enlarges everything (1 = 160 x 120 px views).
+Scene MakeScene(double scale, const std::vector<double>& view_gains = {1.0, 1.0, 1.0}) {
+  Scene scene;
+  const int view_w = static_cast<int>(160 * scale), view_h = static_cast<int>(120 * scale);
+  const int world_w = static_cast<int>(440 * scale), world_h = static_cast<int>(200 * scale);
+  scene.world = Image::Zeros(world_w, world_h, 3);
+  for (int y = 0; y < world_h; ++y) {
+    for (int x = 0; x < world_w; ++x) {
+      for (int c = 0; c < 3; ++c) scene.world.at(x, y, c) = WorldValue(x, y, c);
+    }
+  }
+  struct Pose {
+    double tx, ty, angle, zoom, px, py;
+  };
+  const Pose poses[3] = {{20, 20, 0.0, 1.0, 0.0, 0.0},
+                         {130, 35, 0.05, 1.05, 0.0, 0.0},
+                         {245, 25, -0.04, 0.95, 1.5e-4, -1.0e-4}};
+  for (int i = 0; i < 3; ++i) {
+    const Pose& p = poses[i];
+    Eigen::Matrix3d H;
+    H << p.zoom * std::cos(p.angle), -p.zoom * std::sin(p.angle), p.tx * scale,
+        p.zoom * std::sin(p.angle), p.zoom * std::cos(p.angle), p.ty * scale, p.px / scale,
+        p.py / scale, 1.0;
+    scene.world_from_view.push_back(H);
+    Image view = Image::Zeros(view_w, view_h, 3);
+    for (int y = 0; y < view_h; ++y) {
+      for (int x = 0; x < view_w; ++x) {
+        const Point2 w = Apply(H, Point2(x, y));
+        EXPECT_TRUE(w.x() >= 0 && w.y() >= 0 && w.x() <= world_w - 1 && w.y() <= world_h - 1);
+        for (int c = 0; c < 3; ++c) {
+          view.at(x, y, c) = static_cast<float>(view_gains[i]) * Bilinear(scene.world, w.x(), w.y(), c);
+        }
+      }
+    }
+    scene.views.push_back(std::move(view));
+    ImageCamera camera;
+    camera.H_ref_from_image = H;
+    scene.mapping.cameras.push_back(camera);
+    scene.mapping.image_sizes.push_back({view_w, view_h});
+  }
+  scene.mapping.model = MotionModel::kPlanar;
+  scene.mapping.projection = ProjectionKind::kPlane;
+  scene.mapping.scale = 1.0;
+  return scene;
+}
+
+// Signed distance of an image point to the image's pixel-area border (positive inside).
+double InsideDistance(const Point2& p, int width, int height) {
+  return std::min({p.x() + 0.5, width - 0.5 - p.x(), p.y() + 0.5, height - 0.5 - p.y()});
+}
+
+// Analytic coverage of canvas pixel (u, v): +1 surely covered, -1 surely not, 0 in the band.
+int AnalyticCoverage(const Scene& scene, const CanvasBounds& canvas, int u, int v) {
+  const Point2 s(canvas.x0 + u, canvas.y0 + v);
+  bool inner = false, outer = false;
+  for (std::size_t i = 0; i < scene.views.size(); ++i) {
+    const Point2 p = Apply(scene.world_from_view[i].inverse(), s);
+    const double d = InsideDistance(p, scene.views[i].width_px, scene.views[i].height_px);
+    inner = inner || d >= kCoverageBandPx;
+    outer = outer || d > -kCoverageBandPx;
+  }
+  return inner ? 1 : (outer ? 0 : -1);
+}
+
+// PSNR (peak 1) of the colour channels against the world over surely covered pixels.
+double PsnrAgainstWorld(const Scene& scene, const ComposeResult& composed) {
+  const Image& pano = composed.panorama;
+  double squared = 0.0;
+  long long count = 0;
+  for (int v = 0; v < pano.height_px; ++v) {
+    for (int u = 0; u < pano.width_px; ++u) {
+      if (AnalyticCoverage(scene, composed.canvas, u, v) != 1) continue;
+      const int wx = static_cast<int>(composed.canvas.x0) + u;
+      const int wy = static_cast<int>(composed.canvas.y0) + v;
+      for (int c = 0; c < 3; ++c) {
+        const double e = pano.at(u, v, c) - scene.world.at(wx, wy, c);
+        squared += e * e;
+        ++count;
+      }
+    }
+  }
+  EXPECT_GT(count, 0);
+  return 10.0 * std::log10(1.0 / (squared / static_cast<double>(count)));
+}
+
+ComposeResult ComposeScene(const Scene& scene, const ComposeOptions& options) {
+  const CanvasResult canvas = ComputeCanvas(scene.mapping);
+  EXPECT_TRUE(canvas.ok()) << canvas.message;
+  return Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options);
+}
+
+TEST(ComposeOptions, DefaultsAreValidAndBadValuesAreRejected) {
+  std::string why;
+  EXPECT_TRUE(ComposeOptions{}.Validate(&why)) << why;
+  EXPECT_EQ(ComposeOptions{}.blend, BlendMode::kMultiband);
+  EXPECT_EQ(ComposeOptions{}.seam_megapixels, 0.1);
+  ComposeOptions bad;
+  bad.num_bands = -1;
+  EXPECT_FALSE(bad.Validate(&why));
+  EXPECT_NE(why.find("num_bands"), std::string::npos);
+  bad = {};
+  bad.seam_megapixels = 0.0;
+  EXPECT_FALSE(bad.Validate(&why));
+  bad = {};
+  bad.num_threads = 0;
+  EXPECT_FALSE(bad.Validate(&why));
+  bad = {};
+  bad.gain_sigma_gain = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(bad.Validate(&why));
+  const Scene scene = MakeScene(0.5);
+  const ComposeResult result = ComposeScene(scene, bad);
+  EXPECT_EQ(result.status, Status::kInvalidOptions);
+}
+
+TEST(ComputeCanvas, IdentityMappingGivesTheImageFrame) {
+  PanoramaMapping mapping;
+  mapping.cameras.resize(1);
+  mapping.image_sizes = {{37, 21}};
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  EXPECT_EQ(canvas.bounds.x0, 0.0);
+  EXPECT_EQ(canvas.bounds.y0, 0.0);
+  EXPECT_EQ(canvas.bounds.width_px, 37);
+  EXPECT_EQ(canvas.bounds.height_px, 21);
+}
+
+TEST(ComputeCanvas, MatchesTheAnalyticBoundsOfTheWarpedFrames) {
+  const Scene scene = MakeScene(1.0);
+  double x_min = 1e300, y_min = 1e300, x_max = -1e300, y_max = -1e300;
+  for (std::size_t i = 0; i < scene.views.size(); ++i) {
+    const double w = scene.views[i].width_px - 0.5, h = scene.views[i].height_px - 0.5;
+    for (const Point2& corner : {Point2(-0.5, -0.5), Point2(w, -0.5), Point2(w, h), Point2(-0.5, h)}) {
+      const Point2 s = Apply(scene.world_from_view[i], corner);  // Homographies: extremes at corners.
+      x_min = std::min(x_min, s.x());
+      y_min = std::min(y_min, s.y());
+      x_max = std::max(x_max, s.x());
+      y_max = std::max(y_max, s.y());
+    }
+  }
+  const CanvasResult canvas = ComputeCanvas(scene.mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  EXPECT_NEAR(canvas.bounds.x0, x_min, kCanvasTolerancePx);
+  EXPECT_NEAR(canvas.bounds.y0, y_min, kCanvasTolerancePx);
+  EXPECT_NEAR(canvas.bounds.width_px, x_max - x_min, kCanvasTolerancePx);
+  EXPECT_NEAR(canvas.bounds.height_px, y_max - y_min, kCanvasTolerancePx);
+}
+
+TEST(ComputeCanvas, ReportsBordersBeyondTheHorizon) {
+  PanoramaMapping mapping;
+  mapping.cameras.resize(1);
+  // The line x = 50 of the image maps to infinity: the image crosses the reference horizon.
+  mapping.cameras[0].H_ref_from_image << 1, 0, 0, 0, 1, 0, -0.02, 0, 1;
+  mapping.image_sizes = {{100, 10}};
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  EXPECT_EQ(canvas.status, Status::kImplausibleWarp);
+  EXPECT_NE(canvas.message.find("image 0"), std::string::npos) << canvas.message;
+
+  PanoramaMapping empty;
+  EXPECT_EQ(ComputeCanvas(empty).status, Status::kInvalidInput);
+}
+
+class ComposeBlendTest : public ::testing::TestWithParam<BlendMode> {};
+
+TEST_P(ComposeBlendTest, ReproducesTheWorldWithExactCoverage) {
+  const Scene scene = MakeScene(1.0);
+  ComposeOptions options;
+  options.blend = GetParam();
+  const ComposeResult result = ComposeScene(scene, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  const Image& pano = result.panorama;
+  ASSERT_EQ(pano.channels, 4);
+  EXPECT_EQ(pano.source_format, PixelFormat::kFloat32);
+  EXPECT_GT(PsnrAgainstWorld(scene, result), kMinPsnrDb);
+  // Alpha is exactly 0 or 1, 1 on the analytic union, 0 outside it (up to the border band),
+  // and the colour is 0 wherever alpha is.
+  for (int v = 0; v < pano.height_px; ++v) {
+    for (int u = 0; u < pano.width_px; ++u) {
+      const float alpha = pano.at(u, v, 3);
+      ASSERT_TRUE(alpha == 0.0f || alpha == 1.0f);
+      const int expected = AnalyticCoverage(scene, result.canvas, u, v);
+      if (expected == 1) {
+        ASSERT_EQ(alpha, 1.0f) << u << ", " << v;
+      }
+      if (expected == -1) {
+        ASSERT_EQ(alpha, 0.0f) << u << ", " << v;
+      }
+      if (alpha == 0.0f) {
+        ASSERT_EQ(pano.at(u, v, 0), 0.0f);
+      }
+    }
+  }
+  for (const std::vector<double>& gains : result.gains) {
+    for (double g : gains) EXPECT_NEAR(g, 1.0, 0.01);  // Equal exposures: nothing to correct.
+  }
+  if (GetParam() == BlendMode::kMultiband) {
+    EXPECT_GE(result.num_bands, 1);
+  } else {
+    EXPECT_EQ(result.num_bands, 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModes, ComposeBlendTest,
+                         ::testing::Values(BlendMode::kMultiband, BlendMode::kFeather,
+                                           BlendMode::kNone));
+
+// Compensated exposure of view i relative to view 0, channel c: 1 when the gains undo the
+// exposure differences exactly.
+double RelativeExposure(const ComposeResult& result, const std::vector<double>& view_gains, int i,
+                        int c) {
+  return result.gains[i][c] * view_gains[i] / (result.gains[0][c] * view_gains[0]);
+}
+
+TEST(ComposeGains, RecoverExposureRatiosAndRaisePsnr) {
+  const std::vector<double> view_gains = {0.8, 1.0, 1.2};
+  const Scene scene = MakeScene(1.0, view_gains);
+  ComposeOptions trusting;  // A weak gain prior: the data decide.
+  trusting.gain_sigma_gain = 1.0;
+  const ComposeResult trusted = ComposeScene(scene, trusting);
+  ASSERT_TRUE(trusted.ok()) << trusted.message;
+  ComposeOptions standard;  // Brown & Lowe's prior.
+  const ComposeResult compensated = ComposeScene(scene, standard);
+  ASSERT_TRUE(compensated.ok()) << compensated.message;
+  ComposeOptions off;
+  off.gain_compensation = false;
+  const ComposeResult uncompensated = ComposeScene(scene, off);
+  ASSERT_TRUE(uncompensated.ok()) << uncompensated.message;
+  for (int i = 1; i < 3; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      SCOPED_TRACE("view " + std::to_string(i) + " channel " + std::to_string(c));
+      EXPECT_NEAR(RelativeExposure(trusted, view_gains, i, c), 1.0, kGainRatioTolerance);
+      const double mismatch = view_gains[i] / view_gains[0] - 1.0;
+      const double residual = RelativeExposure(compensated, view_gains, i, c) - 1.0;
+      EXPECT_GT(residual / mismatch, 0.0);  // Same direction: under-corrected, not overshot.
+      EXPECT_LT(residual / mismatch, kDefaultPriorResidualFraction);
+      EXPECT_EQ(uncompensated.gains[i][c], 1.0);
+    }
+  }
+  const double psnr_trusted = PsnrAgainstWorld(scene, trusted);
+  const double psnr_standard = PsnrAgainstWorld(scene, compensated);
+  const double psnr_off = PsnrAgainstWorld(scene, uncompensated);
+  std::printf("PSNR: no compensation %.2f dB, B&L prior %.2f dB, weak prior %.2f dB\n", psnr_off,
+              psnr_standard, psnr_trusted);
+  EXPECT_GT(psnr_standard, psnr_off + 3.0);
+  EXPECT_GT(psnr_trusted, psnr_standard);
+}
+
+TEST(ComposeFormats, SixteenBitPrecisionSurvives) {
+  // Two 16-bit gray views side by side on an identity-scaled surface, each a ramp with steps
+  // of one 16-bit code value: 8 bits would quantize the ramp to 1/255 steps.
+  constexpr int kW = 120, kH = 40, kShift = 80;
+  constexpr float kStep = 1.0f / 65535.0f;
+  std::vector<Image> views;
+  PanoramaMapping mapping;
+  for (int i = 0; i < 2; ++i) {
+    Image view = Image::Zeros(kW, kH, 1, PixelFormat::kUInt16);
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) view.at(x, y) = 0.5f + kStep * static_cast<float>(x + kShift * i);
+    }
+    views.push_back(view);
+    ImageCamera camera;
+    camera.H_ref_from_image(0, 2) = kShift * i;
+    mapping.cameras.push_back(camera);
+    mapping.image_sizes.push_back({kW, kH});
+  }
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  ASSERT_EQ(canvas.bounds.width_px, kW + kShift);
+  for (BlendMode mode : {BlendMode::kMultiband, BlendMode::kFeather, BlendMode::kNone}) {
+    ComposeOptions options;
+    options.blend = mode;
+    options.gain_compensation = false;  // Keep the code values exact.
+    const ComposeResult result = Compose({&views[0], &views[1]}, mapping, canvas.bounds, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.panorama.source_format, PixelFormat::kUInt16);
+    ASSERT_EQ(result.panorama.channels, 2);
+    for (int u = 0; u < result.panorama.width_px; ++u) {
+      const float expected = 0.5f + kStep * static_cast<float>(u);
+      ASSERT_NEAR(result.panorama.at(u, kH / 2, 0), expected, kStep / 10) << u;
+      ASSERT_EQ(result.panorama.at(u, kH / 2, 1), 1.0f);
+    }
+  }
+}
+
+TEST(ComposeFormats, DropsAlphaAndPromotesGrayToRgb) {
+  Image rgba = Image::Zeros(30, 20, 4, PixelFormat::kUInt8);
+  Image gray = Image::Zeros(30, 20, 1, PixelFormat::kUInt16);
+  for (std::size_t k = 0; k < rgba.pixels.size(); k += 4) {
+    rgba.pixels[k] = 0.2f, rgba.pixels[k + 1] = 0.4f, rgba.pixels[k + 2] = 0.6f;
+    rgba.pixels[k + 3] = 0.1f;  // An input alpha that must not leak into the colour.
+  }
+  std::fill(gray.pixels.begin(), gray.pixels.end(), 0.7f);
+  PanoramaMapping mapping;
+  mapping.cameras.resize(2);
+  mapping.cameras[1].H_ref_from_image(0, 2) = 100.0;  // No overlap.
+  mapping.image_sizes = {{30, 20}, {30, 20}};
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  ASSERT_TRUE(canvas.ok());
+  const ComposeResult result = Compose({&rgba, &gray}, mapping, canvas.bounds);
+  ASSERT_TRUE(result.ok()) << result.message;
+  const Image& pano = result.panorama;
+  ASSERT_EQ(pano.channels, 4);
+  EXPECT_EQ(pano.source_format, PixelFormat::kUInt16);  // The highest of uint8 and uint16.
+  EXPECT_NEAR(pano.at(10, 10, 0), 0.2f, kFloatSumTolerance);
+  EXPECT_NEAR(pano.at(10, 10, 2), 0.6f, kFloatSumTolerance);
+  EXPECT_EQ(pano.at(10, 10, 3), 1.0f);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(pano.at(110, 10, c), 0.7f, kFloatSumTolerance);
+  EXPECT_EQ(pano.at(60, 10, 3), 0.0f);  // The gap between the images.
+  // Incompatible channel counts are an input error, not a crash.
+  Image two_channel = Image::Zeros(30, 20, 5);
+  const ComposeResult bad = Compose({&rgba, &two_channel}, mapping, canvas.bounds);
+  EXPECT_EQ(bad.status, Status::kInvalidInput);
+}
+
+TEST(ComposeLarge, OutputWiderThanRemapLimit) {
+  // Two 20 x 4 px images stretched 2000x horizontally: each covers a 40000 px wide warp ROI
+  // (beyond cv::remap's 32767 px limit) and the canvas is ~70000 x 4 px (~1 MB per channel).
+  constexpr int kW = 20, kH = 4;
+  constexpr double kStretch = 2000.0, kShift = 30000.0;
+  const auto signal = [](double surface_x) { return 0.2 + 0.6 * surface_x / 70000.0; };
+  std::vector<Image> views;
+  PanoramaMapping mapping;
+  for (int i = 0; i < 2; ++i) {
+    Image view = Image::Zeros(kW, kH, 1);
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        view.at(x, y) = static_cast<float>(signal(kStretch * x + kShift * i));
+      }
+    }
+    views.push_back(view);
+    ImageCamera camera;
+    camera.H_ref_from_image << kStretch, 0, kShift * i, 0, 1, 0, 0, 0, 1;
+    mapping.cameras.push_back(camera);
+    mapping.image_sizes.push_back({kW, kH});
+  }
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  EXPECT_GT(canvas.bounds.width_px, 32767 * 2);
+  EXPECT_EQ(canvas.bounds.height_px, kH);
+  // Bilinear interpolation of a linear signal is exact between the first and last pixel
+  // centres of each image; only remap's weight quantization remains.
+  const double tolerance = 0.6 / 70000.0 * kStretch * kRemapPositionErrorSourcePx + 1e-6;
+  for (BlendMode mode : {BlendMode::kMultiband, BlendMode::kFeather, BlendMode::kNone}) {
+    ComposeOptions options;
+    options.blend = mode;
+    // The valid half-pixel band at each image's end is 1000 surface px wide here and holds the
+    // replicated edge value, so the overlap means (and the gains) differ slightly from 1.
+    options.gain_compensation = false;
+    const ComposeResult result = Compose({&views[0], &views[1]}, mapping, canvas.bounds, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.num_bands, 0);  // 4 px high: no pyramid level fits.
+    const Image& pano = result.panorama;
+    for (int u = 0; u < pano.width_px; ++u) {
+      const double x = canvas.bounds.x0 + u;
+      // Exact where every covering image samples between its first and last pixel centre
+      // (beyond them BORDER_REPLICATE holds the edge value, which feathering may mix in).
+      bool interior = true;
+      for (int i = 0; i < 2; ++i) {
+        const double source_x = (x - kShift * i) / kStretch;
+        const bool covers = source_x >= -0.5 && source_x <= kW - 0.5;
+        if (covers && (source_x < 0.0 || source_x > kW - 1.0)) interior = false;
+      }
+      for (int v = 0; v < kH; ++v) {
+        ASSERT_EQ(pano.at(u, v, 1), 1.0f) << u;  // The two images leave no gap.
+        if (interior) {
+          ASSERT_NEAR(pano.at(u, v, 0), signal(x), tolerance) << u;
+        }
+      }
+    }
+  }
+}
+
+TEST(ComposeLarge, SourceWiderThanRemapLimit) {
+  constexpr int kW = 40000, kH = 3;
+  Image wide = Image::Zeros(kW, kH, 1, PixelFormat::kUInt16);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) wide.at(x, y) = static_cast<float>(x % 1000) / 1000.0f;
+  }
+  PanoramaMapping mapping;
+  mapping.cameras.resize(1);
+  mapping.image_sizes = {{kW, kH}};
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  const ComposeResult result = Compose({&wide}, mapping, canvas.bounds);
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.panorama.width_px, kW);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) ASSERT_EQ(result.panorama.at(x, y, 0), wide.at(x, y)) << x;
+  }
+}
+
+TEST(ComposeDeterminism, ThreadCountDoesNotChangeAnyBit) {
+  const Scene scene = MakeScene(1.0, {0.9, 1.0, 1.1});
+  for (BlendMode mode : {BlendMode::kMultiband, BlendMode::kFeather, BlendMode::kNone}) {
+    ComposeOptions options;
+    options.blend = mode;
+    options.num_threads = 1;
+    const ComposeResult one = ComposeScene(scene, options);
+    options.num_threads = 2;
+    const ComposeResult two = ComposeScene(scene, options);
+    options.num_threads = 5;
+    const ComposeResult five = ComposeScene(scene, options);
+    ASSERT_TRUE(one.ok() && two.ok() && five.ok());
+    ASSERT_EQ(one.panorama.pixels.size(), two.panorama.pixels.size());
+    EXPECT_EQ(std::memcmp(one.panorama.pixels.data(), two.panorama.pixels.data(),
+                          one.panorama.pixels.size() * sizeof(float)),
+              0);
+    EXPECT_EQ(std::memcmp(one.panorama.pixels.data(), five.panorama.pixels.data(),
+                          one.panorama.pixels.size() * sizeof(float)),
+              0);
+    EXPECT_EQ(one.gains, two.gains);
+  }
+}
+
+TEST(ComposeCrop, GivesAFullyCoveredRectangle) {
+  const Scene scene = MakeScene(1.0);
+  ComposeOptions options;
+  const ComposeResult full = ComposeScene(scene, options);
+  options.crop = true;
+  const ComposeResult cropped = ComposeScene(scene, options);
+  ASSERT_TRUE(full.ok() && cropped.ok());
+  const Image& pano = cropped.panorama;
+  ASSERT_FALSE(pano.empty());
+  EXPECT_EQ(pano.width_px, cropped.canvas.width_px);
+  EXPECT_EQ(pano.height_px, cropped.canvas.height_px);
+  const int dx = static_cast<int>(cropped.canvas.x0 - full.canvas.x0);
+  const int dy = static_cast<int>(cropped.canvas.y0 - full.canvas.y0);
+  ASSERT_GE(dx, 0);
+  ASSERT_GE(dy, 0);
+  for (int v = 0; v < pano.height_px; ++v) {
+    for (int u = 0; u < pano.width_px; ++u) {
+      ASSERT_EQ(pano.at(u, v, 3), 1.0f);
+      ASSERT_EQ(pano.at(u, v, 0), full.panorama.at(u + dx, v + dy, 0));
+    }
+  }
+  // The three views overlap along x: the rectangle spans most of the panorama's width.
+  EXPECT_GT(pano.width_px, full.panorama.width_px * 3 / 4);
+  // Maximal: widening it by one pixel on any side would include an uncovered pixel.
+  const Image& f = full.panorama;
+  const auto uncovered = [&f](int u, int v) {
+    return u < 0 || v < 0 || u >= f.width_px || v >= f.height_px || f.at(u, v, 3) == 0.0f;
+  };
+  bool left = false, right = false, top = false, bottom = false;
+  for (int v = dy; v < dy + pano.height_px; ++v) {
+    left = left || uncovered(dx - 1, v);
+    right = right || uncovered(dx + pano.width_px, v);
+  }
+  for (int u = dx; u < dx + pano.width_px; ++u) {
+    top = top || uncovered(u, dy - 1);
+    bottom = bottom || uncovered(u, dy + pano.height_px);
+  }
+  EXPECT_TRUE(left && right && top && bottom);
+}
+
+// Not run by default: timing and memory of composing 3 x 1 MP views (run with
+// --gtest_also_run_disabled_tests under /usr/bin/time -v).
+TEST(ComposeTiming, DISABLED_ThreeOneMegapixelViews) {
+  const Scene scene = MakeScene(7.2);  // 1152 x 864 px views (0.995 MP).
+  ComposeOptions options;
+  options.num_threads = 2;
+  const CanvasResult canvas = ComputeCanvas(scene.mapping);
+  ASSERT_TRUE(canvas.ok());
+  const auto start = std::chrono::steady_clock::now();
+  const ComposeResult result = Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(result.ok()) << result.message;
+  std::printf("3 x %d x %d px -> %d x %d px, %d bands: %.3f s\n", scene.views[0].width_px,
+              scene.views[0].height_px, result.panorama.width_px, result.panorama.height_px,
+              result.num_bands, seconds);
+  EXPECT_GT(PsnrAgainstWorld(scene, result), kMinPsnrDb);
+}
+
+}  // namespace
+}  // namespace convexstitch

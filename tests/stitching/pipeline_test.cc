@@ -1,0 +1,182 @@
+// End-to-end stitching against synthetic ground truth (known homographies / rotations).
+#include "convexstitch/stitching/pipeline.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+
+#include "convexstitch/io/image_io.h"
+#include "support/synthetic_panorama.h"
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Alignment: the recovered per-image transform must transfer the image's own frame within
+// 1 px RMS of the truth (the bound), after removing the gauge (the reference frame).
+constexpr double kMaxFrameRmsPx = 1.0;
+// Rendering: the panorama reproduces the source texture over the covered area. Bilinear
+// resampling twice (views from the world, panorama from the views) and blending limit the
+// PSNR; 25 dB still fails on any misalignment of more than ~1 px on this texture.
+constexpr double kMinPanoramaPsnrDb = 25.0;
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("convexstitch_pipeline_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::vector<std::string> WriteViews(const std::vector<Image>& views) {
+    std::vector<std::string> paths;
+    for (size_t i = 0; i < views.size(); ++i) {
+      const std::string path = (dir_ / ("view" + std::to_string(i) + ".png")).string();
+      EXPECT_TRUE(SaveImage(path, views[i]).ok());
+      paths.push_back(path);
+    }
+    return paths;
+  }
+
+  fs::path dir_;
+};
+
+double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i <= 10; ++i) {
+    for (int j = 0; j <= 10; ++j) {
+      const Eigen::Vector3d x(w * i / 10.0, h * j / 10.0, 1.0);
+      sum += ((A * x).hnormalized() - (B * x).hnormalized()).squaredNorm();
+      ++count;
+    }
+  }
+  return std::sqrt(sum / count);
+}
+
+TEST_F(PipelineTest, PlanarViewsRecoverKnownHomographies) {
+  const test::PlanarViews truth = test::MakePlanarViews(4, 480, 360, 0.45, 11);
+  const std::vector<std::string> paths = WriteViews(truth.views);
+  StitchOptions options;
+  options.alignment.auto_model = false;
+  options.alignment.model = MotionModel::kPlanar;
+  const StitchResult result = Stitch(paths, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.panoramas.size(), 1u);
+  const StitchPanorama& pano = result.panoramas[0];
+  ASSERT_TRUE(pano.rendered) << pano.status_message;
+  ASSERT_EQ(pano.images.size(), 4u);
+  const int ref = pano.images[pano.alignment.reference_image];
+  const Eigen::Matrix3d H_ref_from_world = truth.H_world_from_view[ref].inverse();
+  for (size_t k = 0; k < pano.images.size(); ++k) {
+    const int i = pano.images[k];
+    SCOPED_TRACE("image " + std::to_string(i));
+    const Eigen::Matrix3d expected = H_ref_from_world * truth.H_world_from_view[i];
+    EXPECT_LT(FrameRms(pano.mapping.cameras[k].H_ref_from_image, expected, 480, 360),
+              kMaxFrameRmsPx);
+  }
+  // The panorama against the world texture over the covered area (alpha = 1, 3 px inside).
+  const Image& out = pano.composed.panorama;
+  const CanvasBounds& canvas = pano.composed.canvas;
+  const int channels = out.channels - 1;
+  double sum_sq = 0.0;
+  long long count = 0;
+  for (int y = 3; y < out.height_px - 3; ++y) {
+    for (int x = 3; x < out.width_px - 3; ++x) {
+      if (out.at(x, y, channels) < 1.0f || out.at(x - 3, y, channels) < 1.0f ||
+          out.at(x + 3, y, channels) < 1.0f || out.at(x, y - 3, channels) < 1.0f ||
+          out.at(x, y + 3, channels) < 1.0f) {
+        continue;
+      }
+      const Eigen::Vector3d w =
+          truth.H_world_from_view[ref] * Eigen::Vector3d(canvas.x0 + x, canvas.y0 + y, 1.0);
+      for (int c = 0; c < channels; ++c) {
+        const double d = out.at(x, y, c) - test::SampleBilinear(truth.world, w.x() / w.z(),
+                                                                w.y() / w.z(), c);
+        sum_sq += d * d;
+        ++count;
+      }
+    }
+  }
+  ASSERT_GT(count, 100000);
+  const double psnr = 10.0 * std::log10(count / sum_sq);
+  EXPECT_GT(psnr, kMinPanoramaPsnrDb);
+}
+
+TEST_F(PipelineTest, RotatingCameraRecoversFocalAndRotations) {
+  constexpr double kMaxFocalRelativeError = 0.02;
+  constexpr double kMaxRelativeRotationDeg = 0.3;
+  const test::RotationViews truth = test::MakeRotationViews(5, 480, 360, 50.0, 20.0, 2.0, 12);
+  const std::vector<std::string> paths = WriteViews(truth.views);
+  const StitchResult result = Stitch(paths);  // Default: auto model.
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.panoramas.size(), 1u);
+  const StitchPanorama& pano = result.panoramas[0];
+  ASSERT_TRUE(pano.rendered) << pano.status_message;
+  EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
+  ASSERT_EQ(pano.images.size(), 5u);
+  for (size_t k = 0; k < pano.images.size(); ++k) {
+    const ImageCamera& cam = pano.mapping.cameras[k];
+    EXPECT_NEAR(cam.focal_px / truth.focal_px, 1.0, kMaxFocalRelativeError);
+  }
+  for (size_t a = 0; a + 1 < pano.images.size(); ++a) {
+    const int i = pano.images[a], j = pano.images[a + 1];
+    const Eigen::Matrix3d rel_truth =
+        truth.R_camera_from_world[j] * truth.R_camera_from_world[i].transpose();
+    const Eigen::Matrix3d rel = pano.mapping.cameras[a + 1].R_camera_from_ref *
+                                pano.mapping.cameras[a].R_camera_from_ref.transpose();
+    const double angle_deg =
+        Eigen::AngleAxisd(rel * rel_truth.transpose()).angle() * 180.0 / 3.14159265358979;
+    EXPECT_LT(angle_deg, kMaxRelativeRotationDeg) << "pair " << i << "-" << j;
+  }
+}
+
+TEST_F(PipelineTest, OutputIsBitIdenticalAcrossRunsAndThreadCounts) {
+  const test::PlanarViews truth = test::MakePlanarViews(3, 320, 240, 0.5, 21);
+  const std::vector<std::string> paths = WriteViews(truth.views);
+  StitchOptions one;
+  one.num_threads = 1;
+  StitchOptions two = one;
+  two.num_threads = 2;
+  const StitchResult a = Stitch(paths, one);
+  const StitchResult b = Stitch(paths, one);
+  const StitchResult c = Stitch(paths, two);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  ASSERT_TRUE(a.panoramas[0].rendered);
+  EXPECT_EQ(a.panoramas[0].composed.panorama.pixels, b.panoramas[0].composed.panorama.pixels);
+  EXPECT_EQ(a.panoramas[0].composed.panorama.pixels, c.panoramas[0].composed.panorama.pixels);
+}
+
+TEST_F(PipelineTest, DisjointGroupsBecomeSeparatePanoramas) {
+  const test::PlanarViews first = test::MakePlanarViews(2, 320, 240, 0.5, 31);
+  const test::PlanarViews second = test::MakePlanarViews(2, 320, 240, 0.5, 32);
+  std::vector<Image> views = first.views;
+  views.insert(views.end(), second.views.begin(), second.views.end());
+  const StitchResult result = Stitch(WriteViews(views));
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.panoramas.size(), 2u);
+  EXPECT_EQ(result.panoramas[0].images, (std::vector<int>{0, 1}));
+  EXPECT_EQ(result.panoramas[1].images, (std::vector<int>{2, 3}));
+  EXPECT_EQ(result.panoramas[1].name, ".1");
+}
+
+TEST_F(PipelineTest, CanvasOverBudgetIsNotRendered) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, 320, 240, 0.5, 41);
+  StitchOptions options;
+  options.max_megapixels = 0.05;  // The canvas is about 0.1 MP.
+  const StitchResult result = Stitch(WriteViews(truth.views), options);
+  EXPECT_FALSE(result.ok());
+  ASSERT_EQ(result.panoramas.size(), 1u);
+  EXPECT_FALSE(result.panoramas[0].rendered);
+  EXPECT_NE(result.panoramas[0].status_message.find("budget"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace convexstitch

@@ -1,0 +1,46 @@
+// Synthetic stitching inputs with known geometry: views cut out of a procedural texture by
+// known homographies (planar model), or rendered from a camera turning in place with known
+// focal length and rotations (rotation model).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "convexstitch/io/image.h"
+
+namespace convexstitch::test {
+
+// A feature-rich RGB texture: multi-octave value noise plus random sharp-edged discs and
+// rectangles. Deterministic in `seed`.
+Image MakeTexture(int width_px, int height_px, std::uint64_t seed);
+
+// Bilinear sample of channel c at (x, y) in the pixel-centre frame; 0 outside.
+float SampleBilinear(const Image& image, double x, double y, int c);
+
+struct PlanarViews {
+  Image world;
+  std::vector<Image> views;
+  // x_world ~ H_world_from_view[i] x_view.
+  std::vector<Eigen::Matrix3d> H_world_from_view;
+};
+
+// `num_views` views of `width_px` x `height_px` laid out left to right over the texture with
+// about `overlap` fractional overlap, each with a mild random perspective (up to ~8% corner
+// displacement) and rotation (up to 4 degrees).
+PlanarViews MakePlanarViews(int num_views, int width_px, int height_px, double overlap,
+                            std::uint64_t seed);
+
+struct RotationViews {
+  std::vector<Image> views;
+  double focal_px = 0.0;
+  // x_view ~ K R_camera_from_world[i] d_world, K = [f 0 (w-1)/2; 0 f (h-1)/2; 0 0 1].
+  std::vector<Eigen::Matrix3d> R_camera_from_world;
+};
+
+// A camera turning about the vertical axis in steps of `yaw_step_deg`, alternating pitch of
+// +-`pitch_deg`, with horizontal field of view `hfov_deg`, looking at a spherical texture.
+RotationViews MakeRotationViews(int num_views, int width_px, int height_px, double hfov_deg,
+                                double yaw_step_deg, double pitch_deg, std::uint64_t seed);
+
+}  // namespace convexstitch::test
