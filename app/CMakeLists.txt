@@ -5,7 +5,8 @@ add_executable(convexstitch_cli
   cli_util.cc
   correspondences.cc
   homography_command.cc
-  match_command.cc)
+  match_command.cc
+  stitch_command.cc)
 set_target_properties(convexstitch_cli PROPERTIES OUTPUT_NAME convexstitch)
 target_link_libraries(convexstitch_cli PRIVATE convexstitch::convexstitch nlohmann_json::nlohmann_json)
 convexstitch_set_warnings(convexstitch_cli)

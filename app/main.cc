@@ -7,6 +7,7 @@
 #include "cli_util.h"
 #include "homography_command.h"
 #include "match_command.h"
+#include "stitch_command.h"
 
 namespace {
 
@@ -15,6 +16,9 @@ constexpr const char* kUsage = R"(usage: convexstitch COMMAND [options]
 commands:
   homography   estimate a homography from a correspondence file (prints JSON)
   match        detect and match SIFT features of two images (writes correspondences)
+  stitch       stitch images or a folder into panoramas
+  batch        stitch every subfolder of a folder
+  compare      compare two images (regression tests of mosaics; prints JSON)
 
 Run 'convexstitch COMMAND --help' for the options of a command.
 exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.
@@ -34,6 +38,9 @@ int main(int argc, char** argv) {
   try {
     if (command == "homography") return RunHomographyCommand(rest);
     if (command == "match") return RunMatchCommand(rest);
+    if (command == "stitch") return RunStitchCommand(rest);
+    if (command == "batch") return RunBatchCommand(rest);
+    if (command == "compare") return RunCompareCommand(rest);
     throw UsageError("unknown command '" + command + "'");
   } catch (const UsageError& e) {
     // Usage errors of a JSON-printing command still print valid JSON on stdout.
@@ -43,8 +50,10 @@ int main(int argc, char** argv) {
       out["message"] = e.what();
       PrintJson(out);
     }
-    std::cerr << "convexstitch: " << e.what() << "\nRun 'convexstitch " <<
-        (command == "homography" ? "homography " : "") << "--help' for usage.\n";
+    const bool known = command == "homography" || command == "match" || command == "stitch" ||
+                       command == "batch" || command == "compare";
+    std::cerr << "convexstitch: " << e.what() << "\nRun 'convexstitch "
+              << (known ? command + " " : std::string()) << "--help' for usage.\n";
     return kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "convexstitch: internal error: " << e.what() << '\n';

@@ -153,9 +153,12 @@ int Detect(const std::string& path, const MatchCommandOptions& options,
 bool WriteFileAtomically(const std::string& path, const std::string& text, std::string* why) {
   namespace fs = std::filesystem;
   const fs::path target(path);
-  const fs::path temporary = target.parent_path() / ("." + target.filename().string() +
-                                                     ".convexstitch-tmp-" +
-                                                     std::to_string(::getpid()));
+  // Built with += : GCC 12 gives a false -Wrestrict for "literal" + std::string&& (PR 105329).
+  std::string name = ".";
+  name += target.filename().string();
+  name += ".convexstitch-tmp-";
+  name += std::to_string(::getpid());
+  const fs::path temporary = target.parent_path() / name;
   {
     std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
     if (!file) {

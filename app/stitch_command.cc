@@ -240,7 +240,7 @@ bool WriteTextAtomically(const std::string& path, const std::string& text, std::
 double PeakRssMegabytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes.
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux reports kilobytes.
 }
 
 nlohmann::ordered_json MatrixJson(const Eigen::Matrix3d& M) {

@@ -150,14 +150,11 @@ TEST_F(CliTest, AllOutliersAndDuplicatedMatchesGiveClearStatus) {
     SCOPED_TRACE(robust);
     const RunResult r = RunCli(std::string("homography --robust ") + robust + " " + outliers);
     const nlohmann::json j = nlohmann::json::parse(r.out);
-    // Random matches can be fit by some H with a handful of "inliers"; an honest estimator
-    // either fails or reports that tiny support.
-    if (j["status"] == "ok") {
-      EXPECT_LT(j["num_inliers"].get<int>(), 20) << r.out;
-    } else {
-      EXPECT_NE(r.exit_code, 0);
-      EXPECT_FALSE(j["message"].get<std::string>().empty());
-    }
+    // Random matches can be fit by some H with a handful of "inliers"; the estimator must
+    // call that no consensus rather than a model.
+    EXPECT_EQ(j["status"], "no_consensus") << r.out;
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(j["message"].get<std::string>().find("inliers"), std::string::npos);
   }
   // Every match listed twice: the duplicates must not create false confidence or a crash.
   const test::Scene scene = test::MakeRandomScene({.num_points = 30, .noise_px = 0.5}, 5);

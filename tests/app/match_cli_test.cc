@@ -67,7 +67,10 @@ class MatchCliTest : public ::testing::Test {
       command_line.replace(pos, 3, CONVEXSTITCH_CLI_PATH);
     }
     const fs::path err_file = dir_ / "stderr.txt";
-    const std::string command = "(" + command_line + ") 2>" + err_file.string();
+    std::string command = "(";  // Not "(" + ...: GCC 12 false -Wrestrict (PR 105329).
+    command += command_line;
+    command += ") 2>";
+    command += err_file.string();
     RunResult result;
     FILE* pipe = popen(command.c_str(), "r");
     if (pipe == nullptr) return result;
@@ -174,7 +177,10 @@ TEST_F(MatchCliTest, OutputFileHasHeaderAndFullPrecisionLines) {
 }
 
 TEST_F(MatchCliTest, OptionsAreHonoured) {
-  const std::string images = " " + ImagePath("a.png") + " " + ImagePath("b.png");
+  std::string images = " ";  // Appends: GCC 12 false -Wrestrict on chained + (PR 105329).
+  images += ImagePath("a.png");
+  images += " ";
+  images += ImagePath("b.png");
   const ParsedOutput plain = ParseOutput(Run("CLI match" + images).out);
   const ParsedOutput mutual = ParseOutput(Run("CLI match --mutual" + images).out);
   const ParsedOutput strict = ParseOutput(Run("CLI match --ratio=0.5" + images).out);

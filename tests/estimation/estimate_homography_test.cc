@@ -3,8 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
+#include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/ellipse_fit.h"
 #include "support/synthetic_scene.h"
@@ -23,6 +26,17 @@ double InlierF1(const RobustHomographyResult& r, const test::Scene& scene) {
   return 2.0 * tp / std::max(1.0, 2.0 * tp + fp + fn);
 }
 
+// The oracle: the DLT on exactly the true inliers. With noise in both images and strongly
+// perspective scenes its RMS at the clean points ranges from 0.2 to over 1 px at sigma = 1, so
+// bounds are stated relative to it.
+double OracleRms(const test::Scene& scene) {
+  std::vector<double> w(scene.src.size());
+  for (size_t i = 0; i < w.size(); ++i) w[i] = scene.is_inlier[i] ? 1.0 : 0.0;
+  const HomographySolverResult oracle = SolveHomographyDlt(scene.src, scene.dst, w);
+  return test::RmsTransferDifferenceAt(oracle.H_dst_from_src, scene.H_dst_from_src,
+                                       scene.src_clean);
+}
+
 struct Case {
   double outlier_ratio;
   double noise_px;
@@ -31,12 +45,11 @@ struct Case {
 class EstimateHomographyDefault : public ::testing::TestWithParam<Case> {};
 
 TEST_P(EstimateHomographyDefault, RecoversTruthAndMask) {
-  // Bounds: RMS at the clean inliers well under the noise (hundreds of inliers average it
-  // down); F1 accounts for true inliers pushed beyond 5 px by noise at sigma = 3
-  // (P(|e| > 5 px) for a 2D Gaussian of sigma 3*sqrt(2) ~ 0.5).
+  // Within 1.5x the oracle's error (+0.1 px), and the true inliers found (F1).
+  constexpr double kMaxRatioToOracle = 1.5;
+  constexpr double kOracleSlackPx = 0.1;
+  constexpr double kMinF1 = 0.93;
   const Case c = GetParam();
-  const double max_rms_px = 0.5 * c.noise_px + 0.1;
-  const double min_f1 = c.noise_px >= 3.0 ? 0.6 : 0.95;
   for (int trial = 0; trial < 5; ++trial) {
     const std::uint64_t seed = test::CaseSeed(500 + static_cast<int>(100 * c.outlier_ratio), trial);
     SCOPED_TRACE(test::SeedTrace(seed));
@@ -47,13 +60,25 @@ TEST_P(EstimateHomographyDefault, RecoversTruthAndMask) {
     const test::Scene scene = test::MakeRandomScene(opt, seed);
     HomographyEstimationOptions options;
     options.image1 = ImageSize{1000, 800};
+    // The threshold must match the noise: 3 sqrt(2) sigma keeps ~99% of true inliers (the
+    // transfer error of noise in both images has sigma ~ sqrt(2) sigma per axis).
+    const double threshold_px = std::max(5.0, 3.0 * std::sqrt(2.0) * c.noise_px);
+    options.inlier_threshold_px = threshold_px;
+    options.lo_ransac.max_error_px = threshold_px;
+    options.gnc.final_inlier_threshold_px = threshold_px;
+    if (c.outlier_ratio > 0.75) {
+      // Below the 21.45% inlier ratio that 2500 samples assume (Sec. 6.2), the cap must grow:
+      // p = 0.995 at w = 0.2 needs 3309 samples.
+      options.lo_ransac.max_iterations = 10000;
+      options.seed_max_iterations = 10000;
+    }
     const RobustHomographyResult r = EstimateHomography(scene.src, scene.dst, options);
     ASSERT_TRUE(r.ok()) << r.message;
     EXPECT_TRUE(r.guard.accepted);
     EXPECT_LT(test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src,
                                             scene.src_clean),
-              max_rms_px);
-    EXPECT_GT(InlierF1(r, scene), min_f1);
+              kMaxRatioToOracle * OracleRms(scene) + kOracleSlackPx);
+    EXPECT_GT(InlierF1(r, scene), kMinF1);
     // The mask is exactly the threshold test of the returned H.
     for (size_t i = 0; i < scene.src.size(); ++i) {
       ASSERT_EQ(r.inlier_mask[i] != 0,
@@ -89,7 +114,7 @@ TEST(EstimateHomography, BitIdenticalOnRepeatedRuns) {
 TEST(EstimateHomography, SeededGncSurvivesLowInlierRatios) {
   // At 75% outliers GNC from all matches is expected to fail often; the default seeded start
   // must not (the reason it is the default).
-  int seeded_ok = 0;
+  int seeded_ok = 0, unseeded_ok = 0;
   constexpr int kTrials = 10;
   for (int trial = 0; trial < kTrials; ++trial) {
     const std::uint64_t seed = test::CaseSeed(901, trial);
@@ -101,9 +126,18 @@ TEST(EstimateHomography, SeededGncSurvivesLowInlierRatios) {
     const test::Scene scene = test::MakeRandomScene(opt, seed);
     const RobustHomographyResult r = EstimateHomography(scene.src, scene.dst);
     seeded_ok += r.ok() && test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src,
-                                                         scene.src_clean) < 1.0;
+                                                         scene.src_clean) <
+                               1.5 * OracleRms(scene) + 0.1;
+    // GNC alone from all matches, for the record (it is expected to fail on many of these).
+    GncOptions plain;
+    const RobustHomographyResult unseeded = EstimateHomographyGnc(scene.src, scene.dst, plain);
+    unseeded_ok += unseeded.ok() &&
+                   test::RmsTransferDifferenceAt(unseeded.H_dst_from_src, scene.H_dst_from_src,
+                                                 scene.src_clean) < 1.5 * OracleRms(scene) + 0.1;
   }
   EXPECT_EQ(seeded_ok, kTrials);
+  // Measured: GNC from all matches succeeds on about half of such scenes (docs/algorithms.md).
+  EXPECT_LT(unseeded_ok, kTrials);
 }
 
 TEST(EstimateHomography, GuardRejectsTwistedPlainSolve) {

@@ -4,6 +4,7 @@
 #include "convexstitch/stitching/compose.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -49,7 +50,7 @@ constexpr double kRemapPositionErrorSourcePx = 1.0 / 64.0;
 constexpr float kFloatSumTolerance = 1e-5f;
 
 struct Scene {
-  Image world;                                 // RGB, float, surface frame = world pixels.
+  Image world;  // RGB, float, surface frame = world pixels.
   std::vector<Eigen::Matrix3d> world_from_view;
   std::vector<Image> views;
   PanoramaMapping mapping;
@@ -80,10 +81,9 @@ float Bilinear(const Image& image, double x, double y, int channel) {
   const int ix = std::clamp(static_cast<int>(std::floor(x)), 0, image.width_px - 2);
   const int iy = std::clamp(static_cast<int>(std::floor(y)), 0, image.height_px - 2);
   const double fx = x - ix, fy = y - iy;
-  const double v = (1 - fy) * ((1 - fx) * image.at(ix, iy, channel) +
-                               fx * image.at(ix + 1, iy, channel)) +
-                   fy * ((1 - fx) * image.at(ix, iy + 1, channel) +
-                         fx * image.at(ix + 1, iy + 1, channel));
+  const double v =
+      (1 - fy) * ((1 - fx) * image.at(ix, iy, channel) + fx * image.at(ix + 1, iy, channel)) +
+      fy * ((1 - fx) * image.at(ix, iy + 1, channel) + fx * image.at(ix + 1, iy + 1, channel));
   return static_cast<float>(v);
 }
 
@@ -122,7 +122,8 @@ Scene MakeScene(double scale, const std::vector<double>& view_gains = {1.0, 1.0,
         const Point2 w = Apply(H, Point2(x, y));
         EXPECT_TRUE(w.x() >= 0 && w.y() >= 0 && w.x() <= world_w - 1 && w.y() <= world_h - 1);
         for (int c = 0; c < 3; ++c) {
-          view.at(x, y, c) = static_cast<float>(view_gains[i]) * Bilinear(scene.world, w.x(), w.y(), c);
+          view.at(x, y, c) =
+              static_cast<float>(view_gains[i]) * Bilinear(scene.world, w.x(), w.y(), c);
         }
       }
     }
@@ -223,8 +224,10 @@ TEST(ComputeCanvas, MatchesTheAnalyticBoundsOfTheWarpedFrames) {
   double x_min = 1e300, y_min = 1e300, x_max = -1e300, y_max = -1e300;
   for (std::size_t i = 0; i < scene.views.size(); ++i) {
     const double w = scene.views[i].width_px - 0.5, h = scene.views[i].height_px - 0.5;
-    for (const Point2& corner : {Point2(-0.5, -0.5), Point2(w, -0.5), Point2(w, h), Point2(-0.5, h)}) {
-      const Point2 s = Apply(scene.world_from_view[i], corner);  // Homographies: extremes at corners.
+    for (const Point2& corner :
+         {Point2(-0.5, -0.5), Point2(w, -0.5), Point2(w, h), Point2(-0.5, h)}) {
+      const Point2 s =
+          Apply(scene.world_from_view[i], corner);  // Homographies: extremes at corners.
       x_min = std::min(x_min, s.x());
       y_min = std::min(y_min, s.y());
       x_max = std::max(x_max, s.x());
@@ -264,7 +267,9 @@ TEST_P(ComposeBlendTest, ReproducesTheWorldWithExactCoverage) {
   const Image& pano = result.panorama;
   ASSERT_EQ(pano.channels, 4);
   EXPECT_EQ(pano.source_format, PixelFormat::kFloat32);
-  EXPECT_GT(PsnrAgainstWorld(scene, result), kMinPsnrDb);
+  const double psnr = PsnrAgainstWorld(scene, result);
+  std::printf("PSNR against the world: %.2f dB\n", psnr);
+  EXPECT_GT(psnr, kMinPsnrDb);
   // Alpha is exactly 0 or 1, 1 on the analytic union, 0 outside it (up to the border band),
   // and the colour is 0 wherever alpha is.
   for (int v = 0; v < pano.height_px; ++v) {
@@ -293,13 +298,17 @@ TEST_P(ComposeBlendTest, ReproducesTheWorldWithExactCoverage) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllModes, ComposeBlendTest,
-                         ::testing::Values(BlendMode::kMultiband, BlendMode::kFeather,
+INSTANTIATE_TEST_SUITE_P(AllModes,
+                         ComposeBlendTest,
+                         ::testing::Values(BlendMode::kMultiband,
+                                           BlendMode::kFeather,
                                            BlendMode::kNone));
 
 // Compensated exposure of view i relative to view 0, channel c: 1 when the gains undo the
 // exposure differences exactly.
-double RelativeExposure(const ComposeResult& result, const std::vector<double>& view_gains, int i,
+double RelativeExposure(const ComposeResult& result,
+                        const std::vector<double>& view_gains,
+                        int i,
                         int c) {
   return result.gains[i][c] * view_gains[i] / (result.gains[0][c] * view_gains[0]);
 }
@@ -348,7 +357,8 @@ TEST(ComposeFormats, SixteenBitPrecisionSurvives) {
   for (int i = 0; i < 2; ++i) {
     Image view = Image::Zeros(kW, kH, 1, PixelFormat::kUInt16);
     for (int y = 0; y < kH; ++y) {
-      for (int x = 0; x < kW; ++x) view.at(x, y) = 0.5f + kStep * static_cast<float>(x + kShift * i);
+      for (int x = 0; x < kW; ++x)
+        view.at(x, y) = 0.5f + kStep * static_cast<float>(x + kShift * i);
     }
     views.push_back(view);
     ImageCamera camera;
@@ -505,6 +515,17 @@ TEST(ComposeDeterminism, ThreadCountDoesNotChangeAnyBit) {
   }
 }
 
+TEST(ComposeSeams, GraphCutFallsBackToDistanceSeams) {  // Documented in compose.h.
+  const Scene scene = MakeScene(0.5);
+  ComposeOptions options;
+  options.blend = BlendMode::kNone;
+  const ComposeResult distance = ComposeScene(scene, options);
+  options.seam = SeamMode::kGraphCut;
+  const ComposeResult graph_cut = ComposeScene(scene, options);
+  ASSERT_TRUE(distance.ok() && graph_cut.ok());
+  EXPECT_EQ(distance.panorama.pixels, graph_cut.panorama.pixels);
+}
+
 TEST(ComposeCrop, GivesAFullyCoveredRectangle) {
   const Scene scene = MakeScene(1.0);
   ComposeOptions options;
@@ -553,14 +574,20 @@ TEST(ComposeTiming, DISABLED_ThreeOneMegapixelViews) {
   options.num_threads = 2;
   const CanvasResult canvas = ComputeCanvas(scene.mapping);
   ASSERT_TRUE(canvas.ok());
+  const auto peak_rss_mb = [] {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes.
+  };
+  const double rss_before_mb = peak_rss_mb();
   const auto start = std::chrono::steady_clock::now();
   const ComposeResult result = Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_TRUE(result.ok()) << result.message;
-  std::printf("3 x %d x %d px -> %d x %d px, %d bands: %.3f s\n", scene.views[0].width_px,
-              scene.views[0].height_px, result.panorama.width_px, result.panorama.height_px,
-              result.num_bands, seconds);
+  std::printf("3 x %d x %d px -> %d x %d px, %d bands: %.3f s, peak RSS %.0f MB -> %.0f MB\n",
+              scene.views[0].width_px, scene.views[0].height_px, result.panorama.width_px,
+              result.panorama.height_px, result.num_bands, seconds, rss_before_mb, peak_rss_mb());
   EXPECT_GT(PsnrAgainstWorld(scene, result), kMinPsnrDb);
 }
 

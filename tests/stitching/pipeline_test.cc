@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/io/image_io.h"
 #include "support/synthetic_panorama.h"
 
@@ -75,11 +76,28 @@ TEST_F(PipelineTest, PlanarViewsRecoverKnownHomographies) {
   ASSERT_EQ(pano.images.size(), 4u);
   const int ref = pano.images[pano.alignment.reference_image];
   const Eigen::Matrix3d H_ref_from_world = truth.H_world_from_view[ref].inverse();
+  // Remove the global gauge: the homography G that best maps the recovered reference plane
+  // onto the true one over all frames (a DLT on grid points of every image), so that the error
+  // of the reference image itself is not pushed onto the others.
+  Points2 recovered_points, true_points;
+  for (size_t k = 0; k < pano.images.size(); ++k) {
+    const Eigen::Matrix3d expected = H_ref_from_world * truth.H_world_from_view[pano.images[k]];
+    for (int i = 0; i <= 10; ++i) {
+      for (int j = 0; j <= 10; ++j) {
+        const Eigen::Vector3d x(480 * i / 10.0, 360 * j / 10.0, 1.0);
+        recovered_points.push_back((pano.mapping.cameras[k].H_ref_from_image * x).hnormalized());
+        true_points.push_back((expected * x).hnormalized());
+      }
+    }
+  }
+  const HomographySolverResult gauge = SolveHomographyDlt(recovered_points, true_points);
+  ASSERT_TRUE(gauge.ok());
   for (size_t k = 0; k < pano.images.size(); ++k) {
     const int i = pano.images[k];
     SCOPED_TRACE("image " + std::to_string(i));
     const Eigen::Matrix3d expected = H_ref_from_world * truth.H_world_from_view[i];
-    EXPECT_LT(FrameRms(pano.mapping.cameras[k].H_ref_from_image, expected, 480, 360),
+    EXPECT_LT(FrameRms(gauge.H_dst_from_src * pano.mapping.cameras[k].H_ref_from_image, expected,
+                       480, 360),
               kMaxFrameRmsPx);
   }
   // The panorama against the world texture over the covered area (alpha = 1, 3 px inside).

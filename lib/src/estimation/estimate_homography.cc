@@ -64,6 +64,7 @@ RobustHomographyResult RunMEstimator(std::span<const Point2> src, std::span<cons
   LoRansacOptions seed_options = options.lo_ransac;
   seed_options.max_iterations = std::min(seed_options.max_iterations, options.seed_max_iterations);
   seed_options.min_iterations = std::min(seed_options.min_iterations, seed_options.max_iterations);
+  seed_options.signed_area_test = options.seed_signed_area_test;
   RobustHomographyResult seed = EstimateHomographyLoRansac(src, dst, seed_options);
   if (!seed.ok()) {
     // No consensus to seed from: GNC from all matches is the only remaining option.
@@ -129,6 +130,7 @@ bool HomographyEstimationOptions::Validate(std::string* why) const {
   if (!(inlier_threshold_px > 0.0) || !std::isfinite(inlier_threshold_px)) {
     return fail("HomographyEstimationOptions::inlier_threshold_px must be finite and > 0");
   }
+  if (min_inliers < 4) return fail("HomographyEstimationOptions::min_inliers must be >= 4");
   if (seed_max_iterations < 1) {
     return fail("HomographyEstimationOptions::seed_max_iterations must be >= 1");
   }
@@ -195,7 +197,13 @@ RobustHomographyResult EstimateHomography(std::span<const Point2> src,
       }
     }
     result.guard = CheckPlausibleWarp(result.H_dst_from_src, src_in, options.image1, options.guard);
-    if (!result.guard.accepted) {
+    const int min_support = std::min<int>(options.min_inliers, static_cast<int>(src.size()));
+    if (result.num_inliers < min_support) {
+      result.status = Status::kNoConsensus;
+      result.message = "no consensus: the best model has only " +
+                       std::to_string(result.num_inliers) + " inliers (at least " +
+                       std::to_string(min_support) + " required)";
+    } else if (!result.guard.accepted) {
       result.status = Status::kImplausibleWarp;
       result.message = "implausible warp rejected: " + result.guard.reason;
     }

@@ -73,8 +73,13 @@ SaveImageResult SaveFailure(Status status, std::string message) {
 // is atomic). Unique per process and call; the pid separates concurrent processes.
 fs::path TemporaryPathFor(const fs::path& path) {
   static std::atomic<unsigned long> counter{0};
-  const fs::path name = "." + path.filename().string() + ".convexstitch-tmp-" +
-                        std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  // Built with += : GCC 12 gives a false -Wrestrict for "literal" + std::string&& (PR 105329).
+  std::string name = ".";
+  name += path.filename().string();
+  name += ".convexstitch-tmp-";
+  name += std::to_string(::getpid());
+  name += "-";
+  name += std::to_string(counter++);
   return path.parent_path() / name;
 }
 

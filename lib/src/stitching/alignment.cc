@@ -15,6 +15,7 @@
 #include <optional>
 #include <queue>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -46,8 +47,7 @@ constexpr double kMinDepth = 1e-12;
 // middle eigenvalue, per camera, below this): the up vector would be undetermined.
 constexpr double kMinWaveSpread = 1e-5;
 
-std::string Format(const char* format, double a, double b = 0.0, double c = 0.0,
-                   double d = 0.0) {
+std::string Format(const char* format, double a, double b = 0.0, double c = 0.0, double d = 0.0) {
   char buffer[256];
   std::snprintf(buffer, sizeof(buffer), format, a, b, c, d);
   return buffer;
@@ -64,8 +64,8 @@ struct Conditioner {
   double scale = 1.0;
   Eigen::Matrix3d T() const {
     Eigen::Matrix3d t;
-    t << 1.0 / scale, 0.0, -centre.x() / scale, 0.0, 1.0 / scale, -centre.y() / scale, 0.0,
-        0.0, 1.0;
+    t << 1.0 / scale, 0.0, -centre.x() / scale, 0.0, 1.0 / scale, -centre.y() / scale, 0.0, 0.0,
+        1.0;
     return t;
   }
   Eigen::Matrix3d TInverse() const {
@@ -123,7 +123,8 @@ int FindRoot(std::vector<int>* parent, int i) {
 
 // Reference = graph centre; tree = maximum spanning tree of the confidences. Returns an
 // error message when the graph is not connected.
-std::optional<std::string> BuildMatchGraph(int num_images, const std::vector<PairMatches>& pairs,
+std::optional<std::string> BuildMatchGraph(int num_images,
+                                           const std::vector<PairMatches>& pairs,
                                            MatchGraph* graph) {
   std::vector<std::vector<int>> neighbours(num_images);
   for (const PairMatches& p : pairs) {
@@ -154,8 +155,7 @@ std::optional<std::string> BuildMatchGraph(int num_images, const std::vector<Pai
       return "the match graph is not connected: images " + list + " are not reachable from image " +
              std::to_string(i);
     }
-    if (eccentricity < best_eccentricity ||
-        (eccentricity == best_eccentricity && sum < best_sum)) {
+    if (eccentricity < best_eccentricity || (eccentricity == best_eccentricity && sum < best_sum)) {
       best = i;
       best_eccentricity = eccentricity;
       best_sum = sum;
@@ -172,8 +172,7 @@ std::optional<std::string> BuildMatchGraph(int num_images, const std::vector<Pai
     return std::make_tuple(-p.confidence, -static_cast<long>(p.inliers_a.size()),
                            std::min(p.image_a, p.image_b), std::max(p.image_a, p.image_b), e);
   };
-  std::sort(edge_order.begin(), edge_order.end(),
-            [&](int x, int y) { return key(x) < key(y); });
+  std::sort(edge_order.begin(), edge_order.end(), [&](int x, int y) { return key(x) < key(y); });
   std::vector<int> component(num_images);
   std::iota(component.begin(), component.end(), 0);
   std::vector<std::vector<std::pair<int, int>>> tree(num_images);  // (neighbour, pair)
@@ -224,8 +223,7 @@ std::vector<int> SubsampleMatches(int n) {
 // ---------------------------------------------------------------------------------------
 // Error metric shared by both models: symmetric transfer through H_b_from_a in pixels.
 
-Eigen::Matrix3d TransferHomography(MotionModel model, const ImageCamera& a,
-                                   const ImageCamera& b) {
+Eigen::Matrix3d TransferHomography(MotionModel model, const ImageCamera& a, const ImageCamera& b) {
   if (model == MotionModel::kPlanar) {
     return b.H_ref_from_image.inverse() * a.H_ref_from_image;
   }
@@ -234,7 +232,8 @@ Eigen::Matrix3d TransferHomography(MotionModel model, const ImageCamera& a,
 
 // sqrt(sum_k (|e_fwd,k|^2 + |e_bwd,k|^2) / (2 N)) over all inliers of all pairs: the RMS of
 // the 2-D transfer errors, forward in image b pixels and backward in image a pixels.
-double RmsTransferError(MotionModel model, const std::vector<ImageCamera>& cameras,
+double RmsTransferError(MotionModel model,
+                        const std::vector<ImageCamera>& cameras,
                         const std::vector<PairMatches>& pairs) {
   double sum = 0.0;
   long count = 0;
@@ -325,7 +324,8 @@ struct PlanarTransferResidual {
     adj[7] = m[1] * m[6] - m[0] * m[7];
     adj[8] = m[0] * m[4] - m[1] * m[3];
     T p[3];
-    for (int i = 0; i < 3; ++i) p[i] = adj[3 * i] * q[0] + adj[3 * i + 1] * q[1] + adj[3 * i + 2] * q[2];
+    for (int i = 0; i < 3; ++i)
+      p[i] = adj[3 * i] * q[0] + adj[3 * i + 1] * q[1] + adj[3 * i + 2] * q[2];
     residual[0] = T(dst_scale_px_) * (p[0] / p[2] - T(dst_.x()));
     residual[1] = T(dst_scale_px_) * (p[1] / p[2] - T(dst_.y()));
     return true;
@@ -344,8 +344,8 @@ struct RotationTransferResidual {
       : src_(src_centred), dst_(dst_centred) {}
 
   template <typename T>
-  bool operator()(const T* aa_src, const T* f_src, const T* aa_dst, const T* f_dst,
-                  T* residual) const {
+  bool operator()(
+      const T* aa_src, const T* f_src, const T* aa_dst, const T* f_dst, T* residual) const {
     const T ray_src[3] = {T(src_.x()) / f_src[0], T(src_.y()) / f_src[0], T(1.0)};
     const T aa_src_inverse[3] = {-aa_src[0], -aa_src[1], -aa_src[2]};
     T ray_ref[3];
@@ -391,8 +391,10 @@ bool NormalizeDepthAtCentre(const Point2& centre, Eigen::Matrix3d* H) {
   return H->allFinite();
 }
 
-ModelFit FitPlanar(const std::vector<ImageSize>& sizes, const std::vector<PairMatches>& pairs,
-                   const MatchGraph& graph, const AlignmentOptions& options) {
+ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
+                   const std::vector<PairMatches>& pairs,
+                   const MatchGraph& graph,
+                   const AlignmentOptions& options) {
   const int n = static_cast<int>(sizes.size());
   ModelFit fit;
   fit.cameras.resize(n);
@@ -441,14 +443,12 @@ ModelFit FitPlanar(const std::vector<ImageSize>& sizes, const std::vector<PairMa
     for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
       const Point2 xa = ca.Apply(p.inliers_a[k]);
       const Point2 xb = cb.Apply(p.inliers_b[k]);
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
-              new PlanarTransferResidual(xa, xb, cb.scale)),
-          loss, parameters[p.image_a].data(), parameters[p.image_b].data());
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
-              new PlanarTransferResidual(xb, xa, ca.scale)),
-          loss, parameters[p.image_b].data(), parameters[p.image_a].data());
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
+                                   new PlanarTransferResidual(xa, xb, cb.scale)),
+                               loss, parameters[p.image_a].data(), parameters[p.image_b].data());
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
+                                   new PlanarTransferResidual(xb, xa, ca.scale)),
+                               loss, parameters[p.image_b].data(), parameters[p.image_a].data());
     }
   }
   for (int i = 0; i < n; ++i) {
@@ -544,7 +544,8 @@ Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& M) {
 
 // Brown & Lowe 2007, Sec. 5.1, on R_camera_from_ref (row 0 = camera x axis, row 1 = y, row 2
 // = viewing direction, in the reference frame). Returns the kind applied.
-WaveCorrection ApplyWaveCorrection(WaveCorrection kind, int reference,
+WaveCorrection ApplyWaveCorrection(WaveCorrection kind,
+                                   int reference,
                                    std::vector<ImageCamera>* cameras) {
   const int n = static_cast<int>(cameras->size());
   if (kind == WaveCorrection::kNone || n < 2) return WaveCorrection::kNone;
@@ -562,7 +563,7 @@ WaveCorrection ApplyWaveCorrection(WaveCorrection kind, int reference,
       max_pitch = i == 0 ? pitch : std::max(max_pitch, pitch);
     }
     kind = max_pitch - min_pitch > max_yaw - min_yaw ? WaveCorrection::kVertical
-                                                      : WaveCorrection::kHorizontal;
+                                                     : WaveCorrection::kHorizontal;
   }
   Eigen::Matrix3d moment = Eigen::Matrix3d::Zero();
   Eigen::Vector3d sum_x = Eigen::Vector3d::Zero();
@@ -620,7 +621,8 @@ Eigen::Matrix3d RotationOf(const Eigen::Vector3d& aa) {
 }
 
 // The induced homography into the reference image (see ImageCamera::H_ref_from_image).
-void FillInducedHomographies(int reference, const std::vector<ImageSize>& sizes,
+void FillInducedHomographies(int reference,
+                             const std::vector<ImageSize>& sizes,
                              std::vector<ImageCamera>* cameras) {
   const ImageCamera& ref = (*cameras)[reference];
   const Eigen::Matrix3d KR_ref = ref.K() * ref.R_camera_from_ref;
@@ -632,8 +634,10 @@ void FillInducedHomographies(int reference, const std::vector<ImageSize>& sizes,
   }
 }
 
-ModelFit FitRotation(const std::vector<ImageSize>& sizes, const std::vector<PairMatches>& pairs,
-                     const MatchGraph& graph, const AlignmentOptions& options) {
+ModelFit FitRotation(const std::vector<ImageSize>& sizes,
+                     const std::vector<PairMatches>& pairs,
+                     const MatchGraph& graph,
+                     const AlignmentOptions& options) {
   const int n = static_cast<int>(sizes.size());
   ModelFit fit;
   fit.cameras.resize(n);
@@ -664,9 +668,8 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes, const std::vector<Pair
   for (int i : graph.order) {
     if (i == graph.reference) continue;
     const PairMatches& p = pairs[graph.parent_pair[i]];
-    const Eigen::Matrix3d R_b_from_a =
-        NearestRotation(fit.cameras[p.image_b].K().inverse() * p.H_b_from_a *
-                        fit.cameras[p.image_a].K());
+    const Eigen::Matrix3d R_b_from_a = NearestRotation(fit.cameras[p.image_b].K().inverse() *
+                                                       p.H_b_from_a * fit.cameras[p.image_a].K());
     const Eigen::Matrix3d& R_parent = fit.cameras[graph.parent[i]].R_camera_from_ref;
     fit.cameras[i].R_camera_from_ref = p.image_a == i
                                            ? Eigen::Matrix3d(R_b_from_a.transpose() * R_parent)
@@ -693,13 +696,13 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes, const std::vector<Pair
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
                 new RotationTransferResidual(xa, xb)),
-            loss, angle_axis[p.image_a].data(), &focal[p.image_a],
-            angle_axis[p.image_b].data(), &focal[p.image_b]);
+            loss, angle_axis[p.image_a].data(), &focal[p.image_a], angle_axis[p.image_b].data(),
+            &focal[p.image_b]);
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
                 new RotationTransferResidual(xb, xa)),
-            loss, angle_axis[p.image_b].data(), &focal[p.image_b],
-            angle_axis[p.image_a].data(), &focal[p.image_a]);
+            loss, angle_axis[p.image_b].data(), &focal[p.image_b], angle_axis[p.image_a].data(),
+            &focal[p.image_a]);
       }
     }
     problem.SetParameterBlockConstant(angle_axis[graph.reference].data());
@@ -709,6 +712,7 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes, const std::vector<Pair
     if (!outcome.usable) {
       fit.status = Status::kNotConverged;
       fit.message = "rotation: " + outcome.message;
+      FillInducedHomographies(graph.reference, sizes, &fit.cameras);
       return fit;
     }
     for (int i = 0; i < n; ++i) {
@@ -735,7 +739,8 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes, const std::vector<Pair
 }
 
 // Why the rotation fit is not acceptable in auto mode, or nullopt if it is.
-std::optional<std::string> RotationRejection(const ModelFit& rotation, const ModelFit& planar,
+std::optional<std::string> RotationRejection(const ModelFit& rotation,
+                                             const ModelFit& planar,
                                              const std::vector<ImageSize>& sizes,
                                              const std::vector<PairMatches>& pairs) {
   if (rotation.status != Status::kOk) return "the rotation model failed (" + rotation.message + ")";
@@ -761,9 +766,10 @@ std::optional<std::string> RotationRejection(const ModelFit& rotation, const Mod
         std::max(max_perspective, std::hypot(Hc(2, 0), Hc(2, 1)) / std::abs(Hc(2, 2)));
   }
   if (!(max_perspective >= kAutoMinPerspective)) {
-    return Format("every pairwise homography is affine (max perspective %.3g < %.3g): no "
-                  "evidence of a rotating camera (rotation RMS %.3g px, median focal %.4g px)",
-                  max_perspective, kAutoMinPerspective, rotation.rms_final_px, median);
+    return Format(
+        "every pairwise homography is affine (max perspective %.3g < %.3g): no "
+        "evidence of a rotating camera (rotation RMS %.3g px, median focal %.4g px)",
+        max_perspective, kAutoMinPerspective, rotation.rms_final_px, median);
   }
   return std::nullopt;
 }
@@ -838,8 +844,7 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   }
   for (size_t e = 0; e < pairs.size(); ++e) {
     const PairMatches& p = pairs[e];
-    const std::string name =
-        "pair " + std::to_string(p.image_a) + "-" + std::to_string(p.image_b);
+    const std::string name = "pair " + std::to_string(p.image_a) + "-" + std::to_string(p.image_b);
     if (static_cast<int>(p.inliers_a.size()) < kMinInliersPerPair) {
       result.message = name + " has fewer than 4 inlier matches";
       return result;

@@ -27,9 +27,9 @@ void CheckCamera(const PanoramaMapping& mapping, int image) {
                        "the planar motion model supports only the plane projection");
   } else {
     const double f = mapping.cameras[image].focal_px;
-    CONVEXSTITCH_CHECK(std::isfinite(f) && f > 0.0,
-                       "rotation model: camera " + std::to_string(image) +
-                           " needs a positive focal length");
+    CONVEXSTITCH_CHECK(
+        std::isfinite(f) && f > 0.0,
+        "rotation model: camera " + std::to_string(image) + " needs a positive focal length");
   }
 }
 
@@ -159,10 +159,9 @@ std::optional<Point2> PanoramaMapping::SurfaceToImage(int image, const Point2& s
   if (!d) return std::nullopt;
   const Eigen::Vector3d ray_camera = camera.R_camera_from_ref * *d;
   if (!(ray_camera.z() > kMinDepth)) return std::nullopt;  // Behind the camera.
-  const Point2 pixel(camera.focal_px * ray_camera.x() / ray_camera.z() +
-                         camera.principal_point_px.x(),
-                     camera.focal_px * ray_camera.y() / ray_camera.z() +
-                         camera.principal_point_px.y());
+  const Point2 pixel(
+      camera.focal_px * ray_camera.x() / ray_camera.z() + camera.principal_point_px.x(),
+      camera.focal_px * ray_camera.y() / ray_camera.z() + camera.principal_point_px.y());
   if (!pixel.allFinite()) return std::nullopt;
   return pixel;
 }

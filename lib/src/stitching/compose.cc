@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <exception>
 #include <limits>
-#include <optional>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
@@ -94,7 +94,8 @@ struct SurfaceBox {
 // of a region maps inside the image of its border for the continuous, injective projections
 // of camera.h, so the border's bounding box bounds the whole image. Returns nullopt and sets
 // *why if a border point has no surface point.
-std::optional<SurfaceBox> MappedBorderBox(const PanoramaMapping& mapping, int image,
+std::optional<SurfaceBox> MappedBorderBox(const PanoramaMapping& mapping,
+                                          int image,
                                           std::string* why) {
   const ImageSize size = mapping.image_sizes[static_cast<std::size_t>(image)];
   const double w = size.width_px, h = size.height_px;
@@ -192,8 +193,12 @@ SourcePlanes MakeSourcePlanes(const Image& image, int out_channels) {
 }
 
 // Warps the canvas rectangle `tile` (inside warped->roi) of image `index`.
-void WarpTile(const PanoramaMapping& mapping, const CanvasBounds& canvas, int index,
-              const SourcePlanes& source, int out_channels, const cv::Rect& tile,
+void WarpTile(const PanoramaMapping& mapping,
+              const CanvasBounds& canvas,
+              int index,
+              const SourcePlanes& source,
+              int out_channels,
+              const cv::Rect& tile,
               WarpedImage* warped) {
   const ImageSize size = mapping.image_sizes[static_cast<std::size_t>(index)];
   const double max_x = size.width_px - 0.5, max_y = size.height_px - 0.5;
@@ -202,8 +207,8 @@ void WarpTile(const PanoramaMapping& mapping, const CanvasBounds& canvas, int in
   for (int r = 0; r < tile.height; ++r) {
     float* mx = map_x.ptr<float>(r);
     float* my = map_y.ptr<float>(r);
-    std::uint8_t* valid = warped->mask.ptr<std::uint8_t>(tile.y - warped->roi.y + r) +
-                          (tile.x - warped->roi.x);
+    std::uint8_t* valid =
+        warped->mask.ptr<std::uint8_t>(tile.y - warped->roi.y + r) + (tile.x - warped->roi.x);
     const double surface_y = canvas.y0 + (tile.y + r);
     for (int c = 0; c < tile.width; ++c) {
       const Point2 surface(canvas.x0 + (tile.x + c), surface_y);
@@ -211,8 +216,11 @@ void WarpTile(const PanoramaMapping& mapping, const CanvasBounds& canvas, int in
       double x = -1.0, y = -1.0;  // No source point: any in-image value will do (masked).
       valid[c] = 0;
       if (p && p->allFinite()) {
-        // Half-pixel margin: the pixel area, not just the span of pixel centres, is inside.
-        valid[c] = (p->x() >= -0.5 && p->x() <= max_x && p->y() >= -0.5 && p->y() <= max_y)
+        // Half-pixel margin: the pixel area, not just the span of pixel centres, is inside
+        // (with the rounding slack of ComputeCanvas, so that a canvas pixel centred exactly on
+        // an image's outer edge, which the canvas includes, is covered).
+        valid[c] = (p->x() >= -0.5 - kBoundsEpsPx && p->x() <= max_x + kBoundsEpsPx &&
+                    p->y() >= -0.5 - kBoundsEpsPx && p->y() <= max_y + kBoundsEpsPx)
                        ? 255
                        : 0;
         // Points outside get the nearest edge sample, exactly what BORDER_REPLICATE returns
@@ -284,8 +292,12 @@ void WarpTile(const PanoramaMapping& mapping, const CanvasBounds& canvas, int in
   }
 }
 
-WarpedImage WarpImage(const Image& image, const PanoramaMapping& mapping,
-                      const CanvasBounds& canvas, int index, int out_channels, int num_threads) {
+WarpedImage WarpImage(const Image& image,
+                      const PanoramaMapping& mapping,
+                      const CanvasBounds& canvas,
+                      int index,
+                      int out_channels,
+                      int num_threads) {
   WarpedImage warped;
   // ROI: the canvas pixel centres inside the mapped border box, plus one pixel against border
   // samples that miss a curved extreme; the per-pixel mask below is exact. An image whose
@@ -311,7 +323,8 @@ WarpedImage WarpImage(const Image& image, const PanoramaMapping& mapping,
   std::vector<cv::Rect> tiles;
   for (int y = warped.roi.y; y <= v1; y += kTileRowsPx) {
     for (int x = warped.roi.x; x <= u1; x += kTileColsPx) {
-      tiles.emplace_back(x, y, std::min(kTileColsPx, u1 - x + 1), std::min(kTileRowsPx, v1 - y + 1));
+      tiles.emplace_back(x, y, std::min(kTileColsPx, u1 - x + 1),
+                         std::min(kTileRowsPx, v1 - y + 1));
     }
   }
   ParallelFor(num_threads, 0, static_cast<int>(tiles.size()), [&](int t) {
@@ -326,7 +339,7 @@ WarpedImage WarpImage(const Image& image, const PanoramaMapping& mapping,
 struct SeamGrid {
   double scale = 1.0;
   int width = 0, height = 0;
-  std::vector<int> col_cell, row_cell;  // Per full-resolution column / row.
+  std::vector<int> col_cell, row_cell;    // Per full-resolution column / row.
   std::vector<int> cell_cols, cell_rows;  // Full-resolution columns / rows per cell.
   // Seam-grid coordinate of each full-resolution column / row centre (pixel-centre convention).
   std::vector<float> col_coord, row_coord;
@@ -336,10 +349,10 @@ SeamGrid MakeSeamGrid(const CanvasBounds& canvas, double megapixels) {
   SeamGrid grid;
   const double area = static_cast<double>(canvas.width_px) * canvas.height_px;
   grid.scale = std::min(1.0, std::sqrt(megapixels * 1e6 / area));
-  grid.width = std::clamp(static_cast<int>(std::lround(canvas.width_px * grid.scale)), 1,
-                          canvas.width_px);
-  grid.height = std::clamp(static_cast<int>(std::lround(canvas.height_px * grid.scale)), 1,
-                           canvas.height_px);
+  grid.width =
+      std::clamp(static_cast<int>(std::lround(canvas.width_px * grid.scale)), 1, canvas.width_px);
+  grid.height =
+      std::clamp(static_cast<int>(std::lround(canvas.height_px * grid.scale)), 1, canvas.height_px);
   const auto fill = [](int full, int cells, std::vector<int>* cell_of, std::vector<int>* count,
                        std::vector<float>* coord) {
     cell_of->resize(static_cast<std::size_t>(full));
@@ -361,10 +374,10 @@ SeamGrid MakeSeamGrid(const CanvasBounds& canvas, double megapixels) {
 
 // One warped image at seam resolution, on the cells its ROI touches.
 struct SeamImage {
-  cv::Rect cells;                 // In seam-grid cells; empty if the image misses the canvas.
-  std::vector<double> mean;       // Per cell, per channel: mean over the valid pixels.
-  std::vector<char> full;         // Cell entirely covered by valid pixels (gain statistics).
-  cv::Mat distance;               // CV_32F: distance (cells) to the mask border, 0 outside.
+  cv::Rect cells;            // In seam-grid cells; empty if the image misses the canvas.
+  std::vector<double> mean;  // Per cell, per channel: mean over the valid pixels.
+  std::vector<char> full;    // Cell entirely covered by valid pixels (gain statistics).
+  cv::Mat distance;          // CV_32F: distance (cells) to the mask border, 0 outside.
 
   float DistanceAt(float x, float y) const {  // Bilinear, seam-grid coordinates.
     if (cells.empty()) return 0.0f;
@@ -381,12 +394,15 @@ struct SeamImage {
 };
 
 // Distance of each non-zero pixel of `mask` (CV_8U) to the nearest zero pixel, treating
-// everything outside the mask's rectangle as zero. Exact Euclidean (DIST_MASK_PRECISE).
+// everything outside the mask's rectangle as zero. The 5x5 chamfer approximation of the
+// Euclidean distance (relative error ~1 %): OpenCV 4.6's exact DIST_MASK_PRECISE computes the
+// parabola envelope in float and returns non-zero distances OUTSIDE the mask once a row is a
+// few thousand pixels long (measured: 1 px at 8000 px, 4 px at 20000 px).
 cv::Mat DistanceInside(const cv::Mat& mask) {
   cv::Mat padded;
   cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
   cv::Mat distance;
-  cv::distanceTransform(padded, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  cv::distanceTransform(padded, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
   return distance(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
 }
 
@@ -443,17 +459,19 @@ SeamImage MakeSeamImage(const WarpedImage& warped, const SeamGrid& grid, int cha
 //   e = 1/2 sum_{i != j} N_ij [ (g_i I_ij - g_j I_ji)^2 / sigma_N^2 + (1 - g_i)^2 / sigma_g^2 ]
 // where N_ij counts the overlap cells of images i and j and I_ij is image i's mean there.
 // Setting the gradient to zero gives a linear system in g. Images without overlap keep g = 1.
-std::vector<std::vector<double>> EstimateGains(const std::vector<SeamImage>& seams, int channels,
+std::vector<std::vector<double>> EstimateGains(const std::vector<SeamImage>& seams,
+                                               int channels,
                                                const ComposeOptions& options) {
   const int n = static_cast<int>(seams.size());
   const double alpha = 1.0 / (options.gain_sigma_noise * options.gain_sigma_noise);
   const double beta = 1.0 / (options.gain_sigma_gain * options.gain_sigma_gain);
-  std::vector<std::vector<double>> gains(static_cast<std::size_t>(n),
-                                         std::vector<double>(static_cast<std::size_t>(channels), 1.0));
+  std::vector<std::vector<double>> gains(
+      static_cast<std::size_t>(n), std::vector<double>(static_cast<std::size_t>(channels), 1.0));
   if (n < 2) return gains;
   // Overlap statistics of every pair, all channels at once.
   Eigen::MatrixXd overlap_cells = Eigen::MatrixXd::Zero(n, n);
-  std::vector<Eigen::MatrixXd> mean(static_cast<std::size_t>(channels), Eigen::MatrixXd::Zero(n, n));
+  std::vector<Eigen::MatrixXd> mean(static_cast<std::size_t>(channels),
+                                    Eigen::MatrixXd::Zero(n, n));
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       const SeamImage& a = seams[static_cast<std::size_t>(i)];
@@ -464,10 +482,10 @@ std::vector<std::vector<double>> EstimateGains(const std::vector<SeamImage>& sea
       std::vector<double> sum_a(static_cast<std::size_t>(channels), 0.0), sum_b = sum_a;
       for (int y = both.y; y < both.y + both.height; ++y) {
         for (int x = both.x; x < both.x + both.width; ++x) {
-          const std::size_t ca = static_cast<std::size_t>(y - a.cells.y) * a.cells.width +
-                                 (x - a.cells.x);
-          const std::size_t cb = static_cast<std::size_t>(y - b.cells.y) * b.cells.width +
-                                 (x - b.cells.x);
+          const std::size_t ca =
+              static_cast<std::size_t>(y - a.cells.y) * a.cells.width + (x - a.cells.x);
+          const std::size_t cb =
+              static_cast<std::size_t>(y - b.cells.y) * b.cells.width + (x - b.cells.x);
           if (!a.full[ca] || !b.full[cb]) continue;
           ++count;
           for (int k = 0; k < channels; ++k) {
@@ -518,9 +536,8 @@ int DeriveNumBands(const CanvasBounds& canvas, int requested) {
     const double blend_width =
         kBlendWidthFraction *
         std::sqrt(static_cast<double>(canvas.width_px) * static_cast<double>(canvas.height_px));
-    bands = blend_width > 1.0
-                ? std::max(1, static_cast<int>(std::ceil(std::log2(blend_width))) - 1)
-                : 1;
+    bands = blend_width > 1.0 ? std::max(1, static_cast<int>(std::ceil(std::log2(blend_width))) - 1)
+                              : 1;
   }
   // The coarsest level keeps at least kMinCoarsestLevelPx pixels on the shorter side.
   const int min_side = std::min(canvas.width_px, canvas.height_px);
@@ -537,9 +554,15 @@ struct BandLevel {
 // Burt & Adelson multiband blending with OpenCV's MultiBandBlender layout: per image, the
 // Laplacian pyramid of its warped pixels and the Gaussian pyramid of its binary seam mask,
 // accumulated on canvas pyramids in image order; every level is normalized by its summed
-// weight and the normalized pyramid is collapsed.
-void BlendMultiband(const std::vector<WarpedImage>& warped, const cv::Mat& labels,
-                    const CanvasBounds& canvas, int channels, int bands, int num_threads,
+// weight and the normalized pyramid is collapsed into `panorama` (allocated here, after the
+// pyramids' upper levels are freed). Each warped image is released once it has been fed.
+void BlendMultiband(std::vector<WarpedImage>* warped,
+                    const cv::Mat& labels,
+                    const CanvasBounds& canvas,
+                    int channels,
+                    int bands,
+                    PixelFormat format,
+                    int num_threads,
                     Image* panorama) {
   const int step = 1 << bands;
   const int padded_w = CeilDiv(canvas.width_px, step) * step;
@@ -553,8 +576,8 @@ void BlendMultiband(const std::vector<WarpedImage>& warped, const cv::Mat& label
     level.weight = cv::Mat::zeros(padded_h >> k, padded_w >> k, CV_32F);
   }
   const int gap = kMultibandGapFactor * step;
-  for (std::size_t i = 0; i < warped.size(); ++i) {
-    const WarpedImage& w = warped[i];
+  for (std::size_t i = 0; i < warped->size(); ++i) {
+    WarpedImage& w = (*warped)[i];
     if (w.roi.empty()) continue;
     // The image's ROI padded by `gap` and aligned to the coarsest level's grid, so that each
     // level's ROI is exactly the level-0 ROI divided by 2^k.
@@ -563,14 +586,10 @@ void BlendMultiband(const std::vector<WarpedImage>& warped, const cv::Mat& label
     const int x1 = std::min(padded_w, CeilDiv(w.roi.x + w.roi.width + gap, step) * step);
     const int y1 = std::min(padded_h, CeilDiv(w.roi.y + w.roi.height + gap, step) * step);
     const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
-    cv::Mat padded;  // Mirrored beyond the ROI, like OpenCV (BORDER_REFLECT), to avoid steps.
-    cv::copyMakeBorder(w.pixels, padded, w.roi.y - y0, y1 - (w.roi.y + w.roi.height),
-                       w.roi.x - x0, x1 - (w.roi.x + w.roi.width), cv::BORDER_REFLECT);
     std::vector<cv::Mat> weight_pyr(static_cast<std::size_t>(bands + 1));
     weight_pyr[0] = cv::Mat::zeros(roi.height, roi.width, CV_32F);
     const Label label = static_cast<Label>(i);
-    for (int r = std::max(0, w.roi.y); r < std::min(canvas.height_px, w.roi.y + w.roi.height);
-         ++r) {
+    for (int r = w.roi.y; r < w.roi.y + w.roi.height; ++r) {
       const Label* l = labels.ptr<Label>(r);
       float* dst = weight_pyr[0].ptr<float>(r - y0);
       for (int c = w.roi.x; c < w.roi.x + w.roi.width; ++c) {
@@ -587,45 +606,54 @@ void BlendMultiband(const std::vector<WarpedImage>& warped, const cv::Mat& label
       dst += weight_pyr[static_cast<std::size_t>(k)];
     }
     std::vector<cv::Mat> planes;
-    cv::split(padded, planes);
-    padded.release();
+    {
+      cv::Mat padded;  // Mirrored beyond the ROI, like OpenCV (BORDER_REFLECT), to avoid steps.
+      cv::copyMakeBorder(w.pixels, padded, w.roi.y - y0, y1 - (w.roi.y + w.roi.height),
+                         w.roi.x - x0, x1 - (w.roi.x + w.roi.width), cv::BORDER_REFLECT);
+      w = WarpedImage();  // No longer needed: free it before the pyramids grow.
+      cv::split(padded, planes);
+    }
     // Channels are independent: one per thread (the per-pixel arithmetic is the same).
     ParallelFor(num_threads, 0, channels, [&](int c) {
-      cv::Mat current = planes[static_cast<std::size_t>(c)];
+      cv::Mat current = std::move(planes[static_cast<std::size_t>(c)]);
+      cv::Mat next, band;
       for (int k = 0; k <= bands; ++k) {
         const cv::Rect level_roi(x0 >> k, y0 >> k, roi.width >> k, roi.height >> k);
-        cv::Mat band;
-        cv::Mat next;
+        cv::Mat dst =
+            levels[static_cast<std::size_t>(k)].sum[static_cast<std::size_t>(c)](level_roi);
         if (k < bands) {
           cv::pyrDown(current, next);
-          cv::Mat up;
-          cv::pyrUp(next, up, current.size());
-          band = current - up;
+          cv::pyrUp(next, band, current.size());
+          cv::subtract(current, band, band);  // The Laplacian band, in place.
+          cv::accumulateProduct(band, weight_pyr[static_cast<std::size_t>(k)], dst);
+          std::swap(current, next);
         } else {
-          band = current;
+          cv::accumulateProduct(current, weight_pyr[static_cast<std::size_t>(k)], dst);
         }
-        cv::Mat dst = levels[static_cast<std::size_t>(k)].sum[static_cast<std::size_t>(c)](level_roi);
-        cv::accumulateProduct(band, weight_pyr[static_cast<std::size_t>(k)], dst);
-        current = next;
       }
     });
   }
-  // Normalize every level, then collapse from the coarsest.
+  // Normalize every level in place (one clamped weight per level for all channels), then
+  // collapse in place from the coarsest level, freeing each level once it is consumed.
+  for (BandLevel& level : levels) cv::max(level.weight, kWeightEps, level.weight);
   ParallelFor(num_threads, 0, channels, [&](int c) {
-    cv::Mat result;
-    for (int k = bands; k >= 0; --k) {
+    const std::size_t ch = static_cast<std::size_t>(c);
+    cv::divide(levels[static_cast<std::size_t>(bands)].sum[ch],
+               levels[static_cast<std::size_t>(bands)].weight,
+               levels[static_cast<std::size_t>(bands)].sum[ch]);
+    cv::Mat up;
+    for (int k = bands - 1; k >= 0; --k) {
       BandLevel& level = levels[static_cast<std::size_t>(k)];
-      cv::Mat normalized;
-      cv::divide(level.sum[static_cast<std::size_t>(c)], cv::max(level.weight, kWeightEps),
-                 normalized);
-      if (k == bands) {
-        result = normalized;
-      } else {
-        cv::Mat up;
-        cv::pyrUp(result, up, normalized.size());
-        result = normalized + up;
-      }
+      cv::divide(level.sum[ch], level.weight, level.sum[ch]);
+      cv::pyrUp(levels[static_cast<std::size_t>(k + 1)].sum[ch], up, level.sum[ch].size());
+      levels[static_cast<std::size_t>(k + 1)].sum[ch].release();
+      level.sum[ch] += up;
     }
+  });
+  for (int k = 0; k <= bands; ++k) levels[static_cast<std::size_t>(k)].weight.release();
+  *panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
+  ParallelFor(num_threads, 0, channels, [&](int c) {
+    const cv::Mat& result = levels[0].sum[static_cast<std::size_t>(c)];
     for (int r = 0; r < canvas.height_px; ++r) {
       const float* src = result.ptr<float>(r);
       float* dst = &panorama->at(0, r, c);
@@ -638,8 +666,11 @@ void BlendMultiband(const std::vector<WarpedImage>& warped, const cv::Mat& label
 
 // Feathering (Szeliski 2006): per image, weights = distance to its mask border; the output is
 // the weighted mean. Accumulated in image order into `panorama` (colour sums, weight in alpha).
-void BlendFeather(const std::vector<WarpedImage>& warped, const CanvasBounds& canvas,
-                  int channels, int num_threads, Image* panorama) {
+void BlendFeather(const std::vector<WarpedImage>& warped,
+                  const CanvasBounds& canvas,
+                  int channels,
+                  int num_threads,
+                  Image* panorama) {
   for (const WarpedImage& w : warped) {
     if (w.roi.empty()) continue;
     const cv::Mat weight = DistanceInside(w.mask);
@@ -744,9 +775,8 @@ CanvasResult ComputeCanvas(const PanoramaMapping& mapping) {
     return result;
   }
   if (mapping.image_sizes.size() != mapping.cameras.size()) {
-    result.message = "the mapping has " + std::to_string(mapping.cameras.size()) +
-                     " cameras but " + std::to_string(mapping.image_sizes.size()) +
-                     " image sizes";
+    result.message = "the mapping has " + std::to_string(mapping.cameras.size()) + " cameras but " +
+                     std::to_string(mapping.image_sizes.size()) + " image sizes";
     return result;
   }
   SurfaceBox all;
@@ -777,9 +807,8 @@ CanvasResult ComputeCanvas(const PanoramaMapping& mapping) {
         height <= kMaxCanvasSidePx)) {
     result.status = Status::kImplausibleWarp;
     result.message = "the images map to an unbounded or huge surface region (x in [" +
-                     std::to_string(all.x_min) + ", " + std::to_string(all.x_max) +
-                     "], y in [" + std::to_string(all.y_min) + ", " +
-                     std::to_string(all.y_max) + "])";
+                     std::to_string(all.x_min) + ", " + std::to_string(all.x_max) + "], y in [" +
+                     std::to_string(all.y_min) + ", " + std::to_string(all.y_max) + "])";
     return result;
   }
   result.bounds.x0 = x0;
@@ -791,8 +820,10 @@ CanvasResult ComputeCanvas(const PanoramaMapping& mapping) {
   return result;
 }
 
-ComposeResult Compose(const std::vector<const Image*>& images, const PanoramaMapping& mapping,
-                      const CanvasBounds& canvas, const ComposeOptions& options) {
+ComposeResult Compose(const std::vector<const Image*>& images,
+                      const PanoramaMapping& mapping,
+                      const CanvasBounds& canvas,
+                      const ComposeOptions& options) {
   ComposeResult result;
   std::string why;
   if (!options.Validate(&why)) {
@@ -801,9 +832,9 @@ ComposeResult Compose(const std::vector<const Image*>& images, const PanoramaMap
     return result;
   }
   const int n = static_cast<int>(images.size());
-  CONVEXSTITCH_CHECK(mapping.cameras.size() == images.size() &&
-                         mapping.image_sizes.size() == images.size(),
-                     "Compose needs one camera and one image size per image");
+  CONVEXSTITCH_CHECK(
+      mapping.cameras.size() == images.size() && mapping.image_sizes.size() == images.size(),
+      "Compose needs one camera and one image size per image");
   CONVEXSTITCH_CHECK(n <= kMaxImages, "too many images");
   for (int i = 0; i < n; ++i) {
     const Image* image = images[static_cast<std::size_t>(i)];
@@ -845,8 +876,8 @@ ComposeResult Compose(const std::vector<const Image*>& images, const PanoramaMap
   std::vector<WarpedImage> warped;
   warped.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    warped.push_back(WarpImage(*images[static_cast<std::size_t>(i)], mapping, canvas, i,
-                               channels, options.num_threads));
+    warped.push_back(WarpImage(*images[static_cast<std::size_t>(i)], mapping, canvas, i, channels,
+                               options.num_threads));
   }
 
   // 2. Seam-resolution statistics, then gains (before seams, as in cv::Stitcher).
@@ -914,23 +945,24 @@ ComposeResult Compose(const std::vector<const Image*>& images, const PanoramaMap
   }
 
   // 4. Blend.
-  result.num_bands = options.blend == BlendMode::kMultiband
-                         ? DeriveNumBands(canvas, options.num_bands)
-                         : 0;
-  Image panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
+  result.num_bands =
+      options.blend == BlendMode::kMultiband ? DeriveNumBands(canvas, options.num_bands) : 0;
+  Image panorama;
   if (options.blend == BlendMode::kFeather) {
+    panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
     BlendFeather(warped, canvas, channels, options.num_threads, &panorama);
   } else if (options.blend == BlendMode::kMultiband && result.num_bands > 0) {
-    BlendMultiband(warped, labels, canvas, channels, result.num_bands, options.num_threads,
+    BlendMultiband(&warped, labels, canvas, channels, result.num_bands, format, options.num_threads,
                    &panorama);
   } else {  // Hard seams (kNone, or a canvas too small for any pyramid level).
+    panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
     ParallelFor(options.num_threads, 0, canvas.height_px, [&](int v) {
       const Label* label = labels.ptr<Label>(v);
       for (int u = 0; u < canvas.width_px; ++u) {
         if (label[u] == kNoImage) continue;
         const WarpedImage& w = warped[label[u]];
-        const float* src = w.pixels.ptr<float>(v - w.roi.y) +
-                           static_cast<std::size_t>(u - w.roi.x) * channels;
+        const float* src =
+            w.pixels.ptr<float>(v - w.roi.y) + static_cast<std::size_t>(u - w.roi.x) * channels;
         std::copy(src, src + channels, &panorama.at(u, v, 0));
       }
     });
@@ -973,7 +1005,9 @@ ComposeResult Compose(const std::vector<const Image*>& images, const PanoramaMap
   result.panorama = std::move(panorama);
   result.seam_scale = grid.scale;
   result.status = Status::kOk;
-  result.message = "ok";
+  result.message = "composed " + std::to_string(n) + " images on " +
+                   std::to_string(result.canvas.width_px) + " x " +
+                   std::to_string(result.canvas.height_px) + " px";
   return result;
 }
 

@@ -32,8 +32,13 @@ struct HomographyEstimationOptions {
   // GNC converges to a wrong model when fewer than about a third of the matches are inliers;
   // the seeded start survives those pairs. When false, GNC starts from all matches.
   bool seed_gnc_with_lo_ransac = true;
-  // Iteration cap of the seeding LO-RANSAC (the rest of lo_ransac applies).
-  int seed_max_iterations = 500;
+  // Iteration cap of the seeding LO-RANSAC (the rest of lo_ransac applies). 2500 = the
+  // paper's cap: with 500, pairs near 21% inliers (Oxford wall 1-6) were seeded from a wrong
+  // model in 2 of 10 seeds (docs/benchmarks.md); adaptive stopping keeps easy pairs fast.
+  int seed_max_iterations = 2500;
+  // Reject minimal samples of the seeding LO-RANSAC by the signed-area test (Eq. 9): about
+  // 3.5x fewer solves at high noise. Safe here because GNC and the guard follow.
+  bool seed_signed_area_test = true;
   LoRansacOptions lo_ransac;
   GncOptions gnc;
   // Final accuracy: Levenberg-Marquardt on the forward transfer error over the final inliers,
@@ -43,6 +48,10 @@ struct HomographyEstimationOptions {
   // Inlier threshold of the returned mask (forward transfer error, pixels). Overrides the
   // estimators' own final thresholds so that every method reports the same kind of mask.
   double inlier_threshold_px = 5.0;
+  // Minimum support: a model with fewer than min(min_inliers, number of correspondences)
+  // inliers is kNoConsensus. Any 4-point model fits its own sample, so random matches always
+  // yield a "model" with a handful of inliers; this turns that into an honest failure.
+  int min_inliers = 8;
   // Size of image 1; enables the frame checks of the guard.
   std::optional<ImageSize> image1;
   WarpGuardOptions guard;

@@ -83,10 +83,10 @@ struct ComposeResult {
   // centre, else 0, with all channels 0 there. source_format is the highest of the inputs'
   // (uint8 < uint16 < float32); integer formats are clamped to [0, 1], float is not.
   Image panorama;
-  CanvasBounds canvas;              // After cropping.
+  CanvasBounds canvas;                     // After cropping.
   std::vector<std::vector<double>> gains;  // Per image, per channel (all 1 when disabled).
-  int num_bands = 0;                // Multiband levels actually used (0 for other modes).
-  double seam_scale = 0.0;          // Seam-resolution pixels per canvas pixel (<= 1).
+  int num_bands = 0;                       // Multiband levels actually used (0 for other modes).
+  double seam_scale = 0.0;                 // Seam-resolution pixels per canvas pixel (<= 1).
   bool ok() const { return status == Status::kOk; }
 };
 
@@ -95,7 +95,9 @@ struct ComposeResult {
 // estimates and applies gains, finds seams, blends. Throws PreconditionError when the images
 // do not match the mapping (count, size, null, inconsistent); kInvalidOptions, or
 // kInvalidInput for an invalid canvas, incompatible channel counts, or no coverage at all.
-ComposeResult Compose(const std::vector<const Image*>& images, const PanoramaMapping& mapping,
-                      const CanvasBounds& canvas, const ComposeOptions& options = {});
+ComposeResult Compose(const std::vector<const Image*>& images,
+                      const PanoramaMapping& mapping,
+                      const CanvasBounds& canvas,
+                      const ComposeOptions& options = {});
 
 }  // namespace convexstitch
