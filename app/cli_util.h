@@ -33,7 +33,9 @@ class Args {
   bool Done() const { return index_ >= args_.size(); }
   // The next token; flags are returned with their "--name" part only.
   std::string Next();
-  bool IsFlag(const std::string& token) const { return token.size() > 1 && token[0] == '-' && token != "-"; }
+  bool IsFlag(const std::string& token) const {
+    return token.size() > 1 && token[0] == '-' && token != "-";
+  }
   // The value of the flag just returned by Next().
   std::string Value(const std::string& flag);
   double DoubleValue(const std::string& flag);

@@ -45,8 +45,8 @@ ReadCorrespondencesResult ParseCorrespondences(std::istream& in, const std::stri
     if (count == 0 && !malformed) continue;  // Blank or comment-only line.
     if (malformed || count != 4) {
       result.status = Status::kInvalidInput;
-      result.message = name + ":" + std::to_string(line_number) +
-                       ": expected four finite numbers 'x1 y1 x2 y2'";
+      result.message =
+          name + ":" + std::to_string(line_number) + ": expected four finite numbers 'x1 y1 x2 y2'";
       return result;
     }
     result.correspondences.src.emplace_back(values[0], values[1]);

@@ -11,8 +11,8 @@
 namespace convexstitch::cli {
 
 struct Correspondences {
-  Points2 src;  // x1 y1, image 1.
-  Points2 dst;  // x2 y2, image 2.
+  Points2 src;                    // x1 y1, image 1.
+  Points2 dst;                    // x2 y2, image 2.
   std::vector<int> line_numbers;  // 1-based source line of each correspondence.
 };
 

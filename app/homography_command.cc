@@ -194,8 +194,8 @@ int RunHomographyCommand(const std::vector<std::string>& argv) {
   const double time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const Status status = is_robust ? robust.status : plain.status;
-  const bool has_model = is_robust ? (robust.ok() || status == Status::kImplausibleWarp)
-                                   : plain.ok();
+  const bool has_model =
+      is_robust ? (robust.ok() || status == Status::kImplausibleWarp) : plain.ok();
   if (!has_model) {
     out["status"] = StatusToString(status);
     out["message"] = is_robust ? robust.message : plain.message;

@@ -125,14 +125,15 @@ int Load(const std::string& path, ImageFeaturesInFullFrame* out) {
 
 // Optionally downscales, detects, and maps the keypoints back to the full-resolution frame.
 // Prints the failure and returns its exit code, or kExitOk.
-int Detect(const std::string& path, const MatchCommandOptions& options,
+int Detect(const std::string& path,
+           const MatchCommandOptions& options,
            ImageFeaturesInFullFrame* out) {
   const Image& full = out->load.image;
   const Image small = ResizeToMegapixels(full, options.max_megapixels);
   out->detect = DetectFeatures(small, options.features);
   if (!out->detect.ok()) {
-    std::cerr << "convexstitch match: " << path << ": feature detection failed: "
-              << out->detect.message << '\n';
+    std::cerr << "convexstitch match: " << path
+              << ": feature detection failed: " << out->detect.message << '\n';
     return kExitFailed;
   }
   if (small.width_px != full.width_px || small.height_px != full.height_px) {
@@ -197,12 +198,12 @@ int RunMatchCommand(const std::vector<std::string>& argv) {
 
   // Both images are read before the (slow) detection so that a bad path fails fast.
   ImageFeaturesInFullFrame first, second;
-  for (const auto& [path, data] : {std::pair{&options.image1, &first},
-                                   std::pair{&options.image2, &second}}) {
+  for (const auto& [path, data] :
+       {std::pair{&options.image1, &first}, std::pair{&options.image2, &second}}) {
     if (const int code = Load(*path, data); code != kExitOk) return code;
   }
-  for (const auto& [path, data] : {std::pair{&options.image1, &first},
-                                   std::pair{&options.image2, &second}}) {
+  for (const auto& [path, data] :
+       {std::pair{&options.image1, &first}, std::pair{&options.image2, &second}}) {
     if (const int code = Detect(*path, options, data); code != kExitOk) return code;
     data->load.image = Image{};  // The pixels are no longer needed.
   }
@@ -213,8 +214,8 @@ int RunMatchCommand(const std::vector<std::string>& argv) {
   std::ostringstream summary;
   summary << "convexstitch match: " << options.image1 << " " << f1.size() << " features, "
           << options.image2 << " " << f2.size() << " features, " << matches.size()
-          << " matches (ratio " << options.match.ratio
-          << (options.match.mutual ? ", mutual" : "") << ")";
+          << " matches (ratio " << options.match.ratio << (options.match.mutual ? ", mutual" : "")
+          << ")";
   if (static_cast<int>(matches.size()) < options.min_matches) {
     std::cerr << summary.str() << ": fewer than --min-matches " << options.min_matches
               << ", no output written\n";

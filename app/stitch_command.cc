@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -61,7 +61,8 @@ exit codes: 0 ok, 1 stitching failed (no overlap, over budget, alignment failed)
 a single image).
 )";
 
-constexpr const char* kBatchUsage = R"(usage: convexstitch batch ROOT -o OUTDIR [--jobs N] [--format EXT] [stitch options]
+constexpr const char* kBatchUsage =
+    R"(usage: convexstitch batch ROOT -o OUTDIR [--jobs N] [--format EXT] [stitch options]
 
 Stitches every subfolder of ROOT that contains images into OUTDIR/<subfolder>.<EXT> (default
 EXT png). One failing folder does not stop the others. Prints a summary table on stderr and
@@ -152,15 +153,22 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     if (!(s.min_pair_confidence >= 0)) throw UsageError("--min-confidence must be >= 0");
   } else if (token == "--blend") {
     const std::string v = args->Value(token);
-    if (v == "multiband") s.compose.blend = BlendMode::kMultiband;
-    else if (v == "feather") s.compose.blend = BlendMode::kFeather;
-    else if (v == "none") s.compose.blend = BlendMode::kNone;
-    else throw UsageError("unknown --blend '" + v + "'");
+    if (v == "multiband")
+      s.compose.blend = BlendMode::kMultiband;
+    else if (v == "feather")
+      s.compose.blend = BlendMode::kFeather;
+    else if (v == "none")
+      s.compose.blend = BlendMode::kNone;
+    else
+      throw UsageError("unknown --blend '" + v + "'");
   } else if (token == "--seam") {
     const std::string v = args->Value(token);
-    if (v == "distance") s.compose.seam = SeamMode::kDistance;
-    else if (v == "graphcut") s.compose.seam = SeamMode::kGraphCut;
-    else throw UsageError("unknown --seam '" + v + "'");
+    if (v == "distance")
+      s.compose.seam = SeamMode::kDistance;
+    else if (v == "graphcut")
+      s.compose.seam = SeamMode::kGraphCut;
+    else
+      throw UsageError("unknown --seam '" + v + "'");
   } else if (token == "--no-gain") {
     s.compose.gain_compensation = false;
   } else if (token == "--crop") {
@@ -177,8 +185,10 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
 }
 
 // Expands folders into their image files (sorted by name); warns about skipped files.
-bool CollectInputs(const std::vector<std::string>& inputs, std::vector<std::string>* images,
-                   std::string* error, bool quiet) {
+bool CollectInputs(const std::vector<std::string>& inputs,
+                   std::vector<std::string>* images,
+                   std::string* error,
+                   bool quiet) {
   for (const std::string& input : inputs) {
     std::error_code ec;
     if (fs::is_directory(input, ec)) {
@@ -283,8 +293,9 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
     pj["model_reason"] = pano.alignment.model_reason;
     pj["projection"] = ProjectionKindToString(pano.mapping.projection);
     pj["reference_image"] =
-        pano.images.empty() ? -1 : pano.images[std::min<size_t>(pano.alignment.reference_image,
-                                                                pano.images.size() - 1)];
+        pano.images.empty()
+            ? -1
+            : pano.images[std::min<size_t>(pano.alignment.reference_image, pano.images.size() - 1)];
     pj["rms_error_initial_px"] = pano.alignment.rms_error_initial_px;
     pj["rms_error_final_px"] = pano.alignment.rms_error_final_px;
     if (pano.rendered) {
@@ -384,7 +395,8 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     written.push_back(path);
   }
   for (const StitchInputReport& in : result.inputs) {
-    if (!in.used && !o.quiet) log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';
+    if (!in.used && !o.quiet)
+      log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';
   }
   if (!result.ok()) log << "convexstitch: " << result.message << '\n';
   if (!o.report.empty()) {
@@ -393,14 +405,16 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
       code = kExitIo;
     }
   }
-  const size_t num_written =
-      std::count_if(written.begin(), written.end(), [](const std::string& s) { return !s.empty(); });
+  const size_t num_written = std::count_if(written.begin(), written.end(),
+                                           [](const std::string& s) { return !s.empty(); });
   *summary = result.ok() ? std::to_string(num_written) + " panorama(s)" : result.message;
   return code;
 }
 
-StitchCliOptions ParseStitchArgs(const std::vector<std::string>& argv, bool batch,
-                                 int* jobs, std::string* format) {
+StitchCliOptions ParseStitchArgs(const std::vector<std::string>& argv,
+                                 bool batch,
+                                 int* jobs,
+                                 std::string* format) {
   StitchCliOptions o;
   Args args(argv);
   while (!args.Done()) {
@@ -588,9 +602,13 @@ int RunCompareCommand(const std::vector<std::string>& argv) {
   out["message"] = r.message;
   out["agree"] = r.agree;
   out["same_size"] = r.same_size;
-  out["a"] = {{"path", files[0]}, {"width", a.image.width_px}, {"height", a.image.height_px},
+  out["a"] = {{"path", files[0]},
+              {"width", a.image.width_px},
+              {"height", a.image.height_px},
               {"channels", a.image.channels}};
-  out["b"] = {{"path", files[1]}, {"width", b.image.width_px}, {"height", b.image.height_px},
+  out["b"] = {{"path", files[1]},
+              {"width", b.image.width_px},
+              {"height", b.image.height_px},
               {"channels", b.image.channels}};
   if (r.same_size) {
     out["mean_error"] = r.mean_error;

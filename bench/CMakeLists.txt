@@ -31,3 +31,17 @@ target_link_libraries(bench_oxford PRIVATE convexstitch::convexstitch opencv_cor
                                            opencv_features2d)
 convexstitch_set_warnings(bench_oxford)
 # ---------------------------------------------------------------------------------------------
+
+# ---------------------------------------------------------------------------------------------
+# Stitching pipeline vs cv::Stitcher (scripts/bench_stitch.sh; docs/benchmarks.md).
+# bench_cv_stitcher: the peer, cv::Stitcher through the C++ API (cv::imread/cv::imwrite).
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs stitching)
+add_executable(bench_cv_stitcher stitcher_peer.cc)
+target_link_libraries(bench_cv_stitcher PRIVATE opencv_core opencv_imgcodecs opencv_stitching)
+convexstitch_set_warnings(bench_cv_stitcher)
+# bench_make_synthetic_set: rotating-camera views with known geometry (tests/support, compiled in).
+add_executable(bench_make_synthetic_set make_synthetic_set.cc
+                                        ${PROJECT_SOURCE_DIR}/tests/support/synthetic_panorama.cc)
+target_include_directories(bench_make_synthetic_set PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(bench_make_synthetic_set PRIVATE convexstitch::convexstitch)
+convexstitch_set_warnings(bench_make_synthetic_set)

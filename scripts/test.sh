@@ -1,16 +1,20 @@
 #!/usr/bin/env bash
 # Builds convexstitch and runs the whole test suite (the README's second Quick-start command).
 #   scripts/test.sh              Release build in build/, all tests (ctest).
-#   scripts/test.sh --sanitize   AddressSanitizer + UBSan build in build-sanitize/, unit tests.
+#   scripts/test.sh --sanitize   AddressSanitizer + UBSan build in build-sanitize/, library unit tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 
 if [ "${1:-}" = "--sanitize" ]; then
   build=build-sanitize
-  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCONVEXSTITCH_SANITIZE=ON
+  # Library unit tests only: the CLI end-to-end tests run in the Release step, and leaving the
+  # app out keeps this step's build time down.
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCONVEXSTITCH_SANITIZE=ON \
+    -DCONVEXSTITCH_BUILD_APP=OFF
   cmake --build "$build" -j "$(nproc)"
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1
+  export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp"
   # The install test rebuilds a consumer outside the sanitizer flags: skip it here.
   ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900 -E '^install/'
 else

@@ -65,3 +65,15 @@ if(CONVEXSTITCH_BUILD_APP)
   add_subdirectory(app)
 endif()
 add_subdirectory(install)
+
+# Style: the sources conform to .clang-format (the version Debian 12 ships).
+find_program(CLANG_FORMAT_EXECUTABLE clang-format)
+if(CLANG_FORMAT_EXECUTABLE)
+  file(GLOB_RECURSE convexstitch_style_sources CONFIGURE_DEPENDS
+       ${PROJECT_SOURCE_DIR}/lib/*.cc ${PROJECT_SOURCE_DIR}/lib/*.h
+       ${PROJECT_SOURCE_DIR}/app/*.cc ${PROJECT_SOURCE_DIR}/app/*.h
+       ${PROJECT_SOURCE_DIR}/tests/*.cc ${PROJECT_SOURCE_DIR}/tests/*.h
+       ${PROJECT_SOURCE_DIR}/bench/*.cc)
+  add_test(NAME style/clang_format
+           COMMAND ${CLANG_FORMAT_EXECUTABLE} --dry-run --Werror ${convexstitch_style_sources})
+endif()

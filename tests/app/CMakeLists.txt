@@ -12,3 +12,18 @@ convexstitch_add_test(NAME app_match_cli_test MODULE app
 target_compile_definitions(app_match_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
 add_dependencies(app_match_cli_test convexstitch_cli)
+
+convexstitch_add_test(NAME app_stitch_cli_test MODULE app
+  SOURCES stitch_cli_test.cc
+  LINK nlohmann_json::nlohmann_json)
+target_compile_definitions(app_stitch_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+add_dependencies(app_stitch_cli_test convexstitch_cli)
+
+# Golden-image regression tests on sample_images/ (tests/golden/README.md).
+convexstitch_add_test(NAME app_golden_test MODULE golden
+  SOURCES golden_test.cc
+  LINK nlohmann_json::nlohmann_json)
+target_compile_definitions(app_golden_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+add_dependencies(app_golden_test convexstitch_cli)

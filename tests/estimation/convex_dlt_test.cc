@@ -53,19 +53,25 @@ TEST_P(ConvexDltNoiseFree, EveryFitRecoversGroundTruth) {
           SolveHomographyConvexDlt(scene.src, scene.dst, {}, WithFit(fit));
       ASSERT_TRUE(result.ok()) << result.message;
       EXPECT_EQ(result.constraint_enforced, param.num_points > 4);
-      EXPECT_LT(test::RmsGridTransferDifference(result.H_dst_from_src, scene.H_dst_from_src,
-                                                1000, 800, param.offset, param.offset),
+      EXPECT_LT(test::RmsGridTransferDifference(result.H_dst_from_src, scene.H_dst_from_src, 1000,
+                                                800, param.offset, param.offset),
                 NoiseFreeTolerancePx(param.offset));
     }
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Sizes, ConvexDltNoiseFree,
-                         ::testing::Values(NoiseFreeCase{4, 0}, NoiseFreeCase{5, 0},
-                                           NoiseFreeCase{8, 0}, NoiseFreeCase{64, 0},
-                                           NoiseFreeCase{1024, 0}, NoiseFreeCase{4, 1e5},
-                                           NoiseFreeCase{5, 1e5}, NoiseFreeCase{8, 1e5},
-                                           NoiseFreeCase{64, 1e5}, NoiseFreeCase{1024, 1e5}));
+INSTANTIATE_TEST_SUITE_P(Sizes,
+                         ConvexDltNoiseFree,
+                         ::testing::Values(NoiseFreeCase{4, 0},
+                                           NoiseFreeCase{5, 0},
+                                           NoiseFreeCase{8, 0},
+                                           NoiseFreeCase{64, 0},
+                                           NoiseFreeCase{1024, 0},
+                                           NoiseFreeCase{4, 1e5},
+                                           NoiseFreeCase{5, 1e5},
+                                           NoiseFreeCase{8, 1e5},
+                                           NoiseFreeCase{64, 1e5},
+                                           NoiseFreeCase{1024, 1e5}));
 
 TEST(ConvexDlt, ConstraintHoldsOnArbitraryData) {
   // Eq. (18) must hold for n > 4 whatever the data, including pure outliers and the twisting
@@ -78,8 +84,8 @@ TEST(ConvexDlt, ConstraintHoldsOnArbitraryData) {
     opt.num_points = 5 + trial % 40;
     opt.outlier_ratio = (trial % 3) / 2.0;  // 0, 0.5, 1.
     opt.noise_px = 2.0;
-    const test::Scene scene =
-        trial % 2 ? test::MakeRandomScene(opt, seed) : test::MakeFig5Scene(80, 6 + trial % 10, 2.0, seed);
+    const test::Scene scene = trial % 2 ? test::MakeRandomScene(opt, seed)
+                                        : test::MakeFig5Scene(80, 6 + trial % 10, 2.0, seed);
     for (EllipseFitMethod fit : kFits) {
       const HomographySolverResult r =
           SolveHomographyConvexDlt(scene.src, scene.dst, {}, WithFit(fit));
@@ -123,8 +129,7 @@ TEST(ConvexDlt, Fig5ConfigurationRates) {
             SolveHomographyConvexDlt(scene.src, scene.dst, {}, WithFit(kFits[k]));
         ASSERT_TRUE(r.ok()) << r.message;
         convex_bad[k] += !MapsConvexPolygonToConvex(r.H_dst_from_src, rect.quad);
-        convex_nspt[k] +=
-            Nspt(scene.H_dst_from_src, r.H_dst_from_src, {1000, 1000}, {1000, 1000});
+        convex_nspt[k] += Nspt(scene.H_dst_from_src, r.H_dst_from_src, {1000, 1000}, {1000, 1000});
       }
     }
     SCOPED_TRACE("phi " + std::to_string(phi));
@@ -171,13 +176,13 @@ TEST(ConvexDlt, WeightsAndInlierFit) {
       SolveHomographyConvexDlt(scene.src, scene.dst, w, inlier_fit);
   const HomographySolverResult subset = SolveHomographyConvexDlt(src_in, dst_in);
   ASSERT_TRUE(weighted.ok() && subset.ok());
-  EXPECT_LT(test::RmsGridTransferDifference(weighted.H_dst_from_src, subset.H_dst_from_src,
-                                            1000, 800),
-            1e-6);
+  EXPECT_LT(
+      test::RmsGridTransferDifference(weighted.H_dst_from_src, subset.H_dst_from_src, 1000, 800),
+      1e-6);
   // With the inliers, the estimate is close to the truth (noise 1 px, ~40 points).
-  EXPECT_LT(test::RmsGridTransferDifference(weighted.H_dst_from_src, scene.H_dst_from_src, 1000,
-                                            800),
-            2.0);
+  EXPECT_LT(
+      test::RmsGridTransferDifference(weighted.H_dst_from_src, scene.H_dst_from_src, 1000, 800),
+      2.0);
 }
 
 TEST(ConvexDlt, DegenerateInputsGiveStatus) {

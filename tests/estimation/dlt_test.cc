@@ -44,17 +44,24 @@ TEST_P(DltNoiseFree, RecoversGroundTruth) {
     if (param.num_points == 4) {
       const HomographySolverResult minimal = SolveHomography4Point(scene.src, scene.dst);
       ASSERT_TRUE(minimal.ok()) << minimal.message;
-      EXPECT_LT(test::RmsGridTransferDifference(minimal.H_dst_from_src, scene.H_dst_from_src,
-                                                1000, 800, param.offset, param.offset),
+      EXPECT_LT(test::RmsGridTransferDifference(minimal.H_dst_from_src, scene.H_dst_from_src, 1000,
+                                                800, param.offset, param.offset),
                 NoiseFreeTolerancePx(param.offset));
     }
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Sizes, DltNoiseFree,
-                         ::testing::Values(DltCase{4, 0}, DltCase{5, 0}, DltCase{8, 0},
-                                           DltCase{64, 0}, DltCase{1024, 0}, DltCase{4, 1e5},
-                                           DltCase{5, 1e5}, DltCase{8, 1e5}, DltCase{64, 1e5},
+INSTANTIATE_TEST_SUITE_P(Sizes,
+                         DltNoiseFree,
+                         ::testing::Values(DltCase{4, 0},
+                                           DltCase{5, 0},
+                                           DltCase{8, 0},
+                                           DltCase{64, 0},
+                                           DltCase{1024, 0},
+                                           DltCase{4, 1e5},
+                                           DltCase{5, 1e5},
+                                           DltCase{8, 1e5},
+                                           DltCase{64, 1e5},
                                            DltCase{1024, 1e5}));
 
 TEST(Dlt, NoisyDataStaysWithinNoiseBound) {
@@ -70,9 +77,9 @@ TEST(Dlt, NoisyDataStaysWithinNoiseBound) {
     const test::Scene scene = test::MakeRandomScene(opt, seed);
     const HomographySolverResult result = SolveHomographyDlt(scene.src, scene.dst);
     ASSERT_TRUE(result.ok());
-    EXPECT_LT(test::RmsTransferDifferenceAt(result.H_dst_from_src, scene.H_dst_from_src,
-                                            scene.src_clean),
-              kMaxRmsPx);
+    EXPECT_LT(
+        test::RmsTransferDifferenceAt(result.H_dst_from_src, scene.H_dst_from_src, scene.src_clean),
+        kMaxRmsPx);
   }
 }
 
@@ -95,9 +102,9 @@ TEST(Dlt, WeightsActAsMultiplicities) {
   ASSERT_TRUE(weighted.ok() && expanded.ok());
   EXPECT_EQ(weighted.num_points, 29);
   // Hartley normalization differs (centroid over distinct points), so compare transfers.
-  EXPECT_LT(test::RmsGridTransferDifference(weighted.H_dst_from_src, expanded.H_dst_from_src,
-                                            1000, 800),
-            0.05);
+  EXPECT_LT(
+      test::RmsGridTransferDifference(weighted.H_dst_from_src, expanded.H_dst_from_src, 1000, 800),
+      0.05);
   // Scaling all weights changes nothing.
   std::vector<double> w3(scene.src.size(), 3.0);
   const HomographySolverResult scaled = SolveHomographyDlt(scene.src, scene.dst, w3);

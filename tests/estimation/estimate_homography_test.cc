@@ -75,9 +75,9 @@ TEST_P(EstimateHomographyDefault, RecoversTruthAndMask) {
     const RobustHomographyResult r = EstimateHomography(scene.src, scene.dst, options);
     ASSERT_TRUE(r.ok()) << r.message;
     EXPECT_TRUE(r.guard.accepted);
-    EXPECT_LT(test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src,
-                                            scene.src_clean),
-              kMaxRatioToOracle * OracleRms(scene) + kOracleSlackPx);
+    EXPECT_LT(
+        test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src, scene.src_clean),
+        kMaxRatioToOracle * OracleRms(scene) + kOracleSlackPx);
     EXPECT_GT(InlierF1(r, scene), kMinF1);
     // The mask is exactly the threshold test of the returned H.
     for (size_t i = 0; i < scene.src.size(); ++i) {
@@ -88,9 +88,14 @@ TEST_P(EstimateHomographyDefault, RecoversTruthAndMask) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(OutliersAndNoise, EstimateHomographyDefault,
-                         ::testing::Values(Case{0.0, 0.5}, Case{0.3, 1.0}, Case{0.5, 1.0},
-                                           Case{0.7, 1.0}, Case{0.8, 0.5}, Case{0.5, 3.0}));
+INSTANTIATE_TEST_SUITE_P(OutliersAndNoise,
+                         EstimateHomographyDefault,
+                         ::testing::Values(Case{0.0, 0.5},
+                                           Case{0.3, 1.0},
+                                           Case{0.5, 1.0},
+                                           Case{0.7, 1.0},
+                                           Case{0.8, 0.5},
+                                           Case{0.5, 3.0}));
 
 TEST(EstimateHomography, BitIdenticalOnRepeatedRuns) {
   test::RandomSceneOptions opt;
@@ -104,8 +109,7 @@ TEST(EstimateHomography, BitIdenticalOnRepeatedRuns) {
     const RobustHomographyResult a = EstimateHomography(scene.src, scene.dst, options);
     const RobustHomographyResult b = EstimateHomography(scene.src, scene.dst, options);
     ASSERT_TRUE(a.ok() && b.ok());
-    EXPECT_EQ(0, std::memcmp(a.H_dst_from_src.data(), b.H_dst_from_src.data(),
-                             9 * sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(a.H_dst_from_src.data(), b.H_dst_from_src.data(), 9 * sizeof(double)));
     EXPECT_EQ(a.inlier_mask, b.inlier_mask);
     EXPECT_EQ(a.lambda_trace_px, b.lambda_trace_px);
   }
@@ -125,9 +129,9 @@ TEST(EstimateHomography, SeededGncSurvivesLowInlierRatios) {
     opt.noise_px = 1.0;
     const test::Scene scene = test::MakeRandomScene(opt, seed);
     const RobustHomographyResult r = EstimateHomography(scene.src, scene.dst);
-    seeded_ok += r.ok() && test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src,
-                                                         scene.src_clean) <
-                               1.5 * OracleRms(scene) + 0.1;
+    seeded_ok +=
+        r.ok() && test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src,
+                                                scene.src_clean) < 1.5 * OracleRms(scene) + 0.1;
     // GNC alone from all matches, for the record (it is expected to fail on many of these).
     GncOptions plain;
     const RobustHomographyResult unseeded = EstimateHomographyGnc(scene.src, scene.dst, plain);
@@ -152,8 +156,7 @@ TEST(EstimateHomography, GuardRejectsTwistedPlainSolve) {
     options.polish = false;
     options.inlier_threshold_px = 1e9;  // Every point is an "inlier" of a plain solve.
     const RobustHomographyResult r = EstimateHomography(scene.src, scene.dst, options);
-    const bool twisted =
-        !MapsConvexPolygonToConvex(r.H_dst_from_src, ConvexHull(scene.src));
+    const bool twisted = !MapsConvexPolygonToConvex(r.H_dst_from_src, ConvexHull(scene.src));
     EXPECT_EQ(r.status == Status::kImplausibleWarp, twisted);
     if (r.status == Status::kImplausibleWarp) {
       ++rejected;

@@ -97,8 +97,10 @@ std::vector<double> MaskToPrior(const std::vector<char>& mask) {
 }
 
 // Checks the output conventions shared by every successful call.
-void ExpectWellFormed(const RobustHomographyResult& r, std::span<const Point2> src,
-                      std::span<const Point2> dst, const GncOptions& o) {
+void ExpectWellFormed(const RobustHomographyResult& r,
+                      std::span<const Point2> src,
+                      std::span<const Point2> dst,
+                      const GncOptions& o) {
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_NEAR(r.H_dst_from_src.norm(), 1.0, 1e-12);
   EXPECT_GE(r.H_dst_from_src(2, 2), 0.0);
@@ -209,7 +211,7 @@ TEST(GncSolve, FirstStepEqualsPublicWeightedSolver) {
       o.max_iterations = 1;
       o.select_least_inlier_change = false;
       o.final_inlier_threshold_px = 1e9;  // A 1-step model may have little support.
-      o.lambda_max_px = 300.0;  // So that the weights are far from uniform.
+      o.lambda_max_px = 300.0;            // So that the weights are far from uniform.
       const auto solve = [&](std::span<const double> w) {
         return c.solver == LinearSolver::kDlt
                    ? SolveHomographyDlt(scene.src, scene.dst, w)
@@ -220,9 +222,9 @@ TEST(GncSolve, FirstStepEqualsPublicWeightedSolver) {
       ASSERT_TRUE(h0.ok());
       std::vector<double> w(scene.src.size());
       for (size_t i = 0; i < w.size(); ++i) {
-        w[i] = GncWeight(c.weight, Residual(h0.H_dst_from_src, c.residual, scene.src[i],
-                                            scene.dst[i]),
-                         o.lambda_max_px);
+        w[i] =
+            GncWeight(c.weight, Residual(h0.H_dst_from_src, c.residual, scene.src[i], scene.dst[i]),
+                      o.lambda_max_px);
       }
       const HomographySolverResult h1 = solve(w);
       ASSERT_TRUE(h1.ok()) << h1.message;
@@ -278,8 +280,7 @@ TEST(GncSchedule, FollowsTheAdaptiveRule) {
       const RobustHomographyResult r = EstimateHomographyGnc(scene.src, scene.dst, prefix);
       ASSERT_TRUE(r.ok()) << r.message;
       // The truncated run's trace is a bit-identical prefix of the full one.
-      ASSERT_EQ(r.lambda_trace_px,
-                std::vector<double>(trace.begin(), trace.begin() + k + 1));
+      ASSERT_EQ(r.lambda_trace_px, std::vector<double>(trace.begin(), trace.begin() + k + 1));
       const double lambda = trace[k];
       double sum = 0.0, sum_sq = 0.0;
       int count = 0;
@@ -408,7 +409,8 @@ TEST(GncDeterminism, RepeatedRunsAreBitIdentical) {
     for (bool seeded : {false, true}) {
       SCOPED_TRACE(ConfigName(c) + (seeded ? " seeded" : ""));
       const GncOptions o = OptionsFor(c);
-      const std::span<const double> p = seeded ? std::span<const double>(prior) : std::span<const double>();
+      const std::span<const double> p =
+          seeded ? std::span<const double>(prior) : std::span<const double>();
       const RobustHomographyResult a = EstimateHomographyGnc(scene.src, scene.dst, o, p);
       const RobustHomographyResult b = EstimateHomographyGnc(scene.src, scene.dst, o, p);
       ASSERT_TRUE(a.ok()) << a.message;
@@ -448,8 +450,8 @@ TEST_P(GncAccuracy, UnseededUpToThirtyPercentOutliers) {
       double worst_rms = 0.0, worst_f1 = 1.0;
       for (int trial = 0; trial < kTrials; ++trial) {
         const std::uint64_t seed = test::CaseSeed(16, case_index++);
-        SCOPED_TRACE(test::SeedTrace(seed) + " outliers " + std::to_string(outliers) +
-                     " noise " + std::to_string(noise));
+        SCOPED_TRACE(test::SeedTrace(seed) + " outliers " + std::to_string(outliers) + " noise " +
+                     std::to_string(noise));
         test::RandomSceneOptions so;
         so.num_points = 200;
         so.outlier_ratio = outliers;
@@ -465,9 +467,10 @@ TEST_P(GncAccuracy, UnseededUpToThirtyPercentOutliers) {
         worst_rms = std::max(worst_rms, q.rms_px / noise);
         worst_f1 = std::min(worst_f1, q.f1);
       }
-      std::printf("[ accuracy ] %s unseeded outliers %.1f noise %.1f: worst rms/sigma %.3f, "
-                  "worst F1 %.3f\n",
-                  ConfigName(c).c_str(), outliers, noise, worst_rms, worst_f1);
+      std::printf(
+          "[ accuracy ] %s unseeded outliers %.1f noise %.1f: worst rms/sigma %.3f, "
+          "worst F1 %.3f\n",
+          ConfigName(c).c_str(), outliers, noise, worst_rms, worst_f1);
     }
   }
 }
@@ -514,8 +517,8 @@ TEST_P(GncAccuracy, SeededSucceedsAtSixtyToEightyPercentOutliers) {
       for (PriorKind kind : {PriorKind::kExact, PriorKind::kMissedInliers}) {
         for (int trial = 0; trial < kTrials; ++trial) {
           const std::uint64_t seed = test::CaseSeed(17, case_index++);
-          SCOPED_TRACE(test::SeedTrace(seed) + " outliers " + std::to_string(outliers) +
-                       " noise " + std::to_string(noise) +
+          SCOPED_TRACE(test::SeedTrace(seed) + " outliers " + std::to_string(outliers) + " noise " +
+                       std::to_string(noise) +
                        (kind == PriorKind::kExact ? " exact prior" : " prior missing 20%"));
           test::RandomSceneOptions so;
           so.num_points = 300;
@@ -536,7 +539,9 @@ TEST_P(GncAccuracy, SeededSucceedsAtSixtyToEightyPercentOutliers) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllConfigs, GncAccuracy, ::testing::ValuesIn(AllConfigs()),
+INSTANTIATE_TEST_SUITE_P(AllConfigs,
+                         GncAccuracy,
+                         ::testing::ValuesIn(AllConfigs()),
                          [](const ::testing::TestParamInfo<Config>& param_info) {
                            return ConfigName(param_info.param);
                          });
@@ -583,9 +588,10 @@ TEST(GncFailureMode, SeventyPercentOutliersWithoutPrior) {
     ASSERT_TRUE(seeded.ok()) << seeded.message;
     EXPECT_LT(Evaluate(scene, seeded).rms_px, RmsBoundPx(so.noise_px));
   }
-  std::printf("[ failure  ] 70%% outliers, no prior: %d of %d failed; failed support <= %.3f, "
-              "successful support >= %.3f of the true inliers\n",
-              failures, kTrials, max_failed_support, min_success_support);
+  std::printf(
+      "[ failure  ] 70%% outliers, no prior: %d of %d failed; failed support <= %.3f, "
+      "successful support >= %.3f of the true inliers\n",
+      failures, kTrials, max_failed_support, min_success_support);
   EXPECT_GE(failures, kMinFailureFraction * kTrials);
 }
 
@@ -730,12 +736,11 @@ TEST(GncPrior, InitialLambdaFromPrior) {
     ++count;
   }
   const double mean = sum / count;
-  const double expected = std::clamp(
-      mean + 2 * std::sqrt(sum_sq / count - mean * mean), o.lambda_min_px, o.lambda_max_px);
+  const double expected = std::clamp(mean + 2 * std::sqrt(sum_sq / count - mean * mean),
+                                     o.lambda_min_px, o.lambda_max_px);
   EXPECT_NEAR(r.lambda_trace_px[0], expected, kLambdaRelTolerance * expected);
   EXPECT_LT(r.lambda_trace_px[0], 30.0);  // A good prior starts GNC near the noise level.
 }
-
 
 // Measured, with the default options: a prior in which 10 % of the true inliers are replaced by
 // gross outliers (> 20 px off H_gt).

@@ -17,8 +17,7 @@ namespace convexstitch {
 namespace {
 
 bool Failed(const WarpGuardResult& r, const char* check) {
-  return std::find(r.checks_failed.begin(), r.checks_failed.end(), check) !=
-         r.checks_failed.end();
+  return std::find(r.checks_failed.begin(), r.checks_failed.end(), check) != r.checks_failed.end();
 }
 
 TEST(Guard, AcceptsGroundTruthOfRandomScenes) {
@@ -67,7 +66,8 @@ TEST(Guard, RejectsPlantedImplausibleWarps) {
   }
   const Eigen::Matrix<double, 9, 1> h =
       Eigen::JacobiSVD<Eigen::MatrixXd>(A, Eigen::ComputeFullV).matrixV().col(8);
-  const Eigen::Matrix3d twisted = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(h.data());
+  const Eigen::Matrix3d twisted =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(h.data());
   r = CheckPlausibleWarp(twisted, Points2(c.begin(), c.end()), frame);
   EXPECT_FALSE(r.accepted);
   // NaN.

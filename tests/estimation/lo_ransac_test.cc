@@ -99,7 +99,8 @@ double RmsAtTrueInliers(const Eigen::Matrix3d& H, const test::Scene& scene) {
 }
 
 // The properties every successful result must have, whatever the data.
-void ExpectResultContract(const RobustHomographyResult& result, const test::Scene& scene,
+void ExpectResultContract(const RobustHomographyResult& result,
+                          const test::Scene& scene,
                           const LoRansacOptions& options) {
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_NEAR(result.H_dst_from_src.norm(), 1.0, 1e-12);
@@ -171,8 +172,8 @@ TEST(LoRansacRequiredIterations, Sec62InlierRatioOf2500Iterations) {
 // ---------------------------------------------------------------------------------------------
 // Accuracy and inlier recovery across outlier ratios, noise, LO solvers and the sample test.
 
-using SweepParam = std::tuple<double /*outlier_ratio*/, double /*noise_px*/, LinearSolver,
-                              bool /*signed_area_test*/>;
+using SweepParam = std::
+    tuple<double /*outlier_ratio*/, double /*noise_px*/, LinearSolver, bool /*signed_area_test*/>;
 
 class LoRansacSweep : public ::testing::TestWithParam<SweepParam> {};
 
@@ -180,9 +181,8 @@ TEST_P(LoRansacSweep, AccurateModelAndInliers) {
   const auto [outlier_ratio, noise_px, solver, signed_area] = GetParam();
   constexpr int kTrials = 3;
   for (int trial = 0; trial < kTrials; ++trial) {
-    const std::uint64_t seed =
-        test::CaseSeed(kSuiteSeed, static_cast<int>(1000 * outlier_ratio + 10 * noise_px) * 10 +
-                                       trial);
+    const std::uint64_t seed = test::CaseSeed(
+        kSuiteSeed, static_cast<int>(1000 * outlier_ratio + 10 * noise_px) * 10 + trial);
     SCOPED_TRACE(test::SeedTrace(seed));
     test::RandomSceneOptions scene_options;
     scene_options.num_points = kScenePoints;
@@ -235,7 +235,8 @@ std::string SweepName(const ::testing::TestParamInfo<SweepParam>& info) {
   return name;
 }
 
-INSTANTIATE_TEST_SUITE_P(Grid, LoRansacSweep,
+INSTANTIATE_TEST_SUITE_P(Grid,
+                         LoRansacSweep,
                          ::testing::Combine(::testing::Values(0.0, 0.2, 0.5, 0.7, 0.8),
                                             ::testing::Values(0.5, 1.0, 3.0),
                                             ::testing::Values(LinearSolver::kDlt,
@@ -266,8 +267,7 @@ TEST(LoRansac, SameSeedIsBitIdentical) {
     const RobustHomographyResult b = EstimateHomographyLoRansac(scene.src, scene.dst, options);
     ASSERT_TRUE(a.ok()) << a.message;
     ASSERT_TRUE(b.ok()) << b.message;
-    EXPECT_EQ(std::memcmp(a.H_dst_from_src.data(), b.H_dst_from_src.data(), 9 * sizeof(double)),
-              0);
+    EXPECT_EQ(std::memcmp(a.H_dst_from_src.data(), b.H_dst_from_src.data(), 9 * sizeof(double)), 0);
     EXPECT_EQ(a.inlier_mask, b.inlier_mask);
     EXPECT_EQ(a.num_inliers, b.num_inliers);
     EXPECT_EQ(a.iterations, b.iterations);
@@ -288,8 +288,7 @@ TEST(LoRansac, DifferentSeedsAreConsistentButNotIdentical) {
     LoRansacOptions options;
     options.seed = test::CaseSeed(scene_seed, 100 + k);
     SCOPED_TRACE("sampler " + test::SeedTrace(options.seed));
-    const RobustHomographyResult result =
-        EstimateHomographyLoRansac(scene.src, scene.dst, options);
+    const RobustHomographyResult result = EstimateHomographyLoRansac(scene.src, scene.dst, options);
     ExpectResultContract(result, scene, options);
     if (!result.ok()) continue;
     EXPECT_LT(RmsAtTrueInliers(result.H_dst_from_src, scene), RmsBoundPx(3.0, num_true));
@@ -319,8 +318,7 @@ TEST(LoRansac, MaskIsRecomputedFromReturnedModel) {
     options.final_refit = (variant & 1) != 0;
     options.lo_inner_iterations = (variant & 2) != 0 ? 5 : 0;
     options.max_error_px = 3.0;
-    const RobustHomographyResult result =
-        EstimateHomographyLoRansac(scene.src, scene.dst, options);
+    const RobustHomographyResult result = EstimateHomographyLoRansac(scene.src, scene.dst, options);
     ExpectResultContract(result, scene, options);
     if (options.lo_inner_iterations == 0) {
       EXPECT_EQ(result.num_lo_runs, 0);
@@ -342,8 +340,7 @@ TEST(LoRansac, ExactlyFourNoiseFreePoints) {
   EXPECT_EQ(result.iterations, 1);
   // 1e-6 px: an exact 4-point fit on 1000 px coordinates, extrapolated over the frame.
   constexpr double kExactFitTolerancePx = 1e-6;
-  EXPECT_LT(test::RmsGridTransferDifference(result.H_dst_from_src, scene.H_dst_from_src, 1000,
-                                            800),
+  EXPECT_LT(test::RmsGridTransferDifference(result.H_dst_from_src, scene.H_dst_from_src, 1000, 800),
             kExactFitTolerancePx);
 }
 
@@ -369,8 +366,7 @@ TEST(LoRansac, AllOutliersGiveSmallHonestSupport) {
     LoRansacOptions options;
     options.signed_area_test = signed_area;
     options.seed = seed;
-    const RobustHomographyResult result =
-        EstimateHomographyLoRansac(scene.src, scene.dst, options);
+    const RobustHomographyResult result = EstimateHomographyLoRansac(scene.src, scene.dst, options);
     ExpectResultContract(result, scene, options);
     EXPECT_LE(result.num_inliers, kMaxChanceSupport * kScenePoints);
     // The support never justifies stopping early; rejected samples count, so the cap holds.
@@ -421,8 +417,8 @@ TEST(LoRansac, NonFiniteInputIsInvalidInput) {
   test::RandomSceneOptions scene_options;
   scene_options.num_points = 50;
   const test::Scene scene = test::MakeRandomScene(scene_options, test::CaseSeed(kSuiteSeed, 40));
-  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
-                     std::numeric_limits<double>::infinity()}) {
+  for (double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
     for (bool in_dst : {false, true}) {
       Points2 src = scene.src, dst = scene.dst;
       (in_dst ? dst : src)[17].y() = bad;

@@ -25,8 +25,7 @@ TEST(Nspt, PureTranslationErrorHasClosedForm) {
   T(0, 2) = 3.0;
   T(1, 2) = 4.0;
   const double diagonal = std::hypot(640.0, 480.0);
-  EXPECT_NEAR(Nspt(Eigen::Matrix3d::Identity(), T, {640, 480}, {640, 480}), 5.0 / diagonal,
-              kTight);
+  EXPECT_NEAR(Nspt(Eigen::Matrix3d::Identity(), T, {640, 480}, {640, 480}), 5.0 / diagonal, kTight);
   EXPECT_NEAR(MeanCornerError(Eigen::Matrix3d::Identity(), T, {640, 480}), 5.0, kTight);
 }
 

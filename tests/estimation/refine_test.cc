@@ -112,16 +112,21 @@ TEST_P(RefineJacobian, MatchesCentralDifferences) {
         J_fd.col(k) = (plus.residual - minus.residual) / (2.0 * kFiniteDifferenceStep);
       }
       EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), kJacobianRelativeTolerance * J.norm())
-          << "point " << i << "\nanalytic\n" << J << "\nfinite differences\n" << J_fd;
+          << "point " << i << "\nanalytic\n"
+          << J << "\nfinite differences\n"
+          << J_fd;
       // The residual does not depend on the scale of h: J h = 0 (used by the LM step).
       EXPECT_LT((J * h).norm(), 1e-12 * J.norm());
     }
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Residuals, RefineJacobian, ::testing::Values(false, true),
+INSTANTIATE_TEST_SUITE_P(Residuals,
+                         RefineJacobian,
+                         ::testing::Values(false, true),
                          [](const ::testing::TestParamInfo<bool>& param_info) {
-                           return param_info.param ? std::string("Backward") : std::string("Forward");
+                           return param_info.param ? std::string("Backward")
+                                                   : std::string("Forward");
                          });
 
 struct NoiseFreeCase {
@@ -156,8 +161,10 @@ TEST_P(RefineNoiseFree, ConvergesToGroundTruthFromPerturbedStart) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Modes, RefineNoiseFree,
-                         ::testing::Values(NoiseFreeCase{false, 0.0}, NoiseFreeCase{true, 0.0},
+INSTANTIATE_TEST_SUITE_P(Modes,
+                         RefineNoiseFree,
+                         ::testing::Values(NoiseFreeCase{false, 0.0},
+                                           NoiseFreeCase{true, 0.0},
                                            NoiseFreeCase{false, 1e5},
                                            NoiseFreeCase{true, 1e5}));
 
@@ -186,10 +193,10 @@ TEST(Refine, NoisyRefinementLowersCostAndStaysAsAccurateAsDlt) {
                 kCostRelativeTolerance * result.initial_cost);
     EXPECT_NEAR(result.final_cost, PixelCost(result.H_dst_from_src, scene, false),
                 kCostRelativeTolerance * result.final_cost);
-    sum_rms_dlt += test::RmsTransferDifferenceAt(dlt.H_dst_from_src, scene.H_dst_from_src,
-                                                 scene.src_clean);
-    sum_rms_lm += test::RmsTransferDifferenceAt(result.H_dst_from_src, scene.H_dst_from_src,
-                                                scene.src_clean);
+    sum_rms_dlt +=
+        test::RmsTransferDifferenceAt(dlt.H_dst_from_src, scene.H_dst_from_src, scene.src_clean);
+    sum_rms_lm +=
+        test::RmsTransferDifferenceAt(result.H_dst_from_src, scene.H_dst_from_src, scene.src_clean);
   }
   EXPECT_LT(sum_rms_lm, kRmsSlack * sum_rms_dlt)
       << "mean RMS at the clean points: LM " << sum_rms_lm / kTrials << " px, DLT "
@@ -216,14 +223,13 @@ TEST(Refine, BeatsDltWhenTheTransferErrorIsTheLikelihood) {
     const RefineResult result = RefineHomography(scene.src, scene.dst, {}, dlt.H_dst_from_src);
     ASSERT_TRUE(result.ok()) << result.message;
     EXPECT_LT(result.final_cost, result.initial_cost);
-    sum_rms_dlt += test::RmsTransferDifferenceAt(dlt.H_dst_from_src, scene.H_dst_from_src,
-                                                 scene.src_clean);
-    sum_rms_lm += test::RmsTransferDifferenceAt(result.H_dst_from_src, scene.H_dst_from_src,
-                                                scene.src_clean);
+    sum_rms_dlt +=
+        test::RmsTransferDifferenceAt(dlt.H_dst_from_src, scene.H_dst_from_src, scene.src_clean);
+    sum_rms_lm +=
+        test::RmsTransferDifferenceAt(result.H_dst_from_src, scene.H_dst_from_src, scene.src_clean);
   }
-  EXPECT_LT(sum_rms_lm, sum_rms_dlt) << "mean RMS at the clean points: LM "
-                                     << sum_rms_lm / kTrials << " px, DLT "
-                                     << sum_rms_dlt / kTrials << " px";
+  EXPECT_LT(sum_rms_lm, sum_rms_dlt) << "mean RMS at the clean points: LM " << sum_rms_lm / kTrials
+                                     << " px, DLT " << sum_rms_dlt / kTrials << " px";
 }
 
 TEST(Refine, SymmetricModeMinimizesTheSymmetricCost) {
@@ -236,8 +242,7 @@ TEST(Refine, SymmetricModeMinimizesTheSymmetricCost) {
     const test::Scene scene = test::MakeRandomScene(opt, seed);
     const HomographySolverResult dlt = SolveHomographyDlt(scene.src, scene.dst);
     ASSERT_TRUE(dlt.ok()) << dlt.message;
-    const RefineResult one_sided =
-        RefineHomography(scene.src, scene.dst, {}, dlt.H_dst_from_src);
+    const RefineResult one_sided = RefineHomography(scene.src, scene.dst, {}, dlt.H_dst_from_src);
     ASSERT_TRUE(one_sided.ok()) << one_sided.message;
     RefineOptions options;
     options.symmetric = true;
@@ -320,15 +325,14 @@ TEST(Refine, ZeroWeightsRemovePoints) {
   }
   const HomographySolverResult dlt = SolveHomographyDlt(inlier_src, inlier_dst);
   ASSERT_TRUE(dlt.ok()) << dlt.message;
-  const RefineResult weighted =
-      RefineHomography(scene.src, scene.dst, weights, dlt.H_dst_from_src);
+  const RefineResult weighted = RefineHomography(scene.src, scene.dst, weights, dlt.H_dst_from_src);
   const RefineResult subset = RefineHomography(inlier_src, inlier_dst, {}, dlt.H_dst_from_src);
   ASSERT_TRUE(weighted.ok()) << weighted.message;
   ASSERT_TRUE(subset.ok()) << subset.message;
   EXPECT_NEAR(weighted.final_cost, subset.final_cost, 1e-9 * subset.final_cost);
-  EXPECT_LT(test::RmsGridTransferDifference(weighted.H_dst_from_src, subset.H_dst_from_src, 1000,
-                                            800),
-            1e-6);
+  EXPECT_LT(
+      test::RmsGridTransferDifference(weighted.H_dst_from_src, subset.H_dst_from_src, 1000, 800),
+      1e-6);
 }
 
 TEST(Refine, NeverIncreasesCostAndKeepsOutputConvention) {
@@ -364,8 +368,7 @@ TEST(Refine, NeverIncreasesCostAndKeepsOutputConvention) {
 
 TEST(Refine, DegenerateInputsGiveStatuses) {
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  const Points2 square = {Point2(0, 0), Point2(10, 0), Point2(10, 10), Point2(0, 10),
-                          Point2(5, 3)};
+  const Points2 square = {Point2(0, 0), Point2(10, 0), Point2(10, 10), Point2(0, 10), Point2(5, 3)};
   // Too few (weighted) points.
   const Points2 three(square.begin(), square.begin() + 3);
   EXPECT_EQ(RefineHomography(three, three, {}, I).status, Status::kTooFewPoints);

@@ -91,8 +91,8 @@ TEST_F(FeaturesTest, RatioTestMatchesAgreeWithTheKnownHomography) {
   }
   const double fraction = static_cast<double>(correct) / static_cast<double>(matches.size());
   std::cout << "[ measured ] features " << f1.size() << " / " << f2.size() << ", matches "
-            << matches.size() << ", within " << kCorrectMatchPx << " px of H: " << correct
-            << " (" << 100.0 * fraction << " %)\n";
+            << matches.size() << ", within " << kCorrectMatchPx << " px of H: " << correct << " ("
+            << 100.0 * fraction << " %)\n";
   EXPECT_GE(fraction, kMinCorrectFraction);
 }
 
@@ -184,9 +184,9 @@ TEST_F(FeaturesTest, MutualAndStricterRatioGiveSubsetsInIndexOrder) {
   EXPECT_LT(strict.size(), plain.size());
   EXPECT_GT(mutual.size(), plain.size() / 2);
   auto contains = [&plain](const FeatureMatch& m) {
-    const auto it = std::lower_bound(
-        plain.begin(), plain.end(), m.index1,
-        [](const FeatureMatch& a, int index1) { return a.index1 < index1; });
+    const auto it =
+        std::lower_bound(plain.begin(), plain.end(), m.index1,
+                         [](const FeatureMatch& a, int index1) { return a.index1 < index1; });
     return it != plain.end() && it->index1 == m.index1 && it->index2 == m.index2 &&
            it->distance == m.distance;
   };

@@ -27,9 +27,11 @@ Image MakeTexturedImage(int width_px, int height_px, std::uint64_t seed, int cha
   const cv::Scalar c0 = RandomColour(rng), c1 = RandomColour(rng);
   for (int y = 0; y < height_px; ++y) {
     for (int x = 0; x < width_px; ++x) {
-      const double t = 0.5 * (static_cast<double>(x) / width_px + static_cast<double>(y) / height_px);
+      const double t =
+          0.5 * (static_cast<double>(x) / width_px + static_cast<double>(y) / height_px);
       cv::Vec3f& p = canvas.at<cv::Vec3f>(y, x);
-      for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(0.3 * ((1 - t) * c0[c] + t * c1[c]) + 0.35);
+      for (int c = 0; c < 3; ++c)
+        p[c] = static_cast<float>(0.3 * ((1 - t) * c0[c] + t * c1[c]) + 0.35);
     }
   }
   const int num_shapes = width_px * height_px / 300;
@@ -69,7 +71,9 @@ Image MakeTexturedImage(int width_px, int height_px, std::uint64_t seed, int cha
   return image;
 }
 
-Image WarpImage(const Image& src, const Eigen::Matrix3d& H_dst_from_src, int width_px,
+Image WarpImage(const Image& src,
+                const Eigen::Matrix3d& H_dst_from_src,
+                int width_px,
                 int height_px) {
   const cv::Mat src_mat(src.height_px, src.width_px, CV_32FC(src.channels),
                         const_cast<float*>(src.pixels.data()));
@@ -79,16 +83,16 @@ Image WarpImage(const Image& src, const Eigen::Matrix3d& H_dst_from_src, int wid
   Image dst = Image::Zeros(width_px, height_px, src.channels, src.source_format);
   cv::Mat dst_mat(height_px, width_px, CV_32FC(src.channels), dst.pixels.data());
   // Without WARP_INVERSE_MAP, OpenCV treats H as the forward map src -> dst.
-  cv::warpPerspective(src_mat, dst_mat, H, dst_mat.size(), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::warpPerspective(src_mat, dst_mat, H, dst_mat.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar::all(0));
   return dst;
 }
 
 Eigen::Matrix3d ModerateHomography() {
   const double angle = 8.0 * M_PI / 180.0, scale = 0.9;
   Eigen::Matrix3d similarity;
-  similarity << scale * std::cos(angle), -scale * std::sin(angle), 60.0,
-      scale * std::sin(angle), scale * std::cos(angle), 10.0, 0.0, 0.0, 1.0;
+  similarity << scale * std::cos(angle), -scale * std::sin(angle), 60.0, scale * std::sin(angle),
+      scale * std::cos(angle), 10.0, 0.0, 0.0, 1.0;
   Eigen::Matrix3d keystone = Eigen::Matrix3d::Identity();
   keystone(2, 0) = 1.5e-4;
   keystone(2, 1) = -1.0e-4;

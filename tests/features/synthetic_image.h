@@ -15,7 +15,9 @@ namespace convexstitch::test {
 Image MakeTexturedImage(int width_px, int height_px, std::uint64_t seed, int channels = 3);
 
 // dst(x) = src(H^-1 x) with bilinear interpolation (cv::warpPerspective); outside src is 0.
-Image WarpImage(const Image& src, const Eigen::Matrix3d& H_dst_from_src, int width_px,
+Image WarpImage(const Image& src,
+                const Eigen::Matrix3d& H_dst_from_src,
+                int width_px,
                 int height_px);
 
 // A moderate perspective warp of a 640 x 480 image that keeps most of it in view: rotation by

@@ -38,8 +38,8 @@ TEST(Homography, ApplyAndTransferErrors) {
   EXPECT_NEAR(ForwardTransferError(H, Point2(1, 2), Point2(15, 5)), 5.0, kTight);
   // Symmetric: forward 5 px; backward the inverse maps (15,5) to (2.5, 10/3).
   const double backward = (Point2(2.5, 10.0 / 3.0) - Point2(1, 2)).norm();
-  EXPECT_NEAR(SymmetricTransferError(H, H.inverse(), Point2(1, 2), Point2(15, 5)),
-              5.0 + backward, kTight);
+  EXPECT_NEAR(SymmetricTransferError(H, H.inverse(), Point2(1, 2), Point2(15, 5)), 5.0 + backward,
+              kTight);
   // A point on the pre-image of the line at infinity has no image.
   Eigen::Matrix3d P = Eigen::Matrix3d::Identity();
   P(2, 0) = -1.0;  // w = 1 - x vanishes at x = 1.
@@ -134,16 +134,16 @@ TEST(Conic, TransferEq15AndConstraintEq18) {
     const double constraint = EllipseConstraintValue(H, S1);
     // Delta' = h^T S h / det(H)^2 (Eq. 16), for C' = H^-T C H^-1 exactly.
     const Eigen::Matrix3d C_exact = H.inverse().transpose() * C * H.inverse();
-    EXPECT_NEAR(EllipseDiscriminant(C_exact) * H.determinant() * H.determinant() / constraint,
-                1.0, 1e-6);
+    EXPECT_NEAR(EllipseDiscriminant(C_exact) * H.determinant() * H.determinant() / constraint, 1.0,
+                1e-6);
     const bool ellipse = EllipseDiscriminant(C_dst) > 0.0;
     EXPECT_EQ(ellipse, constraint > 0.0);
     (ellipse ? num_ellipse : num_hyperbola)++;
     for (int k = 0; k < 8; ++k) {
       const double t = 2 * kPi * k / 8;
-      const Point2 p = e.center + Eigen::Rotation2Dd(e.angle_rad) *
-                                      Point2(e.semi_major * std::cos(t),
-                                             e.semi_minor * std::sin(t));
+      const Point2 p =
+          e.center + Eigen::Rotation2Dd(e.angle_rad) *
+                         Point2(e.semi_major * std::cos(t), e.semi_minor * std::sin(t));
       const Eigen::Vector3d q = H * p.homogeneous();
       const Eigen::Vector3d qn = q / q.norm();
       EXPECT_NEAR(qn.dot(C_dst * qn) / C_dst.norm(), 0.0, 1e-9);
@@ -237,8 +237,8 @@ TEST(Checks, StrictConvexity) {
   EXPECT_EQ(orientation, -1);
   const Points2 bowtie = {{0, 0}, {2, 1}, {2, 0}, {0, 1}};
   EXPECT_FALSE(IsStrictlyConvexPolygon(bowtie));
-  const Points2 pentagram = {{0, 1},       {0.588, -0.809}, {-0.951, 0.309},
-                             {0.951, 0.309}, {-0.588, -0.809}};
+  const Points2 pentagram = {
+      {0, 1}, {0.588, -0.809}, {-0.951, 0.309}, {0.951, 0.309}, {-0.588, -0.809}};
   EXPECT_FALSE(IsStrictlyConvexPolygon(pentagram));  // Same turn signs, winds twice.
 }
 

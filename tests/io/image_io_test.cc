@@ -126,9 +126,9 @@ TEST_F(ImageIoTest, FloatExrAndTiffRoundTripsAreBitExactIncludingHdrValues) {
   Image image = Image::Zeros(19, 11, 3, PixelFormat::kFloat32);
   std::mt19937 rng(3);
   for (float& v : image.pixels) v = static_cast<float>(rng() % 100000) / 9999.0f - 2.0f;
-  image.pixels[0] = 1234.5678f;   // HDR
-  image.pixels[1] = -0.001234f;   // negative
-  image.pixels[2] = 1e-7f;        // tiny
+  image.pixels[0] = 1234.5678f;  // HDR
+  image.pixels[1] = -0.001234f;  // negative
+  image.pixels[2] = 1e-7f;       // tiny
   for (const char* name : {"c.exr", "c.tif"}) {
     SCOPED_TRACE(name);
     const SaveImageResult saved = SaveImage(Path(name), image);
@@ -175,8 +175,7 @@ TEST_F(ImageIoTest, JpegQualityOptionChangesSizeAndHighQualityIsClose) {
   ASSERT_TRUE(loaded.ok()) << loaded.message;
   EXPECT_EQ(loaded.format_name, "jpeg");
   EXPECT_LT(MaxAbsDifference(loaded.image, ramp), 3.0f / 255.0f);
-  EXPECT_EQ(SaveImage(Path("bad.jpg"), image, WithQuality(0)).status,
-            Status::kInvalidOptions);
+  EXPECT_EQ(SaveImage(Path("bad.jpg"), image, WithQuality(0)).status, Status::kInvalidOptions);
   EXPECT_FALSE(fs::exists(Path("bad.jpg")));
 }
 
@@ -245,13 +244,15 @@ TEST_F(ImageIoTest, UnreadableFilesGiveIoErrorWithMessage) {
     std::ifstream in(Path("full.jpg"), std::ios::binary);
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
-  std::ofstream(Path("truncated.jpg"), std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  std::ofstream(Path("truncated.jpg"), std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
   ASSERT_TRUE(SaveImage(Path("full.png"), image).ok());
   {
     std::ifstream in(Path("full.png"), std::ios::binary);
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
-  std::ofstream(Path("truncated.png"), std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  std::ofstream(Path("truncated.png"), std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
   std::ofstream(Path("text.png")) << "this is not an image\n";
   std::ofstream(Path("empty.png"));
   fs::create_directories(Path("folder.png"));
@@ -260,9 +261,10 @@ TEST_F(ImageIoTest, UnreadableFilesGiveIoErrorWithMessage) {
     std::string name;
     std::string message_part;
   };
-  for (const Case& c : {Case{"truncated.jpg", "truncated.jpg"}, Case{"truncated.png", "truncated.png"},
-                        Case{"text.png", "text.png"}, Case{"empty.png", "empty.png"},
-                        Case{"missing.png", "no such file"}, Case{"folder.png", "directory"}}) {
+  for (const Case& c :
+       {Case{"truncated.jpg", "truncated.jpg"}, Case{"truncated.png", "truncated.png"},
+        Case{"text.png", "text.png"}, Case{"empty.png", "empty.png"},
+        Case{"missing.png", "no such file"}, Case{"folder.png", "directory"}}) {
     SCOPED_TRACE(c.name);
     const LoadImageResult r = LoadImage(Path(c.name));
     EXPECT_EQ(r.status, Status::kIoError);

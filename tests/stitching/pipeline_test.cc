@@ -116,8 +116,8 @@ TEST_F(PipelineTest, PlanarViewsRecoverKnownHomographies) {
       const Eigen::Vector3d w =
           truth.H_world_from_view[ref] * Eigen::Vector3d(canvas.x0 + x, canvas.y0 + y, 1.0);
       for (int c = 0; c < channels; ++c) {
-        const double d = out.at(x, y, c) - test::SampleBilinear(truth.world, w.x() / w.z(),
-                                                                w.y() / w.z(), c);
+        const double d =
+            out.at(x, y, c) - test::SampleBilinear(truth.world, w.x() / w.z(), w.y() / w.z(), c);
         sum_sq += d * d;
         ++count;
       }

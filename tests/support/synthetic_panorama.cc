@@ -107,8 +107,8 @@ Image MakeTexture(int width_px, int height_px, std::uint64_t seed) {
   return image;
 }
 
-PlanarViews MakePlanarViews(int num_views, int width_px, int height_px, double overlap,
-                            std::uint64_t seed) {
+PlanarViews MakePlanarViews(
+    int num_views, int width_px, int height_px, double overlap, std::uint64_t seed) {
   Rng rng(seed);
   const double step = width_px * (1.0 - overlap);
   const int world_w = static_cast<int>(step * (num_views - 1) + width_px * 1.4);
@@ -143,8 +143,13 @@ PlanarViews MakePlanarViews(int num_views, int width_px, int height_px, double o
   return out;
 }
 
-RotationViews MakeRotationViews(int num_views, int width_px, int height_px, double hfov_deg,
-                                double yaw_step_deg, double pitch_deg, std::uint64_t seed) {
+RotationViews MakeRotationViews(int num_views,
+                                int width_px,
+                                int height_px,
+                                double hfov_deg,
+                                double yaw_step_deg,
+                                double pitch_deg,
+                                std::uint64_t seed) {
   // Equirectangular texture: 10 px per degree of longitude over the swept range.
   const double span_deg = yaw_step_deg * (num_views - 1) + hfov_deg * 1.6;
   const int tex_w = static_cast<int>(span_deg * 10);
@@ -160,10 +165,9 @@ RotationViews MakeRotationViews(int num_views, int width_px, int height_px, doub
     const double yaw = (yaw0 + yaw_step_deg * i) * kPi / 180.0;
     const double pitch = (i % 2 ? pitch_deg : -pitch_deg) * kPi / 180.0;
     // Camera axes: x right, y down, z forward. Yaw about the world y (down) axis.
-    const Eigen::Matrix3d R_world_from_camera =
-        (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
-            .toRotationMatrix();
+    const Eigen::Matrix3d R_world_from_camera = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
+                                                 Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+                                                    .toRotationMatrix();
     out.R_camera_from_world.push_back(R_world_from_camera.transpose());
     Image view = Image::Zeros(width_px, height_px, 3, PixelFormat::kUInt8);
     for (int y = 0; y < height_px; ++y) {

@@ -28,8 +28,8 @@ struct PlanarViews {
 // `num_views` views of `width_px` x `height_px` laid out left to right over the texture with
 // about `overlap` fractional overlap, each with a mild random perspective (up to ~8% corner
 // displacement) and rotation (up to 4 degrees).
-PlanarViews MakePlanarViews(int num_views, int width_px, int height_px, double overlap,
-                            std::uint64_t seed);
+PlanarViews MakePlanarViews(
+    int num_views, int width_px, int height_px, double overlap, std::uint64_t seed);
 
 struct RotationViews {
   std::vector<Image> views;
@@ -40,7 +40,12 @@ struct RotationViews {
 
 // A camera turning about the vertical axis in steps of `yaw_step_deg`, alternating pitch of
 // +-`pitch_deg`, with horizontal field of view `hfov_deg`, looking at a spherical texture.
-RotationViews MakeRotationViews(int num_views, int width_px, int height_px, double hfov_deg,
-                                double yaw_step_deg, double pitch_deg, std::uint64_t seed);
+RotationViews MakeRotationViews(int num_views,
+                                int width_px,
+                                int height_px,
+                                double hfov_deg,
+                                double yaw_step_deg,
+                                double pitch_deg,
+                                std::uint64_t seed);
 
 }  // namespace convexstitch::test

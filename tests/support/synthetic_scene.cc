@@ -13,7 +13,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 // H from the plane z = 0 (world coordinates (X, Y)) to the image of camera (K, R, t), with
 // x ~ K (R X + t): the columns r1, r2, t.
-Eigen::Matrix3d PlaneToImage(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R,
+Eigen::Matrix3d PlaneToImage(const Eigen::Matrix3d& K,
+                             const Eigen::Matrix3d& R,
                              const Eigen::Vector3d& t) {
   Eigen::Matrix3d M;
   M << R.col(0), R.col(1), t;
@@ -115,7 +116,8 @@ Scene MakeRandomScene(const RandomSceneOptions& options, std::uint64_t seed) {
   scene.H_dst_from_src = H;
   scene.image_width_px = static_cast<int>(w);
   scene.image_height_px = static_cast<int>(h);
-  const int num_outliers = static_cast<int>(std::lround(options.outlier_ratio * options.num_points));
+  const int num_outliers =
+      static_cast<int>(std::lround(options.outlier_ratio * options.num_points));
   int attempts = 0;
   while (static_cast<int>(scene.src.size()) < options.num_points && attempts < 1000000) {
     ++attempts;
@@ -153,8 +155,12 @@ Scene MakeRandomScene(const RandomSceneOptions& options, std::uint64_t seed) {
   return scene;
 }
 
-double RmsGridTransferDifference(const Eigen::Matrix3d& H_a, const Eigen::Matrix3d& H_b,
-                                 double width_px, double height_px, double x0, double y0) {
+double RmsGridTransferDifference(const Eigen::Matrix3d& H_a,
+                                 const Eigen::Matrix3d& H_b,
+                                 double width_px,
+                                 double height_px,
+                                 double x0,
+                                 double y0) {
   constexpr int kGrid = 21;
   double sum = 0.0;
   for (int i = 0; i < kGrid; ++i) {
@@ -166,7 +172,8 @@ double RmsGridTransferDifference(const Eigen::Matrix3d& H_a, const Eigen::Matrix
   return std::sqrt(sum / (kGrid * kGrid));
 }
 
-double RmsTransferDifferenceAt(const Eigen::Matrix3d& H_a, const Eigen::Matrix3d& H_b,
+double RmsTransferDifferenceAt(const Eigen::Matrix3d& H_a,
+                               const Eigen::Matrix3d& H_b,
                                std::span<const Point2> points) {
   double sum = 0.0;
   for (const Point2& p : points) sum += (Project(H_a, p) - Project(H_b, p)).squaredNorm();

@@ -30,8 +30,8 @@ Scene MakeFig5Scene(double phi_deg, int num_inliers, double sigma_px, std::uint6
 
 struct RandomSceneOptions {
   int num_points = 100;
-  double outlier_ratio = 0.0;  // Fraction of correspondences replaced by random outliers.
-  double noise_px = 0.0;       // Gaussian noise sigma on both images' inlier coordinates.
+  double outlier_ratio = 0.0;      // Fraction of correspondences replaced by random outliers.
+  double noise_px = 0.0;           // Gaussian noise sigma on both images' inlier coordinates.
   double coordinate_offset = 0.0;  // Added to all coordinates of both images (e.g. 1e5).
   double coordinate_scale = 1.0;   // Image size multiplier (1 = 1000 x 800 px).
 };
@@ -43,12 +43,16 @@ struct RandomSceneOptions {
 Scene MakeRandomScene(const RandomSceneOptions& options, std::uint64_t seed);
 
 // RMS over a grid on the w x h source frame of |pi(H_a x) - pi(H_b x)|, in destination pixels.
-double RmsGridTransferDifference(const Eigen::Matrix3d& H_a, const Eigen::Matrix3d& H_b,
-                                 double width_px, double height_px, double x0 = 0.0,
+double RmsGridTransferDifference(const Eigen::Matrix3d& H_a,
+                                 const Eigen::Matrix3d& H_b,
+                                 double width_px,
+                                 double height_px,
+                                 double x0 = 0.0,
                                  double y0 = 0.0);
 
 // RMS of |pi(H_a x) - pi(H_b x)| over the given source points, in destination pixels.
-double RmsTransferDifferenceAt(const Eigen::Matrix3d& H_a, const Eigen::Matrix3d& H_b,
+double RmsTransferDifferenceAt(const Eigen::Matrix3d& H_a,
+                               const Eigen::Matrix3d& H_b,
                                std::span<const Point2> points);
 
 }  // namespace convexstitch::test

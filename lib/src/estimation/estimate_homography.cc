@@ -16,8 +16,11 @@ constexpr double kMinGncSupportRatio = 0.9;
 
 // Recomputes mask and count from H: forward transfer error <= threshold (the one definition of
 // "inlier" every method reports, OpenCV #25546).
-int RecomputeMask(const Eigen::Matrix3d& H, std::span<const Point2> src,
-                  std::span<const Point2> dst, double threshold_px, std::vector<char>* mask) {
+int RecomputeMask(const Eigen::Matrix3d& H,
+                  std::span<const Point2> src,
+                  std::span<const Point2> dst,
+                  double threshold_px,
+                  std::vector<char>* mask) {
   mask->assign(src.size(), 0);
   int count = 0;
   for (size_t i = 0; i < src.size(); ++i) {
@@ -29,8 +32,11 @@ int RecomputeMask(const Eigen::Matrix3d& H, std::span<const Point2> src,
   return count;
 }
 
-void SelectInliers(std::span<const Point2> src, std::span<const Point2> dst,
-                   const std::vector<char>& mask, Points2* src_in, Points2* dst_in) {
+void SelectInliers(std::span<const Point2> src,
+                   std::span<const Point2> dst,
+                   const std::vector<char>& mask,
+                   Points2* src_in,
+                   Points2* dst_in) {
   src_in->clear();
   dst_in->clear();
   for (size_t i = 0; i < mask.size(); ++i) {
@@ -40,7 +46,8 @@ void SelectInliers(std::span<const Point2> src, std::span<const Point2> dst,
   }
 }
 
-RobustHomographyResult SolveAll(std::span<const Point2> src, std::span<const Point2> dst,
+RobustHomographyResult SolveAll(std::span<const Point2> src,
+                                std::span<const Point2> dst,
                                 const GncOptions& gnc) {
   const HomographySolverResult solved =
       gnc.solver == LinearSolver::kDlt ? SolveHomographyDlt(src, dst)
@@ -54,7 +61,8 @@ RobustHomographyResult SolveAll(std::span<const Point2> src, std::span<const Poi
   return result;
 }
 
-RobustHomographyResult RunMEstimator(std::span<const Point2> src, std::span<const Point2> dst,
+RobustHomographyResult RunMEstimator(std::span<const Point2> src,
+                                     std::span<const Point2> dst,
                                      const HomographyEstimationOptions& options) {
   if (!options.seed_gnc_with_lo_ransac) {
     RobustHomographyResult gnc = EstimateHomographyGnc(src, dst, options.gnc);
@@ -80,8 +88,8 @@ RobustHomographyResult RunMEstimator(std::span<const Point2> src, std::span<cons
     return seed;
   }
   std::vector<char> mask;
-  const int seed_support = RecomputeMask(seed.H_dst_from_src, src, dst,
-                                         options.inlier_threshold_px, &mask);
+  const int seed_support =
+      RecomputeMask(seed.H_dst_from_src, src, dst, options.inlier_threshold_px, &mask);
   const int gnc_support =
       RecomputeMask(gnc.H_dst_from_src, src, dst, options.inlier_threshold_px, &mask);
   if (gnc_support < kMinGncSupportRatio * seed_support) {
@@ -163,21 +171,21 @@ RobustHomographyResult EstimateHomography(std::span<const Point2> src,
   }
   result.num_points = static_cast<int>(src.size());
   if (result.ok()) {
-    result.num_inliers = RecomputeMask(result.H_dst_from_src, src, dst,
-                                       options.inlier_threshold_px, &result.inlier_mask);
+    result.num_inliers = RecomputeMask(result.H_dst_from_src, src, dst, options.inlier_threshold_px,
+                                       &result.inlier_mask);
     Points2 src_in, dst_in;
     SelectInliers(src, dst, result.inlier_mask, &src_in, &dst_in);
     if (options.polish && result.num_inliers >= 4) {
       // Final accuracy: the algebraic solve is biased; LM on the transfer error (Eq. 4) over
       // the inliers removes most of that bias. Kept only if it lowers the cost, keeps the
       // support and passes the guard, so the polish can never make the output worse.
-      const RefineResult refined = RefineHomography(src_in, dst_in, {}, result.H_dst_from_src,
-                                                    options.polish_options);
+      const RefineResult refined =
+          RefineHomography(src_in, dst_in, {}, result.H_dst_from_src, options.polish_options);
       std::vector<char> refined_mask;
-      const int refined_inliers =
-          refined.ok() ? RecomputeMask(refined.H_dst_from_src, src, dst,
-                                       options.inlier_threshold_px, &refined_mask)
-                       : 0;
+      const int refined_inliers = refined.ok()
+                                      ? RecomputeMask(refined.H_dst_from_src, src, dst,
+                                                      options.inlier_threshold_px, &refined_mask)
+                                      : 0;
       if (refined.ok() && refined.final_cost < refined.initial_cost &&
           refined_inliers >= result.num_inliers &&
           CheckPlausibleWarp(refined.H_dst_from_src, src_in, options.image1, options.guard)

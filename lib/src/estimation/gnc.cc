@@ -90,7 +90,9 @@ SolveOutcome SolveFailure(Status status, std::string message) {
 // (finite, sizes equal, weights finite and >= 0).
 class StepSolver {
  public:
-  StepSolver(std::span<const Point2> src, std::span<const Point2> dst, LinearSolver solver,
+  StepSolver(std::span<const Point2> src,
+             std::span<const Point2> dst,
+             LinearSolver solver,
              const ConvexDltOptions& convex_dlt)
       : src_(src),
         dst_(dst),
@@ -119,17 +121,17 @@ class StepSolver {
     const std::optional<Eigen::Matrix3d> T_src = HartleyNormalization(src_, weights);
     const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst_, weights);
     if (!T_src || !T_dst) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          std::string("all weighted ") + (!T_src ? "source" : "destination") +
-                              " points coincide");
+      return SolveFailure(
+          Status::kDegenerateConfiguration,
+          std::string("all weighted ") + (!T_src ? "source" : "destination") + " points coincide");
     }
     TransformInto(*T_src, src_, &src_n_);
     TransformInto(*T_dst, dst_, &dst_n_);
     const bool src_collinear = internal::AreCollinear(src_n_, weights);
     if (src_collinear || internal::AreCollinear(dst_n_, weights)) {
       return SolveFailure(Status::kDegenerateConfiguration,
-                          std::string("the weighted ") + (src_collinear ? "source" : "destination") +
-                              " points are collinear");
+                          std::string("the weighted ") +
+                              (src_collinear ? "source" : "destination") + " points are collinear");
     }
     const internal::NormalEquations eq =
         internal::AccumulateNormalEquations(src_n_, dst_n_, weights);
@@ -170,7 +172,8 @@ class StepSolver {
     }
     if (!fit.ok()) {
       // Force a refit next time (the failed set is not cached).
-      if (convex_dlt_.fit_to_weighted_inliers) std::fill(fit_weights_.begin(), fit_weights_.end(), -1.0);
+      if (convex_dlt_.fit_to_weighted_inliers)
+        std::fill(fit_weights_.begin(), fit_weights_.end(), -1.0);
       return SolveFailure(fit.status, "ellipse fit failed: " + fit.message);
     }
     T_src_ = EllipseNormalization(fit.ellipse);
@@ -230,8 +233,7 @@ class StepSolver {
     schur = 0.5 * (schur + schur.transpose()).eval();
     constexpr double kMinRankRatio = 1e-10;
     const Eigen::Vector3d schur_eig =
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly)
-            .eigenvalues();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly).eigenvalues();
     if (!(schur_eig[1] > kMinRankRatio * eq.R.trace())) {
       return SolveFailure(Status::kDegenerateConfiguration,
                           "rank(A) < 8: fewer than 4 distinct weighted correspondences in "
@@ -295,9 +297,12 @@ class StepSolver {
 
 // Residuals of H per `type` into *residuals (one pass, no allocation), and the statistics of
 // the points whose weight at `lambda` exceeds 0.5.
-InlierStats ComputeResiduals(const Eigen::Matrix3d& H, std::span<const Point2> src,
-                             std::span<const Point2> dst, ResidualType type,
-                             GncWeightFunction function, double lambda,
+InlierStats ComputeResiduals(const Eigen::Matrix3d& H,
+                             std::span<const Point2> src,
+                             std::span<const Point2> dst,
+                             ResidualType type,
+                             GncWeightFunction function,
+                             double lambda,
                              std::vector<double>* residuals) {
   const size_t n = src.size();
   Eigen::Matrix3d H_inv = Eigen::Matrix3d::Zero();
@@ -372,9 +377,9 @@ double GncWeight(GncWeightFunction function, double residual_px, double lambda_p
   CONVEXSTITCH_CHECK(std::isfinite(lambda_px) && lambda_px > 0.0,
                      "lambda_px must be finite and > 0");
   CONVEXSTITCH_CHECK(!std::isnan(residual_px), "residual_px must not be NaN");
-  CONVEXSTITCH_CHECK(function == GncWeightFunction::kTukeyBiweight ||
-                         function == GncWeightFunction::kTruncatedL2,
-                     "unknown GncWeightFunction");
+  CONVEXSTITCH_CHECK(
+      function == GncWeightFunction::kTukeyBiweight || function == GncWeightFunction::kTruncatedL2,
+      "unknown GncWeightFunction");
   return WeightUnchecked(function, std::abs(residual_px), lambda_px);
 }
 
@@ -443,8 +448,7 @@ RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
   const int n = static_cast<int>(src.size());
   const auto finish = [&](RobustHomographyResult r) {
     r.time_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-            .count();
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return r;
   };
   if (n < 4) {
@@ -477,7 +481,8 @@ RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
                                 ? Status::kTooFewPoints
                                 : Status::kDegenerateConfiguration;
       return finish(Failure(status,
-                            std::string("initial ") + (have_prior ? "prior-weighted" : "all-point") +
+                            std::string("initial ") +
+                                (have_prior ? "prior-weighted" : "all-point") +
                                 " solve failed: " + init.message,
                             n));
     }
@@ -579,9 +584,8 @@ RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
   result.num_inliers = num_inliers;
   if (num_inliers < 4) {
     result.status = Status::kNoConsensus;
-    result.message = "the GNC model has " + std::to_string(num_inliers) +
-                     " < 4 inliers within " + std::to_string(options.final_inlier_threshold_px) +
-                     " px" + stop_note;
+    result.message = "the GNC model has " + std::to_string(num_inliers) + " < 4 inliers within " +
+                     std::to_string(options.final_inlier_threshold_px) + " px" + stop_note;
   } else {
     result.status = Status::kOk;
     result.message = "ok" + stop_note;

@@ -17,15 +17,19 @@ void Fail(WarpGuardResult* result, const char* check, const std::string& why) {
 }
 
 // Cheirality (Eq. 7) and convexity of the image of one convex region.
-void CheckRegion(const Eigen::Matrix3d& H, std::span<const Point2> region, const char* cheir_name,
-                 const char* convex_name, const std::string& region_name,
+void CheckRegion(const Eigen::Matrix3d& H,
+                 std::span<const Point2> region,
+                 const char* cheir_name,
+                 const char* convex_name,
+                 const std::string& region_name,
                  WarpGuardResult* result) {
   result->checks_run.emplace_back(cheir_name);
   const bool cheiral = IsCheiralOverRegion(H, region);
   if (!cheiral) {
     Fail(result, cheir_name,
-         region_name + " crosses the pre-image of the line at infinity or is mirrored "
-                       "(h3^T x / det(H) <= 0 at a vertex, Eq. 7)");
+         region_name +
+             " crosses the pre-image of the line at infinity or is mirrored "
+             "(h3^T x / det(H) <= 0 at a vertex, Eq. 7)");
   }
   result->checks_run.emplace_back(convex_name);
   if (!MapsConvexPolygonToConvex(H, region)) {

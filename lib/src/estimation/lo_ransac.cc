@@ -50,7 +50,8 @@ ModelCoefficients Coefficients(const Eigen::Matrix3d& H) {
 }
 
 // |dst - pi(H src)|^2, +inf when src maps to infinity; NaN-safe callers compare with <=.
-inline double SquaredTransferError(const ModelCoefficients& h, const Point2& src,
+inline double SquaredTransferError(const ModelCoefficients& h,
+                                   const Point2& src,
                                    const Point2& dst) {
   const double x = src.x();
   const double y = src.y();
@@ -67,8 +68,7 @@ inline double SquaredTransferError(const ModelCoefficients& h, const Point2& src
 // themselves still allocate their small internal buffers).
 class LoRansac {
  public:
-  LoRansac(std::span<const Point2> src, std::span<const Point2> dst,
-           const LoRansacOptions& options)
+  LoRansac(std::span<const Point2> src, std::span<const Point2> dst, const LoRansacOptions& options)
       : src_(src),
         dst_(dst),
         options_(options),
@@ -137,7 +137,7 @@ class LoRansac {
       if (!(refit_cost <= cost)) break;
       H = refit.H_dst_from_src;
       cost = refit_cost;
-      CollectInliers(H, &lo_pool_);  // Scratch: the new inlier set.
+      CollectInliers(H, &lo_pool_);          // Scratch: the new inlier set.
       if (lo_pool_ == best_inliers_) break;  // Fixed point reached.
       best_inliers_.swap(lo_pool_);
     }
@@ -235,14 +235,14 @@ class LoRansac {
   // Returns whether any LO fit was attempted.
   bool LocalOptimize() {
     bool ran = false;
-    bool pool_stale = true;       // lo_pool_ must be refilled from best_inliers_.
+    bool pool_stale = true;        // lo_pool_ must be refilled from best_inliers_.
     bool full_set_fitted = false;  // The whole current inlier set was already fitted.
     for (int t = 0; t < options_.lo_inner_iterations; ++t) {
       const int m = static_cast<int>(best_inliers_.size());
       // Four inliers are the minimal sample itself: any fit reproduces the minimal model.
       if (m <= kMinimalSampleSize) break;
-      const int from_fraction = static_cast<int>(
-          std::ceil(options_.lo_sample_fraction * static_cast<double>(m)));
+      const int from_fraction =
+          static_cast<int>(std::ceil(options_.lo_sample_fraction * static_cast<double>(m)));
       const int k = std::min(m, std::max(options_.lo_min_sample_size, from_fraction));
       if (k == m) {
         // Every subset is the full set: one fit per inlier set is enough.
@@ -280,10 +280,10 @@ class LoRansac {
   const double threshold_sq_;
   Rng rng_;  // Local to the call: no global state, thread-safe, reproducible.
 
-  std::vector<int> sample_indices_;     // Permutation of 0..n-1 for minimal samples.
-  std::vector<int> best_inliers_;       // Inliers of best_H_ (of the re-fit in FinalModel).
-  std::vector<int> lo_pool_;            // Permutation of best_inliers_ for LO subsets.
-  Points2 subset_src_;                  // LO / re-fit inputs (first k entries used).
+  std::vector<int> sample_indices_;  // Permutation of 0..n-1 for minimal samples.
+  std::vector<int> best_inliers_;    // Inliers of best_H_ (of the re-fit in FinalModel).
+  std::vector<int> lo_pool_;         // Permutation of best_inliers_ for LO subsets.
+  Points2 subset_src_;               // LO / re-fit inputs (first k entries used).
   Points2 subset_dst_;
 
   bool have_model_ = false;
@@ -294,14 +294,14 @@ class LoRansac {
 };
 
 // Sets the status, message and wall time (steady_clock) and hands the result back.
-RobustHomographyResult Finish(RobustHomographyResult&& result, Status status,
+RobustHomographyResult Finish(RobustHomographyResult&& result,
+                              Status status,
                               std::string message,
                               std::chrono::steady_clock::time_point start) {
   result.status = status;
   result.message = std::move(message);
   result.time_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-          .count();
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
@@ -333,8 +333,7 @@ bool LoRansacOptions::Validate(std::string* why) const {
                 std::to_string(lo_min_sample_size));
   }
   if (!(lo_sample_fraction > 0.0 && lo_sample_fraction <= 1.0)) {
-    return fail("lo_sample_fraction must lie in (0, 1], got " +
-                std::to_string(lo_sample_fraction));
+    return fail("lo_sample_fraction must lie in (0, 1], got " + std::to_string(lo_sample_fraction));
   }
   if (lo_solver != LinearSolver::kDlt && lo_solver != LinearSolver::kConvexDlt) {
     return fail("lo_solver is not a known LinearSolver");
@@ -367,9 +366,9 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   const auto start = std::chrono::steady_clock::now();
   std::string why;
   CONVEXSTITCH_CHECK(options.Validate(&why), why);
-  CONVEXSTITCH_CHECK(src.size() == dst.size(),
-                     "src and dst have different sizes (" + std::to_string(src.size()) +
-                         " vs " + std::to_string(dst.size()) + ")");
+  CONVEXSTITCH_CHECK(src.size() == dst.size(), "src and dst have different sizes (" +
+                                                   std::to_string(src.size()) + " vs " +
+                                                   std::to_string(dst.size()) + ")");
   CONVEXSTITCH_CHECK(src.size() <= static_cast<size_t>(INT_MAX),
                      "more than INT_MAX correspondences");
 
@@ -385,10 +384,10 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   }
   for (size_t i = 0; i < src.size(); ++i) {
     if (!src[i].allFinite() || !dst[i].allFinite()) {
-      return Finish(std::move(result), Status::kInvalidInput,
-                    "correspondence " + std::to_string(i) +
-                        " has a non-finite (NaN or Inf) coordinate",
-                    start);
+      return Finish(
+          std::move(result), Status::kInvalidInput,
+          "correspondence " + std::to_string(i) + " has a non-finite (NaN or Inf) coordinate",
+          start);
     }
   }
 

@@ -13,8 +13,12 @@ namespace {
 // One direction of the NSPT (Sec. 6, steps 1-5): grid over image `from`, kept where H_gt maps
 // it inside image `to`, mean capped distance normalized by the diagonal of `to`. Returns the
 // mean and the number of visible samples through *visible.
-double DirectionalTransferError(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est,
-                                ImageSize from, ImageSize to, double step_px, int* visible) {
+double DirectionalTransferError(const Eigen::Matrix3d& H_gt,
+                                const Eigen::Matrix3d& H_est,
+                                ImageSize from,
+                                ImageSize to,
+                                double step_px,
+                                int* visible) {
   const double diagonal = std::hypot(to.width_px, to.height_px);
   double sum = 0.0;
   int count = 0;
@@ -54,13 +58,16 @@ bool NsptOptions::Validate(std::string* why) const {
   return true;
 }
 
-double Nspt(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est, ImageSize image1,
-            ImageSize image2, const NsptOptions& options) {
+double Nspt(const Eigen::Matrix3d& H_gt,
+            const Eigen::Matrix3d& H_est,
+            ImageSize image1,
+            ImageSize image2,
+            const NsptOptions& options) {
   std::string why;
   CONVEXSTITCH_CHECK(options.Validate(&why), why);
-  CONVEXSTITCH_CHECK(image1.width_px > 0 && image1.height_px > 0 && image2.width_px > 0 &&
-                         image2.height_px > 0,
-                     "image sizes must be positive");
+  CONVEXSTITCH_CHECK(
+      image1.width_px > 0 && image1.height_px > 0 && image2.width_px > 0 && image2.height_px > 0,
+      "image sizes must be positive");
   const Point2 center1(0.5 * image1.width_px, 0.5 * image1.height_px);
   // Sign fix: the centre of image 1 maps with a positive third coordinate under H_gt. The
   // estimate is compared in the same sign convention, i.e. with the sign that agrees with H_gt
@@ -75,13 +82,14 @@ double Nspt(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est, ImageSize
   // Backward: the inverse of a positively-oriented H_gt keeps positive depth on the region it
   // maps onto; fix its sign at the image of centre 1 for the same reason as forward.
   const Point2 center2 = ApplyHomography(H_gt_fwd, center1).value_or(center1);
-  const double backward = DirectionalTransferError(
-      FixHomographySign(H_gt_bwd, center2), FixHomographySign(H_est_bwd, center2), image2, image1,
-      options.grid_step_px, &visible_bwd);
+  const double backward = DirectionalTransferError(FixHomographySign(H_gt_bwd, center2),
+                                                   FixHomographySign(H_est_bwd, center2), image2,
+                                                   image1, options.grid_step_px, &visible_bwd);
   return 0.5 * (forward + backward);
 }
 
-double MeanCornerError(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est,
+double MeanCornerError(const Eigen::Matrix3d& H_gt,
+                       const Eigen::Matrix3d& H_est,
                        ImageSize image1) {
   const Point2 corners[4] = {{0.0, 0.0},
                              {double(image1.width_px), 0.0},

@@ -33,7 +33,9 @@ Eigen::Matrix<double, 2, 9> TransferLinearization::Jacobian() const {
   return J;
 }
 
-bool LinearizeForward(const Eigen::Matrix3d& H_dst_from_src, const Point2& src, const Point2& dst,
+bool LinearizeForward(const Eigen::Matrix3d& H_dst_from_src,
+                      const Point2& src,
+                      const Point2& dst,
                       TransferLinearization* out) {
   const Eigen::Vector3d x = src.homogeneous();
   const Eigen::Vector3d q = H_dst_from_src * x;
@@ -48,8 +50,10 @@ bool LinearizeForward(const Eigen::Matrix3d& H_dst_from_src, const Point2& src, 
   return true;
 }
 
-bool LinearizeBackward(const Eigen::Matrix3d& H_src_from_dst, const Point2& src,
-                       const Point2& dst, TransferLinearization* out) {
+bool LinearizeBackward(const Eigen::Matrix3d& H_src_from_dst,
+                       const Point2& src,
+                       const Point2& dst,
+                       TransferLinearization* out) {
   const Eigen::Vector3d p = H_src_from_dst * dst.homogeneous();
   if (!(std::abs(p.z()) > kMinHomogeneousDepth)) return false;
   const Eigen::Vector2d r = p.hnormalized() - src;
@@ -99,8 +103,12 @@ Vector9d VectorFromMatrix(const Eigen::Matrix3d& H) {
 // makes the symmetric cost add forward and backward errors in their own images' pixels.
 class TransferProblem {
  public:
-  TransferProblem(Points2 src_n, Points2 dst_n, std::span<const double> weights,
-                  double dst_px_per_unit, double src_px_per_unit, const RefineOptions& options)
+  TransferProblem(Points2 src_n,
+                  Points2 dst_n,
+                  std::span<const double> weights,
+                  double dst_px_per_unit,
+                  double src_px_per_unit,
+                  const RefineOptions& options)
       : src_n_(std::move(src_n)),
         dst_n_(std::move(dst_n)),
         weights_(weights),
@@ -178,8 +186,11 @@ class TransferProblem {
 
   // Adds one residual block of point weight `w`, converted to pixels by `px_per_unit`;
   // returns its cost contribution w rho(s).
-  double Accumulate(const TransferLinearization& lin, double px_per_unit, double w,
-                    bool linearize, Moments* moments) const {
+  double Accumulate(const TransferLinearization& lin,
+                    double px_per_unit,
+                    double w,
+                    bool linearize,
+                    Moments* moments) const {
     const Eigen::Vector2d r = lin.residual * px_per_unit;
     const double s = r.squaredNorm();
     double rho = s;
@@ -231,8 +242,10 @@ bool RefineOptions::Validate(std::string* why) const {
   return true;
 }
 
-RefineResult RefineHomography(std::span<const Point2> src, std::span<const Point2> dst,
-                              std::span<const double> weights, const Eigen::Matrix3d& H_initial,
+RefineResult RefineHomography(std::span<const Point2> src,
+                              std::span<const Point2> dst,
+                              std::span<const double> weights,
+                              const Eigen::Matrix3d& H_initial,
                               const RefineOptions& options) {
   std::string why;
   CONVEXSTITCH_CHECK(options.Validate(&why), why);
@@ -249,21 +262,20 @@ RefineResult RefineHomography(std::span<const Point2> src, std::span<const Point
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_src || !T_dst) {
     return Failure(Status::kDegenerateConfiguration,
-                   std::string("all ") + (!T_src ? "source" : "destination") +
-                       " points coincide");
+                   std::string("all ") + (!T_src ? "source" : "destination") + " points coincide");
   }
   Points2 src_n = TransformPoints(*T_src, src);
   Points2 dst_n = TransformPoints(*T_dst, dst);
   // Collinear points leave a pencil of homographies with the same cost: H is not defined.
   const bool src_collinear = internal::AreCollinear(src_n, weights);
   if (src_collinear || internal::AreCollinear(dst_n, weights)) {
-    return Failure(Status::kDegenerateConfiguration,
-                   std::string("the ") + (src_collinear ? "source" : "destination") +
-                       " points are collinear");
+    return Failure(
+        Status::kDegenerateConfiguration,
+        std::string("the ") + (src_collinear ? "source" : "destination") + " points are collinear");
   }
   // The similarities scale every distance by s = T(0, 0): 1 normalized unit = 1 / s pixels.
-  const TransferProblem problem(std::move(src_n), std::move(dst_n), weights,
-                                1.0 / (*T_dst)(0, 0), 1.0 / (*T_src)(0, 0), options);
+  const TransferProblem problem(std::move(src_n), std::move(dst_n), weights, 1.0 / (*T_dst)(0, 0),
+                                1.0 / (*T_src)(0, 0), options);
 
   // Parameters: h = vec(H_n) on the unit sphere. The residuals are invariant to the scale of
   // h, so J h = 0 exactly; see the damped system below for how that direction is handled.
@@ -274,9 +286,8 @@ RefineResult RefineHomography(std::span<const Point2> src, std::span<const Point
   double cost = problem.Evaluate(h, &JtJ, &Jtr);
   if (!std::isfinite(cost)) {
     return Failure(Status::kInvalidInput,
-                   options.symmetric
-                       ? "H_initial is singular or maps a weighted point to infinity"
-                       : "H_initial maps a weighted point to infinity");
+                   options.symmetric ? "H_initial is singular or maps a weighted point to infinity"
+                                     : "H_initial maps a weighted point to infinity");
   }
 
   RefineResult result;

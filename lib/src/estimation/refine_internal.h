@@ -31,14 +31,18 @@ struct TransferLinearization {
 //   dpi/dq = [1/q3 0 -q1/q3^2; 0 1/q3 -q2/q3^2], dq/dH_ij = e_i x~_j,
 // so P = dpi/dq and z = x~. Returns false when x_src maps to (within 1e-300 of) infinity.
 // `out` may be null to evaluate only the residual check.
-bool LinearizeForward(const Eigen::Matrix3d& H_dst_from_src, const Point2& src, const Point2& dst,
+bool LinearizeForward(const Eigen::Matrix3d& H_dst_from_src,
+                      const Point2& src,
+                      const Point2& dst,
                       TransferLinearization* out);
 
 // Backward residual r = pi(G x_dst) - x_src with G = H^-1 (`H_src_from_dst`, computed once by
 // the caller). With p = G x~', the differential of the inverse dG = -G dH G gives
 //   dp = -G dH (G x~') = -G dH p,  dp/dH_ij = -G(:,i) p_j,
 // so P = -(dpi/dp) G and z = p. Returns false when x_dst maps to infinity under G.
-bool LinearizeBackward(const Eigen::Matrix3d& H_src_from_dst, const Point2& src,
-                       const Point2& dst, TransferLinearization* out);
+bool LinearizeBackward(const Eigen::Matrix3d& H_src_from_dst,
+                       const Point2& src,
+                       const Point2& dst,
+                       TransferLinearization* out);
 
 }  // namespace convexstitch::internal

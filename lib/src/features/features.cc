@@ -66,8 +66,8 @@ bool FeatureOptions::Validate(std::string* why) const {
   } else if (num_octave_layers < 1) {
     problem = "num_octave_layers must be >= 1, got " + std::to_string(num_octave_layers);
   } else if (!(contrast_threshold >= 0.0) || !std::isfinite(contrast_threshold)) {
-    problem = "contrast_threshold must be finite and >= 0, got " +
-              std::to_string(contrast_threshold);
+    problem =
+        "contrast_threshold must be finite and >= 0, got " + std::to_string(contrast_threshold);
   } else if (!(edge_threshold > 0.0) || !std::isfinite(edge_threshold)) {
     problem = "edge_threshold must be finite and > 0, got " + std::to_string(edge_threshold);
   } else if (!(sigma > 0.0) || !std::isfinite(sigma)) {
@@ -89,7 +89,8 @@ bool MatchOptions::Validate(std::string* why) const {
 bool ImageFeatures::IsConsistent() const {
   const std::size_t n = keypoints_px.size();
   return descriptor_size >= 1 && sizes_px.size() == n && orientations_deg.size() == n &&
-         responses.size() == n && descriptors.size() == n * static_cast<std::size_t>(descriptor_size);
+         responses.size() == n &&
+         descriptors.size() == n * static_cast<std::size_t>(descriptor_size);
 }
 
 DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& options) {
@@ -108,9 +109,9 @@ DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& op
     // nfeatures = 0: no cap inside OpenCV. Its cap (KeyPointsFilter::retainBest) uses
     // nth_element on keypoints gathered in thread-scheduling order, so ties at the cut-off
     // would make the kept set depend on cv::getNumThreads(). We rank and cap below instead.
-    cv::Ptr<cv::SIFT> sift = cv::SIFT::create(0, options.num_octave_layers,
-                                              options.contrast_threshold,
-                                              options.edge_threshold, options.sigma);
+    cv::Ptr<cv::SIFT> sift =
+        cv::SIFT::create(0, options.num_octave_layers, options.contrast_threshold,
+                         options.edge_threshold, options.sigma);
     sift->detectAndCompute(gray8, cv::noArray(), keypoints, descriptors);
   } catch (const cv::Exception& e) {
     return DetectFailure(Status::kInvalidInput, std::string("OpenCV SIFT failed: ") + e.what());
@@ -119,8 +120,7 @@ DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& op
       (descriptors.rows != static_cast<int>(keypoints.size()) || descriptors.type() != CV_32F)) {
     return DetectFailure(Status::kInvalidInput,
                          "OpenCV SIFT returned " + std::to_string(descriptors.rows) +
-                             " descriptors for " + std::to_string(keypoints.size()) +
-                             " keypoints");
+                             " descriptors for " + std::to_string(keypoints.size()) + " keypoints");
   }
 
   std::vector<int> order(keypoints.size());

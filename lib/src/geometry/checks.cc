@@ -17,8 +17,8 @@ double Cross(const Point2& a, const Point2& b, const Point2& c) {
 int OrientationSign(const Point2& a, const Point2& b, const Point2& c) {
   constexpr double kRelativeCollinearity = 1e-10;
   const double area2 = Cross(a, b, c);
-  const double scale = std::max({(b - a).squaredNorm(), (c - a).squaredNorm(),
-                                 (c - b).squaredNorm()});
+  const double scale =
+      std::max({(b - a).squaredNorm(), (c - a).squaredNorm(), (c - b).squaredNorm()});
   if (!(std::abs(area2) > kRelativeCollinearity * scale)) return 0;
   return area2 > 0.0 ? 1 : -1;
 }

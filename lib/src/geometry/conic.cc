@@ -61,8 +61,7 @@ Eigen::Matrix3d EllipseConstraintMatrix(const Eigen::Matrix3d& conic) {
   return Adjugate(conic);
 }
 
-double EllipseConstraintValue(const Eigen::Matrix3d& H_dst_from_src,
-                              const Eigen::Matrix3d& S1) {
+double EllipseConstraintValue(const Eigen::Matrix3d& H_dst_from_src, const Eigen::Matrix3d& S1) {
   const Eigen::Vector3d h3 = H_dst_from_src.row(2).transpose();
   return h3.dot(S1 * h3);
 }

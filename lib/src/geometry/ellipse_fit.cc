@@ -229,7 +229,8 @@ class HullEdges {
 // independently: O(N) per pair (i, k), O(N^3) in total, O(N) memory. Letting i be the smallest
 // of the four indices enumerates every 4-subset exactly once, so the result is the exact
 // minimum over the same space as the O(N^4) brute force.
-void SearchOppositeEdgePairs(const HullEdges& edges, std::array<int, 4>* best_edges,
+void SearchOppositeEdgePairs(const HullEdges& edges,
+                             std::array<int, 4>* best_edges,
                              double* best_area) {
   const int n = edges.size();
   const double inf = std::numeric_limits<double>::infinity();
@@ -267,7 +268,8 @@ void SearchOppositeEdgePairs(const HullEdges& edges, std::array<int, 4>* best_ed
 }
 
 // Every 4-subset i < j < k < l of hull edges, areas from the corners directly: O(N^4).
-void SearchAllEdgeSubsets(const HullEdges& edges, std::array<int, 4>* best_edges,
+void SearchAllEdgeSubsets(const HullEdges& edges,
+                          std::array<int, 4>* best_edges,
                           double* best_area) {
   const int n = edges.size();
   for (int i = 0; i < n; ++i) {
@@ -288,7 +290,8 @@ void SearchAllEdgeSubsets(const HullEdges& edges, std::array<int, 4>* best_edges
   }
 }
 
-using QuadSearch = void (*)(const HullEdges& edges, std::array<int, 4>* best_edges,
+using QuadSearch = void (*)(const HullEdges& edges,
+                            std::array<int, 4>* best_edges,
                             double* best_area);
 
 // Common entry of both quadrilateral searches. The search space is that of the paper's
@@ -501,7 +504,8 @@ EllipseFitResult EllipseInscribedInQuad(const Quad& quad) {
   return result;
 }
 
-EllipseFitResult FitEllipse(std::span<const Point2> points, EllipseFitMethod method,
+EllipseFitResult FitEllipse(std::span<const Point2> points,
+                            EllipseFitMethod method,
                             std::span<const double> weights) {
   CONVEXSTITCH_CHECK(weights.empty() || weights.size() == points.size(),
                      "FitEllipse: weights must be empty or have one entry per point");

@@ -20,7 +20,8 @@ double HomogeneousDepth(const Eigen::Matrix3d& H_dst_from_src, const Point2& src
   return H_dst_from_src.row(2).dot(src.homogeneous());
 }
 
-double ForwardTransferError(const Eigen::Matrix3d& H_dst_from_src, const Point2& src,
+double ForwardTransferError(const Eigen::Matrix3d& H_dst_from_src,
+                            const Point2& src,
                             const Point2& dst) {
   const std::optional<Point2> mapped = ApplyHomography(H_dst_from_src, src);
   if (!mapped) return std::numeric_limits<double>::infinity();
@@ -28,7 +29,8 @@ double ForwardTransferError(const Eigen::Matrix3d& H_dst_from_src, const Point2&
 }
 
 double SymmetricTransferError(const Eigen::Matrix3d& H_dst_from_src,
-                              const Eigen::Matrix3d& H_src_from_dst, const Point2& src,
+                              const Eigen::Matrix3d& H_src_from_dst,
+                              const Point2& src,
                               const Point2& dst) {
   return ForwardTransferError(H_dst_from_src, src, dst) +
          ForwardTransferError(H_src_from_dst, dst, src);

@@ -49,9 +49,9 @@ CompareResult CompareImages(const Image& a, const Image& b, const CompareOptions
     return result;
   }
   const OIIO::ImageBuf buf_a = Wrap(a), buf_b = Wrap(b);
-  const OIIO::ImageBufAlgo::CompareResults cmp = OIIO::ImageBufAlgo::compare(
-      buf_a, buf_b, static_cast<float>(options.fail_threshold),
-      static_cast<float>(options.fail_threshold));
+  const OIIO::ImageBufAlgo::CompareResults cmp =
+      OIIO::ImageBufAlgo::compare(buf_a, buf_b, static_cast<float>(options.fail_threshold),
+                                  static_cast<float>(options.fail_threshold));
   const double total = double(a.pixels.size());
   result.mean_error = cmp.meanerror;
   result.max_error = cmp.maxerror;
@@ -68,10 +68,10 @@ CompareResult CompareImages(const Image& a, const Image& b, const CompareOptions
   }
   result.num_failing = failing;
   result.failing_percent = 100.0 * double(failing) / total;
-  result.agree = result.failing_percent <= options.fail_percent &&
-                 result.max_error <= options.hard_fail;
-  result.message = result.agree ? "images agree within the thresholds"
-                                : "images differ beyond the thresholds";
+  result.agree =
+      result.failing_percent <= options.fail_percent && result.max_error <= options.hard_fail;
+  result.message =
+      result.agree ? "images agree within the thresholds" : "images differ beyond the thresholds";
   return result;
 }
 

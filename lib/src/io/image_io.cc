@@ -139,11 +139,11 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                                              std::to_string(spec.nchannels) + ")");
   }
 
-  Image image = Image::Zeros(spec.width, spec.height, spec.nchannels,
-                             PixelFormatFromTypeDesc(spec.format));
+  Image image =
+      Image::Zeros(spec.width, spec.height, spec.nchannels, PixelFormatFromTypeDesc(spec.format));
   // Converting to FLOAT scales integer samples to [0, 1] (OpenImageIO convention).
-  const bool read_ok = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT,
-                                      image.pixels.data());
+  const bool read_ok =
+      in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data());
   // Some readers (libjpeg, libpng) report truncation as an error but still return data;
   // treat any pending error as a failure rather than hand out a half-grey image.
   const std::string read_error = in->geterror();
@@ -159,9 +159,9 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
 
   if (options.apply_orientation && result.file_orientation != 1) {
     if (result.file_orientation < 1 || result.file_orientation > 8) {
-      return LoadFailure(Status::kIoError,
-                         path + ": invalid EXIF orientation " +
-                             std::to_string(result.file_orientation) + " (expected 1..8)");
+      return LoadFailure(Status::kIoError, path + ": invalid EXIF orientation " +
+                                               std::to_string(result.file_orientation) +
+                                               " (expected 1..8)");
     }
     OIIO::ImageSpec float_spec(spec.width, spec.height, spec.nchannels, OIIO::TypeDesc::FLOAT);
     float_spec.attribute("Orientation", result.file_orientation);
@@ -187,7 +187,8 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   return result;
 }
 
-SaveImageResult SaveImage(const std::string& path, const Image& image,
+SaveImageResult SaveImage(const std::string& path,
+                          const Image& image,
                           const SaveImageOptions& options) {
   CONVEXSTITCH_CHECK(image.IsConsistent(), "pixel buffer does not match the image shape");
   CONVEXSTITCH_CHECK(!image.empty(), "cannot save an empty image");
@@ -238,9 +239,9 @@ SaveImageResult SaveImage(const std::string& path, const Image& image,
   const PixelFormat written = PixelFormatFromTypeDesc(out->spec().format);
   if (options.format && written != *options.format) {
     out->close();
-    return fail(Status::kInvalidOptions,
-                path + ": the " + format_name + " format cannot store " +
-                    std::string(PixelFormatToString(*options.format)) + " samples");
+    return fail(Status::kInvalidOptions, path + ": the " + format_name + " format cannot store " +
+                                             std::string(PixelFormatToString(*options.format)) +
+                                             " samples");
   }
   if (!out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data())) {
     const std::string detail = out->geterror();
@@ -248,8 +249,8 @@ SaveImageResult SaveImage(const std::string& path, const Image& image,
     return fail(Status::kIoError, WithDetail(path + ": cannot write image", detail));
   }
   if (!out->close()) {
-    return fail(Status::kIoError, WithDetail(path + ": cannot finish writing image",
-                                             out->geterror()));
+    return fail(Status::kIoError,
+                WithDetail(path + ": cannot finish writing image", out->geterror()));
   }
   out.reset();
   fs::rename(temporary, path, ec);

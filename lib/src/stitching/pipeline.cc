@@ -54,7 +54,8 @@ bool StitchOptions::Validate(std::string* why) const {
          alignment.Validate(why) && compose.Validate(why);
 }
 
-StitchResult Stitch(const std::vector<std::string>& image_paths, const StitchOptions& options,
+StitchResult Stitch(const std::vector<std::string>& image_paths,
+                    const StitchOptions& options,
                     const StitchProgress& progress) {
   std::string why;
   CONVEXSTITCH_CHECK(options.Validate(&why), why);
@@ -146,8 +147,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths, const StitchOpt
     }
     HomographyEstimationOptions estimation = options.estimation;
     // A seed per pair: results do not depend on the order or thread the pairs run in.
-    estimation.lo_ransac.seed = DeriveSeed(options.seed, static_cast<std::uint64_t>(a),
-                                           static_cast<std::uint64_t>(b));
+    estimation.lo_ransac.seed =
+        DeriveSeed(options.seed, static_cast<std::uint64_t>(a), static_cast<std::uint64_t>(b));
     estimation.image1 = ImageSize{images[a].full.width_px, images[a].full.height_px};
     if (src.size() < 4) {
       rep.reason = "too few matches (" + std::to_string(src.size()) + ")";
@@ -288,8 +289,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths, const StitchOpt
       result.panoramas.push_back(std::move(pano));
       continue;
     }
-    const double canvas_mp =
-        double(canvas.bounds.width_px) * double(canvas.bounds.height_px) / 1e6;
+    const double canvas_mp = double(canvas.bounds.width_px) * double(canvas.bounds.height_px) / 1e6;
     if (canvas_mp > options.max_megapixels) {
       pano.status_message = "canvas of " + std::to_string(canvas.bounds.width_px) + " x " +
                             std::to_string(canvas.bounds.height_px) + " px (" +

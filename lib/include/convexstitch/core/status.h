@@ -37,11 +37,11 @@ class PreconditionError : public std::invalid_argument {
 }  // namespace convexstitch
 
 // Precondition check: throws convexstitch::PreconditionError with file/line and the message.
-#define CONVEXSTITCH_CHECK(condition, message)                                                   \
-  do {                                                                                           \
-    if (!(condition)) {                                                                          \
-      throw ::convexstitch::PreconditionError(std::string(__FILE__) + ":" +                      \
-                                              std::to_string(__LINE__) + ": check '" #condition \
-                                              "' failed: " + (message));                         \
-    }                                                                                            \
+#define CONVEXSTITCH_CHECK(condition, message)                                                  \
+  do {                                                                                          \
+    if (!(condition)) {                                                                         \
+      throw ::convexstitch::PreconditionError(std::string(__FILE__) + ":" +                     \
+                                              std::to_string(__LINE__) +                        \
+                                              ": check '" #condition "' failed: " + (message)); \
+    }                                                                                           \
   } while (false)

@@ -30,9 +30,9 @@ inline constexpr const char* kGuardCheckFrameConvexity = "frame_convexity";
 
 struct WarpGuardResult {
   bool accepted = false;
-  std::string reason;                       // Empty when accepted; else what failed and why.
-  std::vector<std::string> checks_run;      // In the order run.
-  std::vector<std::string> checks_failed;   // Subset of checks_run.
+  std::string reason;                      // Empty when accepted; else what failed and why.
+  std::vector<std::string> checks_run;     // In the order run.
+  std::vector<std::string> checks_failed;  // Subset of checks_run.
 };
 
 // Checks H_dst_from_src for physical plausibility over (a) the convex hull of `inlier_src`

@@ -12,7 +12,6 @@
 
 namespace convexstitch {
 
-
 struct NsptOptions {
   // Spacing of the pixel grid sampled over each image, in pixels.
   double grid_step_px = 4.0;
@@ -28,14 +27,16 @@ struct NsptOptions {
 // carry an arbitrary sign). H_est, whose overall sign is arbitrary too, gets the sign that
 // agrees at that centre; a pixel where its depth then has the opposite sign to H_gt's (it is
 // sent through infinity) counts as a capped error. Returns 1 when no pixel is visible.
-double Nspt(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est, ImageSize image1,
-            ImageSize image2, const NsptOptions& options = {});
+double Nspt(const Eigen::Matrix3d& H_gt,
+            const Eigen::Matrix3d& H_est,
+            ImageSize image1,
+            ImageSize image2,
+            const NsptOptions& options = {});
 
 // Mean Euclidean distance in image 2 between the images under H_gt and H_est of the corners
 // (0,0), (w,0), (w,h), (0,h) of image 1 (glue-factory convention). +inf if a corner maps to
 // infinity under H_est.
-double MeanCornerError(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est,
-                       ImageSize image1);
+double MeanCornerError(const Eigen::Matrix3d& H_gt, const Eigen::Matrix3d& H_est, ImageSize image1);
 
 // Per-correspondence forward transfer errors |dst_i - pi(H src_i)|, in pixels.
 std::vector<double> ForwardTransferErrors(const Eigen::Matrix3d& H_dst_from_src,

@@ -37,7 +37,7 @@ struct RefineResult {
   Eigen::Matrix3d H_dst_from_src = Eigen::Matrix3d::Zero();  // Unit Frobenius, H(2,2) >= 0.
   double initial_cost = 0.0;  // Sum of w_i rho(r_i^2), in squared pixels.
   double final_cost = 0.0;
-  int iterations = 0;         // LM steps attempted (accepted or rejected).
+  int iterations = 0;  // LM steps attempted (accepted or rejected).
   bool ok() const { return status == Status::kOk; }
 };
 
@@ -61,8 +61,10 @@ struct RefineResult {
 // of a weighted point, H_initial zero or non-finite, H_initial sending a weighted point to
 // infinity or, when symmetric, singular), kDegenerateConfiguration (coincident or collinear
 // points). Invalid options, mismatched sizes and negative weights throw PreconditionError.
-RefineResult RefineHomography(std::span<const Point2> src, std::span<const Point2> dst,
-                              std::span<const double> weights, const Eigen::Matrix3d& H_initial,
+RefineResult RefineHomography(std::span<const Point2> src,
+                              std::span<const Point2> dst,
+                              std::span<const double> weights,
+                              const Eigen::Matrix3d& H_initial,
                               const RefineOptions& options = {});
 
 }  // namespace convexstitch

@@ -23,13 +23,13 @@ struct RobustHomographyResult {
   int num_points = 0;
 
   // Diagnostics.
-  int iterations = 0;       // RANSAC samples drawn, or GNC IRLS steps taken.
-  int num_lo_runs = 0;      // LO-RANSAC: local optimizations run.
+  int iterations = 0;                   // RANSAC samples drawn, or GNC IRLS steps taken.
+  int num_lo_runs = 0;                  // LO-RANSAC: local optimizations run.
   std::vector<double> lambda_trace_px;  // GNC: the control parameter at every IRLS step.
   int selected_iteration = -1;          // GNC: index into lambda_trace_px of the output.
-  std::uint64_t seed = 0;   // LO-RANSAC: the seed used.
-  double time_ms = 0.0;     // Wall time of the call (not part of the deterministic output).
-  WarpGuardResult guard;    // The implausible-warp guard on the returned H.
+  std::uint64_t seed = 0;               // LO-RANSAC: the seed used.
+  double time_ms = 0.0;   // Wall time of the call (not part of the deterministic output).
+  WarpGuardResult guard;  // The implausible-warp guard on the returned H.
   // EstimateHomography: what the strategy did, in order (seeding, fallbacks, polish).
   std::vector<std::string> notes;
 

@@ -48,7 +48,6 @@ Eigen::Matrix3d TransferConic(const Eigen::Matrix3d& H_dst_from_src,
 Eigen::Matrix3d EllipseConstraintMatrix(const Eigen::Matrix3d& conic);
 
 // h^T S h of Eq. (18) for the full 9-vector h, i.e. h3^T S1 h3.
-double EllipseConstraintValue(const Eigen::Matrix3d& H_dst_from_src,
-                              const Eigen::Matrix3d& S1);
+double EllipseConstraintValue(const Eigen::Matrix3d& H_dst_from_src, const Eigen::Matrix3d& S1);
 
 }  // namespace convexstitch

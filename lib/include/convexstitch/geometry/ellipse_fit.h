@@ -81,7 +81,8 @@ EllipseFitResult EllipseInscribedInQuad(const Quad& quad);
 // collinear, and for kMinQuad a hull with 3 vertices) give kDegenerateConfiguration, never NaN;
 // non-finite coordinates of a used point give kInvalidInput. Throws PreconditionError when
 // `weights` is neither empty nor of the size of `points`.
-EllipseFitResult FitEllipse(std::span<const Point2> points, EllipseFitMethod method,
+EllipseFitResult FitEllipse(std::span<const Point2> points,
+                            EllipseFitMethod method,
                             std::span<const double> weights = {});
 
 }  // namespace convexstitch

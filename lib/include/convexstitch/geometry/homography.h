@@ -25,13 +25,15 @@ double HomogeneousDepth(const Eigen::Matrix3d& H_dst_from_src, const Point2& src
 
 // One-sided (forward) transfer error |dst - pi(H src)| in destination pixels. Points that map
 // to infinity get +infinity.
-double ForwardTransferError(const Eigen::Matrix3d& H_dst_from_src, const Point2& src,
+double ForwardTransferError(const Eigen::Matrix3d& H_dst_from_src,
+                            const Point2& src,
                             const Point2& dst);
 
 // Symmetric transfer error |dst - pi(H src)| + |src - pi(H^-1 dst)| (Hartley & Zisserman),
 // in pixels; `H_src_from_dst` must be the inverse of `H_dst_from_src`.
 double SymmetricTransferError(const Eigen::Matrix3d& H_dst_from_src,
-                              const Eigen::Matrix3d& H_src_from_dst, const Point2& src,
+                              const Eigen::Matrix3d& H_src_from_dst,
+                              const Point2& src,
                               const Point2& dst);
 
 // Scales H to unit Frobenius norm with H(2,2) >= 0 (the output convention of the CLI and of

@@ -22,13 +22,13 @@ struct CompareOptions {
 struct CompareResult {
   Status status = Status::kInvalidInput;
   std::string message = "CompareImages() was not called.";
-  bool same_size = false;      // Width, height and channel count equal.
-  bool agree = false;          // Within the thresholds (false when sizes differ).
-  double mean_error = 0.0;     // Mean |a - b| over all samples.
+  bool same_size = false;   // Width, height and channel count equal.
+  bool agree = false;       // Within the thresholds (false when sizes differ).
+  double mean_error = 0.0;  // Mean |a - b| over all samples.
   double max_error = 0.0;
   double rms_error = 0.0;
-  double psnr_db = 0.0;        // 20 log10(1 / rms); +inf for identical images.
-  long long num_failing = 0;   // Samples over fail_threshold.
+  double psnr_db = 0.0;       // 20 log10(1 / rms); +inf for identical images.
+  long long num_failing = 0;  // Samples over fail_threshold.
   double failing_percent = 0.0;
   int max_error_x = 0, max_error_y = 0, max_error_channel = 0;
   bool ok() const { return status == Status::kOk; }

@@ -40,7 +40,9 @@ struct Image {
   std::vector<float> pixels;
 
   // A zero-filled image; throws PreconditionError for negative sizes or channels < 1.
-  static Image Zeros(int width_px, int height_px, int channels,
+  static Image Zeros(int width_px,
+                     int height_px,
+                     int channels,
                      PixelFormat source_format = PixelFormat::kFloat32);
 
   bool empty() const { return width_px <= 0 || height_px <= 0 || channels <= 0; }
@@ -50,7 +52,8 @@ struct Image {
   // Index of sample (x, y, c) in `pixels`; no bounds check.
   std::size_t Index(int x, int y, int c = 0) const {
     return (static_cast<std::size_t>(y) * static_cast<std::size_t>(width_px) +
-            static_cast<std::size_t>(x)) * static_cast<std::size_t>(channels) +
+            static_cast<std::size_t>(x)) *
+               static_cast<std::size_t>(channels) +
            static_cast<std::size_t>(c);
   }
   float& at(int x, int y, int c = 0) { return pixels[Index(x, y, c)]; }

@@ -70,8 +70,10 @@ struct SaveImageResult {
 // formats. The data go to a temporary file in the same directory, which is renamed over `path`
 // only after a successful write, so `path` is either the complete new image or untouched (and
 // no temporary is left behind). An extension without an image writer and an unwritable
-// location give kIoError; invalid options give kInvalidOptions. Throws PreconditionError if !image.IsConsistent() or image.empty().
-SaveImageResult SaveImage(const std::string& path, const Image& image,
+// location give kIoError; invalid options give kInvalidOptions. Throws PreconditionError if
+// !image.IsConsistent() or image.empty().
+SaveImageResult SaveImage(const std::string& path,
+                          const Image& image,
                           const SaveImageOptions& options = {});
 
 }  // namespace convexstitch

@@ -65,8 +65,8 @@ struct AlignmentResult {
   Status status = Status::kInvalidInput;
   std::string message = "AlignImages() was not called.";
   MotionModel model = MotionModel::kPlanar;
-  std::string model_reason;  // Why auto selection picked this model (or "requested").
-  int reference_image = 0;   // The image at the centre of the match graph.
+  std::string model_reason;          // Why auto selection picked this model (or "requested").
+  int reference_image = 0;           // The image at the centre of the match graph.
   std::vector<ImageCamera> cameras;  // One per input image (same order).
   // RMS of the transfer error over all inlier matches, in pixels of the matched images,
   // after chaining and after bundle adjustment.

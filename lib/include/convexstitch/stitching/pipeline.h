@@ -85,7 +85,8 @@ using StitchProgress = std::function<void(const std::string& stage, int done, in
 // Loads, matches, aligns and composes `image_paths`. Every connected component of two or more
 // images becomes a panorama. Expected failures (unreadable files, no overlap, canvas over
 // budget) are statuses with messages; partial success keeps the panoramas that worked.
-StitchResult Stitch(const std::vector<std::string>& image_paths, const StitchOptions& options = {},
+StitchResult Stitch(const std::vector<std::string>& image_paths,
+                    const StitchOptions& options = {},
                     const StitchProgress& progress = {});
 
 }  // namespace convexstitch

@@ -89,8 +89,7 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   const Eigen::Matrix3d T_src = EllipseNormalization(fit.ellipse);
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_dst) {
-    return Failure(Status::kDegenerateConfiguration, "all destination points coincide",
-                   num_points);
+    return Failure(Status::kDegenerateConfiguration, "all destination points coincide", num_points);
   }
   const Points2 src_n = TransformPoints(T_src, src);
   const Points2 dst_n = TransformPoints(*T_dst, dst);
@@ -145,8 +144,7 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   // among several candidates (possible only through rounding) by the smallest cost.
   const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
   if (eig.info() != Eigen::Success) {
-    return Failure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed",
-                   num_points);
+    return Failure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed", num_points);
   }
   constexpr double kMaxImaginaryRatio = 1e-9;
   double best_cost = std::numeric_limits<double>::infinity();
@@ -183,8 +181,8 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   result.constraint_enforced = true;
   result.constraint_value = h3.dot(S1 * h3) / h.squaredNorm();
   result.ellipse = fit.ellipse;
-  result.H_dst_from_src = NormalizeHomographyScale(
-      DenormalizeHomography(internal::MatrixFromRows(h), T_src, *T_dst));
+  result.H_dst_from_src =
+      NormalizeHomographyScale(DenormalizeHomography(internal::MatrixFromRows(h), T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
     return Failure(Status::kDegenerateConfiguration, "the ConvexDLT solution is not finite",
                    num_points);

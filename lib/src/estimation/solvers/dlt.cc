@@ -26,9 +26,12 @@ std::optional<Eigen::Matrix3d> BasisMap(std::span<const Point2> p) {
   // Every triple must span the plane; the four determinants are the coefficients below.
   const Eigen::Vector3d p3 = p[3].homogeneous();
   const double d012 = basis.determinant();
-  const double d312 = (Eigen::Matrix3d() << p3, basis.col(1), basis.col(2)).finished().determinant();
-  const double d032 = (Eigen::Matrix3d() << basis.col(0), p3, basis.col(2)).finished().determinant();
-  const double d013 = (Eigen::Matrix3d() << basis.col(0), basis.col(1), p3).finished().determinant();
+  const double d312 =
+      (Eigen::Matrix3d() << p3, basis.col(1), basis.col(2)).finished().determinant();
+  const double d032 =
+      (Eigen::Matrix3d() << basis.col(0), p3, basis.col(2)).finished().determinant();
+  const double d013 =
+      (Eigen::Matrix3d() << basis.col(0), basis.col(1), p3).finished().determinant();
   // Normalized points have |x| ~ 1, so determinants are O(1) unless a triple is collinear.
   for (double d : {d012, d312, d032, d013}) {
     if (!(std::abs(d) > kMinRelativeDeterminant)) return std::nullopt;
@@ -45,8 +48,7 @@ HomographySolverResult SolveHomography4Point(std::span<const Point2> src,
   CONVEXSTITCH_CHECK(src.size() == 4 && dst.size() == 4, "the minimal solver takes 4 points");
   int num_points = 0;
   std::string message;
-  const Status status =
-      internal::ValidateCorrespondences(src, dst, {}, 4, &num_points, &message);
+  const Status status = internal::ValidateCorrespondences(src, dst, {}, 4, &num_points, &message);
   if (status != Status::kOk) return Failure(status, message, num_points);
 
   // Conditioning keeps the determinant tests unit-free and the composition well scaled.
@@ -91,25 +93,23 @@ HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_src || !T_dst) {
     return Failure(Status::kDegenerateConfiguration,
-                   std::string("all ") + (!T_src ? "source" : "destination") +
-                       " points coincide",
+                   std::string("all ") + (!T_src ? "source" : "destination") + " points coincide",
                    num_points);
   }
   const Points2 src_n = TransformPoints(*T_src, src);
   const Points2 dst_n = TransformPoints(*T_dst, dst);
   const bool src_collinear = internal::AreCollinear(src_n, weights);
   if (src_collinear || internal::AreCollinear(dst_n, weights)) {
-    return Failure(Status::kDegenerateConfiguration,
-                   std::string("the ") + (src_collinear ? "source" : "destination") +
-                       " points are collinear",
-                   num_points);
+    return Failure(
+        Status::kDegenerateConfiguration,
+        std::string("the ") + (src_collinear ? "source" : "destination") + " points are collinear",
+        num_points);
   }
   const internal::NormalEquations eq = internal::AccumulateNormalEquations(src_n, dst_n, weights);
   // Eq. (3): h = eigenvector of B with the smallest eigenvalue.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(eq.Full());
   if (eig.info() != Eigen::Success) {
-    return Failure(Status::kDegenerateConfiguration, "eigen-decomposition of B failed",
-                   num_points);
+    return Failure(Status::kDegenerateConfiguration, "eigen-decomposition of B failed", num_points);
   }
   // rank(B) must be 8: with fewer than 4 distinct correspondences in general position (e.g.
   // three matches repeated) the null space has more than one dimension and h is arbitrary.
@@ -125,11 +125,10 @@ HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
   result.message = "ok";
   result.num_points = num_points;
   result.algebraic_cost = eig.eigenvalues()[0];
-  result.H_dst_from_src = NormalizeHomographyScale(
-      DenormalizeHomography(internal::MatrixFromRows(h), *T_src, *T_dst));
+  result.H_dst_from_src =
+      NormalizeHomographyScale(DenormalizeHomography(internal::MatrixFromRows(h), *T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
-    return Failure(Status::kDegenerateConfiguration, "the DLT solution is not finite",
-                   num_points);
+    return Failure(Status::kDegenerateConfiguration, "the DLT solution is not finite", num_points);
   }
   return result;
 }

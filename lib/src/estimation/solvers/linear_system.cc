@@ -22,8 +22,7 @@ NormalEquations AccumulateNormalEquations(std::span<const Point2> src_normalized
                                           std::span<const double> weights) {
   // Accumulate the 6 distinct entries of x~ x~^T once per point, then scale.
   using Vector6d = Eigen::Matrix<double, 6, 1>;
-  Vector6d p = Vector6d::Zero(), qx = Vector6d::Zero(), qy = Vector6d::Zero(),
-           r = Vector6d::Zero();
+  Vector6d p = Vector6d::Zero(), qx = Vector6d::Zero(), qy = Vector6d::Zero(), r = Vector6d::Zero();
   for (size_t i = 0; i < src_normalized.size(); ++i) {
     const double w = weights.empty() ? 1.0 : weights[i];
     if (w == 0.0) continue;
@@ -52,8 +51,11 @@ NormalEquations AccumulateNormalEquations(std::span<const Point2> src_normalized
   return eq;
 }
 
-Status ValidateCorrespondences(std::span<const Point2> src, std::span<const Point2> dst,
-                               std::span<const double> weights, int min_points, int* num_points,
+Status ValidateCorrespondences(std::span<const Point2> src,
+                               std::span<const Point2> dst,
+                               std::span<const double> weights,
+                               int min_points,
+                               int* num_points,
                                std::string* message) {
   CONVEXSTITCH_CHECK(src.size() == dst.size(), "src and dst must have the same size");
   CONVEXSTITCH_CHECK(weights.empty() || weights.size() == src.size(),
@@ -95,9 +97,8 @@ bool AreCollinear(std::span<const Point2> points, std::span<const double> weight
     const Point2 d = points[i] - mean;
     scatter += d * d.transpose();
   }
-  const Eigen::Vector2d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(
-                                  scatter, Eigen::EigenvaluesOnly)
-                                  .eigenvalues();
+  const Eigen::Vector2d eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
   return !(eig[1] > 0.0) || !(eig[0] > kCollinearEigenRatio * eig[1]);
 }
 

@@ -37,8 +37,11 @@ NormalEquations AccumulateNormalEquations(std::span<const Point2> src_normalized
 // Validates what every solver needs: equal sizes and well-formed weights (else throws:
 // programmer error), finite coordinates and at least `min_points` points with weight > 0
 // (else a status). Returns kOk and the count of weighted points in *num_points.
-Status ValidateCorrespondences(std::span<const Point2> src, std::span<const Point2> dst,
-                               std::span<const double> weights, int min_points, int* num_points,
+Status ValidateCorrespondences(std::span<const Point2> src,
+                               std::span<const Point2> dst,
+                               std::span<const double> weights,
+                               int min_points,
+                               int* num_points,
                                std::string* message);
 
 // True when the points with weight > 0 are (numerically) collinear or coincide: the smaller

@@ -16,12 +16,12 @@ struct HomographySolverResult {
   Eigen::Matrix3d H_dst_from_src = Eigen::Matrix3d::Zero();
 
   // Diagnostics.
-  int num_points = 0;             // Points with weight > 0 that entered the solve.
-  double algebraic_cost = 0.0;    // h^T B h in normalized coordinates (unit-norm h for DLT,
-                                  // h^T S h = 1 for ConvexDLT): the minimized objective.
+  int num_points = 0;                // Points with weight > 0 that entered the solve.
+  double algebraic_cost = 0.0;       // h^T B h in normalized coordinates (unit-norm h for DLT,
+                                     // h^T S h = 1 for ConvexDLT): the minimized objective.
   bool constraint_enforced = false;  // ConvexDLT only: false for n = 4 (Sec. 5.2).
-  double constraint_value = 0.0;  // ConvexDLT: h^T S h of the normalized solution (Eq. 18).
-  Ellipse ellipse;                // ConvexDLT: the fitted ellipse, in source pixels.
+  double constraint_value = 0.0;     // ConvexDLT: h^T S h of the normalized solution (Eq. 18).
+  Ellipse ellipse;                   // ConvexDLT: the fitted ellipse, in source pixels.
 
   bool ok() const { return status == Status::kOk; }
 };

@@ -1,0 +1,559 @@
+// End-to-end tests of `convexstitch stitch`, `batch` and `compare` (runs the real binary on
+// small synthetic views with known geometry, see support/synthetic_panorama.h).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
+#include "support/synthetic_panorama.h"
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Synthetic views: 3 of 320 x 240 with 50% overlap are enough for every pair to match and keep
+// each CLI run well under the time budget below.
+constexpr int kViewWidth = 320;
+constexpr int kViewHeight = 240;
+constexpr double kViewOverlap = 0.5;
+// Every CLI run in this file processes at most three 320 x 240 views.
+constexpr double kMaxRunSeconds = 2.0;
+// The recovered relative transforms of the synthetic views (noise-free, bilinearly resampled
+// textures) transfer the image frame within this RMS of the truth.
+constexpr double kMaxRelativeFrameRmsPx = 1.0;
+// The same for an image that was downscaled 2x before stitching (features are found on a
+// coarser image: allow twice the error).
+constexpr double kMaxRescaledFrameRmsPx = 2.0;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+  double seconds = 0.0;
+};
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+class StitchCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("convexstitch_stitch_cli_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "in");
+    fs::create_directories(dir_ / "out");
+    in_ = dir_ / "in";
+    out_ = dir_ / "out";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs the CLI with `args`, capturing stdout and stderr separately.
+  RunResult Run(const std::string& args) {
+    const fs::path err_file = dir_ / "stderr.txt";
+    const std::string command =
+        std::string(CONVEXSTITCH_CLI_PATH) + " " + args + " 2>" + Quote(err_file.string());
+    RunResult result;
+    const auto start = std::chrono::steady_clock::now();
+    FILE* pipe = popen(command.c_str(), "r");
+    if (pipe == nullptr) return result;
+    char buffer[4096];
+    size_t n = 0;
+    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.out.append(buffer, n);
+    const int status = pclose(pipe);
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.err = ReadFile(err_file);
+    fs::remove(err_file);
+    EXPECT_LT(result.seconds, kMaxRunSeconds) << args;
+    return result;
+  }
+
+  // Saves `views` as <folder>/<prefix><i>.png.
+  static std::vector<std::string> WriteViews(const fs::path& folder, const std::vector<Image>& views,
+                                             const std::string& prefix = "view") {
+    fs::create_directories(folder);
+    std::vector<std::string> paths;
+    for (size_t i = 0; i < views.size(); ++i) {
+      const std::string path = (folder / (prefix + std::to_string(i) + ".png")).string();
+      const SaveImageResult saved = SaveImage(path, views[i]);
+      EXPECT_TRUE(saved.ok()) << saved.message;
+      paths.push_back(path);
+    }
+    return paths;
+  }
+
+  static std::vector<std::string> ListDir(const fs::path& folder) {
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(folder, ec)) {
+      names.push_back(entry.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  // A failed run leaves neither a panorama nor a temporary file in the output folder.
+  void ExpectNoOutput() const {
+    EXPECT_TRUE(ListDir(out_).empty()) << "left behind: " << ::testing::PrintToString(ListDir(out_));
+  }
+
+  std::string Output(const std::string& name = "pano.png") const { return (out_ / name).string(); }
+
+  fs::path dir_, in_, out_;
+};
+
+Eigen::Matrix3d ParseMatrix(const nlohmann::json& j) {
+  Eigen::Matrix3d M;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) M(r, c) = j[r][c].get<double>();
+  return M;
+}
+
+// RMS distance between A x and B x over an 11 x 11 grid on a w x h frame.
+double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i <= 10; ++i) {
+    for (int j = 0; j <= 10; ++j) {
+      const Eigen::Vector3d x((w - 1) * i / 10.0, (h - 1) * j / 10.0, 1.0);
+      sum += ((A * x).hnormalized() - (B * x).hnormalized()).squaredNorm();
+      ++count;
+    }
+  }
+  return std::sqrt(sum / count);
+}
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Failures: documented exit code, a message on stderr, nothing left in the output folder.
+
+TEST_F(StitchCliTest, MissingFolderIsAnIoError) {
+  const RunResult r = Run("stitch " + (dir_ / "no_such_folder").string() + " -o " + Output());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_TRUE(Contains(r.err, "no_such_folder")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "no such file or folder")) << r.err;
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, EmptyFolderIsInvalidInput) {
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output());
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_TRUE(Contains(r.err, "no image files")) << r.err;
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, SingleImageIsInvalidInput) {
+  const test::PlanarViews truth = test::MakePlanarViews(1, kViewWidth, kViewHeight, 0.5, 3);
+  WriteViews(in_, truth.views);
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output());
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_TRUE(Contains(r.err, "single image")) << r.err;
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, NonImageFilesAreSkippedWithAWarning) {
+  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 5);
+  WriteViews(in_, truth.views);
+  std::ofstream(in_ / "notes.txt") << "not an image\n";
+  std::ofstream(in_ / "matches.csv") << "1,2,3,4\n";
+  const std::string report = (dir_ / "report.json").string();
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() + " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "skipping")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "notes.txt")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "matches.csv")) << r.err;
+  EXPECT_EQ(ListDir(out_), std::vector<std::string>{"pano.png"});
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
+  ASSERT_EQ(j["inputs"].size(), 3u);  // The skipped files are not inputs.
+  for (const auto& in : j["inputs"]) {
+    EXPECT_TRUE(in["used"].get<bool>()) << in;
+    EXPECT_EQ(fs::path(in["path"].get<std::string>()).extension(), ".png");
+  }
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  EXPECT_EQ(j["panoramas"][0]["images"].size(), 3u);
+}
+
+// The first `keep` bytes of a valid JPEG of `image`.
+void WriteTruncatedJpeg(const fs::path& path, const Image& image, double keep_fraction) {
+  const fs::path full = path.string() + ".full.jpg";
+  ASSERT_TRUE(SaveImage(full.string(), image).ok());
+  const std::string bytes = ReadFile(full);
+  fs::remove(full);
+  std::ofstream(path, std::ios::binary)
+      << bytes.substr(0, static_cast<size_t>(bytes.size() * keep_fraction));
+}
+
+TEST_F(StitchCliTest, TruncatedJpegIsLeftOutWithItsReason) {
+  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 7);
+  WriteViews(in_, truth.views);
+  // An unrelated texture, so that the file could not be used even if it decoded partially.
+  const Image other = test::MakeTexture(kViewWidth, kViewHeight, 99);
+  WriteTruncatedJpeg(in_ / "broken.jpg", other, 0.5);
+  const std::string report = (dir_ / "report.json").string();
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() + " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "left out")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "broken.jpg")) << r.err;
+  EXPECT_EQ(ListDir(out_), std::vector<std::string>{"pano.png"});
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
+  ASSERT_EQ(j["inputs"].size(), 4u);
+  int used = 0;
+  for (const auto& in : j["inputs"]) {
+    const bool is_broken = fs::path(in["path"].get<std::string>()).filename() == "broken.jpg";
+    EXPECT_EQ(in["used"].get<bool>(), !is_broken) << in;
+    used += in["used"].get<bool>();
+    if (is_broken) {
+      EXPECT_FALSE(in["reason"].get<std::string>().empty()) << in;
+      EXPECT_TRUE(Contains(r.err, in["reason"].get<std::string>())) << r.err;
+    }
+  }
+  EXPECT_EQ(used, 3);
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  EXPECT_EQ(j["panoramas"][0]["images"].size(), 3u);
+
+  // Only the broken file and one good image: fewer than 2 readable images, nothing written.
+  const fs::path two = dir_ / "two";
+  WriteViews(two, {truth.views[0]});
+  fs::copy_file(in_ / "broken.jpg", two / "broken.jpg");
+  fs::remove(Output());
+  const RunResult f = Run("stitch " + two.string() + " -o " + Output());
+  EXPECT_EQ(f.exit_code, 3) << f.err;  // An unreadable input: the I/O exit code.
+  EXPECT_TRUE(Contains(f.err, "fewer than 2 readable images")) << f.err;
+  EXPECT_TRUE(Contains(f.err, "broken.jpg")) << f.err;
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, ImagesWithoutOverlapFail) {
+  // Two views of two different textures.
+  const test::PlanarViews a = test::MakePlanarViews(1, kViewWidth, kViewHeight, 0.5, 11);
+  const test::PlanarViews b = test::MakePlanarViews(1, kViewWidth, kViewHeight, 0.5, 12);
+  WriteViews(in_, {a.views[0], b.views[0]});
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.err, "no pair of images overlaps")) << r.err;
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, ImagesOfVeryDifferentSizesAreStitchedOrRejectedClearly) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 13);
+  const Image small = ResizeImage(truth.views[1], kViewWidth / 2, kViewHeight / 2);
+  WriteViews(in_, {truth.views[0], small});
+  const std::string report = (dir_ / "report.json").string();
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() +
+                          " --model planar --report " + report);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << "\n" << r.err;
+  if (r.exit_code == 1) {
+    // A clear failure: a reason on stderr and no output.
+    EXPECT_FALSE(r.err.empty());
+    ExpectNoOutput();
+    return;
+  }
+  // Stitched: both used, and the downscaled image lands where the truth puts it.
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  const auto& pano = j["panoramas"][0];
+  ASSERT_EQ(pano["images"], nlohmann::json({0, 1}));
+  EXPECT_EQ(j["inputs"][1]["width"], kViewWidth / 2);
+  const Eigen::Matrix3d H0 = ParseMatrix(pano["transforms"][0]["H_pano_from_image"]);
+  const Eigen::Matrix3d H1 = ParseMatrix(pano["transforms"][1]["H_pano_from_image"]);
+  // Small pixel x_s -> full pixel x = 2 (x_s + 0.5) - 0.5 (ResizeImage's frame convention).
+  Eigen::Matrix3d S;
+  S << 2, 0, 0.5, 0, 2, 0.5, 0, 0, 1;
+  const Eigen::Matrix3d expected =
+      H0 * truth.H_world_from_view[0].inverse() * truth.H_world_from_view[1] * S;
+  EXPECT_LT(FrameRms(H1, expected, kViewWidth / 2, kViewHeight / 2), kMaxRescaledFrameRmsPx);
+  // The panorama is at the full-resolution scale of the reference view, not shrunk or blown up:
+  // about one view plus the non-overlapping part of the other.
+  const LoadImageResult out = LoadImage(Output());
+  ASSERT_TRUE(out.ok()) << out.message;
+  EXPECT_GT(out.image.width_px, kViewWidth);
+  EXPECT_LT(out.image.width_px, 2 * kViewWidth);
+}
+
+TEST_F(StitchCliTest, UnwritableOutputFolderIsAnIoError) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 15);
+  WriteViews(in_, truth.views);
+  const fs::path missing = dir_ / "missing_dir";
+  const RunResult r = Run("stitch " + in_.string() + " -o " + (missing / "pano.png").string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_TRUE(Contains(r.err, "does not exist or is not writable")) << r.err;
+  EXPECT_FALSE(fs::exists(missing));
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, OutputExtensionWithoutWriterIsAnIoError) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 17);
+  WriteViews(in_, truth.views);
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output("pano.xyz"));
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_TRUE(Contains(r.err, "no image writer")) << r.err;
+  EXPECT_TRUE(Contains(r.err, ".xyz")) << r.err;
+  ExpectNoOutput();
+}
+
+TEST_F(StitchCliTest, CanvasOverTheBudgetFails) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 19);
+  WriteViews(in_, truth.views);
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() + " --max-megapixels 0.01");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.err, "budget")) << r.err;
+  ExpectNoOutput();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The report and determinism.
+
+TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
+  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 21);
+  WriteViews(in_, truth.views);
+  const std::string report = (dir_ / "report.json").string();
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() +
+                          " --model planar --quiet --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;  // --quiet.
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
+  for (const char* key : {"inputs", "pairs", "panoramas", "timings_s", "peak_rss_mb"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["status"], "ok");
+  ASSERT_EQ(j["inputs"].size(), 3u);
+  for (const auto& in : j["inputs"]) {
+    EXPECT_EQ(in["width"], kViewWidth);
+    EXPECT_EQ(in["height"], kViewHeight);
+    EXPECT_TRUE(in["used"].get<bool>());
+    EXPECT_GT(in["features"].get<int>(), 0);
+  }
+  ASSERT_EQ(j["pairs"].size(), 3u);  // All pairs of 3 images.
+  for (const auto& p : j["pairs"]) {
+    EXPECT_LE(p["inliers"].get<int>(), p["matches"].get<int>());
+    if (p["accepted"].get<bool>()) EXPECT_GE(p["confidence"].get<double>(), 1.0) << p;
+  }
+  ASSERT_GE(j["timings_s"].size(), 1u);
+  for (const auto& t : j["timings_s"]) {
+    EXPECT_FALSE(t["stage"].get<std::string>().empty());
+    EXPECT_GE(t["seconds"].get<double>(), 0.0);
+    EXPECT_LT(t["seconds"].get<double>(), kMaxRunSeconds);
+  }
+  EXPECT_GT(j["peak_rss_mb"].get<double>(), 0.0);
+
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  const auto& pano = j["panoramas"][0];
+  EXPECT_TRUE(pano["rendered"].get<bool>());
+  EXPECT_EQ(pano["model"], "planar");
+  EXPECT_EQ(pano["projection"], "plane");
+  EXPECT_EQ(pano["output"], Output());
+  const LoadImageResult out = LoadImage(Output());
+  ASSERT_TRUE(out.ok()) << out.message;
+  const int w = pano["width"].get<int>();
+  const int h = pano["height"].get<int>();
+  EXPECT_EQ(out.image.width_px, w);
+  EXPECT_EQ(out.image.height_px, h);
+  EXPECT_EQ(out.image.channels, 4);  // RGB + coverage alpha.
+  ASSERT_EQ(pano["transforms"].size(), 3u);
+  std::vector<Eigen::Matrix3d> H(3);
+  for (int k = 0; k < 3; ++k) {
+    const auto& t = pano["transforms"][k];
+    const int i = t["image"].get<int>();
+    ASSERT_EQ(i, k);
+    ASSERT_TRUE(t.contains("H_pano_from_image")) << t;
+    H[i] = ParseMatrix(t["H_pano_from_image"]);
+    // The image centre lands inside the output, on a covered pixel.
+    const Eigen::Vector2d c =
+        (H[i] * Eigen::Vector3d(0.5 * (kViewWidth - 1), 0.5 * (kViewHeight - 1), 1.0)).hnormalized();
+    SCOPED_TRACE("image " + std::to_string(i) + " centre at " + std::to_string(c.x()) + ", " +
+                 std::to_string(c.y()));
+    ASSERT_TRUE(c.x() >= 0 && c.x() < w && c.y() >= 0 && c.y() < h);
+    EXPECT_EQ(out.image.at(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())), 3),
+              1.0f);
+  }
+  // Relative transforms match the truth: H[i]^-1 H[j] ~ W[i]^-1 W[j].
+  for (int a = 0; a < 3; ++a) {
+    for (int b = a + 1; b < 3; ++b) {
+      const Eigen::Matrix3d recovered = H[a].inverse() * H[b];
+      const Eigen::Matrix3d expected =
+          truth.H_world_from_view[a].inverse() * truth.H_world_from_view[b];
+      EXPECT_LT(FrameRms(recovered, expected, kViewWidth, kViewHeight), kMaxRelativeFrameRmsPx)
+          << a << "-" << b;
+    }
+  }
+}
+
+TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
+  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 23);
+  WriteViews(in_, truth.views);
+  const std::string base = "stitch " + in_.string() + " --quiet -o ";
+  ASSERT_EQ(Run(base + Output("a.png") + " --threads 1").exit_code, 0);
+  ASSERT_EQ(Run(base + Output("b.png") + " --threads 1").exit_code, 0);
+  ASSERT_EQ(Run(base + Output("c.png") + " --threads 2").exit_code, 0);
+  const std::string a = ReadFile(Output("a.png"));
+  ASSERT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == ReadFile(Output("b.png"))) << "two runs differ";
+  EXPECT_TRUE(a == ReadFile(Output("c.png"))) << "--threads 1 and 2 differ";
+  // And `compare` agrees at its strictest default.
+  EXPECT_EQ(Run("compare " + Output("a.png") + " " + Output("c.png")).exit_code, 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// compare.
+
+TEST_F(StitchCliTest, CompareThresholdSemantics) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 25);
+  WriteViews(in_, truth.views);
+  ASSERT_EQ(Run("stitch " + in_.string() + " --quiet -o " + Output()).exit_code, 0);
+  const std::string a = Output();
+
+  // Identical files.
+  {
+    const RunResult r = Run("compare " + a + " " + a);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_TRUE(j["agree"].get<bool>());
+    EXPECT_TRUE(j["same_size"].get<bool>());
+    EXPECT_EQ(j["max_error"], 0.0);
+    EXPECT_EQ(j["failing_samples"], 0);
+    EXPECT_EQ(j["psnr_db"], "inf");
+  }
+
+  // A copy with one sample shifted by 0.1 (8-bit PNG: the stored shift is 25 or 26 / 255).
+  constexpr double kShift = 0.1;
+  constexpr double kQuantization = 1.0 / 255.0;
+  LoadImageResult loaded = LoadImage(a);
+  ASSERT_TRUE(loaded.ok());
+  Image modified = loaded.image;
+  const int mx = modified.width_px / 2, my = modified.height_px / 2, mc = 1;
+  float& v = modified.at(mx, my, mc);
+  v = v > 0.5f ? v - static_cast<float>(kShift) : v + static_cast<float>(kShift);
+  const std::string b = Output("modified.png");
+  ASSERT_TRUE(SaveImage(b, modified).ok());
+  const long long num_samples =
+      static_cast<long long>(modified.width_px) * modified.height_px * modified.channels;
+  const double one_sample_percent = 100.0 / static_cast<double>(num_samples);
+  {
+    const RunResult r = Run("compare " + a + " " + b);
+    EXPECT_EQ(r.exit_code, 1) << r.out;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_FALSE(j["agree"].get<bool>());
+    EXPECT_TRUE(j["same_size"].get<bool>());
+    EXPECT_EQ(j["failing_samples"], 1);
+    EXPECT_NEAR(j["failing_percent"].get<double>(), one_sample_percent, 1e-9);
+    EXPECT_NEAR(j["max_error"].get<double>(), kShift, kQuantization);
+    EXPECT_EQ(j["max_error_at"], nlohmann::json({mx, my, mc}));
+  }
+  struct Case {
+    std::string options;
+    int exit_code;
+  };
+  const std::string half = std::to_string(kShift / 2);
+  const std::string above = std::to_string(kShift + 2 * kQuantization);
+  const std::string enough_percent = std::to_string(2 * one_sample_percent);
+  for (const Case& c : std::vector<Case>{
+           {"--fail " + above, 0},                       // Under the per-sample threshold.
+           {"--fail " + half, 1},                        // Over it, 0% allowed.
+           {"--failpercent " + enough_percent, 0},       // One failing sample is allowed.
+           {"--failpercent " + std::to_string(0.5 * one_sample_percent), 1},
+           {"--failpercent 100 --hardfail " + half, 1},  // The hard limit still applies.
+           {"--failpercent 100 --hardfail " + above, 0},
+           {"--fail " + above + " --hardfail " + half, 1},
+       }) {
+    SCOPED_TRACE(c.options);
+    const RunResult r = Run("compare " + a + " " + b + " " + c.options);
+    EXPECT_EQ(r.exit_code, c.exit_code) << r.out;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["agree"].get<bool>(), c.exit_code == 0);
+  }
+
+  // --diff writes |A - B|: zero but at the shifted sample.
+  const std::string diff = Output("diff.exr");
+  {
+    const RunResult r = Run("compare " + a + " " + b + " --diff " + diff);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(nlohmann::json::parse(r.out)["diff"], diff);
+    const LoadImageResult d = LoadImage(diff);
+    ASSERT_TRUE(d.ok()) << d.message;
+    ASSERT_EQ(d.image.width_px, modified.width_px);
+    ASSERT_EQ(d.image.height_px, modified.height_px);
+    EXPECT_NEAR(d.image.at(mx, my, mc), kShift, kQuantization);
+    double sum = 0.0;
+    for (float s : d.image.pixels) sum += s;
+    EXPECT_NEAR(sum, d.image.at(mx, my, mc), 1e-6);
+  }
+
+  // A different size never agrees; a missing file is an I/O error.
+  const std::string cropped = Output("cropped.png");
+  ASSERT_TRUE(SaveImage(cropped, ResizeImage(loaded.image, loaded.image.width_px - 1,
+                                             loaded.image.height_px)).ok());
+  {
+    const RunResult r = Run("compare " + a + " " + cropped + " --failpercent 100");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_FALSE(nlohmann::json::parse(r.out)["same_size"].get<bool>());
+  }
+  const RunResult missing = Run("compare " + a + " " + Output("missing.png"));
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_EQ(nlohmann::json::parse(missing.out)["status"], "io_error");
+}
+
+// ---------------------------------------------------------------------------------------------
+// batch.
+
+TEST_F(StitchCliTest, BatchStitchesGoodFoldersDespiteABadOne) {
+  const fs::path root = in_;
+  WriteViews(root / "alpha", test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 31).views);
+  WriteViews(root / "beta", test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 32).views);
+  WriteViews(root / "gamma", test::MakePlanarViews(1, kViewWidth, kViewHeight, kViewOverlap, 33).views);
+  fs::create_directories(root / "no_images");  // Not a folder with images: not listed.
+  const fs::path outdir = out_ / "batch";
+  const RunResult r = Run("batch " + root.string() + " -o " + outdir.string() + " --jobs 2");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.err, "gamma")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "single image")) << r.err;
+  for (const char* name : {"alpha", "beta"}) {
+    SCOPED_TRACE(name);
+    const LoadImageResult out = LoadImage((outdir / (std::string(name) + ".png")).string());
+    ASSERT_TRUE(out.ok()) << out.message;
+    EXPECT_GT(out.image.width_px, kViewWidth);
+    EXPECT_TRUE(fs::exists(outdir / (std::string(name) + ".json")));
+  }
+  EXPECT_FALSE(fs::exists(outdir / "gamma.png"));
+  const nlohmann::json summary = nlohmann::json::parse(ReadFile(outdir / "summary.json"));
+  ASSERT_EQ(summary["folders"].size(), 3u);
+  EXPECT_EQ(summary["num_folders"], 3);
+  EXPECT_EQ(summary["num_failed"], 1);
+  const std::vector<std::pair<std::string, bool>> expected = {
+      {"alpha", true}, {"beta", true}, {"gamma", false}};
+  for (size_t k = 0; k < expected.size(); ++k) {
+    const auto& f = summary["folders"][k];
+    EXPECT_EQ(f["folder"], expected[k].first);
+    EXPECT_EQ(f["ok"].get<bool>(), expected[k].second) << f;
+    EXPECT_EQ(f["exit_code"], expected[k].second ? 0 : 4) << f;
+  }
+  // Nothing but the outputs, reports and the summary (no temporary files).
+  EXPECT_EQ(ListDir(outdir), (std::vector<std::string>{"alpha.json", "alpha.png", "beta.json",
+                                                        "beta.png", "summary.json"}));
+}
+
+}  // namespace
+}  // namespace convexstitch
