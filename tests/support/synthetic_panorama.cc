@@ -143,6 +143,12 @@ PlanarViews MakePlanarViews(
   return out;
 }
 
+float SampleTextureAlongRay(const RotationViews& views, const Eigen::Vector3d& d, int c) {
+  const double lon = std::atan2(d.x(), d.z()) * 180.0 / kPi;
+  const double lat = std::asin(d.y() / d.norm()) * 180.0 / kPi;
+  return SampleBilinear(views.texture, (lon + 0.5 * views.span_deg) * 10.0, (lat + 45.0) * 10.0, c);
+}
+
 RotationViews MakeRotationViews(int num_views,
                                 int width_px,
                                 int height_px,
@@ -154,8 +160,9 @@ RotationViews MakeRotationViews(int num_views,
   const double span_deg = yaw_step_deg * (num_views - 1) + hfov_deg * 1.6;
   const int tex_w = static_cast<int>(span_deg * 10);
   const int tex_h = static_cast<int>(90 * 10);  // Latitude -45 .. 45 degrees.
-  const Image texture = MakeTexture(tex_w, tex_h, DeriveSeed(seed, 2));
   RotationViews out;
+  out.texture = MakeTexture(tex_w, tex_h, DeriveSeed(seed, 2));
+  out.span_deg = span_deg;
   out.focal_px = 0.5 * width_px / std::tan(0.5 * hfov_deg * kPi / 180.0);
   Eigen::Matrix3d K;
   K << out.focal_px, 0, 0.5 * (width_px - 1), 0, out.focal_px, 0.5 * (height_px - 1), 0, 0, 1;
@@ -173,10 +180,7 @@ RotationViews MakeRotationViews(int num_views,
     for (int y = 0; y < height_px; ++y) {
       for (int x = 0; x < width_px; ++x) {
         const Eigen::Vector3d d = R_world_from_camera * (K_inv * Eigen::Vector3d(x, y, 1.0));
-        const double lon = std::atan2(d.x(), d.z()) * 180.0 / kPi;
-        const double lat = std::asin(d.y() / d.norm()) * 180.0 / kPi;
-        const double u = (lon + 0.5 * span_deg) * 10.0, v = (lat + 45.0) * 10.0;
-        for (int c = 0; c < 3; ++c) view.at(x, y, c) = SampleBilinear(texture, u, v, c);
+        for (int c = 0; c < 3; ++c) view.at(x, y, c) = SampleTextureAlongRay(out, d, c);
       }
     }
     out.views.push_back(std::move(view));

@@ -33,6 +33,10 @@ PlanarViews MakePlanarViews(
 
 struct RotationViews {
   std::vector<Image> views;
+  // The equirectangular texture the views were rendered from: texel (u, v) is longitude
+  // u / 10 - span_deg / 2 and latitude v / 10 - 45 degrees (10 texels per degree).
+  Image texture;
+  double span_deg = 0.0;
   double focal_px = 0.0;
   // x_view ~ K R_camera_from_world[i] d_world, K = [f 0 (w-1)/2; 0 f (h-1)/2; 0 0 1].
   std::vector<Eigen::Matrix3d> R_camera_from_world;
@@ -40,6 +44,9 @@ struct RotationViews {
 
 // A camera turning about the vertical axis in steps of `yaw_step_deg`, alternating pitch of
 // +-`pitch_deg`, with horizontal field of view `hfov_deg`, looking at a spherical texture.
+// The texture value seen along world ray d (bilinear; channel c).
+float SampleTextureAlongRay(const RotationViews& views, const Eigen::Vector3d& d_world, int c);
+
 RotationViews MakeRotationViews(int num_views,
                                 int width_px,
                                 int height_px,
