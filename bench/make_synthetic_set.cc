@@ -53,20 +53,34 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw std::invalid_argument("missing value for " + a);
         return argv[++i];
       };
-      if (a == "--views") views = std::stoi(value());
-      else if (a == "--width") width = std::stoi(value());
-      else if (a == "--height") height = std::stoi(value());
-      else if (a == "--hfov") hfov = std::stod(value());
-      else if (a == "--yaw-step") yaw_step = std::stod(value());
-      else if (a == "--pitch") pitch = std::stod(value());
-      else if (a == "--gain") gain = std::stod(value());
-      else if (a == "--format") format = value();
-      else if (a == "--quality") quality = std::stoi(value());
-      else if (a == "--seed") seed = std::stoull(value());
-      else if (a == "-h" || a == "--help") return Usage(""), 0;
-      else if (!a.empty() && a[0] == '-') return Usage("unknown option " + a);
-      else if (outdir.empty()) outdir = a;
-      else return Usage("more than one OUTDIR");
+      if (a == "--views")
+        views = std::stoi(value());
+      else if (a == "--width")
+        width = std::stoi(value());
+      else if (a == "--height")
+        height = std::stoi(value());
+      else if (a == "--hfov")
+        hfov = std::stod(value());
+      else if (a == "--yaw-step")
+        yaw_step = std::stod(value());
+      else if (a == "--pitch")
+        pitch = std::stod(value());
+      else if (a == "--gain")
+        gain = std::stod(value());
+      else if (a == "--format")
+        format = value();
+      else if (a == "--quality")
+        quality = std::stoi(value());
+      else if (a == "--seed")
+        seed = std::stoull(value());
+      else if (a == "-h" || a == "--help")
+        return Usage(""), 0;
+      else if (!a.empty() && a[0] == '-')
+        return Usage("unknown option " + a);
+      else if (outdir.empty())
+        outdir = a;
+      else
+        return Usage("more than one OUTDIR");
     }
   } catch (const std::exception& e) {
     return Usage(e.what());
@@ -105,7 +119,8 @@ int main(int argc, char** argv) {
     for (float& v : view.pixels) v = std::clamp(static_cast<float>(v * g), 0.0f, 1.0f);
     std::snprintf(buf, sizeof buf, "view_%02d.%s", i, format.c_str());
     const std::string name = buf;
-    const convexstitch::SaveImageResult saved = convexstitch::SaveImage(outdir + "/" + name, view, options);
+    const convexstitch::SaveImageResult saved =
+        convexstitch::SaveImage(outdir + "/" + name, view, options);
     if (!saved.ok()) {
       std::cerr << "bench_make_synthetic_set: " << saved.message << '\n';
       return 3;

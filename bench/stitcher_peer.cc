@@ -42,10 +42,14 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 const char* StatusName(cv::Stitcher::Status s) {
   switch (s) {
-    case cv::Stitcher::OK: return "ok";
-    case cv::Stitcher::ERR_NEED_MORE_IMGS: return "err_need_more_imgs";
-    case cv::Stitcher::ERR_HOMOGRAPHY_EST_FAIL: return "err_homography_est_fail";
-    case cv::Stitcher::ERR_CAMERA_PARAMS_ADJUST_FAIL: return "err_camera_params_adjust_fail";
+    case cv::Stitcher::OK:
+      return "ok";
+    case cv::Stitcher::ERR_NEED_MORE_IMGS:
+      return "err_need_more_imgs";
+    case cv::Stitcher::ERR_HOMOGRAPHY_EST_FAIL:
+      return "err_homography_est_fail";
+    case cv::Stitcher::ERR_CAMERA_PARAMS_ADJUST_FAIL:
+      return "err_camera_params_adjust_fail";
   }
   return "unknown";
 }
@@ -56,14 +60,21 @@ int Usage(const char* why) {
   return 2;
 }
 
-void PrintResult(const char* status, int code, int w, int h, double load_s, double estimate_s,
-                 double compose_s, double write_s, double total_s, const std::vector<int>& used) {
+void PrintResult(const char* status,
+                 int code,
+                 int w,
+                 int h,
+                 double load_s,
+                 double estimate_s,
+                 double compose_s,
+                 double write_s,
+                 double total_s,
+                 const std::vector<int>& used) {
   std::printf(
       "{\"status\":\"%s\",\"status_code\":%d,\"width\":%d,\"height\":%d,\"load_s\":%.3f,"
       "\"estimate_s\":%.3f,\"compose_s\":%.3f,\"write_s\":%.3f,\"total_s\":%.3f,"
       "\"threads\":%d,\"images_used\":[",
-      status, code, w, h, load_s, estimate_s, compose_s, write_s, total_s,
-      cv::getNumThreads());
+      status, code, w, h, load_s, estimate_s, compose_s, write_s, total_s, cv::getNumThreads());
   for (size_t i = 0; i < used.size(); ++i) std::printf("%s%d", i ? "," : "", used[i]);
   std::printf("]}\n");
   std::fflush(stdout);
@@ -122,8 +133,8 @@ int main(int argc, char** argv) {
   // Defaults kept as they are; stated here so that the log shows what ran.
   std::cerr << "mode " << mode_name << ", registration " << stitcher->registrationResol()
             << " MP, seam " << stitcher->seamEstimationResol() << " MP, compositing "
-            << stitcher->compositingResol() << " (ORIG_RESOL = -1), threads "
-            << cv::getNumThreads() << '\n';
+            << stitcher->compositingResol() << " (ORIG_RESOL = -1), threads " << cv::getNumThreads()
+            << '\n';
 
   cv::Stitcher::Status status = stitcher->estimateTransform(images);
   const Clock::time_point t2 = Clock::now();
@@ -156,6 +167,7 @@ int main(int argc, char** argv) {
 
   if (!cameras_path.empty()) {
     std::ofstream out(cameras_path);
+    out.precision(17);
     const double s = stitcher->workScale();
     const std::vector<cv::detail::CameraParams> cams = stitcher->cameras();
     out << "{\"work_scale\":" << s << ",\"cameras\":[";

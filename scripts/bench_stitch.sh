@@ -144,8 +144,9 @@ def tr(a):
     return [[a[j][i] for j in range(3)] for i in range(3)]
 
 def angle_deg(R):
-    c = (R[0][0] + R[1][1] + R[2][2] - 1) / 2
-    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+    # |R - I|_F = 2 sqrt(2) sin(theta / 2): well conditioned for small angles (acos is not).
+    fro = math.sqrt(sum((R[i][j] - (1.0 if i == j else 0.0)) ** 2 for i in range(3) for j in range(3)))
+    return math.degrees(2 * math.asin(min(1.0, fro / (2 * math.sqrt(2)))))
 
 def rel_errors(rc_est, rc_true):
     """rc_*: dict image -> R_camera_from_world. Error of R_i R_j^T over consecutive views."""

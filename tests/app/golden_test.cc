@@ -37,7 +37,7 @@ struct RunResult {
   std::string out;
 };
 
-RunResult Run(const std::string& args, const fs::path& err_file) {
+RunResult RunCli(const std::string& args, const fs::path& err_file) {
   const std::string command =
       std::string(CONVEXSTITCH_CLI_PATH) + " " + args + " 2>'" + err_file.string() + "'";
   RunResult result;
@@ -101,7 +101,7 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
   const fs::path err = dir / "stderr.txt";
 
   // Same command as scripts/update_golden.sh.
-  const RunResult stitched = Run("stitch '" + (kSourceDir / "sample_images" / set).string() +
+  const RunResult stitched = RunCli("stitch '" + (kSourceDir / "sample_images" / set).string() +
                                      "' -o '" + output.string() + "' --quiet --report '" +
                                      report.string() + "'",
                                  err);
@@ -111,7 +111,7 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
   options.precision(17);
   options << " --fail " << th["fail"].get<double>() << " --failpercent "
           << th["failpercent"].get<double>() << " --hardfail " << th["hardfail"].get<double>();
-  const RunResult compared = Run("compare '" + output.string() + "' '" + golden.string() + "'" +
+  const RunResult compared = RunCli("compare '" + output.string() + "' '" + golden.string() + "'" +
                                      options.str() + " --diff '" + diff.string() + "'",
                                  err);
   nlohmann::json j;
@@ -138,8 +138,8 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sets, GoldenTest, ::testing::ValuesIn(kSets),
-                         [](const ::testing::TestParamInfo<std::string>& info) {
-                           return info.param;
+                         [](const ::testing::TestParamInfo<std::string>& param_info) {
+                           return param_info.param;
                          });
 
 }  // namespace

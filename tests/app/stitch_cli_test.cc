@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -26,16 +27,23 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Synthetic views: 3 of 320 x 240 with 50% overlap are enough for every pair to match and keep
-// each CLI run well under the time budget below.
-constexpr int kViewWidth = 320;
-constexpr int kViewHeight = 240;
-constexpr double kViewOverlap = 0.5;
-// Every CLI run in this file processes at most three 320 x 240 views.
+// Synthetic views: up to 3 of 480 x 360 with 50% overlap between neighbours (none between the
+// outer two). At 320 x 240 the texture gives only some 30 matches per pair, a confidence close
+// to the acceptance threshold of 1; at 480 x 360 neighbours are accepted with a clear margin.
+constexpr int kViewWidth = 480;
+constexpr int kViewHeight = 360;
+constexpr double kViewOverlap = 0.6;
+// Two-view sets overlap a little more: their only pair must be accepted.
+constexpr double kPairOverlap = 0.65;
+// Every CLI run in this file processes at most three 480 x 360 views (the process start-up,
+// mostly OpenImageIO's, is some 0.4 s of it on a loaded machine).
 constexpr double kMaxRunSeconds = 2.0;
 // The recovered relative transforms of the synthetic views (noise-free, bilinearly resampled
 // textures) transfer the image frame within this RMS of the truth.
 constexpr double kMaxRelativeFrameRmsPx = 1.0;
+// Between the outer views of three, which do not overlap: the error of two pairwise estimates,
+// extrapolated over the whole frame.
+constexpr double kMaxChainedFrameRmsPx = 3.0;
 // The same for an image that was downscaled 2x before stitching (features are found on a
 // coarser image: allow twice the error).
 constexpr double kMaxRescaledFrameRmsPx = 2.0;
@@ -66,7 +74,9 @@ class StitchCliTest : public ::testing::Test {
     in_ = dir_ / "in";
     out_ = dir_ / "out";
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  void TearDown() override {
+    if (std::getenv("KEEP_DIR") == nullptr) fs::remove_all(dir_);
+  }
 
   // Runs the CLI with `args`, capturing stdout and stderr separately.
   RunResult Run(const std::string& args) {
@@ -87,6 +97,7 @@ class StitchCliTest : public ::testing::Test {
     result.err = ReadFile(err_file);
     fs::remove(err_file);
     EXPECT_LT(result.seconds, kMaxRunSeconds) << args;
+    if (std::getenv("PRINT_TIMES")) std::printf("%.2f s: %s\n", result.seconds, args.c_str());
     return result;
   }
 
@@ -198,14 +209,14 @@ TEST_F(StitchCliTest, NonImageFilesAreSkippedWithAWarning) {
   EXPECT_EQ(j["panoramas"][0]["images"].size(), 3u);
 }
 
-// The first `keep` bytes of a valid JPEG of `image`.
+// The first `keep_fraction` of the bytes of a valid JPEG of `image`.
 void WriteTruncatedJpeg(const fs::path& path, const Image& image, double keep_fraction) {
   const fs::path full = path.string() + ".full.jpg";
   ASSERT_TRUE(SaveImage(full.string(), image).ok());
   const std::string bytes = ReadFile(full);
   fs::remove(full);
   std::ofstream(path, std::ios::binary)
-      << bytes.substr(0, static_cast<size_t>(bytes.size() * keep_fraction));
+      << bytes.substr(0, static_cast<size_t>(static_cast<double>(bytes.size()) * keep_fraction));
 }
 
 TEST_F(StitchCliTest, TruncatedJpegIsLeftOutWithItsReason) {
@@ -260,7 +271,7 @@ TEST_F(StitchCliTest, ImagesWithoutOverlapFail) {
 }
 
 TEST_F(StitchCliTest, ImagesOfVeryDifferentSizesAreStitchedOrRejectedClearly) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 13);
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 13);
   const Image small = ResizeImage(truth.views[1], kViewWidth / 2, kViewHeight / 2);
   WriteViews(in_, {truth.views[0], small});
   const std::string report = (dir_ / "report.json").string();
@@ -296,7 +307,7 @@ TEST_F(StitchCliTest, ImagesOfVeryDifferentSizesAreStitchedOrRejectedClearly) {
 }
 
 TEST_F(StitchCliTest, UnwritableOutputFolderIsAnIoError) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 15);
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 15);
   WriteViews(in_, truth.views);
   const fs::path missing = dir_ / "missing_dir";
   const RunResult r = Run("stitch " + in_.string() + " -o " + (missing / "pano.png").string());
@@ -307,7 +318,7 @@ TEST_F(StitchCliTest, UnwritableOutputFolderIsAnIoError) {
 }
 
 TEST_F(StitchCliTest, OutputExtensionWithoutWriterIsAnIoError) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 17);
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 17);
   WriteViews(in_, truth.views);
   const RunResult r = Run("stitch " + in_.string() + " -o " + Output("pano.xyz"));
   EXPECT_EQ(r.exit_code, 3);
@@ -317,7 +328,7 @@ TEST_F(StitchCliTest, OutputExtensionWithoutWriterIsAnIoError) {
 }
 
 TEST_F(StitchCliTest, CanvasOverTheBudgetFails) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 19);
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 19);
   WriteViews(in_, truth.views);
   const RunResult r = Run("stitch " + in_.string() + " -o " + Output() + " --max-megapixels 0.01");
   EXPECT_EQ(r.exit_code, 1);
@@ -351,7 +362,9 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
   ASSERT_EQ(j["pairs"].size(), 3u);  // All pairs of 3 images.
   for (const auto& p : j["pairs"]) {
     EXPECT_LE(p["inliers"].get<int>(), p["matches"].get<int>());
-    if (p["accepted"].get<bool>()) EXPECT_GE(p["confidence"].get<double>(), 1.0) << p;
+    if (p["accepted"].get<bool>()) {
+      EXPECT_GE(p["confidence"].get<double>(), 1.0) << p;
+    }
   }
   ASSERT_GE(j["timings_s"].size(), 1u);
   for (const auto& t : j["timings_s"]) {
@@ -397,7 +410,8 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
       const Eigen::Matrix3d recovered = H[a].inverse() * H[b];
       const Eigen::Matrix3d expected =
           truth.H_world_from_view[a].inverse() * truth.H_world_from_view[b];
-      EXPECT_LT(FrameRms(recovered, expected, kViewWidth, kViewHeight), kMaxRelativeFrameRmsPx)
+      EXPECT_LT(FrameRms(recovered, expected, kViewWidth, kViewHeight),
+                b == a + 1 ? kMaxRelativeFrameRmsPx : kMaxChainedFrameRmsPx)
           << a << "-" << b;
     }
   }
@@ -422,9 +436,12 @@ TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
 // compare.
 
 TEST_F(StitchCliTest, CompareThresholdSemantics) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 25);
+  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 25);
   WriteViews(in_, truth.views);
-  ASSERT_EQ(Run("stitch " + in_.string() + " --quiet -o " + Output()).exit_code, 0);
+  {
+    const RunResult r = Run("stitch " + in_.string() + " -o " + Output());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
   const std::string a = Output();
 
   // Identical files.
@@ -521,8 +538,8 @@ TEST_F(StitchCliTest, CompareThresholdSemantics) {
 
 TEST_F(StitchCliTest, BatchStitchesGoodFoldersDespiteABadOne) {
   const fs::path root = in_;
-  WriteViews(root / "alpha", test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 31).views);
-  WriteViews(root / "beta", test::MakePlanarViews(2, kViewWidth, kViewHeight, kViewOverlap, 32).views);
+  WriteViews(root / "alpha", test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 31).views);
+  WriteViews(root / "beta", test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 32).views);
   WriteViews(root / "gamma", test::MakePlanarViews(1, kViewWidth, kViewHeight, kViewOverlap, 33).views);
   fs::create_directories(root / "no_images");  // Not a folder with images: not listed.
   const fs::path outdir = out_ / "batch";

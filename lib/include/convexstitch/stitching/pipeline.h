@@ -20,7 +20,10 @@ namespace convexstitch {
 struct StitchOptions {
   // Features are detected on a copy of about this many megapixels (registration resolution).
   double work_megapixels = 0.6;
-  FeatureOptions features;
+  // At most 2000 SIFT features per image: brute-force matching of all pairs costs
+  // O(features^2) per pair, and 8000 features made matching 90% of the run time on a
+  // 6-image set (docs/benchmarks.md) without improving the alignment.
+  FeatureOptions features{.max_features = 2000};
   MatchOptions matching;
   // 0 = match all pairs; k > 0 = only pairs at most k apart in file order (long sequences).
   int match_neighbors = 0;
