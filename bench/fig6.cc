@@ -153,8 +153,8 @@ Row Summarize(double phi, int n, const std::string& method, Accumulator acc) {
   row.nspt_mean = sum / row.trials;
   std::sort(acc.nspt.begin(), acc.nspt.end());
   const size_t mid = acc.nspt.size() / 2;
-  row.nspt_median = acc.nspt.size() % 2 == 1 ? acc.nspt[mid]
-                                              : 0.5 * (acc.nspt[mid - 1] + acc.nspt[mid]);
+  row.nspt_median =
+      acc.nspt.size() % 2 == 1 ? acc.nspt[mid] : 0.5 * (acc.nspt[mid - 1] + acc.nspt[mid]);
   row.nonconvex_minrect_rate = static_cast<double>(acc.nonconvex_minrect) / row.trials;
   row.nonconvex_frame_rate = static_cast<double>(acc.nonconvex_frame) / row.trials;
   row.time_us_mean = acc.total_time_us / row.trials;
@@ -163,8 +163,11 @@ Row Summarize(double phi, int n, const std::string& method, Accumulator acc) {
 
 double InlierRatio(int n) { return static_cast<double>(n) / (n + 2); }
 
-void PrintTable(const std::vector<Row>& rows, double phi, const std::vector<Method>& methods,
-                const std::vector<int>& sizes, const char* title,
+void PrintTable(const std::vector<Row>& rows,
+                double phi,
+                const std::vector<Method>& methods,
+                const std::vector<int>& sizes,
+                const char* title,
                 const std::function<std::string(const Row&)>& cell) {
   std::printf("\n#### phi = %.0f deg: %s\n\n| n | inlier ratio |", phi, title);
   for (const Method& m : methods) std::printf(" %s |", m.name.c_str());
@@ -252,19 +255,17 @@ int Main(int argc, char** argv) {
     for (const Row& r : rows) {
       std::snprintf(line, sizeof(line), "%.0f,%d,%.6f,%s,%d,%d,%.9g,%.9g,%.6f,%.6f,%.4f\n",
                     r.phi_deg, r.n, InlierRatio(r.n), r.method.c_str(), r.trials, r.failures,
-                    r.nspt_mean, r.nspt_median, r.nonconvex_minrect_rate,
-                    r.nonconvex_frame_rate, r.time_us_mean);
+                    r.nspt_mean, r.nspt_median, r.nonconvex_minrect_rate, r.nonconvex_frame_rate,
+                    r.time_us_mean);
       csv << line;
     }
     std::printf("CSV written to %s\n", flags.csv_path.c_str());
   }
 
   for (double phi : phis) {
-    PrintTable(rows, phi, methods, sizes, "mean NSPT (median in parentheses)",
-               [](const Row& r) {
-                 return Format("%.2e", r.nspt_mean) + " (" + Format("%.1e", r.nspt_median) +
-                        ")";
-               });
+    PrintTable(rows, phi, methods, sizes, "mean NSPT (median in parentheses)", [](const Row& r) {
+      return Format("%.2e", r.nspt_mean) + " (" + Format("%.1e", r.nspt_median) + ")";
+    });
     std::vector<Method> with_truth = methods;
     with_truth.push_back({"GroundTruth", nullptr});
     PrintTable(rows, phi, with_truth, sizes,

@@ -63,8 +63,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int kMaxKeypoints = 8000;       // Strongest SIFT keypoints kept per image.
-constexpr double kLoweRatio = 0.8;        // Sec. 6.2 protocol of this benchmark.
+constexpr int kMaxKeypoints = 8000;           // Strongest SIFT keypoints kept per image.
+constexpr double kLoweRatio = 0.8;            // Sec. 6.2 protocol of this benchmark.
 constexpr double kGtInlierThresholdPx = 5.0;  // Sec. 6.2: ground-truth inliers.
 
 // ---------------------------------------------------------------------------------------------
@@ -115,9 +115,9 @@ struct PairData {
   int index = 0;  // N of img1 -> imgN.
   ImageSize image1, image2;
   Eigen::Matrix3d H_gt = Eigen::Matrix3d::Identity();
-  Points2 src, dst;                                // The tentative matches.
-  std::vector<cv::Point2f> src_cv, dst_cv;         // The same, for OpenCV (converted once).
-  std::vector<char> gt_inlier;                     // Forward error under H_gt < 5 px.
+  Points2 src, dst;                         // The tentative matches.
+  std::vector<cv::Point2f> src_cv, dst_cv;  // The same, for OpenCV (converted once).
+  std::vector<char> gt_inlier;              // Forward error under H_gt < 5 px.
   int num_gt_inliers = 0;
   std::string Name() const { return sequence + " 1-" + std::to_string(index); }
 };
@@ -161,7 +161,8 @@ cv::Mat LoadGray8(const std::string& path) {
   return out;
 }
 
-bool ComputeFeatures(const std::string& path, const cv::Ptr<cv::SIFT>& sift,
+bool ComputeFeatures(const std::string& path,
+                     const cv::Ptr<cv::SIFT>& sift,
                      SiftFeatures* features) {
   const cv::Mat gray = LoadGray8(path);
   if (gray.empty()) return false;
@@ -172,9 +173,8 @@ bool ComputeFeatures(const std::string& path, const cv::Ptr<cv::SIFT>& sift,
   if (static_cast<int>(keypoints.size()) > kMaxKeypoints) {
     std::vector<int> order(keypoints.size());
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-      return keypoints[a].response > keypoints[b].response;
-    });
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return keypoints[a].response > keypoints[b].response; });
     order.resize(kMaxKeypoints);
     std::sort(order.begin(), order.end());  // Keep the detector's order among the survivors.
     std::vector<cv::KeyPoint> kept;
@@ -229,7 +229,8 @@ std::vector<PairData> LoadDataset(const std::string& dir, double* feature_second
     if (img1.empty()) continue;
     std::vector<int> indices;
     for (int n = 2; n <= 6; ++n) {
-      if (!FindImage(seq, n).empty() && fs::is_regular_file(seq / ("H1to" + std::to_string(n) + "p")))
+      if (!FindImage(seq, n).empty() &&
+          fs::is_regular_file(seq / ("H1to" + std::to_string(n) + "p")))
         indices.push_back(n);
     }
     if (indices.empty()) continue;
@@ -255,15 +256,15 @@ std::vector<PairData> LoadDataset(const std::string& dir, double* feature_second
       pair.image2 = fn.size;
       MatchPair(f1, fn, &pair);
       std::fprintf(stderr, "  %-10s kp %5zu / %5zu  matches %5zu  gt inliers %5d (%.1f%%)\n",
-                   pair.Name().c_str(), f1.keypoints.size(), fn.keypoints.size(),
-                   pair.src.size(), pair.num_gt_inliers,
-                   pair.src.empty() ? 0.0
-                                   : 100.0 * pair.num_gt_inliers / static_cast<double>(pair.src.size()));
+                   pair.Name().c_str(), f1.keypoints.size(), fn.keypoints.size(), pair.src.size(),
+                   pair.num_gt_inliers,
+                   pair.src.empty()
+                       ? 0.0
+                       : 100.0 * pair.num_gt_inliers / static_cast<double>(pair.src.size()));
       pairs.push_back(std::move(pair));
     }
   }
-  *feature_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  *feature_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return pairs;
 }
 
@@ -285,8 +286,8 @@ struct Method {
   std::function<Outcome(const PairData&, std::uint64_t seed)> run;
 };
 
-Outcome RunOpenCv(const PairData& pair, int method, double threshold, int max_iters,
-                  double confidence) {
+Outcome RunOpenCv(
+    const PairData& pair, int method, double threshold, int max_iters, double confidence) {
   Outcome out;
   cv::Mat mask;
   cv::Mat H;
@@ -321,7 +322,9 @@ Outcome RunOpenCv(const PairData& pair, int method, double threshold, int max_it
 }
 
 #ifndef CONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY
-Outcome RunOurs(const PairData& pair, HomographyEstimationOptions options, bool set_image1,
+Outcome RunOurs(const PairData& pair,
+                HomographyEstimationOptions options,
+                bool set_image1,
                 std::uint64_t seed) {
   options.lo_ransac.seed = seed;
   if (set_image1) options.image1 = pair.image1;
@@ -355,8 +358,7 @@ std::vector<Method> AllMethods() {
   };
   {
     HomographyEstimationOptions o;  // Product defaults, with the image-1 frame for the guard.
-    ours("ours-default", o, o.seed_gnc_with_lo_ransac || o.method == RobustMethod::kLoRansac,
-         true);
+    ours("ours-default", o, o.seed_gnc_with_lo_ransac || o.method == RobustMethod::kLoRansac, true);
     // Diagnostic (group "extra", not in "all"): the default with the seeding LO-RANSAC allowed
     // the full iteration budget of lo_ransac (2500) instead of seed_max_iterations.
     o.seed_max_iterations = o.lo_ransac.max_iterations;
@@ -399,10 +401,10 @@ std::vector<Method> AllMethods() {
   // polish adds, and the linear solvers' own accuracy).
   const auto ablation = [&](std::string name, HomographyEstimationOptions options) {
     options.polish = false;
-    methods.push_back(Method{std::move(name), "ablation", true,
-                             [options](const PairData& p, std::uint64_t seed) {
-                               return RunOurs(p, options, false, seed);
-                             }});
+    methods.push_back(
+        Method{std::move(name), "ablation", true, [options](const PairData& p, std::uint64_t seed) {
+                 return RunOurs(p, options, false, seed);
+               }});
   };
   {
     HomographyEstimationOptions o;
@@ -420,10 +422,9 @@ std::vector<Method> AllMethods() {
 #endif
   const auto opencv = [&](std::string name, int flag, double thr, int iters, double conf) {
     const bool extra = name.find("-t5") != std::string::npos;
-    methods.push_back(Method{std::move(name), extra ? "extra" : "opencv", false,
-                             [=](const PairData& p, std::uint64_t) {
-                               return RunOpenCv(p, flag, thr, iters, conf);
-                             }});
+    methods.push_back(Method{
+        std::move(name), extra ? "extra" : "opencv", false,
+        [=](const PairData& p, std::uint64_t) { return RunOpenCv(p, flag, thr, iters, conf); }});
   };
   // RANSAC: the settings of Sec. 6.2 (5 px, 2500 iterations, p = 0.995). USAC flags:
   // findHomography's defaults (threshold 3 px, maxIters 2000, confidence 0.995).
@@ -438,7 +439,8 @@ std::vector<Method> AllMethods() {
 
 bool InDefaultSet(const Method& m) { return m.group != "extra"; }
 
-std::vector<Method> SelectMethods(const std::string& list, std::vector<Method> all,
+std::vector<Method> SelectMethods(const std::string& list,
+                                  std::vector<Method> all,
                                   const char* argv0) {
   std::string names;
   for (const Method& m : all) names += m.name + " ";
@@ -588,10 +590,10 @@ void Aggregate(MethodResult* mr, const std::vector<char>& keep = {}) {
     mx->*f = *std::max_element(v.begin(), v.end());
   };
   for (double Summary::*f :
-       {&Summary::nspt_mean, &Summary::nspt_median, &Summary::corner_mean,
-        &Summary::corner_median, &Summary::below1, &Summary::below3, &Summary::below5,
-        &Summary::f1_mean, &Summary::time_median_ms, &Summary::time_mean_ms, &Summary::failures,
-        &Summary::implausible, &Summary::guard_rejected}) {
+       {&Summary::nspt_mean, &Summary::nspt_median, &Summary::corner_mean, &Summary::corner_median,
+        &Summary::below1, &Summary::below3, &Summary::below5, &Summary::f1_mean,
+        &Summary::time_median_ms, &Summary::time_mean_ms, &Summary::failures, &Summary::implausible,
+        &Summary::guard_rejected}) {
     field(f, &mr->mean, &mr->min, &mr->max);
   }
 }
@@ -620,13 +622,13 @@ std::string SummaryTable(const std::vector<MethodResult>& results, size_t num_pa
     const Summary& s = mr.mean;
     const double n = static_cast<double>(num_pairs);
     md << "| " << mr.method->name << " | " << mr.runs << " | " << Format("%.5f", s.nspt_mean)
-       << " | " << Format("%.5f", s.nspt_median) << " | " << Format("%.2f", s.corner_mean)
-       << " | " << Format("%.2f", s.corner_median) << " | "
+       << " | " << Format("%.5f", s.nspt_median) << " | " << Format("%.2f", s.corner_mean) << " | "
+       << Format("%.2f", s.corner_median) << " | "
        << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below1 * n) << " | "
        << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below3 * n) << " | "
-       << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below5 * n) << " | "
-       << Format("%.4f", s.f1_mean) << " | " << Format("%.2f", s.time_median_ms) << " | "
-       << Format("%.2f", s.time_mean_ms) << " | " << CountCell(mr, &Summary::failures);
+       << Format(mr.runs == 1 ? "%.0f" : "%.1f", s.below5 * n) << " | " << Format("%.4f", s.f1_mean)
+       << " | " << Format("%.2f", s.time_median_ms) << " | " << Format("%.2f", s.time_mean_ms)
+       << " | " << CountCell(mr, &Summary::failures);
     if (mr.mean.guard_rejected > 0)
       md << " (guard " << CountCell(mr, &Summary::guard_rejected) << ")";
     md << " | " << CountCell(mr, &Summary::implausible) << " |\n";
@@ -635,7 +637,8 @@ std::string SummaryTable(const std::vector<MethodResult>& results, size_t num_pa
 }
 
 // The targets of our issue, for ours-default against the OpenCV methods of the default set.
-std::string TargetReport(const std::vector<MethodResult>& results, size_t num_pairs,
+std::string TargetReport(const std::vector<MethodResult>& results,
+                         size_t num_pairs,
                          const char* scope) {
   const MethodResult* ours = nullptr;
   std::vector<const MethodResult*> cv;
@@ -653,8 +656,8 @@ std::string TargetReport(const std::vector<MethodResult>& results, size_t num_pa
      << " (OpenCV:";
   for (const MethodResult* c : cv)
     md << " " << c->method->name << " " << Format("%.0f", c->mean.implausible);
-  md << ") -> " << verdict(ours->max.implausible == 0) << "; failures of ours: "
-     << Format("%.1f", ours->mean.failures) << " (guard rejections "
+  md << ") -> " << verdict(ours->max.implausible == 0)
+     << "; failures of ours: " << Format("%.1f", ours->mean.failures) << " (guard rejections "
      << Format("%.1f", ours->mean.guard_rejected) << ")\n";
   // 2. Pairs under 3 px and mean NSPT.
   const MethodResult* best3 = cv.front();
@@ -680,8 +683,9 @@ std::string TargetReport(const std::vector<MethodResult>& results, size_t num_pa
   // 3. Time.
   for (const MethodResult* c : cv) {
     if (c->method->name != "opencv-usac-magsac") continue;
-    md << "- median time per pair <= USAC_MAGSAC: ours " << Format("%.3f", ours->mean.time_median_ms)
-       << " ms vs " << Format("%.3f", c->mean.time_median_ms) << " ms -> "
+    md << "- median time per pair <= USAC_MAGSAC: ours "
+       << Format("%.3f", ours->mean.time_median_ms) << " ms vs "
+       << Format("%.3f", c->mean.time_median_ms) << " ms -> "
        << verdict(ours->mean.time_median_ms <= c->mean.time_median_ms);
     if (ours->mean.time_median_ms > c->mean.time_median_ms)
       md << " by " << Format("%.3f", ours->mean.time_median_ms - c->mean.time_median_ms) << " ms ("
@@ -702,11 +706,11 @@ std::string PairTable(const std::vector<MethodResult>& results,
   md << "\n";
   for (size_t p = 0; p < pairs.size(); ++p) {
     md << "| " << pairs[p].Name() << " | " << pairs[p].src.size() << " | "
-       << pairs[p].num_gt_inliers << " (" +
-              Format("%.0f", pairs[p].src.empty()
-                                 ? 0.0
-                                 : 100.0 * pairs[p].num_gt_inliers /
-                                       static_cast<double>(pairs[p].src.size())) +
+       << pairs[p].num_gt_inliers
+       << " (" +
+              Format("%.0f", pairs[p].src.empty() ? 0.0
+                                                  : 100.0 * pairs[p].num_gt_inliers /
+                                                        static_cast<double>(pairs[p].src.size())) +
               "%) |";
     for (const MethodResult& mr : results) {
       std::vector<double> corner;
@@ -803,7 +807,8 @@ int Main(int argc, char** argv) {
           const auto start = std::chrono::steady_clock::now();
           out = m.run(pair, seed);
           const auto stop = std::chrono::steady_clock::now();
-          best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(stop - start).count());
+          best_ms =
+              std::min(best_ms, std::chrono::duration<double, std::milli>(stop - start).count());
         }
         records.push_back(Evaluate(pair, out, best_ms));
       }
@@ -834,7 +839,8 @@ int Main(int argc, char** argv) {
      << " s.\n\n";
   md << "Failures count as NSPT 1 and corner error = image-2 diagonal (corner errors are capped "
         "there). Corner-error columns <1/<3/<5 px: number of pairs (of "
-     << pairs.size() << "; mean over seeds). Implausible: returned H does not map the image-1 "
+     << pairs.size()
+     << "; mean over seeds). Implausible: returned H does not map the image-1 "
         "frame to a convex, same-orientation quadrilateral or violates cheirality over it.\n\n";
   md << SummaryTable(results, pairs.size());
   md << "\n" << TargetReport(results, pairs.size(), "all pairs");
@@ -887,8 +893,8 @@ int Main(int argc, char** argv) {
                     "%s,%s,%d,%zu,%.9g,%.9g,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f,%.0f,"
                     "%.0f,%.3f,%.0f,%.0f,%.3f\n",
                     mr.method->name.c_str(), mr.method->group.c_str(), mr.runs, pairs.size(),
-                    s.nspt_mean, s.nspt_median, s.corner_mean, s.corner_median, s.below1,
-                    s.below3, s.below5, s.f1_mean, s.time_median_ms, s.time_mean_ms, s.failures,
+                    s.nspt_mean, s.nspt_median, s.corner_mean, s.corner_median, s.below1, s.below3,
+                    s.below5, s.f1_mean, s.time_median_ms, s.time_mean_ms, s.failures,
                     mr.min.failures, mr.max.failures, s.implausible, mr.min.implausible,
                     mr.max.implausible, s.guard_rejected);
       csv << line;

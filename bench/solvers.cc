@@ -34,7 +34,8 @@ const test::Scene& SceneFor(int n) {
   test::RandomSceneOptions options;
   options.num_points = n;
   options.noise_px = kNoisePx;
-  cache.emplace_back(n, test::MakeRandomScene(options, DeriveSeed(kSeed, static_cast<std::uint64_t>(n))));
+  cache.emplace_back(
+      n, test::MakeRandomScene(options, DeriveSeed(kSeed, static_cast<std::uint64_t>(n))));
   return cache.back().second;
 }
 
@@ -102,8 +103,10 @@ void BM_OpenCvGetPerspectiveTransform(benchmark::State& state) {
   const test::Scene& scene = SceneFor(8);
   cv::Point2f src[4], dst[4];
   for (int i = 0; i < 4; ++i) {
-    src[i] = cv::Point2f(static_cast<float>(scene.src[i].x()), static_cast<float>(scene.src[i].y()));
-    dst[i] = cv::Point2f(static_cast<float>(scene.dst[i].x()), static_cast<float>(scene.dst[i].y()));
+    src[i] =
+        cv::Point2f(static_cast<float>(scene.src[i].x()), static_cast<float>(scene.src[i].y()));
+    dst[i] =
+        cv::Point2f(static_cast<float>(scene.dst[i].x()), static_cast<float>(scene.dst[i].y()));
   }
   for (auto _ : state) {
     cv::Mat H = cv::getPerspectiveTransform(src, dst);

@@ -54,8 +54,8 @@ class CliTest : public ::testing::Test {
     text.precision(17);
     text << "# x1 y1 x2 y2\n\n";
     for (size_t i = 0; i < scene.src.size(); ++i) {
-      text << scene.src[i].x() << (i % 2 ? "," : " ") << scene.src[i].y() << " "
-           << scene.dst[i].x() << "\t" << scene.dst[i].y() << "  # match " << i << "\n";
+      text << scene.src[i].x() << (i % 2 ? "," : " ") << scene.src[i].y() << " " << scene.dst[i].x()
+           << "\t" << scene.dst[i].y() << "  # match " << i << "\n";
     }
     return text.str();
   }
@@ -76,7 +76,8 @@ TEST_F(CliTest, EverySolverRecoversExactHomography) {
   const std::string file = Write("exact.txt", SceneText(scene));
   for (const char* solver : {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad"}) {
     SCOPED_TRACE(solver);
-    const RunResult r = RunCli(std::string("homography --robust none --solver ") + solver + " " + file);
+    const RunResult r =
+        RunCli(std::string("homography --robust none --solver ") + solver + " " + file);
     ASSERT_EQ(r.exit_code, 0) << r.out;
     const nlohmann::json j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["status"], "ok");
@@ -221,7 +222,8 @@ TEST_P(CliBadInput, GivesStatusMessageExitCodeAndValidJson) {
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    Cases, CliBadInput,
+    Cases,
+    CliBadInput,
     ::testing::Values(
         BadInputCase{"missing", nullptr, "io_error", 3, "cannot open"},
         BadInputCase{"malformed", "0 0 1 1\n1 0 2 1\n# ok\n0 1 x 2\n", "invalid_input", 4, ":4:"},
@@ -243,17 +245,17 @@ INSTANTIATE_TEST_SUITE_P(
 TEST_F(CliTest, UsageErrorsAndHelp) {
   const RunResult help = RunCli("homography --help");
   EXPECT_EQ(help.exit_code, 0);
-  for (const char* word : {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad",
-                           "--robust", "mestimator", "lo-ransac", "--threshold", "--seed",
-                           "--image-size", "exit codes"}) {
+  for (const char* word :
+       {"dlt", "convexdlt-bbox", "convexdlt-minrect", "convexdlt-minquad", "--robust", "mestimator",
+        "lo-ransac", "--threshold", "--seed", "--image-size", "exit codes"}) {
     EXPECT_NE(help.out.find(word), std::string::npos) << word;
   }
   const std::string file = Write("ok.txt", "0 0 0 0\n1 0 1 0\n1 1 1 1\n0 1 0 1\n");
   for (const char* args : {"--solver nope", "--robust magic", "--image-size 10by5", "--bogus",
                            "--threshold -1", "--seed x", ""}) {
     SCOPED_TRACE(args);
-    const RunResult r = RunCli(std::string("homography ") + args + " " +
-                            (std::string(args).empty() ? "" : file));
+    const RunResult r =
+        RunCli(std::string("homography ") + args + " " + (std::string(args).empty() ? "" : file));
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "usage");
   }

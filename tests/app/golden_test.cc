@@ -91,8 +91,8 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
   const fs::path golden = kGoldenDir / (set + ".png");
   ASSERT_TRUE(fs::is_regular_file(golden)) << golden;
 
-  const fs::path dir = fs::temp_directory_path() /
-                       ("convexstitch_golden_" + set + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("convexstitch_golden_" + set + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path output = dir / (set + ".png");
@@ -101,10 +101,10 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
   const fs::path err = dir / "stderr.txt";
 
   // Same command as scripts/update_golden.sh.
-  const RunResult stitched = RunCli("stitch '" + (kSourceDir / "sample_images" / set).string() +
-                                     "' -o '" + output.string() + "' --quiet --report '" +
-                                     report.string() + "'",
-                                 err);
+  const RunResult stitched =
+      RunCli("stitch '" + (kSourceDir / "sample_images" / set).string() + "' -o '" +
+                 output.string() + "' --quiet --report '" + report.string() + "'",
+             err);
   ASSERT_EQ(stitched.exit_code, 0) << ReadFile(err);
 
   std::ostringstream options;
@@ -112,8 +112,8 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
   options << " --fail " << th["fail"].get<double>() << " --failpercent "
           << th["failpercent"].get<double>() << " --hardfail " << th["hardfail"].get<double>();
   const RunResult compared = RunCli("compare '" + output.string() + "' '" + golden.string() + "'" +
-                                     options.str() + " --diff '" + diff.string() + "'",
-                                 err);
+                                        options.str() + " --diff '" + diff.string() + "'",
+                                    err);
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(compared.out)) << compared.out << ReadFile(err);
   SCOPED_TRACE("compare: " + j.dump() + "\noutputs kept in " + dir.string());
@@ -137,7 +137,9 @@ TEST_P(GoldenTest, StitchMatchesTheCommittedPanorama) {
   if (!HasFailure()) fs::remove_all(dir);
 }
 
-INSTANTIATE_TEST_SUITE_P(Sets, GoldenTest, ::testing::ValuesIn(kSets),
+INSTANTIATE_TEST_SUITE_P(Sets,
+                         GoldenTest,
+                         ::testing::ValuesIn(kSets),
                          [](const ::testing::TestParamInfo<std::string>& param_info) {
                            return param_info.param;
                          });

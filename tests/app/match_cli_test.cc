@@ -40,8 +40,8 @@ std::string ReadFile(const fs::path& path) {
 class MatchCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    shared_dir_ = fs::temp_directory_path() /
-                  ("convexstitch_match_cli_test_" + std::to_string(::getpid()));
+    shared_dir_ =
+        fs::temp_directory_path() / ("convexstitch_match_cli_test_" + std::to_string(::getpid()));
     fs::create_directories(shared_dir_);
     const Image a = test::MakeTexturedImage(kWidth, kHeight, 21);
     const Image b = test::WarpImage(a, test::ModerateHomography(), kWidth, kHeight);
@@ -157,10 +157,10 @@ TEST_F(MatchCliTest, ChainedWithHomographyRecoversTheKnownHomography) {
 
 TEST_F(MatchCliTest, OutputFileHasHeaderAndFullPrecisionLines) {
   const fs::path out = dir_ / "m.txt";
-  const RunResult r = Run("CLI match -o " + out.string() + " " + ImagePath("a.png") + " " +
-                          ImagePath("b16.tif"));
+  const RunResult r =
+      Run("CLI match -o " + out.string() + " " + ImagePath("a.png") + " " + ImagePath("b16.tif"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_TRUE(r.out.empty());  // Everything went to the file.
+  EXPECT_TRUE(r.out.empty());                                  // Everything went to the file.
   EXPECT_EQ(DirEntries(), std::vector<std::string>{"m.txt"});  // No temporary left.
   const ParsedOutput parsed = ParseOutput(ReadFile(out));
   EXPECT_TRUE(parsed.well_formed);
@@ -191,8 +191,7 @@ TEST_F(MatchCliTest, OptionsAreHonoured) {
   EXPECT_NE(capped.comments[1].find(", 200 features"), std::string::npos) << capped.comments[1];
   EXPECT_NE(mutual.comments[3].find("mutual yes"), std::string::npos);
   // Detection on a downscaled copy still reports full-resolution coordinates.
-  const RunResult small =
-      Run("CLI match --max-megapixels 0.15" + images + " | CLI homography -");
+  const RunResult small = Run("CLI match --max-megapixels 0.15" + images + " | CLI homography -");
   ASSERT_EQ(small.exit_code, 0) << small.out;
   EXPECT_LT(MaxCornerErrorPx(ParseH(nlohmann::json::parse(small.out))), 2 * kMaxCornerErrorPx);
 }
@@ -203,7 +202,8 @@ TEST_F(MatchCliTest, UnreadableImageGivesExitThreeAndNoOutputFile) {
   for (const std::string& bad : {(dir_ / "missing.png").string(), (dir_ / "text.png").string()}) {
     SCOPED_TRACE(bad);
     for (const bool bad_first : {true, false}) {
-      const std::string pair = bad_first ? bad + " " + ImagePath("b.png") : ImagePath("a.png") + " " + bad;
+      const std::string pair =
+          bad_first ? bad + " " + ImagePath("b.png") : ImagePath("a.png") + " " + bad;
       const RunResult r = Run("CLI match -o " + out.string() + " " + pair);
       EXPECT_EQ(r.exit_code, 3);
       EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
@@ -236,16 +236,16 @@ TEST_F(MatchCliTest, TooFewMatchesGivesExitOneAndNoOutput) {
 TEST_F(MatchCliTest, UsageErrorsAndHelp) {
   const RunResult help = Run("CLI match --help");
   EXPECT_EQ(help.exit_code, 0);
-  for (const char* word : {"--output", "--ratio", "--mutual", "--max-features",
-                           "--max-megapixels", "--min-matches", "exit codes", "homography -"}) {
+  for (const char* word : {"--output", "--ratio", "--mutual", "--max-features", "--max-megapixels",
+                           "--min-matches", "exit codes", "homography -"}) {
     EXPECT_NE(help.out.find(word), std::string::npos) << word;
   }
   EXPECT_NE(Run("CLI --help").out.find("match"), std::string::npos);
   const std::string a = ImagePath("a.png");
-  for (const std::string& args : {std::string(""), a, a + " " + a + " " + a,
-                                  "--ratio 1.5 " + a + " " + a, "--ratio x " + a + " " + a,
-                                  "--max-features 0 " + a + " " + a, "--bogus " + a + " " + a,
-                                  std::string("-o")}) {
+  for (const std::string& args :
+       {std::string(""), a, a + " " + a + " " + a, "--ratio 1.5 " + a + " " + a,
+        "--ratio x " + a + " " + a, "--max-features 0 " + a + " " + a, "--bogus " + a + " " + a,
+        std::string("-o")}) {
     SCOPED_TRACE(args);
     const RunResult r = Run("CLI match " + args);
     EXPECT_EQ(r.exit_code, 2);

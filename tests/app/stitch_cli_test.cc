@@ -74,8 +74,9 @@ class StitchCliTest : public ::testing::Test {
     in_ = dir_ / "in";
     out_ = dir_ / "out";
   }
+  // CONVEXSTITCH_TEST_KEEP_DIR=1 keeps the inputs, outputs and reports for inspection.
   void TearDown() override {
-    if (std::getenv("KEEP_DIR") == nullptr) fs::remove_all(dir_);
+    if (std::getenv("CONVEXSTITCH_TEST_KEEP_DIR") == nullptr) fs::remove_all(dir_);
   }
 
   // Runs the CLI with `args`, capturing stdout and stderr separately.
@@ -97,12 +98,12 @@ class StitchCliTest : public ::testing::Test {
     result.err = ReadFile(err_file);
     fs::remove(err_file);
     EXPECT_LT(result.seconds, kMaxRunSeconds) << args;
-    if (std::getenv("PRINT_TIMES")) std::printf("%.2f s: %s\n", result.seconds, args.c_str());
     return result;
   }
 
   // Saves `views` as <folder>/<prefix><i>.png.
-  static std::vector<std::string> WriteViews(const fs::path& folder, const std::vector<Image>& views,
+  static std::vector<std::string> WriteViews(const fs::path& folder,
+                                             const std::vector<Image>& views,
                                              const std::string& prefix = "view") {
     fs::create_directories(folder);
     std::vector<std::string> paths;
@@ -127,7 +128,8 @@ class StitchCliTest : public ::testing::Test {
 
   // A failed run leaves neither a panorama nor a temporary file in the output folder.
   void ExpectNoOutput() const {
-    EXPECT_TRUE(ListDir(out_).empty()) << "left behind: " << ::testing::PrintToString(ListDir(out_));
+    EXPECT_TRUE(ListDir(out_).empty())
+        << "left behind: " << ::testing::PrintToString(ListDir(out_));
   }
 
   std::string Output(const std::string& name = "pano.png") const { return (out_ / name).string(); }
@@ -188,7 +190,8 @@ TEST_F(StitchCliTest, SingleImageIsInvalidInput) {
 }
 
 TEST_F(StitchCliTest, NonImageFilesAreSkippedWithAWarning) {
-  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 5);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 5);
   WriteViews(in_, truth.views);
   std::ofstream(in_ / "notes.txt") << "not an image\n";
   std::ofstream(in_ / "matches.csv") << "1,2,3,4\n";
@@ -220,7 +223,8 @@ void WriteTruncatedJpeg(const fs::path& path, const Image& image, double keep_fr
 }
 
 TEST_F(StitchCliTest, TruncatedJpegIsLeftOutWithItsReason) {
-  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 7);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 7);
   WriteViews(in_, truth.views);
   // An unrelated texture, so that the file could not be used even if it decoded partially.
   const Image other = test::MakeTexture(kViewWidth, kViewHeight, 99);
@@ -271,12 +275,13 @@ TEST_F(StitchCliTest, ImagesWithoutOverlapFail) {
 }
 
 TEST_F(StitchCliTest, ImagesOfVeryDifferentSizesAreStitchedOrRejectedClearly) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 13);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 13);
   const Image small = ResizeImage(truth.views[1], kViewWidth / 2, kViewHeight / 2);
   WriteViews(in_, {truth.views[0], small});
   const std::string report = (dir_ / "report.json").string();
-  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() +
-                          " --model planar --report " + report);
+  const RunResult r =
+      Run("stitch " + in_.string() + " -o " + Output() + " --model planar --report " + report);
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << "\n" << r.err;
   if (r.exit_code == 1) {
     // A clear failure: a reason on stderr and no output.
@@ -307,7 +312,8 @@ TEST_F(StitchCliTest, ImagesOfVeryDifferentSizesAreStitchedOrRejectedClearly) {
 }
 
 TEST_F(StitchCliTest, UnwritableOutputFolderIsAnIoError) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 15);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 15);
   WriteViews(in_, truth.views);
   const fs::path missing = dir_ / "missing_dir";
   const RunResult r = Run("stitch " + in_.string() + " -o " + (missing / "pano.png").string());
@@ -318,7 +324,8 @@ TEST_F(StitchCliTest, UnwritableOutputFolderIsAnIoError) {
 }
 
 TEST_F(StitchCliTest, OutputExtensionWithoutWriterIsAnIoError) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 17);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 17);
   WriteViews(in_, truth.views);
   const RunResult r = Run("stitch " + in_.string() + " -o " + Output("pano.xyz"));
   EXPECT_EQ(r.exit_code, 3);
@@ -328,7 +335,8 @@ TEST_F(StitchCliTest, OutputExtensionWithoutWriterIsAnIoError) {
 }
 
 TEST_F(StitchCliTest, CanvasOverTheBudgetFails) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 19);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 19);
   WriteViews(in_, truth.views);
   const RunResult r = Run("stitch " + in_.string() + " -o " + Output() + " --max-megapixels 0.01");
   EXPECT_EQ(r.exit_code, 1);
@@ -340,7 +348,8 @@ TEST_F(StitchCliTest, CanvasOverTheBudgetFails) {
 // The report and determinism.
 
 TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
-  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 21);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 21);
   WriteViews(in_, truth.views);
   const std::string report = (dir_ / "report.json").string();
   const RunResult r = Run("stitch " + in_.string() + " -o " + Output() +
@@ -397,12 +406,14 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
     H[i] = ParseMatrix(t["H_pano_from_image"]);
     // The image centre lands inside the output, on a covered pixel.
     const Eigen::Vector2d c =
-        (H[i] * Eigen::Vector3d(0.5 * (kViewWidth - 1), 0.5 * (kViewHeight - 1), 1.0)).hnormalized();
+        (H[i] * Eigen::Vector3d(0.5 * (kViewWidth - 1), 0.5 * (kViewHeight - 1), 1.0))
+            .hnormalized();
     SCOPED_TRACE("image " + std::to_string(i) + " centre at " + std::to_string(c.x()) + ", " +
                  std::to_string(c.y()));
     ASSERT_TRUE(c.x() >= 0 && c.x() < w && c.y() >= 0 && c.y() < h);
-    EXPECT_EQ(out.image.at(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())), 3),
-              1.0f);
+    EXPECT_EQ(
+        out.image.at(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())), 3),
+        1.0f);
   }
   // Relative transforms match the truth: H[i]^-1 H[j] ~ W[i]^-1 W[j].
   for (int a = 0; a < 3; ++a) {
@@ -418,7 +429,8 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
 }
 
 TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
-  const test::PlanarViews truth = test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 23);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 23);
   WriteViews(in_, truth.views);
   const std::string base = "stitch " + in_.string() + " --quiet -o ";
   ASSERT_EQ(Run(base + Output("a.png") + " --threads 1").exit_code, 0);
@@ -436,7 +448,8 @@ TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
 // compare.
 
 TEST_F(StitchCliTest, CompareThresholdSemantics) {
-  const test::PlanarViews truth = test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 25);
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 25);
   WriteViews(in_, truth.views);
   {
     const RunResult r = Run("stitch " + in_.string() + " -o " + Output());
@@ -489,9 +502,9 @@ TEST_F(StitchCliTest, CompareThresholdSemantics) {
   const std::string above = std::to_string(kShift + 2 * kQuantization);
   const std::string enough_percent = std::to_string(2 * one_sample_percent);
   for (const Case& c : std::vector<Case>{
-           {"--fail " + above, 0},                       // Under the per-sample threshold.
-           {"--fail " + half, 1},                        // Over it, 0% allowed.
-           {"--failpercent " + enough_percent, 0},       // One failing sample is allowed.
+           {"--fail " + above, 0},                  // Under the per-sample threshold.
+           {"--fail " + half, 1},                   // Over it, 0% allowed.
+           {"--failpercent " + enough_percent, 0},  // One failing sample is allowed.
            {"--failpercent " + std::to_string(0.5 * one_sample_percent), 1},
            {"--failpercent 100 --hardfail " + half, 1},  // The hard limit still applies.
            {"--failpercent 100 --hardfail " + above, 0},
@@ -522,7 +535,8 @@ TEST_F(StitchCliTest, CompareThresholdSemantics) {
   // A different size never agrees; a missing file is an I/O error.
   const std::string cropped = Output("cropped.png");
   ASSERT_TRUE(SaveImage(cropped, ResizeImage(loaded.image, loaded.image.width_px - 1,
-                                             loaded.image.height_px)).ok());
+                                             loaded.image.height_px))
+                  .ok());
   {
     const RunResult r = Run("compare " + a + " " + cropped + " --failpercent 100");
     EXPECT_EQ(r.exit_code, 1);
@@ -538,9 +552,12 @@ TEST_F(StitchCliTest, CompareThresholdSemantics) {
 
 TEST_F(StitchCliTest, BatchStitchesGoodFoldersDespiteABadOne) {
   const fs::path root = in_;
-  WriteViews(root / "alpha", test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 31).views);
-  WriteViews(root / "beta", test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 32).views);
-  WriteViews(root / "gamma", test::MakePlanarViews(1, kViewWidth, kViewHeight, kViewOverlap, 33).views);
+  WriteViews(root / "alpha",
+             test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 31).views);
+  WriteViews(root / "beta",
+             test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 32).views);
+  WriteViews(root / "gamma",
+             test::MakePlanarViews(1, kViewWidth, kViewHeight, kViewOverlap, 33).views);
   fs::create_directories(root / "no_images");  // Not a folder with images: not listed.
   const fs::path outdir = out_ / "batch";
   const RunResult r = Run("batch " + root.string() + " -o " + outdir.string() + " --jobs 2");
@@ -569,7 +586,7 @@ TEST_F(StitchCliTest, BatchStitchesGoodFoldersDespiteABadOne) {
   }
   // Nothing but the outputs, reports and the summary (no temporary files).
   EXPECT_EQ(ListDir(outdir), (std::vector<std::string>{"alpha.json", "alpha.png", "beta.json",
-                                                        "beta.png", "summary.json"}));
+                                                       "beta.png", "summary.json"}));
 }
 
 }  // namespace
