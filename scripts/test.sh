@@ -16,7 +16,14 @@ if [ "${1:-}" = "--sanitize" ]; then
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1
   export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp"
   # The install test rebuilds a consumer outside the sanitizer flags: skip it here.
-  ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900 -E '^install/'
+  # OpenImageIO 2.4 leaks a std::string when libpng longjmps out of a truncated PNG; LSan's fast
+  # unwinder stops inside libstdc++ there, so the libOpenImageIO suppression only matches with
+  # full unwinding, which is too slow for the whole suite: that one test runs on its own with it.
+  truncated_png_test='io/ImageIoTest.UnreadableFilesGiveIoErrorWithMessage'
+  ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900 \
+    -E "^install/|^${truncated_png_test}\$"
+  ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" \
+    ctest --test-dir "$build" --output-on-failure --timeout 900 -R "^${truncated_png_test}\$"
 else
   build=build
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
