@@ -49,6 +49,24 @@ long long Args::IntValue(const std::string& flag) {
   return value;
 }
 
+void ApplySolverName(const std::string& name, HomographyEstimationOptions* options) {
+  constexpr std::string_view kConvexPrefix = "convexdlt-";
+  if (name == "dlt") {
+    options->gnc.solver = LinearSolver::kDlt;
+    options->lo_ransac.lo_solver = LinearSolver::kDlt;
+    return;
+  }
+  EllipseFitMethod fit;
+  if (name.rfind(kConvexPrefix, 0) != 0 ||
+      !EllipseFitMethodFromString(std::string_view(name).substr(kConvexPrefix.size()), &fit)) {
+    throw UsageError("unknown --solver '" + name + "'");
+  }
+  options->gnc.solver = LinearSolver::kConvexDlt;
+  options->lo_ransac.lo_solver = LinearSolver::kConvexDlt;
+  options->gnc.convex_dlt.fit = fit;
+  options->lo_ransac.convex_dlt.fit = fit;
+}
+
 int ExitCodeForStatus(Status status) {
   switch (status) {
     case Status::kOk:

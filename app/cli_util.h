@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "convexstitch/core/status.h"
+#include "convexstitch/estimation/estimate_homography.h"
 
 namespace convexstitch::cli {
 
@@ -46,6 +47,10 @@ class Args {
   size_t index_ = 0;
   std::optional<std::string> inline_value_;
 };
+
+// Sets the linear solver of every estimator in `options` from a --solver name: "dlt",
+// "convexdlt-bbox", "convexdlt-minrect" or "convexdlt-minquad". Throws UsageError otherwise.
+void ApplySolverName(const std::string& name, HomographyEstimationOptions* options);
 
 // Exit code for a library status (kIoError -> 3, input problems -> 4, others -> 1).
 int ExitCodeForStatus(Status status);

@@ -69,6 +69,7 @@ struct HomographyCommandOptions {
   std::uint64_t seed = kDefaultSeed;
   int image_width_px = 0;
   int image_height_px = 0;
+  HomographyEstimationOptions estimation;  // Solver and method, from --solver and --robust.
 };
 
 void ParseImageSize(const std::string& text, int* width, int* height) {
@@ -114,17 +115,8 @@ HomographyCommandOptions ParseArgs(const std::vector<std::string>& argv) {
     }
   }
   if (options.input.empty()) throw UsageError("missing INPUT (a file, or - for stdin)");
-  if (options.solver != "dlt" && options.solver.rfind("convexdlt-", 0) != 0) {
-    throw UsageError("unknown --solver '" + options.solver + "'");
-  }
-  if (options.solver != "dlt") {
-    EllipseFitMethod fit;
-    if (!EllipseFitMethodFromString(options.solver.substr(10), &fit)) {
-      throw UsageError("unknown --solver '" + options.solver + "'");
-    }
-  }
-  RobustMethod method;
-  if (!RobustMethodFromString(options.robust, &method)) {
+  ApplySolverName(options.solver, &options.estimation);
+  if (!RobustMethodFromString(options.robust, &options.estimation.method)) {
     throw UsageError("unknown --robust '" + options.robust + "'");
   }
   return options;
@@ -162,15 +154,7 @@ int RunHomographyCommand(const std::vector<std::string>& argv) {
   const Correspondences& data = read.correspondences;
   out["num_points"] = data.src.size();
 
-  HomographyEstimationOptions estimation;
-  RobustMethodFromString(options.robust, &estimation.method);
-  if (options.solver == "dlt") {
-    estimation.gnc.solver = LinearSolver::kDlt;
-    estimation.lo_ransac.lo_solver = LinearSolver::kDlt;
-  } else {
-    EllipseFitMethodFromString(options.solver.substr(10), &estimation.gnc.convex_dlt.fit);
-    estimation.lo_ransac.convex_dlt.fit = estimation.gnc.convex_dlt.fit;
-  }
+  HomographyEstimationOptions estimation = options.estimation;
   estimation.inlier_threshold_px = options.threshold_px;
   estimation.lo_ransac.max_error_px = options.threshold_px;
   estimation.gnc.final_inlier_threshold_px = options.threshold_px;
@@ -185,7 +169,7 @@ int RunHomographyCommand(const std::vector<std::string>& argv) {
   const bool is_robust = estimation.method != RobustMethod::kNone;
   if (!is_robust) {
     // No rejection of any kind: the linear solver on every correspondence, reported as is.
-    plain = options.solver == "dlt"
+    plain = estimation.gnc.solver == LinearSolver::kDlt
                 ? SolveHomographyDlt(data.src, data.dst)
                 : SolveHomographyConvexDlt(data.src, data.dst, {}, estimation.gnc.convex_dlt);
   } else {

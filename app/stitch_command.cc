@@ -122,16 +122,7 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     if (v != "mestimator" && v != "lo-ransac") throw UsageError("unknown --estimator '" + v + "'");
     RobustMethodFromString(v, &s.estimation.method);
   } else if (token == "--solver") {
-    const std::string v = args->Value(token);
-    if (v == "dlt") {
-      s.estimation.gnc.solver = LinearSolver::kDlt;
-      s.estimation.lo_ransac.lo_solver = LinearSolver::kDlt;
-    } else if (v.rfind("convexdlt-", 0) == 0 &&
-               EllipseFitMethodFromString(v.substr(10), &s.estimation.gnc.convex_dlt.fit)) {
-      s.estimation.lo_ransac.convex_dlt.fit = s.estimation.gnc.convex_dlt.fit;
-    } else {
-      throw UsageError("unknown --solver '" + v + "'");
-    }
+    ApplySolverName(args->Value(token), &s.estimation);
   } else if (token == "--threads") {
     s.num_threads = static_cast<int>(args->IntValue(token));
     if (s.num_threads < 1) throw UsageError("--threads must be >= 1");

@@ -11,14 +11,6 @@
 namespace convexstitch {
 namespace {
 
-HomographySolverResult Failure(Status status, std::string message, int num_points) {
-  HomographySolverResult result;
-  result.status = status;
-  result.message = std::move(message);
-  result.num_points = num_points;
-  return result;
-}
-
 // The source normalization of Sec. 5.1: the ellipse centre moves to the origin and the
 // semi-major axis to r_a = 1 (translation and isotropic scale, so the rotation theta stays).
 Eigen::Matrix3d EllipseNormalization(const Ellipse& e) {
@@ -51,7 +43,7 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   std::string message;
   const Status status =
       internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
-  if (status != Status::kOk) return Failure(status, message, num_points);
+  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
 
   // n = 4: rank(B) = 8 and lambda_+ = 0, so Eq. (21) reduces to the DLT null vector and the
   // constraint cannot be enforced (Sec. 5.2). Four points are the corners of a quadrilateral
@@ -80,7 +72,7 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
     fit = FitEllipse(src, EllipseFitMethod::kMinRect, fit_weights);
   }
   if (!fit.ok()) {
-    return Failure(fit.status, "ellipse fit failed: " + fit.message, num_points);
+    return internal::SolverFailure(fit.status, "ellipse fit failed: " + fit.message, num_points);
   }
 
   // Sec. 5.1 normalization of the source; Hartley normalization of the destination. An
@@ -89,13 +81,14 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   const Eigen::Matrix3d T_src = EllipseNormalization(fit.ellipse);
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_dst) {
-    return Failure(Status::kDegenerateConfiguration, "all destination points coincide", num_points);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "all destination points coincide", num_points);
   }
   const Points2 src_n = TransformPoints(T_src, src);
   const Points2 dst_n = TransformPoints(*T_dst, dst);
   if (internal::AreCollinear(dst_n, weights)) {
-    return Failure(Status::kDegenerateConfiguration, "the destination points are collinear",
-                   num_points);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "the destination points are collinear", num_points);
   }
 
   // S1 of the normalized ellipse (Eq. 19: d = e = 0).
@@ -114,8 +107,9 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   if (P_ldlt.info() != Eigen::Success ||
       !(pivots.minCoeff() > kMinPivotRatio * pivots.cwiseAbs().maxCoeff()) ||
       internal::AreCollinear(src_n, weights)) {
-    return Failure(Status::kDegenerateConfiguration,
-                   "B1 is singular: the weighted source points are collinear", num_points);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "B1 is singular: the weighted source points are collinear",
+                                   num_points);
   }
   // Eq. (23)-(24): h12 = -B1^-1 B2 h3 = [P^-1 Qx; P^-1 Qy] h3 and the Schur complement
   // B3 - B2^T B1^-1 B2 = R - Qx P^-1 Qx - Qy P^-1 Qy.
@@ -131,9 +125,9 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   const Eigen::Vector3d schur_eig =
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly).eigenvalues();
   if (!(schur_eig[1] > kMinRankRatio * eq.R.trace())) {
-    return Failure(Status::kDegenerateConfiguration,
-                   "rank(A) < 8: fewer than 4 distinct correspondences in general position",
-                   num_points);
+    return internal::SolverFailure(
+        Status::kDegenerateConfiguration,
+        "rank(A) < 8: fewer than 4 distinct correspondences in general position", num_points);
   }
   const Eigen::Matrix3d M = S1.inverse() * schur;  // Eq. (24).
 
@@ -144,7 +138,8 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   // among several candidates (possible only through rounding) by the smallest cost.
   const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
   if (eig.info() != Eigen::Success) {
-    return Failure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed", num_points);
+    return internal::SolverFailure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed",
+                                   num_points);
   }
   constexpr double kMaxImaginaryRatio = 1e-9;
   double best_cost = std::numeric_limits<double>::infinity();
@@ -164,10 +159,11 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
     }
   }
   if (!(h3_constraint > 0.0)) {
-    return Failure(Status::kNoPositiveEigenvalue,
-                   "no eigenvector of M satisfies h3^T S1 h3 > 0 (Lemma 1 violated; the data "
-                   "are degenerate)",
-                   num_points);
+    return internal::SolverFailure(
+        Status::kNoPositiveEigenvalue,
+        "no eigenvector of M satisfies h3^T S1 h3 > 0 (Lemma 1 violated; the data "
+        "are degenerate)",
+        num_points);
   }
   h3 /= std::sqrt(h3_constraint);  // Scale so that h^T S h = 1 (Eq. 21).
   Eigen::Matrix<double, 9, 1> h;
@@ -184,8 +180,8 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   result.H_dst_from_src =
       NormalizeHomographyScale(DenormalizeHomography(internal::MatrixFromRows(h), T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
-    return Failure(Status::kDegenerateConfiguration, "the ConvexDLT solution is not finite",
-                   num_points);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "the ConvexDLT solution is not finite", num_points);
   }
   return result;
 }

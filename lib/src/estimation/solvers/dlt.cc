@@ -9,14 +9,6 @@
 namespace convexstitch {
 namespace {
 
-HomographySolverResult Failure(Status status, std::string message, int num_points) {
-  HomographySolverResult result;
-  result.status = status;
-  result.message = std::move(message);
-  result.num_points = num_points;
-  return result;
-}
-
 // The map from the canonical projective basis (e1, e2, e3, [1 1 1]) to four points, or
 // nullopt when three of them are collinear (relative test on the 3x3 determinants).
 std::optional<Eigen::Matrix3d> BasisMap(std::span<const Point2> p) {
@@ -49,23 +41,23 @@ HomographySolverResult SolveHomography4Point(std::span<const Point2> src,
   int num_points = 0;
   std::string message;
   const Status status = internal::ValidateCorrespondences(src, dst, {}, 4, &num_points, &message);
-  if (status != Status::kOk) return Failure(status, message, num_points);
+  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
 
   // Conditioning keeps the determinant tests unit-free and the composition well scaled.
   const std::optional<Eigen::Matrix3d> T_src = HartleyNormalization(src);
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst);
   if (!T_src || !T_dst) {
-    return Failure(Status::kDegenerateConfiguration, "the four points coincide", 4);
+    return internal::SolverFailure(Status::kDegenerateConfiguration, "the four points coincide", 4);
   }
   const Points2 src_n = TransformPoints(*T_src, src);
   const Points2 dst_n = TransformPoints(*T_dst, dst);
   const std::optional<Eigen::Matrix3d> M_src = BasisMap(src_n);
   const std::optional<Eigen::Matrix3d> M_dst = BasisMap(dst_n);
   if (!M_src || !M_dst) {
-    return Failure(Status::kDegenerateConfiguration,
-                   std::string("three of the four points are collinear in the ") +
-                       (!M_src ? "source" : "destination") + " image",
-                   4);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   std::string("three of the four points are collinear in the ") +
+                                       (!M_src ? "source" : "destination") + " image",
+                                   4);
   }
   // H_n maps the basis images src_n[k] to dst_n[k]: H_n = M_dst * M_src^-1.
   const Eigen::Matrix3d H_n = *M_dst * M_src->inverse();
@@ -75,7 +67,8 @@ HomographySolverResult SolveHomography4Point(std::span<const Point2> src,
   result.num_points = 4;
   result.H_dst_from_src = NormalizeHomographyScale(DenormalizeHomography(H_n, *T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
-    return Failure(Status::kDegenerateConfiguration, "the minimal solve is not finite", 4);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "the minimal solve is not finite", 4);
   }
   return result;
 }
@@ -87,20 +80,20 @@ HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
   std::string message;
   const Status status =
       internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
-  if (status != Status::kOk) return Failure(status, message, num_points);
+  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
 
   const std::optional<Eigen::Matrix3d> T_src = HartleyNormalization(src, weights);
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_src || !T_dst) {
-    return Failure(Status::kDegenerateConfiguration,
-                   std::string("all ") + (!T_src ? "source" : "destination") + " points coincide",
-                   num_points);
+    return internal::SolverFailure(
+        Status::kDegenerateConfiguration,
+        std::string("all ") + (!T_src ? "source" : "destination") + " points coincide", num_points);
   }
   const Points2 src_n = TransformPoints(*T_src, src);
   const Points2 dst_n = TransformPoints(*T_dst, dst);
   const bool src_collinear = internal::AreCollinear(src_n, weights);
   if (src_collinear || internal::AreCollinear(dst_n, weights)) {
-    return Failure(
+    return internal::SolverFailure(
         Status::kDegenerateConfiguration,
         std::string("the ") + (src_collinear ? "source" : "destination") + " points are collinear",
         num_points);
@@ -109,15 +102,16 @@ HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
   // Eq. (3): h = eigenvector of B with the smallest eigenvalue.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(eq.Full());
   if (eig.info() != Eigen::Success) {
-    return Failure(Status::kDegenerateConfiguration, "eigen-decomposition of B failed", num_points);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "eigen-decomposition of B failed", num_points);
   }
   // rank(B) must be 8: with fewer than 4 distinct correspondences in general position (e.g.
   // three matches repeated) the null space has more than one dimension and h is arbitrary.
   constexpr double kMinRankRatio = 1e-12;
   if (!(eig.eigenvalues()[1] > kMinRankRatio * eig.eigenvalues()[8])) {
-    return Failure(Status::kDegenerateConfiguration,
-                   "rank(A) < 8: fewer than 4 distinct correspondences in general position",
-                   num_points);
+    return internal::SolverFailure(
+        Status::kDegenerateConfiguration,
+        "rank(A) < 8: fewer than 4 distinct correspondences in general position", num_points);
   }
   const Eigen::Matrix<double, 9, 1> h = eig.eigenvectors().col(0);
   HomographySolverResult result;
@@ -128,7 +122,8 @@ HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
   result.H_dst_from_src =
       NormalizeHomographyScale(DenormalizeHomography(internal::MatrixFromRows(h), *T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
-    return Failure(Status::kDegenerateConfiguration, "the DLT solution is not finite", num_points);
+    return internal::SolverFailure(Status::kDegenerateConfiguration,
+                                   "the DLT solution is not finite", num_points);
   }
   return result;
 }

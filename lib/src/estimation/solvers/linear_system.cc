@@ -102,6 +102,14 @@ bool AreCollinear(std::span<const Point2> points, std::span<const double> weight
   return !(eig[1] > 0.0) || !(eig[0] > kCollinearEigenRatio * eig[1]);
 }
 
+HomographySolverResult SolverFailure(Status status, std::string message, int num_points) {
+  HomographySolverResult result;
+  result.status = status;
+  result.message = std::move(message);
+  result.num_points = num_points;
+  return result;
+}
+
 Eigen::Matrix3d MatrixFromRows(const Eigen::Matrix<double, 9, 1>& h) {
   Eigen::Matrix3d H;
   H << h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8];

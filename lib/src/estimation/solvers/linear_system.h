@@ -6,6 +6,7 @@
 #include <string>
 
 #include "convexstitch/core/status.h"
+#include "convexstitch/estimation/solvers/solver_result.h"
 #include "convexstitch/geometry/homography.h"
 
 namespace convexstitch::internal {
@@ -47,6 +48,9 @@ Status ValidateCorrespondences(std::span<const Point2> src,
 // True when the points with weight > 0 are (numerically) collinear or coincide: the smaller
 // eigenvalue of their 2x2 scatter is below 1e-12 of the larger one.
 bool AreCollinear(std::span<const Point2> points, std::span<const double> weights);
+
+// A result carrying only a failure status, its message and the number of weighted points.
+HomographySolverResult SolverFailure(Status status, std::string message, int num_points);
 
 // Builds H from h = [h1; h2; h3] (rows).
 Eigen::Matrix3d MatrixFromRows(const Eigen::Matrix<double, 9, 1>& h);
