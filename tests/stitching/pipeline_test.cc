@@ -124,7 +124,7 @@ TEST_F(PipelineTest, PlanarViewsRecoverKnownHomographies) {
     }
   }
   ASSERT_GT(count, 100000);
-  const double psnr = 10.0 * std::log10(count / sum_sq);
+  const double psnr = 10.0 * std::log10(static_cast<double>(count) / sum_sq);
   EXPECT_GT(psnr, kMinPanoramaPsnrDb);
 }
 
@@ -190,7 +190,7 @@ TEST_F(PipelineTest, RotatingCameraRecoversFocalAndRotations) {
     }
   }
   ASSERT_GT(count, 50000);
-  EXPECT_GT(10.0 * std::log10(count / sum_sq), kMinPanoramaPsnrDb);
+  EXPECT_GT(10.0 * std::log10(static_cast<double>(count) / sum_sq), kMinPanoramaPsnrDb);
 }
 
 TEST_F(PipelineTest, OutputIsBitIdenticalAcrossRunsAndThreadCounts) {
