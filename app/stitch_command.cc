@@ -19,6 +19,7 @@
 #include "convexstitch/io/compare.h"
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image_io.h"
+#include "convexstitch/io/image_stream.h"
 #include "convexstitch/stitching/pipeline.h"
 
 namespace convexstitch::cli {
@@ -53,6 +54,14 @@ options:
   --no-gain                disable gain compensation
   --crop                   crop to the largest fully covered rectangle
   --jpeg-quality Q         1..100 (default 95)
+  --memory-budget MB       compositing memory, decoded-input cache included (default 1024)
+  --depth D                auto (default: the inputs' highest) | 8 | 16 | float
+  --tiled                  tiled TIFF/EXR output (256 px tiles); BigTIFF is automatic past 4 GB
+  --bigtiff                force BigTIFF (TIFF output)
+  --pyramid                tiled TIFF with reduced-resolution levels for viewers
+  --masks DIR              feature masks: DIR/<stem>.<image extension> for each input (where
+                           it exists) limits its features to where channel 0 > 0.5; it must
+                           have the image's size
   --quiet                  no progress output
   -h, --help               this help
 
@@ -94,8 +103,47 @@ struct StitchCliOptions {
   std::string output;
   std::string report;
   bool quiet = false;
-  int jpeg_quality = 95;
+  std::string masks_dir;      // --masks: folder of feature masks, by file stem.
+  ImageWriterOptions writer;  // --depth, --tiled, --bigtiff, --pyramid, --jpeg-quality.
   StitchOptions stitch;
+};
+
+// Streams one panorama into its file: opens the writer when the final size is known, then
+// writes the rows as the compositor produces them. Finish() renames the file into place; a
+// sink destroyed without it leaves nothing behind (ImageWriter removes its temporary).
+class FileSink final : public PanoramaSink {
+ public:
+  FileSink(std::string path, ImageWriterOptions options)
+      : path_(std::move(path)), options_(std::move(options)) {}
+  Status Begin(const CanvasBounds& canvas,
+               int channels,
+               PixelFormat format,
+               std::string* message) override {
+    ImageWriter::OpenResult opened =
+        ImageWriter::Open(path_, canvas.width_px, canvas.height_px, channels, format, options_);
+    if (!opened.ok()) {
+      *message = opened.message;
+      return opened.status;
+    }
+    writer_ = std::move(opened.writer);
+    return Status::kOk;
+  }
+  Status WriteRows(int y0, const Image& rows, std::string* message) override {
+    return writer_->WriteRows(y0, rows, message);
+  }
+  Status Finish(std::string* message) {
+    if (!writer_) {
+      *message = path_ + ": nothing was written";
+      return Status::kIoError;
+    }
+    return writer_->Finish(message);
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  ImageWriterOptions options_;
+  std::unique_ptr<ImageWriter> writer_;
 };
 
 // Parses the stitch options shared by `stitch` and `batch`; returns false if `token` is not
@@ -165,8 +213,34 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
   } else if (token == "--crop") {
     s.compose.crop = true;
   } else if (token == "--jpeg-quality") {
-    o->jpeg_quality = static_cast<int>(args->IntValue(token));
-    if (o->jpeg_quality < 1 || o->jpeg_quality > 100) throw UsageError("--jpeg-quality: 1..100");
+    o->writer.jpeg_quality = static_cast<int>(args->IntValue(token));
+    if (o->writer.jpeg_quality < 1 || o->writer.jpeg_quality > 100) {
+      throw UsageError("--jpeg-quality: 1..100");
+    }
+  } else if (token == "--memory-budget") {
+    s.memory_budget_mb = args->DoubleValue(token);
+    if (!(s.memory_budget_mb >= 64)) throw UsageError("--memory-budget must be >= 64 (MB)");
+  } else if (token == "--depth") {
+    const std::string v = args->Value(token);
+    if (v == "auto")
+      o->writer.format.reset();
+    else if (v == "8")
+      o->writer.format = PixelFormat::kUInt8;
+    else if (v == "16")
+      o->writer.format = PixelFormat::kUInt16;
+    else if (v == "float")
+      o->writer.format = PixelFormat::kFloat32;
+    else
+      throw UsageError("unknown --depth '" + v + "' (auto, 8, 16 or float)");
+  } else if (token == "--tiled") {
+    o->writer.tiled = true;
+  } else if (token == "--bigtiff") {
+    o->writer.bigtiff = true;
+  } else if (token == "--pyramid") {
+    o->writer.pyramid = true;
+    o->writer.tiled = true;
+  } else if (token == "--masks") {
+    o->masks_dir = args->Value(token);
   } else if (token == "--quiet") {
     o->quiet = true;
   } else {
@@ -204,6 +278,40 @@ bool CollectInputs(const std::vector<std::string>& inputs,
     } else {
       *error = input + ": no such file or folder";
       return false;
+    }
+  }
+  return true;
+}
+
+// The feature mask of every image: the image file in `dir` with the image's stem (the first
+// by name if several extensions exist; never the image itself), or "" when there is none.
+bool FindMasks(const std::string& dir,
+               const std::vector<std::string>& images,
+               std::vector<std::string>* masks,
+               std::string* error) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    *error = dir + ": no such folder (--masks)";
+    return false;
+  }
+  std::vector<fs::path> candidates;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.is_regular_file() && HasImageFileExtension(entry.path().string())) {
+      candidates.push_back(entry.path());
+    }
+  }
+  if (ec) {
+    *error = dir + ": cannot list the folder (--masks): " + ec.message();
+    return false;
+  }
+  std::sort(candidates.begin(), candidates.end());
+  masks->assign(images.size(), "");
+  for (size_t i = 0; i < images.size(); ++i) {
+    const fs::path image(images[i]);
+    for (const fs::path& candidate : candidates) {
+      if (candidate.stem() != image.stem() || fs::equivalent(candidate, image, ec)) continue;
+      (*masks)[i] = candidate.string();
+      break;
     }
   }
   return true;
@@ -290,8 +398,11 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
     pj["rms_error_initial_px"] = pano.alignment.rms_error_initial_px;
     pj["rms_error_final_px"] = pano.alignment.rms_error_final_px;
     if (pano.rendered) {
-      pj["width"] = pano.composed.panorama.width_px;
-      pj["height"] = pano.composed.panorama.height_px;
+      pj["width"] = pano.composed.canvas.width_px;
+      pj["height"] = pano.composed.canvas.height_px;
+      pj["tiles"] = pano.composed.num_tiles;
+      pj["concurrent_tiles"] = pano.composed.concurrent_tiles;
+      pj["estimated_compose_mb"] = pano.composed.estimated_peak_mb;
       pj["num_bands"] = pano.composed.num_bands;
       // Per image, the transform into OUTPUT pixel coordinates.
       const CanvasBounds& c = pano.composed.canvas;
@@ -340,6 +451,12 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     log << "convexstitch: " << *summary << '\n';
     return kExitInvalidInput;
   }
+  StitchOptions stitch_options = o.stitch;
+  if (!o.masks_dir.empty() && !FindMasks(o.masks_dir, images, &stitch_options.mask_paths, &error)) {
+    *summary = error;
+    log << "convexstitch: " << error << '\n';
+    return kExitIo;
+  }
   if (!CanWriteImageFile(o.output, &error)) {
     *summary = error;
     log << "convexstitch: " << error << '\n';
@@ -364,27 +481,38 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
       }
     };
   }
-  const StitchResult result = Stitch(images, o.stitch, progress);
+  // Every panorama streams into its file while it is composed (never whole in memory).
+  std::vector<std::unique_ptr<FileSink>> sinks;
+  const StitchSinkFactory factory = [&](const StitchPanorama& pano) -> PanoramaSink* {
+    ImageWriterOptions writer = o.writer;
+    writer.metadata = pano.metadata;
+    sinks.push_back(std::make_unique<FileSink>(ComponentPath(o.output, pano.name), writer));
+    return sinks.back().get();
+  };
+  const StitchResult result = Stitch(images, stitch_options, progress, factory);
   std::vector<std::string> written;
   int code = result.ok() ? kExitOk : (result.status == Status::kIoError ? kExitIo : kExitFailed);
   for (const StitchPanorama& pano : result.panoramas) {
+    FileSink* sink = nullptr;
+    for (const auto& s : sinks) {
+      if (s->path() == ComponentPath(o.output, pano.name)) sink = s.get();
+    }
     if (!pano.rendered) {
       written.emplace_back("");
       if (!o.quiet) log << "convexstitch: panorama not rendered: " << pano.status_message << '\n';
+      if (pano.composed.status == Status::kIoError) code = kExitIo;
       continue;
     }
-    const std::string path = ComponentPath(o.output, pano.name);
-    SaveImageOptions save;
-    save.jpeg_quality = o.jpeg_quality;
-    const SaveImageResult saved = SaveImage(path, pano.composed.panorama, save);
-    if (!saved.ok()) {
-      log << "convexstitch: " << saved.message << '\n';
+    std::string finish_error;
+    if (sink == nullptr || sink->Finish(&finish_error) != Status::kOk) {
+      log << "convexstitch: " << finish_error << '\n';
       written.emplace_back("");
       code = kExitIo;
       continue;
     }
-    written.push_back(path);
+    written.push_back(sink->path());
   }
+  sinks.clear();  // Removes the temporaries of panoramas that failed.
   for (const StitchInputReport& in : result.inputs) {
     if (!in.used && !o.quiet)
       log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';

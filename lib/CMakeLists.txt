@@ -30,10 +30,11 @@ convexstitch_add_module(NAME estimation
 # io: the Image type, image files (OpenImageIO) and resizing (OpenCV); both PRIVATE, neither
 # appears in the public headers.
 find_package(OpenImageIO REQUIRED)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d stitching)
 convexstitch_add_module(NAME io
   SOURCES src/io/image.cc
           src/io/image_io.cc
+          src/io/image_stream.cc
           src/io/compare.cc
           src/io/formats.cc
   PUBLIC_LINK convexstitch::core
@@ -42,6 +43,7 @@ convexstitch_add_module(NAME io
 # features: SIFT detection and matching. OpenCV only inside the .cc files.
 convexstitch_add_module(NAME features
   SOURCES src/features/features.cc
+          src/features/kd_forest.cc
   PUBLIC_LINK convexstitch::io convexstitch::geometry
   PRIVATE_LINK opencv_core opencv_features2d opencv_imgproc)
 
@@ -53,9 +55,10 @@ convexstitch_add_module(NAME stitching
           src/stitching/alignment.cc
           src/stitching/compose.cc
           src/stitching/pipeline.cc
+          src/stitching/seam_graphcut.cc
   PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io
               convexstitch::features
-  PRIVATE_LINK Ceres::ceres opencv_core opencv_imgproc)
+  PRIVATE_LINK Ceres::ceres opencv_core opencv_imgproc opencv_stitching)
 
 # Umbrella target.
 add_library(convexstitch INTERFACE)
@@ -69,5 +72,5 @@ install(TARGETS convexstitch EXPORT convexstitchTargets)
 # Private dependencies that a consumer of the static libraries must also find.
 set(CONVEXSTITCH_CONFIG_PRIVATE_DEPS "find_dependency(CGAL)
 find_dependency(OpenImageIO)
-find_dependency(OpenCV 4.6 COMPONENTS core imgproc features2d)
+find_dependency(OpenCV 4.6 COMPONENTS core imgproc features2d stitching)
 find_dependency(Ceres)" PARENT_SCOPE)

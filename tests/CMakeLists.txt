@@ -48,6 +48,11 @@ convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
 convexstitch_add_test(NAME stitching_compose_test MODULE stitching
   SOURCES stitching/compose_test.cc)
+# The graph-cut seam finder is internal (lib/src) and takes OpenCV types (found below).
+convexstitch_add_test(NAME stitching_seam_graphcut_test MODULE stitching
+  SOURCES stitching/seam_graphcut_test.cc
+  LINK opencv_core)
+target_include_directories(stitching_seam_graphcut_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 target_include_directories(estimation_refine_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 
 # io and features: OpenImageIO / OpenCV are used directly by the tests to write files with
@@ -56,6 +61,9 @@ find_package(OpenImageIO REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
 convexstitch_add_test(NAME io_image_io_test MODULE io
   SOURCES io/image_io_test.cc
+  LINK OpenImageIO::OpenImageIO)
+convexstitch_add_test(NAME io_image_stream_test MODULE io
+  SOURCES io/image_stream_test.cc
   LINK OpenImageIO::OpenImageIO)
 convexstitch_add_test(NAME features_features_test MODULE features
   SOURCES features/features_test.cc features/synthetic_image.cc

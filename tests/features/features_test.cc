@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <iostream>
 #include <opencv2/core.hpp>
+#include <set>
+#include <utility>
 
+#include "convexstitch/estimation/rng.h"
 #include "convexstitch/features/features.h"
 #include "convexstitch/geometry/homography.h"
 #include "features/synthetic_image.h"
@@ -21,6 +25,14 @@ constexpr int kHeight = 480;
 constexpr double kCorrectMatchPx = 3.0;
 // Lowe's ratio test at 0.8 on this synthetic pair; the measured rate is printed.
 constexpr double kMinCorrectFraction = 0.8;
+// The bound: with its default trees and checks the kd-forest finds at least this
+// fraction of the brute-force ratio-test matches (the measured recall is printed).
+constexpr double kMinKdForestRecall = 0.9;
+// More checks than any test set has features: the kd-forest search is then exact.
+constexpr int kUnlimitedChecks = 1 << 30;
+// Masks: keypoints this far from the mask's edge are unaffected by it (SIFT's descriptor
+// window is computed on the unmasked image; the margin covers keypoint refinement).
+constexpr double kMaskMarginPx = 20.0;
 
 // Restores OpenCV's global thread count when a test changes it.
 class ScopedNumThreads {
@@ -53,6 +65,22 @@ ImageFeatures Detect(const Image& image, const FeatureOptions& options = {}) {
   EXPECT_TRUE(result.ok()) << result.message;
   EXPECT_TRUE(result.features.IsConsistent());
   return std::move(result.features);
+}
+
+void ExpectSameMatches(const std::vector<FeatureMatch>& a, const std::vector<FeatureMatch>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].index1, b[i].index1) << i;
+    EXPECT_EQ(a[i].index2, b[i].index2) << i;
+    EXPECT_EQ(a[i].distance, b[i].distance) << i;  // Bit-identical, not just close.
+  }
+}
+
+MatchOptions KdForestOptionsWith(int checks = KdForestOptions{}.checks) {
+  MatchOptions options;
+  options.matcher = MatcherKind::kKdForest;
+  options.kd_forest.checks = checks;
+  return options;
 }
 
 void ExpectBitIdentical(const ImageFeatures& a, const ImageFeatures& b) {
@@ -203,6 +231,158 @@ TEST_F(FeaturesTest, MutualAndStricterRatioGiveSubsetsInIndexOrder) {
   EXPECT_EQ(std::adjacent_find(used.begin(), used.end()), used.end());
 }
 
+TEST_F(FeaturesTest, KdForestWithUnlimitedChecksEqualsBruteForce) {
+  const ImageFeatures f1 = Detect(*image1_);
+  const ImageFeatures f2 = Detect(*image2_);
+  for (const bool mutual : {false, true}) {
+    MatchOptions brute;
+    brute.mutual = mutual;
+    MatchOptions kd = KdForestOptionsWith(kUnlimitedChecks);
+    kd.mutual = mutual;
+    const std::vector<FeatureMatch> expected = MatchFeatures(f1, f2, brute);
+    ASSERT_GT(expected.size(), 200u);
+    ExpectSameMatches(MatchFeatures(f1, f2, kd), expected);
+    // Whatever the trees (seed, count), an exhaustive search finds the same neighbours.
+    kd.kd_forest.seed = 12345;
+    kd.kd_forest.trees = 1;
+    ExpectSameMatches(MatchFeatures(f1, f2, kd), expected);
+  }
+}
+
+TEST(FeaturesKdForest, TiesAndDuplicatesResolveLikeBruteForce) {
+  // Coarsely quantised random descriptors with many exact duplicates: equal distances are
+  // frequent, and the exact kd-forest must break them by the lower index as BFMatcher does.
+  Rng rng(7);
+  const auto make = [&rng](int n, int distinct) {
+    ImageFeatures f;
+    f.descriptor_size = 8;
+    std::vector<std::vector<float>> pool(static_cast<std::size_t>(distinct));
+    for (auto& d : pool) {
+      for (int k = 0; k < f.descriptor_size; ++k) d.push_back(float(rng.UniformInt(4)) * 64.0f);
+    }
+    for (int i = 0; i < n; ++i) {
+      const auto& d = pool[rng.UniformInt(static_cast<std::uint32_t>(distinct))];
+      f.descriptors.insert(f.descriptors.end(), d.begin(), d.end());
+      f.keypoints_px.emplace_back(i, 0.0);
+      f.sizes_px.push_back(1.0f);
+      f.orientations_deg.push_back(0.0f);
+      f.responses.push_back(1.0f);
+    }
+    return f;
+  };
+  const ImageFeatures f1 = make(300, 150);
+  const ImageFeatures f2 = make(400, 120);
+  for (const double ratio : {0.8, 1.0}) {
+    for (const bool mutual : {false, true}) {
+      MatchOptions brute;
+      brute.ratio = ratio;
+      brute.mutual = mutual;
+      MatchOptions kd = KdForestOptionsWith(kUnlimitedChecks);
+      kd.ratio = ratio;
+      kd.mutual = mutual;
+      const std::vector<FeatureMatch> expected = MatchFeatures(f1, f2, brute);
+      ASSERT_FALSE(expected.empty());
+      ExpectSameMatches(MatchFeatures(f1, f2, kd), expected);
+    }
+  }
+  // A single candidate is never matched, with either matcher.
+  ImageFeatures one = make(1, 1);
+  EXPECT_TRUE(MatchFeatures(f1, one, KdForestOptionsWith()).empty());
+  EXPECT_FALSE(MatchFeatures(one, f2, KdForestOptionsWith(kUnlimitedChecks)).size() > 1u);
+}
+
+TEST_F(FeaturesTest, KdForestDefaultsFindMostRatioTestMatchesDeterministically) {
+  FeatureOptions pipeline_features;
+  pipeline_features.max_features = 2000;  // StitchOptions' default.
+  const ImageFeatures f1 = Detect(*image1_, pipeline_features);
+  const ImageFeatures f2 = Detect(*image2_, pipeline_features);
+  using Clock = std::chrono::steady_clock;
+  auto start = Clock::now();
+  const std::vector<FeatureMatch> brute = MatchFeatures(f1, f2);
+  const double brute_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  start = Clock::now();
+  const std::vector<FeatureMatch> kd = MatchFeatures(f1, f2, KdForestOptionsWith());
+  const double kd_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  ASSERT_GT(brute.size(), 200u);
+  std::set<std::pair<int, int>> found;
+  for (const FeatureMatch& m : kd) found.insert({m.index1, m.index2});
+  int recalled = 0;
+  for (const FeatureMatch& m : brute) recalled += found.count({m.index1, m.index2}) > 0 ? 1 : 0;
+  const double recall = static_cast<double>(recalled) / static_cast<double>(brute.size());
+  std::cout << "[ measured ] features " << f1.size() << " / " << f2.size()
+            << ", brute-force matches " << brute.size() << " in " << brute_ms
+            << " ms, kd-forest (trees " << KdForestOptions{}.trees << ", checks "
+            << KdForestOptions{}.checks << ") " << kd.size() << " in " << kd_ms << " ms, recall "
+            << 100.0 * recall << " %\n";
+  EXPECT_GE(recall, kMinKdForestRecall);
+  // Index order, and each match also passed the ratio test against its own neighbours.
+  for (std::size_t i = 1; i < kd.size(); ++i) EXPECT_LT(kd[i - 1].index1, kd[i].index1);
+
+  // Deterministic: the same call again, and under other OpenCV thread counts.
+  ExpectSameMatches(MatchFeatures(f1, f2, KdForestOptionsWith()), kd);
+  {
+    ScopedNumThreads threads(1);
+    ExpectSameMatches(MatchFeatures(f1, f2, KdForestOptionsWith()), kd);
+  }
+  {
+    ScopedNumThreads threads(2);
+    ExpectSameMatches(MatchFeatures(f1, f2, KdForestOptionsWith()), kd);
+  }
+  // Another seed builds other trees; the recall bound holds for it too.
+  MatchOptions reseeded = KdForestOptionsWith();
+  reseeded.kd_forest.seed = 99;
+  found.clear();
+  for (const FeatureMatch& m : MatchFeatures(f1, f2, reseeded)) found.insert({m.index1, m.index2});
+  recalled = 0;
+  for (const FeatureMatch& m : brute) recalled += found.count({m.index1, m.index2}) > 0 ? 1 : 0;
+  EXPECT_GE(static_cast<double>(recalled) / static_cast<double>(brute.size()), kMinKdForestRecall);
+}
+
+TEST_F(FeaturesTest, MaskKeepsKeypointsOnlyWhereItIsSet) {
+  FeatureOptions uncapped;
+  uncapped.max_features = 1000000;
+  // Left half blanked (0), right half set (1); a 3-channel mask uses channel 0 only.
+  Image mask = Image::Zeros(kWidth, kHeight, 3);
+  const int edge = kWidth / 2;
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = edge; x < kWidth; ++x) mask.at(x, y, 0) = 1.0f;
+    for (int x = 0; x < edge; ++x) mask.at(x, y, 1) = 1.0f;  // Ignored.
+  }
+  const DetectFeaturesResult masked = DetectFeatures(*image1_, mask, uncapped);
+  ASSERT_TRUE(masked.ok()) << masked.message;
+  const ImageFeatures all = Detect(*image1_, uncapped);
+  ASSERT_GT(masked.features.size(), 100);
+  EXPECT_LT(masked.features.size(), all.size());
+  // Keypoints are tested at their nearest pixel, so none lies left of edge - 0.5.
+  for (const Point2& p : masked.features.keypoints_px) EXPECT_GE(p.x(), edge - 0.5) << p;
+  // Away from the edge, exactly the unmasked keypoints (with identical descriptors).
+  const auto far_right = [&](const ImageFeatures& f) {
+    std::vector<std::pair<std::pair<double, double>, std::vector<float>>> kept;
+    for (int i = 0; i < f.size(); ++i) {
+      if (f.keypoints_px[i].x() < edge + kMaskMarginPx) continue;
+      kept.push_back({{f.keypoints_px[i].x(), f.keypoints_px[i].y()},
+                      std::vector<float>(f.descriptor(i), f.descriptor(i) + f.descriptor_size)});
+    }
+    std::sort(kept.begin(), kept.end());
+    return kept;
+  };
+  const auto expected = far_right(all);
+  EXPECT_GT(expected.size(), 100u);
+  EXPECT_EQ(far_right(masked.features), expected);
+
+  // An empty mask is no mask; a mask of another size is invalid input with the sizes.
+  const DetectFeaturesResult unmasked = DetectFeatures(*image1_, Image{}, uncapped);
+  ASSERT_TRUE(unmasked.ok());
+  ExpectBitIdentical(unmasked.features, all);
+  const DetectFeaturesResult wrong = DetectFeatures(*image1_, Image::Zeros(kWidth, 10, 1));
+  EXPECT_EQ(wrong.status, Status::kInvalidInput);
+  EXPECT_NE(wrong.message.find("640x10"), std::string::npos) << wrong.message;
+  // An all-zero mask gives no keypoints, without error.
+  const DetectFeaturesResult none = DetectFeatures(*image1_, Image::Zeros(kWidth, kHeight, 1));
+  ASSERT_TRUE(none.ok()) << none.message;
+  EXPECT_EQ(none.features.size(), 0);
+}
+
 TEST(FeaturesEdgeCases, FlatAndTinyImagesGiveNoFeaturesWithoutError) {
   const Image flat = Image::Zeros(64, 64, 3);
   const DetectFeaturesResult r = DetectFeatures(flat);
@@ -238,6 +418,16 @@ TEST(FeaturesEdgeCases, InvalidOptionsAreReported) {
   EXPECT_FALSE(bad_match.Validate(&why));
   bad_match.ratio = 1.5;
   EXPECT_FALSE(bad_match.Validate(&why));
+  MatchOptions bad_kd = KdForestOptionsWith(0);
+  EXPECT_FALSE(bad_kd.Validate(&why));
+  EXPECT_NE(why.find("checks"), std::string::npos) << why;
+  bad_kd = KdForestOptionsWith();
+  bad_kd.kd_forest.trees = 0;
+  EXPECT_FALSE(bad_kd.Validate(&why));
+  EXPECT_NE(why.find("trees"), std::string::npos) << why;
+  // The kd-forest parameters are checked only when the kd-forest is used.
+  bad_kd.matcher = MatcherKind::kBruteForce;
+  EXPECT_TRUE(bad_kd.Validate(&why));
   ImageFeatures a, b;
   EXPECT_THROW(MatchFeatures(a, b, bad_match), PreconditionError);
   b.descriptor_size = 64;

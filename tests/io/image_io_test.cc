@@ -10,6 +10,8 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_io.h"
@@ -315,6 +317,71 @@ TEST_F(ImageIoTest, SaveReplacesExistingFileAndLeavesNoTemporary) {
   const LoadImageResult loaded = LoadImage(Path("x.png"));
   ASSERT_TRUE(loaded.ok());
   ExpectSameShape(loaded.image, second);
+}
+
+// Value of `name` in `metadata`, or "<absent>".
+std::string MetadataValue(const std::vector<std::pair<std::string, std::string>>& metadata,
+                          const std::string& name) {
+  for (const auto& [key, value] : metadata) {
+    if (key == name) return value;
+  }
+  return "<absent>";
+}
+
+TEST_F(ImageIoTest, BasicMetadataRoundTripsThroughJpegPngAndTiff) {
+  const Image image = QuantizedImage(32, 24, 3, 255, PixelFormat::kUInt8, 5);
+  SaveImageOptions options;
+  options.metadata = {{"Make", "TestCam"},
+                      {"Model", "X-1 Mark II"},
+                      {"Artist", "A. Photographer"},
+                      {"Copyright", "CC BY 4.0"},
+                      {"Software", "convexstitch"},
+                      {"DateTime", "2024:05:06 07:08:09"},
+                      {"ImageDescription", "not copied"}};
+  for (const std::string name : {"m.jpg", "m.png", "m.tif"}) {
+    const SaveImageResult saved = SaveImage(Path(name), image, options);
+    ASSERT_TRUE(saved.ok()) << saved.message;
+    const LoadImageResult loaded = LoadImage(Path(name));
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    // Only the copied names, in kCopiedMetadataNames order.
+    const std::vector<std::pair<std::string, std::string>> expected(options.metadata.begin(),
+                                                                    options.metadata.end() - 1);
+    EXPECT_EQ(loaded.metadata, expected) << name;
+  }
+  // A file without metadata gives none.
+  ASSERT_TRUE(SaveImage(Path("plain.png"), image).ok());
+  const LoadImageResult plain = LoadImage(Path("plain.png"));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_TRUE(plain.metadata.empty()) << ::testing::PrintToString(plain.metadata);
+  // Empty keys are invalid options.
+  SaveImageOptions bad;
+  bad.metadata = {{"", "x"}};
+  std::string why;
+  EXPECT_FALSE(bad.Validate(&why));
+  EXPECT_EQ(SaveImage(Path("bad.png"), image, bad).status, Status::kInvalidOptions);
+}
+
+TEST_F(ImageIoTest, NumericExifAttributesAreReadAsShortestText) {
+  // Typed EXIF values as a camera writes them (OpenImageIO decodes rationals to float).
+  OIIO::ImageSpec spec(16, 16, 3, OIIO::TypeDesc::UINT8);
+  spec.attribute("Make", "TestCam");
+  spec.attribute("ExposureTime", 0.004f);  // 1/250 s.
+  spec.attribute("FNumber", 2.8f);
+  spec.attribute("Exif:FocalLength", 35.0f);
+  spec.attribute("Exif:PhotographicSensitivity", 200);
+  const std::vector<unsigned char> pixels(16 * 16 * 3, 128);
+  const std::string path = Path("exif.jpg");
+  auto out = OIIO::ImageOutput::create(path);
+  ASSERT_TRUE(out && out->open(path, spec));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, pixels.data()));
+  ASSERT_TRUE(out->close());
+  const LoadImageResult loaded = LoadImage(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.message;
+  EXPECT_EQ(MetadataValue(loaded.metadata, "Make"), "TestCam");
+  EXPECT_EQ(MetadataValue(loaded.metadata, "ExposureTime"), "0.004");
+  EXPECT_EQ(MetadataValue(loaded.metadata, "FNumber"), "2.8");
+  EXPECT_EQ(MetadataValue(loaded.metadata, "Exif:FocalLength"), "35");
+  EXPECT_EQ(MetadataValue(loaded.metadata, "Exif:PhotographicSensitivity"), "200");
 }
 
 TEST(ImageTest, ShapeAccessorsAndPreconditions) {

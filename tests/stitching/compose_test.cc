@@ -4,11 +4,9 @@
 #include "convexstitch/stitching/compose.h"
 
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -48,6 +46,12 @@ constexpr double kDefaultPriorResidualFraction = 0.3;
 constexpr double kRemapPositionErrorSourcePx = 1.0 / 64.0;
 // Float32 rounding of pyramid sums and products, values in [0, 1].
 constexpr float kFloatSumTolerance = 1e-5f;
+// Tiled vs single-tile rendering: float rounding of pyramid sums at different offsets only.
+constexpr float kTiledTolerance = 1e-5f;
+// The ghost disc is 1.0, the world at most 0.8 (+ bilinear blur at the disc's edge).
+constexpr float kGhostBrightThreshold = 0.9f;
+// A seam "keeps the disc whole" when at most this fraction of it is on the other side.
+constexpr double kGhostWholeFraction = 0.05;
 
 struct Scene {
   Image world;  // RGB, float, surface frame = world pixels.
@@ -515,15 +519,79 @@ TEST(ComposeDeterminism, ThreadCountDoesNotChangeAnyBit) {
   }
 }
 
-TEST(ComposeSeams, GraphCutFallsBackToDistanceSeams) {  // Documented in compose.h.
-  const Scene scene = MakeScene(0.5);
+// A "moving object": a bright disc that only view 0 shows, centred on the distance seam
+// between views 0 and 1. Graph-cut seams keep it whole or drop it whole; distance seams cut it.
+TEST(ComposeSeams, GraphCutDoesNotCutThroughAGhost) {
+  Scene scene = MakeScene(2.0);
+  // View 0 is the world shifted by (40, 40) px; views 0 and 1 overlap in world x ~ [260, 360].
+  const double cx = 310.0 - 40.0, cy = 150.0 - 40.0, radius = 22.0;
+  Image& view = scene.views[0];
+  for (int y = 0; y < view.height_px; ++y) {
+    for (int x = 0; x < view.width_px; ++x) {
+      if (std::hypot(x - cx, y - cy) > radius) continue;
+      for (int c = 0; c < 3; ++c) view.at(x, y, c) = 1.0f;
+    }
+  }
+  // Fraction of the disc's interior (1 px inside its edge) that shows the disc.
+  const auto disc_fraction = [&](const ComposeResult& r) {
+    int bright = 0, total = 0;
+    for (int v = 0; v < r.panorama.height_px; ++v) {
+      for (int u = 0; u < r.panorama.width_px; ++u) {
+        const double wx = r.canvas.x0 + u - 40.0, wy = r.canvas.y0 + v - 40.0;
+        if (std::hypot(wx - cx, wy - cy) > radius - 2.0) continue;
+        ++total;
+        bright += r.panorama.at(u, v, 0) > kGhostBrightThreshold ? 1 : 0;
+      }
+    }
+    EXPECT_GT(total, 1000);
+    return static_cast<double>(bright) / std::max(total, 1);
+  };
   ComposeOptions options;
   options.blend = BlendMode::kNone;
+  options.gain_compensation = false;
+  options.seam = SeamMode::kDistance;
   const ComposeResult distance = ComposeScene(scene, options);
   options.seam = SeamMode::kGraphCut;
   const ComposeResult graph_cut = ComposeScene(scene, options);
-  ASSERT_TRUE(distance.ok() && graph_cut.ok());
-  EXPECT_EQ(distance.panorama.pixels, graph_cut.panorama.pixels);
+  ASSERT_TRUE(distance.ok() && graph_cut.ok()) << graph_cut.message;
+  const double cut = disc_fraction(distance), kept = disc_fraction(graph_cut);
+  std::printf("disc shown: distance seams %.3f, graph cut %.3f\n", cut, kept);
+  EXPECT_GT(cut, kGhostWholeFraction);  // The test can fail: distance seams do cut it.
+  EXPECT_LT(cut, 1.0 - kGhostWholeFraction);
+  EXPECT_TRUE(kept <= kGhostWholeFraction || kept >= 1.0 - kGhostWholeFraction) << kept;
+  // Outside the disc the graph-cut panorama still reproduces the world.
+  EXPECT_GT(PsnrAgainstWorld(scene, graph_cut), kMinPsnrDb - 25.0);
+}
+
+// Rendering in 128 px tiles must give the panorama of one canvas-sized tile: the tile margin
+// covers the reach of the per-tile pyramid levels, so only float rounding may differ.
+TEST(ComposeTiles, TiledRenderingMatchesOneTile) {
+  const Scene scene = MakeScene(2.0, {0.9, 1.0, 1.1});
+  for (BlendMode mode : {BlendMode::kMultiband, BlendMode::kFeather, BlendMode::kNone}) {
+    for (int bands : {0, 7}) {
+      if (mode != BlendMode::kMultiband && bands != 0) continue;
+      ComposeOptions options;
+      options.blend = mode;
+      options.num_bands = bands;
+      options.tile_px = 8192;
+      const ComposeResult whole = ComposeScene(scene, options);
+      options.tile_px = 128;
+      options.num_threads = 2;
+      const ComposeResult tiled = ComposeScene(scene, options);
+      ASSERT_TRUE(whole.ok() && tiled.ok()) << tiled.message;
+      EXPECT_EQ(whole.num_tiles, 1);
+      EXPECT_GT(tiled.num_tiles, 10);
+      ASSERT_EQ(whole.panorama.pixels.size(), tiled.panorama.pixels.size());
+      float max_error = 0.0f;
+      for (std::size_t k = 0; k < whole.panorama.pixels.size(); ++k) {
+        max_error =
+            std::max(max_error, std::abs(whole.panorama.pixels[k] - tiled.panorama.pixels[k]));
+      }
+      std::printf("blend %d bands %d (used %d): max |tiled - whole| = %g\n", static_cast<int>(mode),
+                  bands, whole.num_bands, max_error);
+      EXPECT_LE(max_error, kTiledTolerance);
+    }
+  }
 }
 
 TEST(ComposeCrop, GivesAFullyCoveredRectangle) {
@@ -564,31 +632,6 @@ TEST(ComposeCrop, GivesAFullyCoveredRectangle) {
     bottom = bottom || uncovered(u, dy + pano.height_px);
   }
   EXPECT_TRUE(left && right && top && bottom);
-}
-
-// Not run by default: timing and memory of composing 3 x 1 MP views (run with
-// --gtest_also_run_disabled_tests under /usr/bin/time -v).
-TEST(ComposeTiming, DISABLED_ThreeOneMegapixelViews) {
-  const Scene scene = MakeScene(7.2);  // 1152 x 864 px views (0.995 MP).
-  ComposeOptions options;
-  options.num_threads = 2;
-  const CanvasResult canvas = ComputeCanvas(scene.mapping);
-  ASSERT_TRUE(canvas.ok());
-  const auto peak_rss_mb = [] {
-    rusage usage{};
-    getrusage(RUSAGE_SELF, &usage);
-    return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes.
-  };
-  const double rss_before_mb = peak_rss_mb();
-  const auto start = std::chrono::steady_clock::now();
-  const ComposeResult result = Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ASSERT_TRUE(result.ok()) << result.message;
-  std::printf("3 x %d x %d px -> %d x %d px, %d bands: %.3f s, peak RSS %.0f MB -> %.0f MB\n",
-              scene.views[0].width_px, scene.views[0].height_px, result.panorama.width_px,
-              result.panorama.height_px, result.num_bands, seconds, rss_before_mb, peak_rss_mb());
-  EXPECT_GT(PsnrAgainstWorld(scene, result), kMinPsnrDb);
 }
 
 }  // namespace

@@ -233,5 +233,66 @@ TEST_F(PipelineTest, CanvasOverBudgetIsNotRendered) {
   EXPECT_NE(result.panoramas[0].status_message.find("budget"), std::string::npos);
 }
 
+TEST_F(PipelineTest, FeatureMasksLimitDetectionAndBadMasksLeaveTheirImageOut) {
+  const test::PlanarViews truth = test::MakePlanarViews(3, 320, 240, 0.5, 21);
+  const std::vector<std::string> paths = WriteViews(truth.views);
+  const StitchResult unmasked = Stitch(paths);
+  ASSERT_TRUE(unmasked.ok()) << unmasked.message;
+
+  // View 0: features only on its right three quarters (a grey 3-channel file: channel 0
+  // counts). View 2: a mask of the wrong size.
+  Image quarter = Image::Zeros(320, 240, 3, PixelFormat::kUInt8);
+  for (int y = 0; y < 240; ++y) {
+    for (int x = 80; x < 320; ++x) {
+      for (int c = 0; c < 3; ++c) quarter.at(x, y, c) = 1.0f;
+    }
+  }
+  const std::string quarter_path = (dir_ / "mask0.png").string();
+  ASSERT_TRUE(SaveImage(quarter_path, quarter).ok());
+  const std::string small_path = (dir_ / "mask2.png").string();
+  ASSERT_TRUE(SaveImage(small_path, Image::Zeros(100, 80, 1, PixelFormat::kUInt8)).ok());
+  StitchOptions options;
+  options.mask_paths = {quarter_path, "", small_path};
+  const StitchResult masked = Stitch(paths, options);
+  ASSERT_TRUE(masked.ok()) << masked.message;
+  EXPECT_LT(masked.inputs[0].num_features, unmasked.inputs[0].num_features);
+  EXPECT_GT(masked.inputs[0].num_features, unmasked.inputs[0].num_features / 2);
+  EXPECT_EQ(masked.inputs[1].num_features, unmasked.inputs[1].num_features);
+  EXPECT_FALSE(masked.inputs[2].used);
+  EXPECT_EQ(masked.inputs[2].reason,
+            "mask " + small_path + " is 100x80 px but the image is 320x240 px");
+  ASSERT_EQ(masked.panoramas.size(), 1u);
+  EXPECT_EQ(masked.panoramas[0].images, (std::vector<int>{0, 1}));
+
+  // An unreadable mask also leaves its image out, with the loader's reason.
+  options.mask_paths = {"", "", (dir_ / "missing.png").string()};
+  const StitchResult missing = Stitch(paths, options);
+  ASSERT_TRUE(missing.ok()) << missing.message;
+  EXPECT_EQ(missing.inputs[2].reason.rfind("mask " + options.mask_paths[2] + ": ", 0), 0u)
+      << missing.inputs[2].reason;
+  // A list of the wrong length is a programmer error.
+  options.mask_paths = {""};
+  EXPECT_THROW(Stitch(paths, options), PreconditionError);
+}
+
+TEST_F(PipelineTest, PanoramaMetadataIsTheFirstImagesPlusSoftware) {
+  const test::PlanarViews truth = test::MakePlanarViews(2, 320, 240, 0.5, 31);
+  std::vector<std::string> paths;
+  for (size_t i = 0; i < truth.views.size(); ++i) {
+    SaveImageOptions save;
+    save.metadata = {{"Make", "Cam" + std::to_string(i)},
+                     {"Model", "M" + std::to_string(i)},
+                     {"Software", "OtherTool"}};  // Replaced by ours.
+    paths.push_back((dir_ / ("view" + std::to_string(i) + ".jpg")).string());
+    ASSERT_TRUE(SaveImage(paths.back(), truth.views[i], save).ok());
+  }
+  const StitchResult result = Stitch(paths);
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_TRUE(result.panoramas[0].rendered);
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"Make", "Cam0"}, {"Model", "M0"}, {"Software", "convexstitch"}};
+  EXPECT_EQ(result.panoramas[0].metadata, expected);
+}
+
 }  // namespace
 }  // namespace convexstitch

@@ -21,3 +21,4 @@
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_io.h"
+#include "convexstitch/io/image_stream.h"

@@ -6,6 +6,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
+#include "features/kd_forest.h"
+
 namespace convexstitch {
 namespace {
 
@@ -57,6 +59,67 @@ cv::Mat DescriptorMat(const ImageFeatures& features) {
                  const_cast<float*>(features.descriptors.data()));
 }
 
+// Channel 0 of `mask` > 0.5 -> 255, else 0 (NaN -> 0): OpenCV's 8-bit detection mask.
+cv::Mat ToMask8(const Image& mask) {
+  cv::Mat mask8(mask.height_px, mask.width_px, CV_8UC1);
+  uchar* out = mask8.ptr<uchar>();  // Freshly allocated, hence continuous.
+  const std::size_t channels = static_cast<std::size_t>(mask.channels);
+  for (std::size_t i = 0; i < mask.num_pixels(); ++i) {
+    out[i] = mask.pixels[i * channels] > 0.5f ? 255 : 0;
+  }
+  return mask8;
+}
+
+// The (up to) two nearest neighbours of one query, in increasing order of (distance, index).
+struct Nearest {
+  int count = 0;
+  int index[2] = {-1, -1};
+  float distance[2] = {0.0f, 0.0f};
+};
+
+// The two nearest neighbours in features2 of every feature of features1.
+std::vector<Nearest> NearestTwo(const ImageFeatures& features1,
+                                const ImageFeatures& features2,
+                                const MatchOptions& options) {
+  std::vector<Nearest> nearest(static_cast<std::size_t>(features1.size()));
+  if (options.matcher == MatcherKind::kKdForest) {
+    const internal::KdForest forest(features2.descriptors.data(), features2.size(),
+                                    features2.descriptor_size, options.kd_forest.trees,
+                                    options.kd_forest.seed);
+    // Queries in parallel like BFMatcher's rows: each writes only its own slot and each stripe
+    // has its own scratch, so the result does not depend on the thread count.
+    cv::parallel_for_(cv::Range(0, features1.size()), [&](const cv::Range& range) {
+      internal::KdForest::Scratch scratch;
+      internal::KdForest::Neighbor found[2];
+      for (int i = range.start; i < range.end; ++i) {
+        Nearest& n = nearest[static_cast<std::size_t>(i)];
+        n.count =
+            forest.Search(features1.descriptor(i), 2, options.kd_forest.checks, found, &scratch);
+        for (int k = 0; k < n.count; ++k) {
+          n.index[k] = found[k].index;
+          n.distance[k] = found[k].distance;
+        }
+      }
+    });
+    return nearest;
+  }
+  // Exhaustive search: exact and deterministic (each query row is computed independently, so
+  // OpenCV's row-parallel loop does not change the result).
+  const cv::BFMatcher matcher(cv::NORM_L2, /*crossCheck=*/false);
+  std::vector<std::vector<cv::DMatch>> knn;
+  matcher.knnMatch(DescriptorMat(features1), DescriptorMat(features2), knn, 2);
+  for (const std::vector<cv::DMatch>& candidates : knn) {
+    if (candidates.empty()) continue;
+    Nearest& n = nearest[static_cast<std::size_t>(candidates[0].queryIdx)];
+    n.count = static_cast<int>(std::min<std::size_t>(candidates.size(), 2));
+    for (int k = 0; k < n.count; ++k) {
+      n.index[k] = candidates[static_cast<std::size_t>(k)].trainIdx;
+      n.distance[k] = candidates[static_cast<std::size_t>(k)].distance;
+    }
+  }
+  return nearest;
+}
+
 }  // namespace
 
 bool FeatureOptions::Validate(std::string* why) const {
@@ -77,10 +140,25 @@ bool FeatureOptions::Validate(std::string* why) const {
   return problem.empty();
 }
 
+bool KdForestOptions::Validate(std::string* why) const {
+  std::string problem;
+  if (trees < 1) {
+    problem = "kd_forest.trees must be >= 1, got " + std::to_string(trees);
+  } else if (checks < 1) {
+    problem = "kd_forest.checks must be >= 1, got " + std::to_string(checks);
+  }
+  if (why != nullptr) *why = problem;
+  return problem.empty();
+}
+
 bool MatchOptions::Validate(std::string* why) const {
   std::string problem;
   if (!(ratio > 0.0 && ratio <= 1.0)) {
     problem = "ratio must be in (0, 1], got " + std::to_string(ratio);
+  } else if (matcher != MatcherKind::kBruteForce && matcher != MatcherKind::kKdForest) {
+    problem = "unknown matcher kind " + std::to_string(static_cast<int>(matcher));
+  } else if (matcher == MatcherKind::kKdForest) {
+    kd_forest.Validate(&problem);
   }
   if (why != nullptr) *why = problem;
   return problem.empty();
@@ -94,12 +172,30 @@ bool ImageFeatures::IsConsistent() const {
 }
 
 DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& options) {
+  return DetectFeatures(image, Image{}, options);
+}
+
+DetectFeaturesResult DetectFeatures(const Image& image,
+                                    const Image& mask,
+                                    const FeatureOptions& options) {
   std::string why;
   if (!options.Validate(&why)) return DetectFailure(Status::kInvalidOptions, why);
   if (!image.IsConsistent() || image.empty()) {
     return DetectFailure(Status::kInvalidInput,
                          "DetectFeatures needs a non-empty image whose pixel buffer matches its "
                          "shape");
+  }
+  const bool masked = !(mask.width_px == 0 && mask.height_px == 0 && mask.pixels.empty());
+  if (masked && (!mask.IsConsistent() || mask.empty())) {
+    return DetectFailure(Status::kInvalidInput,
+                         "the feature mask's pixel buffer does not match its shape");
+  }
+  if (masked && (mask.width_px != image.width_px || mask.height_px != image.height_px)) {
+    return DetectFailure(Status::kInvalidInput,
+                         "the feature mask is " + std::to_string(mask.width_px) + "x" +
+                             std::to_string(mask.height_px) + " px but the image is " +
+                             std::to_string(image.width_px) + "x" +
+                             std::to_string(image.height_px) + " px");
   }
 
   std::vector<cv::KeyPoint> keypoints;
@@ -112,7 +208,13 @@ DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& op
     cv::Ptr<cv::SIFT> sift =
         cv::SIFT::create(0, options.num_octave_layers, options.contrast_threshold,
                          options.edge_threshold, options.sigma);
-    sift->detectAndCompute(gray8, cv::noArray(), keypoints, descriptors);
+    // OpenCV drops the keypoints outside the mask after detection (KeyPointsFilter::
+    // runByPixelsMask) and describes the rest on the unmasked image.
+    if (masked) {
+      sift->detectAndCompute(gray8, ToMask8(mask), keypoints, descriptors);
+    } else {
+      sift->detectAndCompute(gray8, cv::noArray(), keypoints, descriptors);
+    }
   } catch (const cv::Exception& e) {
     return DetectFailure(Status::kInvalidInput, std::string("OpenCV SIFT failed: ") + e.what());
   }
@@ -167,32 +269,21 @@ std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
   std::vector<FeatureMatch> matches;
   if (features1.size() == 0 || features2.size() < 2) return matches;
 
-  const cv::Mat descriptors1 = DescriptorMat(features1);
-  const cv::Mat descriptors2 = DescriptorMat(features2);
-  // Exhaustive search: exact and deterministic (each query row is computed independently, so
-  // OpenCV's row-parallel loop does not change the result).
-  const cv::BFMatcher matcher(cv::NORM_L2, /*crossCheck=*/false);
-  std::vector<std::vector<cv::DMatch>> knn;
-  matcher.knnMatch(descriptors1, descriptors2, knn, 2);
-  std::vector<cv::DMatch> reverse;
-  if (options.mutual) matcher.match(descriptors2, descriptors1, reverse);
+  const std::vector<Nearest> nearest = NearestTwo(features1, features2, options);
+  // Cross-check: the nearest neighbour in features1 of every feature of features2 (the second
+  // neighbour is not used).
+  std::vector<Nearest> reverse;
+  if (options.mutual) reverse = NearestTwo(features2, features1, options);
 
   const float ratio = static_cast<float>(options.ratio);
-  for (const std::vector<cv::DMatch>& candidates : knn) {
-    if (candidates.size() < 2) continue;
-    const cv::DMatch& best = candidates[0];
+  for (int i = 0; i < features1.size(); ++i) {
+    const Nearest& n = nearest[static_cast<std::size_t>(i)];
+    if (n.count < 2) continue;
     // Strict: equal distances (an ambiguous pair) never pass, whatever the ratio.
-    if (!(best.distance < ratio * candidates[1].distance)) continue;
-    if (options.mutual &&
-        reverse[static_cast<std::size_t>(best.trainIdx)].trainIdx != best.queryIdx) {
-      continue;
-    }
-    matches.push_back({best.queryIdx, best.trainIdx, best.distance});
+    if (!(n.distance[0] < ratio * n.distance[1])) continue;
+    if (options.mutual && reverse[static_cast<std::size_t>(n.index[0])].index[0] != i) continue;
+    matches.push_back({i, n.index[0], n.distance[0]});
   }
-  // knnMatch returns one row per query in query order; sort anyway so that the documented
-  // order does not rest on that detail.
-  std::sort(matches.begin(), matches.end(),
-            [](const FeatureMatch& a, const FeatureMatch& b) { return a.index1 < b.index1; });
   return matches;
 }
 

@@ -1,59 +1,23 @@
 #include "convexstitch/io/image_io.h"
 
-#include <unistd.h>
-
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
-#include <atomic>
+#include <charconv>
 #include <filesystem>
 #include <string>
 #include <system_error>
+#include <utility>
+
+#include "convexstitch/io/image_stream.h"
+#include "oiio_helpers.h"
 
 namespace convexstitch {
 namespace {
 
 namespace fs = std::filesystem;
-
-// OpenImageIO error text ends with a newline and may span lines; make it one clean clause.
-std::string Clean(std::string text) {
-  for (char& c : text) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  while (!text.empty() && text.back() == ' ') text.pop_back();
-  return text;
-}
-
-// Appends ": <oiio error>" when OpenImageIO has something to say.
-std::string WithDetail(const std::string& what, const std::string& detail) {
-  const std::string d = Clean(detail);
-  return d.empty() ? what : what + ": " + d;
-}
-
-PixelFormat PixelFormatFromTypeDesc(OIIO::TypeDesc type) {
-  switch (type.basetype) {
-    case OIIO::TypeDesc::UINT8:
-    case OIIO::TypeDesc::INT8:
-      return PixelFormat::kUInt8;
-    case OIIO::TypeDesc::UINT16:
-    case OIIO::TypeDesc::INT16:
-      return PixelFormat::kUInt16;
-    default:
-      return PixelFormat::kFloat32;
-  }
-}
-
-OIIO::TypeDesc TypeDescFromPixelFormat(PixelFormat format) {
-  switch (format) {
-    case PixelFormat::kUInt8:
-      return OIIO::TypeDesc::UINT8;
-    case PixelFormat::kUInt16:
-      return OIIO::TypeDesc::UINT16;
-    case PixelFormat::kFloat32:
-      return OIIO::TypeDesc::FLOAT;
-  }
-  return OIIO::TypeDesc::FLOAT;
-}
+using internal::PixelFormatFromTypeDesc;
+using internal::WithDetail;
 
 LoadImageResult LoadFailure(Status status, std::string message) {
   LoadImageResult result;
@@ -62,25 +26,32 @@ LoadImageResult LoadFailure(Status status, std::string message) {
   return result;
 }
 
+// An attribute's value as text: strings as they are, single numbers in their shortest
+// round-trip form (locale-independent, unlike OpenImageIO's printf-based formatting), anything
+// else as OpenImageIO formats it.
+std::string AttributeText(const OIIO::ParamValue& p) {
+  const OIIO::TypeDesc type = p.type();
+  if (type == OIIO::TypeDesc::STRING) return p.get_string();
+  char buffer[64];
+  std::to_chars_result converted{buffer, std::errc::invalid_argument};
+  if (type.aggregate == OIIO::TypeDesc::SCALAR && type.arraylen == 0) {
+    if (type.basetype == OIIO::TypeDesc::FLOAT) {
+      converted = std::to_chars(buffer, buffer + sizeof(buffer), p.get_float());
+    } else if (type.basetype == OIIO::TypeDesc::DOUBLE) {
+      converted = std::to_chars(buffer, buffer + sizeof(buffer), p.get<double>());
+    } else if (type.basetype >= OIIO::TypeDesc::UINT8 && type.basetype <= OIIO::TypeDesc::INT64) {
+      converted = std::to_chars(buffer, buffer + sizeof(buffer), p.get_int());
+    }
+  }
+  if (converted.ec == std::errc()) return std::string(buffer, converted.ptr);
+  return p.get_string();
+}
+
 SaveImageResult SaveFailure(Status status, std::string message) {
   SaveImageResult result;
   result.status = status;
   result.message = std::move(message);
   return result;
-}
-
-// A temporary name next to `path` (same directory, hence same file system, so the final rename
-// is atomic). Unique per process and call; the pid separates concurrent processes.
-fs::path TemporaryPathFor(const fs::path& path) {
-  static std::atomic<unsigned long> counter{0};
-  // Built with += : GCC 12 gives a false -Wrestrict for "literal" + std::string&& (PR 105329).
-  std::string name = ".";
-  name += path.filename().string();
-  name += ".convexstitch-tmp-";
-  name += std::to_string(::getpid());
-  name += "-";
-  name += std::to_string(counter++);
-  return path.parent_path() / name;
 }
 
 }  // namespace
@@ -96,6 +67,12 @@ bool SaveImageOptions::Validate(std::string* why) const {
       *why = "jpeg_quality must be in [1, 100], got " + std::to_string(jpeg_quality);
     }
     return false;
+  }
+  for (const auto& [key, value] : metadata) {
+    if (key.empty()) {
+      if (why != nullptr) *why = "metadata keys must not be empty (value '" + value + "')";
+      return false;
+    }
   }
   if (why != nullptr) why->clear();
   return true;
@@ -128,6 +105,10 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   result.file_width_px = spec.width;
   result.file_height_px = spec.height;
   result.file_orientation = spec.get_int_attribute("Orientation", 1);
+  for (const char* name : kCopiedMetadataNames) {
+    const OIIO::ParamValue* p = spec.find_attribute(name);
+    if (p != nullptr) result.metadata.emplace_back(name, AttributeText(*p));
+  }
   if (spec.deep || spec.depth > 1) {
     return LoadFailure(Status::kIoError,
                        path + ": cannot read image: deep and volume images are not supported");
@@ -195,76 +176,24 @@ SaveImageResult SaveImage(const std::string& path,
   std::string why;
   if (!options.Validate(&why)) return SaveFailure(Status::kInvalidOptions, why);
 
-  // The writer is chosen from the real path's extension; the data then go to a temporary.
-  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path);
-  if (!out) {
-    return SaveFailure(Status::kIoError,
-                       WithDetail(path + ": cannot write image: no writer for the extension '" +
-                                      fs::path(path).extension().string() + "'",
-                                  OIIO::geterror()));
-  }
-  const std::string format_name = out->format_name();
-
-  // Default depth: the source depth, adapted to what the common formats can store.
-  PixelFormat format = options.format.value_or(image.source_format);
-  if (!options.format) {
-    if (format_name == "jpeg") {
-      format = PixelFormat::kUInt8;
-    } else if (format_name == "png" && format == PixelFormat::kFloat32) {
-      format = PixelFormat::kUInt16;
-    } else if (format_name == "openexr") {
-      format = PixelFormat::kFloat32;
-    }
-  }
-
-  OIIO::ImageSpec spec(image.width_px, image.height_px, image.channels,
-                       TypeDescFromPixelFormat(format));
-  if (format_name == "jpeg") {
-    spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
-  }
-
-  const fs::path temporary = TemporaryPathFor(path);
-  std::error_code ec;
-  // Removes the temporary on every failure path below.
-  auto fail = [&](Status status, std::string message) {
-    out.reset();  // Closes the file (if open) before removing it.
-    fs::remove(temporary, ec);
-    return SaveFailure(status, std::move(message));
-  };
-
-  if (!out->open(temporary.string(), spec)) {
-    return fail(Status::kIoError, WithDetail(path + ": cannot write image", out->geterror()));
-  }
-  // Plugins adjust the spec to what they can store; an explicit request must be honoured.
-  const PixelFormat written = PixelFormatFromTypeDesc(out->spec().format);
-  if (options.format && written != *options.format) {
-    out->close();
-    return fail(Status::kInvalidOptions, path + ": the " + format_name + " format cannot store " +
-                                             std::string(PixelFormatToString(*options.format)) +
-                                             " samples");
-  }
-  if (!out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data())) {
-    const std::string detail = out->geterror();
-    out->close();
-    return fail(Status::kIoError, WithDetail(path + ": cannot write image", detail));
-  }
-  if (!out->close()) {
-    return fail(Status::kIoError,
-                WithDetail(path + ": cannot finish writing image", out->geterror()));
-  }
-  out.reset();
-  fs::rename(temporary, path, ec);
-  if (ec) {
-    const std::string reason = ec.message();
-    fs::remove(temporary, ec);
-    return SaveFailure(Status::kIoError,
-                       path + ": cannot move the written image into place: " + reason);
-  }
+  // One code path for whole-image and streamed writes: format choice, float conversion and the
+  // temporary + rename live in ImageWriter.
+  ImageWriterOptions writer_options;
+  writer_options.format = options.format;
+  writer_options.jpeg_quality = options.jpeg_quality;
+  writer_options.metadata = options.metadata;
+  ImageWriter::OpenResult opened = ImageWriter::Open(
+      path, image.width_px, image.height_px, image.channels, image.source_format, writer_options);
+  if (!opened.ok()) return SaveFailure(opened.status, std::move(opened.message));
+  std::string message;
+  Status status = opened.writer->WriteRows(0, image, &message);
+  if (status == Status::kOk) status = opened.writer->Finish(&message);
+  if (status != Status::kOk) return SaveFailure(status, std::move(message));
 
   SaveImageResult result;
   result.status = Status::kOk;
   result.message = "ok";
-  result.written_format = written;
+  result.written_format = opened.writer->written_format();
   return result;
 }
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <exception>
 #include <limits>
+#include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -15,15 +16,29 @@
 #include <utility>
 #include <vector>
 
+#include "seam_graphcut.h"
+
 namespace convexstitch {
 namespace {
 
 // cv::remap asserts dst.cols/rows < SHRT_MAX and src.cols/rows < SHRT_MAX.
 constexpr int kMaxRemapSidePx = SHRT_MAX - 1;
-// Warp tiles: small enough that the per-tile maps stay in cache and the source crop of one
-// tile stays far below kMaxRemapSidePx for any sane warp; large enough to amortize overhead.
-constexpr int kTileRowsPx = 64;
-constexpr int kTileColsPx = 2048;
+// A warp whose source footprint exceeds this many pixels is split (bounds the read buffer).
+constexpr double kMaxWarpCropPixels = 16e6;
+// Rows of source read at once when downsampling an image for the seam grid.
+constexpr int kDownsampleStripPx = 256;
+// Multiband levels rendered per tile; the coarser ones are blended once for the whole canvas
+// at 1 / 2^kFineLevels scale. The tile margin, kFineReachFactor * 2^kFineLevels px, covers the
+// reach of those levels: 2^(K+1) for the Gaussian chain, 2^K for the Laplacian's expand and
+// 2^(K+1) for the collapse (4 * 2^K), plus one level of slack.
+constexpr int kFineLevels = 4;
+constexpr int kFineReachFactor = 5;
+// Floor of the feathering weight (seam cells) of a covering image.
+constexpr float kMinFeatherWeight = 1e-3f;
+// Seam score of a cell the graph cut assigns to an image: above any distance in cells.
+constexpr float kOwnedCellBonus = 1e6f;
+// Smallest tile the memory budget may shrink tiles to (the margins then dominate the work).
+constexpr int kMinAutoTilePx = 128;
 // Canvas sides beyond this are not a panorama but a degenerate warp (and would overflow int
 // pixel indices downstream); the pipeline applies its own, much smaller, megapixel budget.
 constexpr double kMaxCanvasSidePx = 1 << 30;
@@ -144,164 +159,230 @@ int FormatRank(PixelFormat format) {
   return 2;
 }
 
-// One image warped onto its part of the canvas (full resolution).
-struct WarpedImage {
-  cv::Rect roi;  // Canvas pixels that the image may cover; empty if it misses the canvas.
-  // roi.size(), CV_32FC(colour channels). Outside `mask` the values are the nearest image edge
-  // samples (BORDER_REPLICATE), a smooth extension that keeps the Laplacian pyramid free of
-  // the dark step a zero fill would cause; such values never reach the output directly.
-  cv::Mat pixels;
-  cv::Mat mask;  // roi.size(), CV_8U: 255 where the source point lies in the image's pixel area.
+// Surface -> image pixel for one image, with the matrices of PanoramaMapping::SurfaceToImage
+// precomputed (that function factorizes H per call) and the projection's trigonometry shared
+// along rows and columns. Agrees with SurfaceToImage up to float rounding.
+class InverseMap {
+ public:
+  InverseMap(const PanoramaMapping& mapping, int image)
+      : model_(mapping.model), projection_(mapping.projection), inv_scale_(1.0 / mapping.scale) {
+    const ImageCamera& camera = mapping.cameras[static_cast<std::size_t>(image)];
+    if (model_ == MotionModel::kPlanar) {
+      const Eigen::FullPivLU<Eigen::Matrix3d> lu(camera.H_ref_from_image);
+      invertible_ = lu.isInvertible();
+      if (invertible_) M_ = lu.inverse();
+    } else {
+      R_ = camera.R_camera_from_ref;
+      f_ = camera.focal_px;
+      cx_ = camera.principal_point_px.x();
+      cy_ = camera.principal_point_px.y();
+    }
+  }
+
+  // Maps the canvas pixels (u0 + c, v), c in [0, count), of `canvas`; x/y get the image pixel
+  // (or NaN where there is none).
+  void MapRow(const CanvasBounds& canvas, int u0, int v, int count, double* x, double* y) const {
+    constexpr double kPi = std::numbers::pi;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double uy = (canvas.y0 + v) * inv_scale_;
+    if (model_ == MotionModel::kPlanar) {
+      for (int c = 0; c < count; ++c) {
+        const double ux = (canvas.x0 + (u0 + c)) * inv_scale_;
+        const double hx = M_(0, 0) * ux + M_(0, 1) * uy + M_(0, 2);
+        const double hy = M_(1, 0) * ux + M_(1, 1) * uy + M_(1, 2);
+        const double hz = M_(2, 0) * ux + M_(2, 1) * uy + M_(2, 2);
+        const bool ok = invertible_ && hz > kMinDepth;
+        x[c] = ok ? hx / hz : nan;
+        y[c] = ok ? hy / hz : nan;
+      }
+      return;
+    }
+    // Row terms of the ray d(ux, uy) = (a(ux) b(uy), e(uy), g(ux) b(uy)).
+    double b = 1.0, e = uy;
+    bool row_ok = std::isfinite(uy);
+    if (projection_ == ProjectionKind::kCylindrical) {
+      b = 1.0;
+      e = uy;
+    } else if (projection_ == ProjectionKind::kSpherical) {
+      row_ok = row_ok && std::abs(uy) <= kPi / 2;
+      b = std::cos(uy);
+      e = std::sin(uy);
+    }
+    for (int c = 0; c < count; ++c) {
+      const double ux = (canvas.x0 + (u0 + c)) * inv_scale_;
+      double dx = ux, dz = 1.0;
+      bool ok = row_ok;
+      if (projection_ != ProjectionKind::kPlane) {
+        ok = ok && std::abs(ux) <= kPi;
+        dx = std::sin(ux) * b;
+        dz = std::cos(ux) * b;
+      }
+      const double rx = R_(0, 0) * dx + R_(0, 1) * e + R_(0, 2) * dz;
+      const double ry = R_(1, 0) * dx + R_(1, 1) * e + R_(1, 2) * dz;
+      const double rz = R_(2, 0) * dx + R_(2, 1) * e + R_(2, 2) * dz;
+      ok = ok && rz > kMinDepth;
+      x[c] = ok ? f_ * rx / rz + cx_ : nan;
+      y[c] = ok ? f_ * ry / rz + cy_ : nan;
+    }
+  }
+
+ private:
+  static constexpr double kMinDepth = 1e-300;  // As camera.cc.
+  MotionModel model_;
+  ProjectionKind projection_;
+  double inv_scale_;
+  bool invertible_ = true;
+  Eigen::Matrix3d M_ = Eigen::Matrix3d::Identity();  // kPlanar: H_image_from_ref.
+  Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
+  double f_ = 1.0, cx_ = 0.0, cy_ = 0.0;
 };
 
-// The source image's colour channels as Mats that cv::remap accepts (at most 4 channels each)
-// plus, per Mat, the index of its first channel in the warped image.
-struct SourcePlanes {
-  std::vector<cv::Mat> mats;
-  std::vector<int> first_channel;
-  bool replicate_gray = false;  // A gray source on an RGB panorama: channel 0 into all three.
+// Everything needed to warp one image.
+struct WarpSource {
+  const ImageSource* source = nullptr;
+  ImageSize size;
+  InverseMap inverse;
+  int src_channels = 0;
+  int colour_channels = 0;
+  cv::Rect roi;  // Canvas pixels the image may cover (empty if it misses the canvas).
 };
 
-SourcePlanes MakeSourcePlanes(const Image& image, int out_channels) {
-  SourcePlanes planes;
-  const int colour = ColourChannels(image.channels);
-  planes.replicate_gray = colour == 1 && out_channels == 3;
-  const cv::Mat all(image.height_px, image.width_px, CV_32FC(image.channels),
-                    const_cast<float*>(image.pixels.data()));
-  if (colour == image.channels && colour <= 4) {
-    planes.mats.push_back(all);  // No copy: wraps the caller's buffer (read only).
-    planes.first_channel.push_back(0);
-    return planes;
+// Converts src_channels-interleaved samples to out_channels (alpha dropped, gray replicated
+// into RGB).
+void ToOutputChannels(const float* src,
+                      std::size_t pixels,
+                      int src_channels,
+                      int colour,
+                      int out_channels,
+                      float* dst) {
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const float* s = src + p * static_cast<std::size_t>(src_channels);
+    float* d = dst + p * static_cast<std::size_t>(out_channels);
+    if (colour == 1 && out_channels > 1) {
+      std::fill(d, d + out_channels, s[0]);
+    } else {
+      std::copy(s, s + out_channels, d);
+    }
   }
-  if (colour <= 4) {  // Drop alpha.
-    cv::Mat colour_mat(image.height_px, image.width_px, CV_32FC(colour));
-    std::vector<int> from_to;
-    for (int c = 0; c < colour; ++c) from_to.insert(from_to.end(), {c, c});
-    cv::mixChannels(&all, 1, &colour_mat, 1, from_to.data(), static_cast<std::size_t>(colour));
-    planes.mats.push_back(colour_mat);
-    planes.first_channel.push_back(0);
-    return planes;
-  }
-  for (int c = 0; c < colour; ++c) {  // Many-channel images: one plane per channel.
-    cv::Mat plane(image.height_px, image.width_px, CV_32F);
-    const int from_to[2] = {c, 0};
-    cv::mixChannels(&all, 1, &plane, 1, from_to, 1);
-    planes.mats.push_back(plane);
-    planes.first_channel.push_back(c);
-  }
-  return planes;
 }
 
-// Warps the canvas rectangle `tile` (inside warped->roi) of image `index`.
-void WarpTile(const PanoramaMapping& mapping,
+// Warps the canvas rectangle `rect` of one image into `pixels` (rect.size(),
+// CV_32FC(out_channels); skipped when empty) and `mask` (CV_8U, 255 where the source point lies
+// in the image's pixel area). Outside the mask the values are the nearest image edge samples
+// (BORDER_REPLICATE, via clamped source coordinates): a smooth extension that keeps the
+// Laplacian pyramids free of the step a zero fill would cause. Source regions beyond remap's
+// limits or kMaxWarpCropPixels are split. Returns false with *error on a read failure.
+bool WarpInto(const WarpSource& ws,
               const CanvasBounds& canvas,
-              int index,
-              const SourcePlanes& source,
+              const cv::Rect& rect,
               int out_channels,
-              const cv::Rect& tile,
-              WarpedImage* warped) {
-  const ImageSize size = mapping.image_sizes[static_cast<std::size_t>(index)];
-  const double max_x = size.width_px - 0.5, max_y = size.height_px - 0.5;
-  cv::Mat map_x(tile.height, tile.width, CV_32F), map_y(tile.height, tile.width, CV_32F);
-  int crop_x0 = INT_MAX, crop_y0 = INT_MAX, crop_x1 = INT_MIN, crop_y1 = INT_MIN;
-  for (int r = 0; r < tile.height; ++r) {
-    float* mx = map_x.ptr<float>(r);
-    float* my = map_y.ptr<float>(r);
-    std::uint8_t* valid =
-        warped->mask.ptr<std::uint8_t>(tile.y - warped->roi.y + r) + (tile.x - warped->roi.x);
-    const double surface_y = canvas.y0 + (tile.y + r);
-    for (int c = 0; c < tile.width; ++c) {
-      const Point2 surface(canvas.x0 + (tile.x + c), surface_y);
-      const std::optional<Point2> p = mapping.SurfaceToImage(index, surface);
-      double x = -1.0, y = -1.0;  // No source point: any in-image value will do (masked).
-      valid[c] = 0;
-      if (p && p->allFinite()) {
-        // Half-pixel margin: the pixel area, not just the span of pixel centres, is inside
-        // (with the rounding slack of ComputeCanvas, so that a canvas pixel centred exactly on
-        // an image's outer edge, which the canvas includes, is covered).
-        valid[c] = (p->x() >= -0.5 - kBoundsEpsPx && p->x() <= max_x + kBoundsEpsPx &&
-                    p->y() >= -0.5 - kBoundsEpsPx && p->y() <= max_y + kBoundsEpsPx)
-                       ? 255
-                       : 0;
-        // Points outside get the nearest edge sample, exactly what BORDER_REPLICATE returns
-        // for them, without feeding huge coordinates to remap's fixed-point conversion.
-        x = std::clamp(p->x(), -1.0, max_x + 0.5);
-        y = std::clamp(p->y(), -1.0, max_y + 0.5);
-      }
+              cv::Mat pixels,
+              cv::Mat mask,
+              std::string* error) {
+  const double max_x = ws.size.width_px - 0.5, max_y = ws.size.height_px - 0.5;
+  const bool need_pixels = !pixels.empty();
+  cv::Mat map_x, map_y;
+  if (need_pixels) {
+    map_x.create(rect.height, rect.width, CV_32F);
+    map_y.create(rect.height, rect.width, CV_32F);
+  }
+  std::vector<double> xs(static_cast<std::size_t>(rect.width)), ys(xs.size());
+  int crop_x0 = 0, crop_y0 = 0, crop_x1 = 0, crop_y1 = 0;
+  double min_x = std::numeric_limits<double>::infinity(), max_x_seen = -min_x;
+  double min_y = min_x, max_y_seen = -min_x;
+  for (int r = 0; r < rect.height; ++r) {
+    ws.inverse.MapRow(canvas, rect.x, rect.y + r, rect.width, xs.data(), ys.data());
+    std::uint8_t* valid = mask.ptr<std::uint8_t>(r);
+    float* mx = need_pixels ? map_x.ptr<float>(r) : nullptr;
+    float* my = need_pixels ? map_y.ptr<float>(r) : nullptr;
+    for (int c = 0; c < rect.width; ++c) {
+      double x = xs[static_cast<std::size_t>(c)], y = ys[static_cast<std::size_t>(c)];
+      const bool mapped = std::isfinite(x) && std::isfinite(y);
+      // Half-pixel margin: the pixel area, not just the span of pixel centres, is inside (with
+      // the rounding slack of ComputeCanvas, so that a canvas pixel centred exactly on an
+      // image's outer edge, which the canvas includes, is covered).
+      valid[c] = (mapped && x >= -0.5 - kBoundsEpsPx && x <= max_x + kBoundsEpsPx &&
+                  y >= -0.5 - kBoundsEpsPx && y <= max_y + kBoundsEpsPx)
+                     ? 255
+                     : 0;
+      if (!need_pixels) continue;
+      if (!mapped) x = y = -1.0;  // No source point: any in-image value will do (masked).
+      // Points outside get the nearest edge sample, exactly what BORDER_REPLICATE returns for
+      // them, without feeding huge coordinates to remap's fixed-point conversion.
+      x = std::clamp(x, -1.0, max_x + 0.5);
+      y = std::clamp(y, -1.0, max_y + 0.5);
       mx[c] = static_cast<float>(x);
       my[c] = static_cast<float>(y);
-      // Bilinear taps floor(x) and floor(x) + 1, clamped to the image.
-      const int fx = static_cast<int>(std::floor(x)), fy = static_cast<int>(std::floor(y));
-      crop_x0 = std::min(crop_x0, fx);
-      crop_x1 = std::max(crop_x1, fx + 1);
-      crop_y0 = std::min(crop_y0, fy);
-      crop_y1 = std::max(crop_y1, fy + 1);
+      min_x = std::min(min_x, x);
+      max_x_seen = std::max(max_x_seen, x);
+      min_y = std::min(min_y, y);
+      max_y_seen = std::max(max_y_seen, y);
     }
   }
-  crop_x0 = std::clamp(crop_x0, 0, size.width_px - 1);
-  crop_x1 = std::clamp(crop_x1, 0, size.width_px - 1);
-  crop_y0 = std::clamp(crop_y0, 0, size.height_px - 1);
-  crop_y1 = std::clamp(crop_y1, 0, size.height_px - 1);
+  if (!need_pixels) return true;
+  // Bilinear taps floor(x) and floor(x) + 1, clamped to the image.
+  crop_x0 = static_cast<int>(std::floor(min_x));
+  crop_x1 = static_cast<int>(std::floor(max_x_seen)) + 1;
+  crop_y0 = static_cast<int>(std::floor(min_y));
+  crop_y1 = static_cast<int>(std::floor(max_y_seen)) + 1;
+  crop_x0 = std::clamp(crop_x0, 0, ws.size.width_px - 1);
+  crop_x1 = std::clamp(crop_x1, 0, ws.size.width_px - 1);
+  crop_y0 = std::clamp(crop_y0, 0, ws.size.height_px - 1);
+  crop_y1 = std::clamp(crop_y1, 0, ws.size.height_px - 1);
   const cv::Rect crop(crop_x0, crop_y0, crop_x1 - crop_x0 + 1, crop_y1 - crop_y0 + 1);
-  if (crop.width > kMaxRemapSidePx || crop.height > kMaxRemapSidePx) {
-    // A strongly minifying warp: split the tile until its source footprint fits remap.
-    if (tile.width >= tile.height) {
-      const int half = tile.width / 2;
-      WarpTile(mapping, canvas, index, source, out_channels,
-               cv::Rect(tile.x, tile.y, half, tile.height), warped);
-      WarpTile(mapping, canvas, index, source, out_channels,
-               cv::Rect(tile.x + half, tile.y, tile.width - half, tile.height), warped);
+  const bool too_big = crop.width > kMaxRemapSidePx || crop.height > kMaxRemapSidePx ||
+                       static_cast<double>(crop.area()) > kMaxWarpCropPixels;
+  if (too_big && rect.area() > 1) {
+    // A strongly minifying warp: split until the source footprint fits.
+    cv::Rect a, b;
+    if (rect.width >= rect.height) {
+      const int half = rect.width / 2;
+      a = cv::Rect(0, 0, half, rect.height);
+      b = cv::Rect(half, 0, rect.width - half, rect.height);
     } else {
-      const int half = tile.height / 2;
-      WarpTile(mapping, canvas, index, source, out_channels,
-               cv::Rect(tile.x, tile.y, tile.width, half), warped);
-      WarpTile(mapping, canvas, index, source, out_channels,
-               cv::Rect(tile.x, tile.y + half, tile.width, tile.height - half), warped);
+      const int half = rect.height / 2;
+      a = cv::Rect(0, 0, rect.width, half);
+      b = cv::Rect(0, half, rect.width, rect.height - half);
     }
-    return;
+    return WarpInto(ws, canvas, a + rect.tl(), out_channels, pixels(a), mask(a), error) &&
+           WarpInto(ws, canvas, b + rect.tl(), out_channels, pixels(b), mask(b), error);
   }
-  // Shift the maps into the crop. Taps outside the crop lie outside the image (the crop holds
-  // every in-image tap), where replicating the crop's edge equals replicating the image's.
+  std::vector<float> raw(static_cast<std::size_t>(crop.area()) * ws.src_channels);
+  std::string why;
+  if (ws.source->ReadRegion(crop.x, crop.y, crop.width, crop.height, raw.data(), &why) !=
+      Status::kOk) {
+    *error = why;
+    return false;
+  }
+  cv::Mat src;
+  if (ws.src_channels == out_channels) {
+    src = cv::Mat(crop.height, crop.width, CV_32FC(out_channels), raw.data());
+  } else {
+    src.create(crop.height, crop.width, CV_32FC(out_channels));
+    ToOutputChannels(raw.data(), static_cast<std::size_t>(crop.area()), ws.src_channels,
+                     ws.colour_channels, out_channels, src.ptr<float>());
+  }
   map_x -= static_cast<double>(crop.x);
   map_y -= static_cast<double>(crop.y);
-  const cv::Rect in_roi(tile.x - warped->roi.x, tile.y - warped->roi.y, tile.width, tile.height);
-  for (std::size_t m = 0; m < source.mats.size(); ++m) {
-    const cv::Mat& src = source.mats[m];
-    const int src_channels = src.channels();
-    cv::Mat out = (source.mats.size() == 1 && src_channels == out_channels)
-                      ? warped->pixels(in_roi)  // remap writes straight into the ROI buffer.
-                      : cv::Mat(tile.height, tile.width, src.type());
-    cv::remap(src(crop), out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    if (out.data == warped->pixels(in_roi).data) continue;
-    // Gray into RGB (replicated), or one plane of a many-channel image.
-    const int first = source.first_channel[m];
-    for (int r = 0; r < tile.height; ++r) {
-      const float* s = out.ptr<float>(r);
-      float* d = warped->pixels.ptr<float>(in_roi.y + r) +
-                 static_cast<std::size_t>(in_roi.x) * out_channels;
-      for (int c = 0; c < tile.width; ++c) {
-        const float* sp = s + static_cast<std::size_t>(c) * src_channels;
-        float* dp = d + static_cast<std::size_t>(c) * out_channels;
-        if (source.replicate_gray) {
-          std::fill(dp, dp + out_channels, sp[0]);
-        } else {
-          std::copy(sp, sp + src_channels, dp + first);
-        }
-      }
-    }
+  if (out_channels <= 4) {
+    cv::remap(src, pixels, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    return true;
   }
+  std::vector<cv::Mat> planes, warped(static_cast<std::size_t>(out_channels));
+  cv::split(src, planes);
+  for (int c = 0; c < out_channels; ++c) {
+    cv::remap(planes[static_cast<std::size_t>(c)], warped[static_cast<std::size_t>(c)], map_x,
+              map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  }
+  cv::merge(warped, pixels);
+  return true;
 }
 
-WarpedImage WarpImage(const Image& image,
-                      const PanoramaMapping& mapping,
-                      const CanvasBounds& canvas,
-                      int index,
-                      int out_channels,
-                      int num_threads) {
-  WarpedImage warped;
-  // ROI: the canvas pixel centres inside the mapped border box, plus one pixel against border
-  // samples that miss a curved extreme; the per-pixel mask below is exact. An image whose
-  // border does not map completely (partly behind the camera) is searched on the whole canvas.
+// The canvas pixel centres inside the mapped border box of image `index`, plus one pixel
+// against border samples that miss a curved extreme (the per-pixel masks are exact). An image
+// whose border does not map completely (partly behind the camera) is searched on the whole
+// canvas.
+cv::Rect ImageRoi(const PanoramaMapping& mapping, const CanvasBounds& canvas, int index) {
   int u0 = 0, v0 = 0, u1 = canvas.width_px - 1, v1 = canvas.height_px - 1;
   if (const std::optional<SurfaceBox> box = MappedBorderBox(mapping, index, nullptr)) {
     const auto to_px = [](double value, double lo, double hi) {
@@ -313,25 +394,8 @@ WarpedImage WarpImage(const Image& image,
     u1 = std::min(u1, to_px(std::floor(box->x_max - canvas.x0 + kBoundsEpsPx) + 1, lo, hi_u));
     v1 = std::min(v1, to_px(std::floor(box->y_max - canvas.y0 + kBoundsEpsPx) + 1, lo, hi_v));
   }
-  if (u1 < u0 || v1 < v0) return warped;  // Misses the canvas.
-  warped.roi = cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
-  warped.pixels.create(warped.roi.height, warped.roi.width, CV_32FC(out_channels));
-  warped.mask.create(warped.roi.height, warped.roi.width, CV_8U);
-  const SourcePlanes source = MakeSourcePlanes(image, out_channels);
-  // Tiles depend only on the ROI, never on num_threads, so every pixel sees the same remap call
-  // geometry (crop origin) whatever the thread count.
-  std::vector<cv::Rect> tiles;
-  for (int y = warped.roi.y; y <= v1; y += kTileRowsPx) {
-    for (int x = warped.roi.x; x <= u1; x += kTileColsPx) {
-      tiles.emplace_back(x, y, std::min(kTileColsPx, u1 - x + 1),
-                         std::min(kTileRowsPx, v1 - y + 1));
-    }
-  }
-  ParallelFor(num_threads, 0, static_cast<int>(tiles.size()), [&](int t) {
-    WarpTile(mapping, canvas, index, source, out_channels, tiles[static_cast<std::size_t>(t)],
-             &warped);
-  });
-  return warped;
+  if (u1 < u0 || v1 < v0) return cv::Rect();
+  return cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
 }
 
 // The seam-resolution grid: full-resolution canvas pixel (u, v) belongs to cell
@@ -372,27 +436,6 @@ SeamGrid MakeSeamGrid(const CanvasBounds& canvas, double megapixels) {
   return grid;
 }
 
-// One warped image at seam resolution, on the cells its ROI touches.
-struct SeamImage {
-  cv::Rect cells;            // In seam-grid cells; empty if the image misses the canvas.
-  std::vector<double> mean;  // Per cell, per channel: mean over the valid pixels.
-  std::vector<char> full;    // Cell entirely covered by valid pixels (gain statistics).
-  cv::Mat distance;          // CV_32F: distance (cells) to the mask border, 0 outside.
-
-  float DistanceAt(float x, float y) const {  // Bilinear, seam-grid coordinates.
-    if (cells.empty()) return 0.0f;
-    const float lx = x - static_cast<float>(cells.x), ly = y - static_cast<float>(cells.y);
-    const int ix = static_cast<int>(std::floor(lx)), iy = static_cast<int>(std::floor(ly));
-    const float fx = lx - static_cast<float>(ix), fy = ly - static_cast<float>(iy);
-    const auto at = [&](int cx, int cy) {
-      if (cx < 0 || cy < 0 || cx >= cells.width || cy >= cells.height) return 0.0f;
-      return distance.at<float>(cy, cx);
-    };
-    return (1.0f - fy) * ((1.0f - fx) * at(ix, iy) + fx * at(ix + 1, iy)) +
-           fy * ((1.0f - fx) * at(ix, iy + 1) + fx * at(ix + 1, iy + 1));
-  }
-};
-
 // Distance of each non-zero pixel of `mask` (CV_8U) to the nearest zero pixel, treating
 // everything outside the mask's rectangle as zero. The 5x5 chamfer approximation of the
 // Euclidean distance (relative error ~1 %): OpenCV 4.6's exact DIST_MASK_PRECISE computes the
@@ -406,53 +449,168 @@ cv::Mat DistanceInside(const cv::Mat& mask) {
   return distance(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
 }
 
-SeamImage MakeSeamImage(const WarpedImage& warped, const SeamGrid& grid, int channels) {
-  SeamImage seam;
-  if (warped.roi.empty()) return seam;
-  const int cx0 = grid.col_cell[static_cast<std::size_t>(warped.roi.x)];
-  const int cy0 = grid.row_cell[static_cast<std::size_t>(warped.roi.y)];
-  const int cx1 = grid.col_cell[static_cast<std::size_t>(warped.roi.x + warped.roi.width - 1)];
-  const int cy1 = grid.row_cell[static_cast<std::size_t>(warped.roi.y + warped.roi.height - 1)];
-  seam.cells = cv::Rect(cx0, cy0, cx1 - cx0 + 1, cy1 - cy0 + 1);
-  const std::size_t num_cells = static_cast<std::size_t>(seam.cells.area());
-  std::vector<double> sum(num_cells * channels, 0.0);
-  std::vector<int> count(num_cells, 0);
-  for (int r = 0; r < warped.roi.height; ++r) {
-    const float* px = warped.pixels.ptr<float>(r);
-    const std::uint8_t* valid = warped.mask.ptr<std::uint8_t>(r);
-    const std::size_t row_offset =
-        static_cast<std::size_t>(grid.row_cell[static_cast<std::size_t>(warped.roi.y + r)] - cy0) *
-        seam.cells.width;
-    for (int c = 0; c < warped.roi.width; ++c) {
-      if (!valid[c]) continue;
-      const std::size_t cell =
-          row_offset + (grid.col_cell[static_cast<std::size_t>(warped.roi.x + c)] - cx0);
-      ++count[cell];
+// One image at seam resolution, on the cells its ROI touches.
+struct SeamImage {
+  cv::Rect cells;            // In seam-grid cells; empty if the image misses the canvas.
+  std::vector<double> mean;  // Per cell, per colour channel: the image's colour at the cell.
+  std::vector<char> full;    // Cell entirely covered by the image (gain statistics).
+  cv::Mat mask;              // CV_8U, 255 where the image covers the cell's centre.
+  cv::Mat distance;          // CV_32F: distance (cells) to the mask border, 0 outside.
+  cv::Mat score;             // CV_32F: seam preference; the highest valid image takes a pixel.
+};
+
+// Box-downsamples a source by an integer factor (floor of the size; the remainder rows and
+// columns are dropped), reading it in strips so that memory stays O(width * factor).
+bool DownsampleSource(
+    const WarpSource& ws, int factor, int out_channels, cv::Mat* out, std::string* error) {
+  const int w = std::max(1, ws.size.width_px / factor), h = std::max(1, ws.size.height_px / factor);
+  const int fx = std::min(factor, ws.size.width_px), fy = std::min(factor, ws.size.height_px);
+  out->create(h, w, CV_32FC(out_channels));
+  const int strip_rows = std::max(1, kDownsampleStripPx / fy);
+  std::vector<float> raw, converted;
+  std::string why;
+  for (int r0 = 0; r0 < h; r0 += strip_rows) {
+    const int rows = std::min(strip_rows, h - r0);
+    const int src_rows = rows * fy;
+    raw.resize(static_cast<std::size_t>(ws.size.width_px) * src_rows * ws.src_channels);
+    if (ws.source->ReadRegion(0, r0 * fy, ws.size.width_px, src_rows, raw.data(), &why) !=
+        Status::kOk) {
+      *error = why;
+      return false;
+    }
+    converted.resize(static_cast<std::size_t>(ws.size.width_px) * src_rows * out_channels);
+    ToOutputChannels(raw.data(), static_cast<std::size_t>(ws.size.width_px) * src_rows,
+                     ws.src_channels, ws.colour_channels, out_channels, converted.data());
+    const cv::Mat strip(src_rows, ws.size.width_px, CV_32FC(out_channels), converted.data());
+    cv::Mat small;
+    cv::resize(strip(cv::Rect(0, 0, w * fx, src_rows)), small, cv::Size(w, rows), 0, 0,
+               cv::INTER_AREA);
+    small.copyTo((*out)(cv::Rect(0, r0, w, rows)));
+  }
+  return true;
+}
+
+// Source pixels per canvas pixel near the image centre (sqrt of the Jacobian determinant of
+// surface -> image), 1 where it cannot be measured.
+double SourcePixelsPerCanvasPixel(const PanoramaMapping& mapping, int index) {
+  const ImageSize size = mapping.image_sizes[static_cast<std::size_t>(index)];
+  const Point2 c((size.width_px - 1) / 2.0, (size.height_px - 1) / 2.0);
+  const auto s0 = mapping.ImageToSurface(index, c);
+  const auto sx = mapping.ImageToSurface(index, c + Point2(1.0, 0.0));
+  const auto sy = mapping.ImageToSurface(index, c + Point2(0.0, 1.0));
+  if (!s0 || !sx || !sy) return 1.0;
+  const double det =
+      std::abs((*sx - *s0).x() * (*sy - *s0).y() - (*sx - *s0).y() * (*sy - *s0).x());
+  return det > 0.0 && std::isfinite(det) ? 1.0 / std::sqrt(det) : 1.0;
+}
+
+// The image at seam resolution: every cell of its ROI samples the image at the cell centre
+// (bilinear, on a copy box-downsampled to about the cell size, so the sample is an area mean).
+// A cell is in the mask when its centre is in the image and "full" when its four corners are.
+bool MakeSeamImage(const WarpSource& ws,
+                   const PanoramaMapping& mapping,
+                   int index,
+                   const CanvasBounds& canvas,
+                   const SeamGrid& grid,
+                   int channels,
+                   SeamImage* seam,
+                   std::string* error) {
+  if (ws.roi.empty()) return true;
+  const int cx0 = grid.col_cell[static_cast<std::size_t>(ws.roi.x)];
+  const int cy0 = grid.row_cell[static_cast<std::size_t>(ws.roi.y)];
+  const int cx1 = grid.col_cell[static_cast<std::size_t>(ws.roi.x + ws.roi.width - 1)];
+  const int cy1 = grid.row_cell[static_cast<std::size_t>(ws.roi.y + ws.roi.height - 1)];
+  seam->cells = cv::Rect(cx0, cy0, cx1 - cx0 + 1, cy1 - cy0 + 1);
+  const double cell_w = static_cast<double>(canvas.width_px) / grid.width;
+  const double cell_h = static_cast<double>(canvas.height_px) / grid.height;
+  const double source_per_cell =
+      SourcePixelsPerCanvasPixel(mapping, index) * std::sqrt(cell_w * cell_h);
+  const int factor = std::clamp(static_cast<int>(std::floor(source_per_cell)), 1,
+                                std::min(ws.size.width_px, ws.size.height_px));
+  cv::Mat small;
+  if (!DownsampleSource(ws, factor, channels, &small, error)) return false;
+  const double sx = static_cast<double>(small.cols) / ws.size.width_px;
+  const double sy = static_cast<double>(small.rows) / ws.size.height_px;
+  // Canvas coordinates of the cell corners (pixel-centre convention: cell k spans canvas
+  // [k * cell - 0.5, (k + 1) * cell - 0.5]) mapped to the image, corner grid (cells + 1)^2.
+  const double max_x = ws.size.width_px - 0.5, max_y = ws.size.height_px - 0.5;
+  const auto inside = [&](double x, double y) {
+    return std::isfinite(x) && std::isfinite(y) && x >= -0.5 && x <= max_x && y >= -0.5 &&
+           y <= max_y;
+  };
+  const auto map_point = [&](double u, double v, double* x, double* y) {
+    const std::optional<Point2> p =
+        mapping.SurfaceToImage(index, Point2(canvas.x0 + u, canvas.y0 + v));
+    *x = p ? p->x() : std::numeric_limits<double>::quiet_NaN();
+    *y = p ? p->y() : std::numeric_limits<double>::quiet_NaN();
+  };
+  const int cw = seam->cells.width, ch = seam->cells.height;
+  std::vector<char> corner_in(static_cast<std::size_t>(cw + 1) * (ch + 1));
+  for (int j = 0; j <= ch; ++j) {
+    for (int i = 0; i <= cw; ++i) {
+      double x, y;
+      map_point((cx0 + i) * cell_w - 0.5, (cy0 + j) * cell_h - 0.5, &x, &y);
+      corner_in[static_cast<std::size_t>(j) * (cw + 1) + i] = inside(x, y);
+    }
+  }
+  seam->mean.assign(static_cast<std::size_t>(cw) * ch * channels, 0.0);
+  seam->full.assign(static_cast<std::size_t>(cw) * ch, 0);
+  seam->mask = cv::Mat::zeros(ch, cw, CV_8U);
+  for (int j = 0; j < ch; ++j) {
+    for (int i = 0; i < cw; ++i) {
+      double x, y;
+      map_point((cx0 + i + 0.5) * cell_w - 0.5, (cy0 + j + 0.5) * cell_h - 0.5, &x, &y);
+      if (!inside(x, y)) continue;
+      const std::size_t cell = static_cast<std::size_t>(j) * cw + i;
+      seam->mask.at<std::uint8_t>(j, i) = 255;
+      const auto corner = [&](int a, int b) {
+        return corner_in[static_cast<std::size_t>(j + b) * (cw + 1) + (i + a)] != 0;
+      };
+      seam->full[cell] = corner(0, 0) && corner(1, 0) && corner(0, 1) && corner(1, 1);
+      // Bilinear sample of the downsampled copy (same pixel-centre convention).
+      const double qx = std::clamp((x + 0.5) * sx - 0.5, 0.0, small.cols - 1.0);
+      const double qy = std::clamp((y + 0.5) * sy - 0.5, 0.0, small.rows - 1.0);
+      const int ix = std::min(static_cast<int>(qx), small.cols - 1);
+      const int iy = std::min(static_cast<int>(qy), small.rows - 1);
+      const int ix1 = std::min(ix + 1, small.cols - 1), iy1 = std::min(iy + 1, small.rows - 1);
+      const double ax = qx - ix, ay = qy - iy;
       for (int k = 0; k < channels; ++k) {
-        sum[cell * channels + k] += px[static_cast<std::size_t>(c) * channels + k];
+        const auto at = [&](int px, int py) {
+          return static_cast<double>(
+              small.ptr<float>(py)[static_cast<std::size_t>(px) * channels + k]);
+        };
+        seam->mean[cell * channels + k] = (1 - ay) * ((1 - ax) * at(ix, iy) + ax * at(ix1, iy)) +
+                                          ay * ((1 - ax) * at(ix, iy1) + ax * at(ix1, iy1));
       }
     }
   }
-  seam.mean.assign(num_cells * channels, 0.0);
-  seam.full.assign(num_cells, 0);
-  cv::Mat mask(seam.cells.height, seam.cells.width, CV_8U);
-  for (int cy = 0; cy < seam.cells.height; ++cy) {
-    for (int cx = 0; cx < seam.cells.width; ++cx) {
-      const std::size_t cell = static_cast<std::size_t>(cy) * seam.cells.width + cx;
-      const int area = grid.cell_cols[static_cast<std::size_t>(cx0 + cx)] *
-                       grid.cell_rows[static_cast<std::size_t>(cy0 + cy)];
-      seam.full[cell] = count[cell] == area;
-      // A cell belongs to the seam-resolution mask when the image covers most of it.
-      mask.at<std::uint8_t>(cy, cx) = 2 * count[cell] > area ? 255 : 0;
-      if (count[cell] > 0) {
-        for (int k = 0; k < channels; ++k) {
-          seam.mean[cell * channels + k] = sum[cell * channels + k] / count[cell];
-        }
-      }
-    }
+  seam->distance = DistanceInside(seam->mask);
+  seam->score = seam->distance.clone();
+  return true;
+}
+
+// kGraphCut: the cells an image owns after the graph cut score above any distance, so that a
+// full-resolution pixel goes to the covering image that owns its cell (bilinear in between,
+// which puts the boundary half-way between owned cell centres); elsewhere the distance rule.
+void ApplyGraphCut(std::vector<SeamImage>* seams, int channels) {
+  std::vector<internal::SeamCellImage> cells(seams->size());
+  for (std::size_t i = 0; i < seams->size(); ++i) {
+    const SeamImage& seam = (*seams)[i];
+    cells[i].cells = seam.cells;
+    if (seam.cells.empty()) continue;
+    cells[i].colour.create(seam.cells.height, seam.cells.width, CV_32FC(channels));
+    float* dst = cells[i].colour.ptr<float>();
+    for (std::size_t k = 0; k < seam.mean.size(); ++k) dst[k] = static_cast<float>(seam.mean[k]);
+    cells[i].mask = seam.mask;
   }
-  seam.distance = DistanceInside(mask);
-  return seam;
+  const std::vector<cv::Mat> owned = internal::FindGraphCutSeams(cells);
+  for (std::size_t i = 0; i < seams->size(); ++i) {
+    SeamImage& seam = (*seams)[i];
+    if (seam.cells.empty()) continue;
+    cv::Mat bonus;
+    owned[i].convertTo(bonus, CV_32F, kOwnedCellBonus / 255.0);
+    seam.score = seam.distance + bonus;
+  }
 }
 
 // Brown & Lowe (2007), Sec. 6: per channel, minimize over the gains g
@@ -545,189 +703,424 @@ int DeriveNumBands(const CanvasBounds& canvas, int requested) {
   return std::min(bands, kMaxBands);
 }
 
-// A canvas-sized (padded) pyramid level of the multiband blender, planar channels.
-struct BandLevel {
-  std::vector<cv::Mat> sum;  // Per channel, CV_32F: sum_i Laplacian_i * weight_i.
-  cv::Mat weight;            // CV_32F: sum_i weight_i.
+// Bilinear sample of a per-cell map (CV_32F on `cells`) at seam-grid coordinates; 0 outside.
+float SampleCells(const cv::Mat& map, const cv::Rect& cells, float x, float y) {
+  if (cells.empty()) return 0.0f;
+  const float lx = x - static_cast<float>(cells.x), ly = y - static_cast<float>(cells.y);
+  const int ix = static_cast<int>(std::floor(lx)), iy = static_cast<int>(std::floor(ly));
+  const float fx = lx - static_cast<float>(ix), fy = ly - static_cast<float>(iy);
+  const auto at = [&](int cx, int cy) {
+    if (cx < 0 || cy < 0 || cx >= cells.width || cy >= cells.height) return 0.0f;
+    return map.at<float>(cy, cx);
+  };
+  return (1.0f - fy) * ((1.0f - fx) * at(ix, iy) + fx * at(ix + 1, iy)) +
+         fy * ((1.0f - fx) * at(ix, iy + 1) + fx * at(ix + 1, iy + 1));
+}
+
+// Per-image state of a composition.
+struct ImagePlan {
+  WarpSource ws;
+  SeamImage seam;
+  std::vector<float> gain;  // Per colour channel.
+  // kMultiband: the fine-level domain, the ROI grown by the fine levels' reach and aligned to
+  // 2^fine (canvas pixels, inside the padded canvas); empty if the image misses the canvas.
+  cv::Rect fine_domain;
+  // kMultiband: Gaussian level `fine` of the gain-corrected warped image (per channel) and of
+  // its binary seam weight, over fine_domain >> fine (filled by the first pass).
+  std::vector<cv::Mat> coarse_pixels;
+  cv::Mat coarse_weight;
 };
 
-// Burt & Adelson multiband blending with OpenCV's MultiBandBlender layout: per image, the
-// Laplacian pyramid of its warped pixels and the Gaussian pyramid of its binary seam mask,
-// accumulated on canvas pyramids in image order; every level is normalized by its summed
-// weight and the normalized pyramid is collapsed into `panorama` (allocated here, after the
-// pyramids' upper levels are freed). Each warped image is released once it has been fed.
-void BlendMultiband(std::vector<WarpedImage>* warped,
-                    const cv::Mat& labels,
-                    const CanvasBounds& canvas,
-                    int channels,
-                    int bands,
-                    PixelFormat format,
-                    int num_threads,
-                    Image* panorama) {
-  const int step = 1 << bands;
-  const int padded_w = CeilDiv(canvas.width_px, step) * step;
-  const int padded_h = CeilDiv(canvas.height_px, step) * step;
-  std::vector<BandLevel> levels(static_cast<std::size_t>(bands + 1));
-  for (int k = 0; k <= bands; ++k) {
-    BandLevel& level = levels[static_cast<std::size_t>(k)];
-    for (int c = 0; c < channels; ++c) {
-      level.sum.push_back(cv::Mat::zeros(padded_h >> k, padded_w >> k, CV_32F));
+// Tiling and pyramid geometry shared by both passes.
+struct Layout {
+  BlendMode blend = BlendMode::kMultiband;
+  int bands = 0;    // Multiband levels below full resolution (L).
+  int fine = 0;     // Levels rendered per tile (K0 = min(L, kFineLevels)).
+  int margin = 0;   // Context around a tile core, canvas pixels (multiple of 2^fine).
+  int align = 1;    // 2^fine.
+  cv::Rect domain;  // Padded canvas: [0, w) x [0, h), multiples of 2^bands.
+  int tile = 512;
+};
+
+cv::Rect AlignOut(const cv::Rect& r, int step) {
+  const int x0 = FloorDiv(r.x, step) * step, y0 = FloorDiv(r.y, step) * step;
+  const int x1 = CeilDiv(r.x + r.width, step) * step, y1 = CeilDiv(r.y + r.height, step) * step;
+  return cv::Rect(x0, y0, x1 - x0, y1 - y0);
+}
+
+cv::Rect Grow(const cv::Rect& r, int by) {
+  return cv::Rect(r.x - by, r.y - by, r.width + 2 * by, r.height + 2 * by);
+}
+
+cv::Rect Shift(const cv::Rect& r, int levels) {  // r >> levels (r aligned to 2^levels).
+  return cv::Rect(r.x >> levels, r.y >> levels, r.width >> levels, r.height >> levels);
+}
+
+// What one tile sees: the warped images that touch its context rectangle and the seam labels.
+struct TileInputs {
+  cv::Rect context;               // Canvas pixels.
+  std::vector<int> images;        // Indices of the images touching the context.
+  std::vector<cv::Rect> regions;  // Per entry: warped region (canvas pixels).
+  std::vector<cv::Mat> pixels;    // Per entry: CV_32FC(C), gain-corrected (may be empty).
+  std::vector<cv::Mat> masks;     // Per entry: CV_8U.
+  cv::Mat labels;                 // context.size(), CV_16U: entry index, kNoImage = none.
+};
+
+// Warps every image that touches `context` (pixels over its fine domain or ROI, masks) and
+// labels each pixel with the valid image of highest seam score (ties: lower index).
+bool GatherTile(const std::vector<ImagePlan>& plans,
+                const Layout& layout,
+                const CanvasBounds& canvas,
+                const SeamGrid& grid,
+                const cv::Rect& context,
+                int channels,
+                bool need_pixels,
+                TileInputs* tile,
+                std::string* error) {
+  tile->context = context;
+  const cv::Rect canvas_rect(0, 0, canvas.width_px, canvas.height_px);
+  for (int i = 0; i < static_cast<int>(plans.size()); ++i) {
+    const ImagePlan& plan = plans[static_cast<std::size_t>(i)];
+    if (plan.ws.roi.empty()) continue;
+    const cv::Rect domain =
+        (layout.blend == BlendMode::kMultiband && need_pixels) ? plan.fine_domain : plan.ws.roi;
+    const cv::Rect region = domain & context;
+    if (region.empty() || (region & plan.ws.roi & canvas_rect).empty()) continue;
+    cv::Mat pixels;
+    if (need_pixels) pixels.create(region.height, region.width, CV_32FC(channels));
+    cv::Mat mask(region.height, region.width, CV_8U);
+    if (!WarpInto(plan.ws, canvas, region, channels, pixels, mask, error)) return false;
+    // Pixels outside the canvas (the padded domain) are never covered.
+    const cv::Rect outside_check = region & canvas_rect;
+    if (outside_check != region) {
+      cv::Mat keep = cv::Mat::zeros(region.height, region.width, CV_8U);
+      if (!outside_check.empty()) keep(outside_check - region.tl()).setTo(255);
+      cv::bitwise_and(mask, keep, mask);
     }
-    level.weight = cv::Mat::zeros(padded_h >> k, padded_w >> k, CV_32F);
-  }
-  const int gap = kMultibandGapFactor * step;
-  for (std::size_t i = 0; i < warped->size(); ++i) {
-    WarpedImage& w = (*warped)[i];
-    if (w.roi.empty()) continue;
-    // The image's ROI padded by `gap` and aligned to the coarsest level's grid, so that each
-    // level's ROI is exactly the level-0 ROI divided by 2^k.
-    const int x0 = std::max(0, FloorDiv(w.roi.x - gap, step) * step);
-    const int y0 = std::max(0, FloorDiv(w.roi.y - gap, step) * step);
-    const int x1 = std::min(padded_w, CeilDiv(w.roi.x + w.roi.width + gap, step) * step);
-    const int y1 = std::min(padded_h, CeilDiv(w.roi.y + w.roi.height + gap, step) * step);
-    const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
-    std::vector<cv::Mat> weight_pyr(static_cast<std::size_t>(bands + 1));
-    weight_pyr[0] = cv::Mat::zeros(roi.height, roi.width, CV_32F);
-    const Label label = static_cast<Label>(i);
-    for (int r = w.roi.y; r < w.roi.y + w.roi.height; ++r) {
-      const Label* l = labels.ptr<Label>(r);
-      float* dst = weight_pyr[0].ptr<float>(r - y0);
-      for (int c = w.roi.x; c < w.roi.x + w.roi.width; ++c) {
-        if (l[c] == label) dst[c - x0] = 1.0f;
+    if (need_pixels) {
+      for (int r = 0; r < pixels.rows; ++r) {
+        float* px = pixels.ptr<float>(r);
+        for (int c = 0; c < pixels.cols; ++c) {
+          for (int k = 0; k < channels; ++k) {
+            px[static_cast<std::size_t>(c) * channels + k] *=
+                plan.gain[static_cast<std::size_t>(k)];
+          }
+        }
       }
     }
-    for (int k = 0; k < bands; ++k) {
-      cv::pyrDown(weight_pyr[static_cast<std::size_t>(k)],
-                  weight_pyr[static_cast<std::size_t>(k + 1)]);
+    tile->images.push_back(i);
+    tile->regions.push_back(region);
+    tile->pixels.push_back(std::move(pixels));
+    tile->masks.push_back(std::move(mask));
+  }
+  tile->labels.create(context.height, context.width, CV_16U);
+  tile->labels.setTo(kNoImage);
+  // Bilinear seam scores, separably: per row and image, the two score rows around the pixel
+  // row are blended once per cell column, then per pixel along the row. Seam-grid column of
+  // every context column (floor and fraction) is shared by all rows and images.
+  std::vector<int> cell_col(static_cast<std::size_t>(context.width));
+  std::vector<float> cell_frac(static_cast<std::size_t>(context.width));
+  for (int c = 0; c < context.width; ++c) {
+    const int u = std::clamp(context.x + c, 0, canvas.width_px - 1);
+    const float x = grid.col_coord[static_cast<std::size_t>(u)];
+    cell_col[static_cast<std::size_t>(c)] = static_cast<int>(std::floor(x));
+    cell_frac[static_cast<std::size_t>(c)] = x - std::floor(x);
+  }
+  std::vector<float> best(static_cast<std::size_t>(context.width));
+  std::vector<float> blended;  // Scores of one row, cell columns -1 .. width (0 outside).
+  for (int r = 0; r < context.height; ++r) {
+    const int v = context.y + r;
+    if (v < 0 || v >= canvas.height_px) continue;
+    Label* label = tile->labels.ptr<Label>(r);
+    std::fill(best.begin(), best.end(), -1.0f);
+    const float ys = grid.row_coord[static_cast<std::size_t>(v)];
+    for (std::size_t e = 0; e < tile->images.size(); ++e) {
+      const cv::Rect& region = tile->regions[e];
+      if (v < region.y || v >= region.y + region.height) continue;
+      const SeamImage& seam = plans[static_cast<std::size_t>(tile->images[e])].seam;
+      const float ly = ys - static_cast<float>(seam.cells.y);
+      const int iy = static_cast<int>(std::floor(ly));
+      const float fy = ly - static_cast<float>(iy);
+      const int cw = seam.cells.width;
+      blended.assign(static_cast<std::size_t>(cw) + 2, 0.0f);
+      for (int k = 0; k < 2; ++k) {
+        const int row = iy + k;
+        if (row < 0 || row >= seam.cells.height) continue;
+        const float weight = k == 0 ? 1.0f - fy : fy;
+        const float* src = seam.score.ptr<float>(row);
+        for (int j = 0; j < cw; ++j) blended[static_cast<std::size_t>(j) + 1] += weight * src[j];
+      }
+      const std::uint8_t* valid = tile->masks[e].ptr<std::uint8_t>(v - region.y);
+      const int offset = region.x - context.x;
+      for (int c = 0; c < region.width; ++c) {
+        if (!valid[c]) continue;
+        const std::size_t k = static_cast<std::size_t>(offset + c);
+        const int j = std::clamp(cell_col[k] - seam.cells.x, -1, cw);  // Blended index j + 1.
+        const float fx = cell_frac[k];
+        const float a = blended[static_cast<std::size_t>(j + 1)];
+        const float b = j + 2 <= cw + 1 ? blended[static_cast<std::size_t>(j + 2)] : 0.0f;
+        const float score = (1.0f - fx) * a + fx * b;
+        if (score > best[k]) {
+          best[k] = score;
+          label[k] = static_cast<Label>(e);
+        }
+      }
     }
-    for (int k = 0; k <= bands; ++k) {
-      const cv::Rect level_roi(x0 >> k, y0 >> k, roi.width >> k, roi.height >> k);
-      cv::Mat dst = levels[static_cast<std::size_t>(k)].weight(level_roi);
-      dst += weight_pyr[static_cast<std::size_t>(k)];
+  }
+  return true;
+}
+
+// Pass 1 of multiband for one tile core: level `fine` of every image's Gaussian pyramids
+// (pixels and seam weight) over the core, into the plans.
+void CoarseLevelsOfTile(const TileInputs& tile,
+                        const cv::Rect& core,
+                        const Layout& layout,
+                        int channels,
+                        std::vector<ImagePlan>* plans) {
+  for (std::size_t e = 0; e < tile.images.size(); ++e) {
+    ImagePlan& plan = (*plans)[static_cast<std::size_t>(tile.images[e])];
+    const cv::Rect& region = tile.regions[e];
+    const cv::Rect part = region & core;  // Aligned to 2^fine: both are.
+    if (part.empty()) continue;
+    cv::Mat weight = cv::Mat::zeros(region.height, region.width, CV_32F);
+    const Label entry = static_cast<Label>(e);
+    for (int r = 0; r < region.height; ++r) {
+      const Label* l =
+          tile.labels.ptr<Label>(region.y - tile.context.y + r) + (region.x - tile.context.x);
+      float* w = weight.ptr<float>(r);
+      for (int c = 0; c < region.width; ++c) w[c] = l[c] == entry ? 1.0f : 0.0f;
     }
+    for (int k = 0; k < layout.fine; ++k) cv::pyrDown(weight, weight);
+    const cv::Rect src = Shift(part - region.tl(), layout.fine);
+    const cv::Rect dst = Shift(part - plan.fine_domain.tl(), layout.fine);
+    weight(src).copyTo(plan.coarse_weight(dst));
     std::vector<cv::Mat> planes;
-    {
-      cv::Mat padded;  // Mirrored beyond the ROI, like OpenCV (BORDER_REFLECT), to avoid steps.
-      cv::copyMakeBorder(w.pixels, padded, w.roi.y - y0, y1 - (w.roi.y + w.roi.height),
-                         w.roi.x - x0, x1 - (w.roi.x + w.roi.width), cv::BORDER_REFLECT);
-      w = WarpedImage();  // No longer needed: free it before the pyramids grow.
-      cv::split(padded, planes);
+    cv::split(tile.pixels[e], planes);
+    for (int c = 0; c < channels; ++c) {
+      cv::Mat g = planes[static_cast<std::size_t>(c)];
+      for (int k = 0; k < layout.fine; ++k) cv::pyrDown(g, g);
+      g(src).copyTo(plan.coarse_pixels[static_cast<std::size_t>(c)](dst));
     }
-    // Channels are independent: one per thread (the per-pixel arithmetic is the same).
+  }
+}
+
+// The coarse part of the blend, for the whole canvas at level `fine`: Laplacian levels
+// fine..bands of every image (from its level-`fine` Gaussian, mirrored beyond its fine domain
+// like OpenCV pads each image by 3 * 2^bands px), weighted by the Gaussian pyramid of its seam
+// weight, normalized per level and collapsed down to level `fine`. Per channel, CV_32F.
+std::vector<cv::Mat> BlendCoarse(const std::vector<ImagePlan>& plans,
+                                 const Layout& layout,
+                                 int channels,
+                                 int num_threads) {
+  const int top = layout.bands - layout.fine;  // Levels above `fine`.
+  const cv::Rect base = Shift(layout.domain, layout.fine);
+  std::vector<std::vector<cv::Mat>> sum(static_cast<std::size_t>(top + 1));
+  std::vector<cv::Mat> weight(static_cast<std::size_t>(top + 1));
+  for (int j = 0; j <= top; ++j) {
+    const cv::Size size(base.width >> j, base.height >> j);
+    for (int c = 0; c < channels; ++c) sum[j].push_back(cv::Mat::zeros(size, CV_32F));
+    weight[static_cast<std::size_t>(j)] = cv::Mat::zeros(size, CV_32F);
+  }
+  const int step = 1 << top;
+  const int gap = kMultibandGapFactor * step;
+  for (const ImagePlan& plan : plans) {
+    if (plan.fine_domain.empty()) continue;
+    const cv::Rect inner = Shift(plan.fine_domain, layout.fine);
+    const cv::Rect padded = AlignOut(Grow(inner, gap), step) & base;
+    std::vector<cv::Mat> w(static_cast<std::size_t>(top + 1));
+    cv::copyMakeBorder(plan.coarse_weight, w[0], inner.y - padded.y,
+                       padded.y + padded.height - inner.y - inner.height, inner.x - padded.x,
+                       padded.x + padded.width - inner.x - inner.width, cv::BORDER_CONSTANT,
+                       cv::Scalar(0));
+    for (int j = 0; j < top; ++j) cv::pyrDown(w[j], w[j + 1]);
+    for (int j = 0; j <= top; ++j) weight[j](Shift(padded, j)) += w[j];
     ParallelFor(num_threads, 0, channels, [&](int c) {
-      cv::Mat current = std::move(planes[static_cast<std::size_t>(c)]);
-      cv::Mat next, band;
-      for (int k = 0; k <= bands; ++k) {
-        const cv::Rect level_roi(x0 >> k, y0 >> k, roi.width >> k, roi.height >> k);
-        cv::Mat dst =
-            levels[static_cast<std::size_t>(k)].sum[static_cast<std::size_t>(c)](level_roi);
-        if (k < bands) {
+      cv::Mat current, next, up;
+      cv::copyMakeBorder(plan.coarse_pixels[static_cast<std::size_t>(c)], current,
+                         inner.y - padded.y, padded.y + padded.height - inner.y - inner.height,
+                         inner.x - padded.x, padded.x + padded.width - inner.x - inner.width,
+                         cv::BORDER_REFLECT);
+      for (int j = 0; j <= top; ++j) {
+        cv::Mat dst = sum[j][static_cast<std::size_t>(c)](Shift(padded, j));
+        if (j < top) {
           cv::pyrDown(current, next);
-          cv::pyrUp(next, band, current.size());
-          cv::subtract(current, band, band);  // The Laplacian band, in place.
-          cv::accumulateProduct(band, weight_pyr[static_cast<std::size_t>(k)], dst);
+          cv::pyrUp(next, up, current.size());
+          cv::subtract(current, up, up);
+          cv::accumulateProduct(up, w[j], dst);
           std::swap(current, next);
         } else {
-          cv::accumulateProduct(current, weight_pyr[static_cast<std::size_t>(k)], dst);
+          cv::accumulateProduct(current, w[j], dst);
         }
       }
     });
   }
-  // Normalize every level in place (one clamped weight per level for all channels), then
-  // collapse in place from the coarsest level, freeing each level once it is consumed.
-  for (BandLevel& level : levels) cv::max(level.weight, kWeightEps, level.weight);
+  for (cv::Mat& w : weight) cv::max(w, kWeightEps, w);
+  std::vector<cv::Mat> result(static_cast<std::size_t>(channels));
   ParallelFor(num_threads, 0, channels, [&](int c) {
-    const std::size_t ch = static_cast<std::size_t>(c);
-    cv::divide(levels[static_cast<std::size_t>(bands)].sum[ch],
-               levels[static_cast<std::size_t>(bands)].weight,
-               levels[static_cast<std::size_t>(bands)].sum[ch]);
-    cv::Mat up;
-    for (int k = bands - 1; k >= 0; --k) {
-      BandLevel& level = levels[static_cast<std::size_t>(k)];
-      cv::divide(level.sum[ch], level.weight, level.sum[ch]);
-      cv::pyrUp(levels[static_cast<std::size_t>(k + 1)].sum[ch], up, level.sum[ch].size());
-      levels[static_cast<std::size_t>(k + 1)].sum[ch].release();
-      level.sum[ch] += up;
+    cv::Mat current;
+    cv::divide(sum[top][c], weight[top], current);
+    cv::Mat up, level;
+    for (int j = top - 1; j >= 0; --j) {
+      cv::divide(sum[j][c], weight[j], level);
+      cv::pyrUp(current, up, level.size());
+      current = level + up;
     }
+    result[static_cast<std::size_t>(c)] = current;
   });
-  for (int k = 0; k <= bands; ++k) levels[static_cast<std::size_t>(k)].weight.release();
-  *panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
-  ParallelFor(num_threads, 0, channels, [&](int c) {
-    const cv::Mat& result = levels[0].sum[static_cast<std::size_t>(c)];
-    for (int r = 0; r < canvas.height_px; ++r) {
-      const float* src = result.ptr<float>(r);
-      float* dst = &panorama->at(0, r, c);
-      for (int u = 0; u < canvas.width_px; ++u) {
-        dst[static_cast<std::size_t>(u) * panorama->channels] = src[u];
-      }
-    }
-  });
+  return result;
 }
 
-// Feathering (Szeliski 2006): per image, weights = distance to its mask border; the output is
-// the weighted mean. Accumulated in image order into `panorama` (colour sums, weight in alpha).
-void BlendFeather(const std::vector<WarpedImage>& warped,
-                  const CanvasBounds& canvas,
-                  int channels,
-                  int num_threads,
-                  Image* panorama) {
-  for (const WarpedImage& w : warped) {
-    if (w.roi.empty()) continue;
-    const cv::Mat weight = DistanceInside(w.mask);
-    ParallelFor(num_threads, 0, w.roi.height, [&](int r) {
-      const int v = w.roi.y + r;
-      if (v >= canvas.height_px) return;
-      const float* px = w.pixels.ptr<float>(r);
-      const float* wt = weight.ptr<float>(r);
-      for (int c = 0; c < w.roi.width; ++c) {
-        if (wt[c] <= 0.0f) continue;
-        float* dst = &panorama->at(w.roi.x + c, v, 0);
+// Pass 2 for one tile: renders the core (canvas pixels) into `out` (core.size(),
+// CV_32FC(channels + 1), alpha last).
+void RenderTile(const TileInputs& tile,
+                const cv::Rect& core,
+                const std::vector<ImagePlan>& plans,
+                const Layout& layout,
+                const SeamGrid& grid,
+                const std::vector<cv::Mat>& coarse,
+                int channels,
+                bool clamp,
+                cv::Mat* out) {
+  const cv::Rect& context = tile.context;
+  const int out_channels = channels + 1;
+  out->create(core.height, core.width, CV_32FC(out_channels));
+  out->setTo(0);
+  // Colour without coverage handling first, into `colour` (context-sized planes).
+  std::vector<cv::Mat> colour(static_cast<std::size_t>(channels));
+  const bool multiband = layout.blend == BlendMode::kMultiband && layout.bands > 0;
+  if (multiband) {
+    const int fine = layout.fine;
+    std::vector<std::vector<cv::Mat>> sum(static_cast<std::size_t>(fine));
+    std::vector<cv::Mat> weight(static_cast<std::size_t>(fine));
+    for (int k = 0; k < fine; ++k) {
+      const cv::Size size(context.width >> k, context.height >> k);
+      for (int c = 0; c < channels; ++c) sum[k].push_back(cv::Mat::zeros(size, CV_32F));
+      weight[static_cast<std::size_t>(k)] = cv::Mat::zeros(size, CV_32F);
+    }
+    for (std::size_t e = 0; e < tile.images.size(); ++e) {
+      const cv::Rect& region = tile.regions[e];
+      std::vector<cv::Mat> w(static_cast<std::size_t>(fine));
+      w[0] = cv::Mat::zeros(region.height, region.width, CV_32F);
+      const Label entry = static_cast<Label>(e);
+      for (int r = 0; r < region.height; ++r) {
+        const Label* l = tile.labels.ptr<Label>(region.y - context.y + r) + (region.x - context.x);
+        float* d = w[0].ptr<float>(r);
+        for (int c = 0; c < region.width; ++c) d[c] = l[c] == entry ? 1.0f : 0.0f;
+      }
+      for (int k = 0; k + 1 < fine; ++k) cv::pyrDown(w[k], w[k + 1]);
+      const cv::Rect local = region - context.tl();
+      for (int k = 0; k < fine; ++k) weight[k](Shift(local, k)) += w[k];
+      std::vector<cv::Mat> planes;
+      cv::split(tile.pixels[e], planes);
+      cv::Mat next, up;
+      for (int c = 0; c < channels; ++c) {
+        cv::Mat current = planes[static_cast<std::size_t>(c)];
+        for (int k = 0; k < fine; ++k) {
+          cv::pyrDown(current, next);
+          cv::pyrUp(next, up, current.size());
+          cv::subtract(current, up, up);
+          cv::Mat dst = sum[k][static_cast<std::size_t>(c)](Shift(local, k));
+          cv::accumulateProduct(up, w[k], dst);
+          std::swap(current, next);
+        }
+      }
+    }
+    for (cv::Mat& w : weight) cv::max(w, kWeightEps, w);
+    const cv::Rect coarse_rect = Shift(context, fine);
+    cv::Mat level, up;
+    for (int c = 0; c < channels; ++c) {
+      cv::Mat current = coarse[static_cast<std::size_t>(c)](coarse_rect).clone();
+      for (int k = fine - 1; k >= 0; --k) {
+        cv::divide(sum[k][static_cast<std::size_t>(c)], weight[k], level);
+        cv::pyrUp(current, up, level.size());
+        current = level + up;
+      }
+      colour[static_cast<std::size_t>(c)] = current;
+    }
+  }
+  for (int r = 0; r < core.height; ++r) {
+    const int cr = core.y - context.y + r;
+    const Label* label = tile.labels.ptr<Label>(cr) + (core.x - context.x);
+    float* dst = out->ptr<float>(r);
+    const float ys = grid.row_coord[static_cast<std::size_t>(core.y + r)];
+    for (int c = 0; c < core.width; ++c) {
+      if (label[c] == kNoImage) continue;
+      float* px = dst + static_cast<std::size_t>(c) * out_channels;
+      const int cc = core.x - context.x + c;
+      if (multiband) {
         for (int k = 0; k < channels; ++k) {
-          dst[k] += wt[c] * px[static_cast<std::size_t>(c) * channels + k];
+          px[k] = colour[static_cast<std::size_t>(k)].ptr<float>(cr)[cc];
         }
-        dst[channels] += wt[c];
+      } else if (layout.blend == BlendMode::kFeather) {
+        // Weighted mean with the seam-resolution distance to each image's border (in cells;
+        // a floor keeps pixels at the very border, where it interpolates to 0, defined).
+        float total = 0.0f;
+        const int u = core.x + c, v = core.y + r;
+        for (std::size_t e = 0; e < tile.images.size(); ++e) {
+          const cv::Rect& region = tile.regions[e];
+          if (!region.contains(cv::Point(u, v))) continue;
+          if (!tile.masks[e].at<std::uint8_t>(v - region.y, u - region.x)) continue;
+          const SeamImage& seam = plans[static_cast<std::size_t>(tile.images[e])].seam;
+          const float wt = std::max(kMinFeatherWeight,
+                                    SampleCells(seam.distance, seam.cells,
+                                                grid.col_coord[static_cast<std::size_t>(u)], ys));
+          const float* s = tile.pixels[e].ptr<float>(v - region.y) +
+                           static_cast<std::size_t>(u - region.x) * channels;
+          for (int k = 0; k < channels; ++k) px[k] += wt * s[k];
+          total += wt;
+        }
+        for (int k = 0; k < channels; ++k) px[k] /= total;
+      } else {
+        const std::size_t e = label[c];
+        const cv::Rect& region = tile.regions[e];
+        const float* s = tile.pixels[e].ptr<float>(core.y + r - region.y) +
+                         static_cast<std::size_t>(core.x + c - region.x) * channels;
+        std::copy(s, s + channels, px);
       }
-    });
-  }
-  ParallelFor(num_threads, 0, canvas.height_px, [&](int v) {
-    for (int u = 0; u < canvas.width_px; ++u) {
-      float* dst = &panorama->at(u, v, 0);
-      if (dst[channels] <= 0.0f) continue;
-      for (int k = 0; k < channels; ++k) dst[k] /= dst[channels];
+      if (clamp) {
+        for (int k = 0; k < channels; ++k) px[k] = std::clamp(px[k], 0.0f, 1.0f);
+      }
+      px[channels] = 1.0f;
     }
-  });
+  }
 }
 
-// Largest axis-aligned rectangle of non-zero cells (row-wise histograms + a monotonic stack,
-// O(width * height)). Ties keep the first rectangle found in row-major order.
-cv::Rect LargestCoveredRectangle(const cv::Mat& covered) {
-  std::vector<int> height(static_cast<std::size_t>(covered.cols) + 1, 0);  // Sentinel 0 at end.
-  std::vector<int> stack;
-  long long best_area = 0;
-  cv::Rect best;
-  for (int v = 0; v < covered.rows; ++v) {
-    const std::uint8_t* row = covered.ptr<std::uint8_t>(v);
-    for (int u = 0; u < covered.cols; ++u) {
-      height[static_cast<std::size_t>(u)] = row[u] ? height[static_cast<std::size_t>(u)] + 1 : 0;
+// Largest axis-aligned rectangle of covered pixels, streamed row by row (row-wise histograms
+// + a monotonic stack, O(width * height), O(width) memory). Ties keep the first rectangle
+// found in row-major order.
+class LargestRectangle {
+ public:
+  explicit LargestRectangle(int width) : height_(static_cast<std::size_t>(width) + 1, 0) {}
+  void AddRow(int v, const std::vector<std::uint8_t>& bits) {  // One bit per pixel.
+    const int width = static_cast<int>(height_.size()) - 1;
+    for (int u = 0; u < width; ++u) {
+      const bool covered = (bits[static_cast<std::size_t>(u >> 3)] >> (u & 7)) & 1;
+      height_[static_cast<std::size_t>(u)] = covered ? height_[static_cast<std::size_t>(u)] + 1 : 0;
     }
-    stack.clear();
-    for (int u = 0; u <= covered.cols; ++u) {
-      const int h = height[static_cast<std::size_t>(u)];
-      while (!stack.empty() && height[static_cast<std::size_t>(stack.back())] >= h) {
-        const int top_h = height[static_cast<std::size_t>(stack.back())];
-        stack.pop_back();
-        const int left = stack.empty() ? 0 : stack.back() + 1;
+    stack_.clear();
+    for (int u = 0; u <= width; ++u) {
+      const int h = height_[static_cast<std::size_t>(u)];
+      while (!stack_.empty() && height_[static_cast<std::size_t>(stack_.back())] >= h) {
+        const int top_h = height_[static_cast<std::size_t>(stack_.back())];
+        stack_.pop_back();
+        const int left = stack_.empty() ? 0 : stack_.back() + 1;
         const long long area = static_cast<long long>(top_h) * (u - left);
-        if (area > best_area) {
-          best_area = area;
-          best = cv::Rect(left, v - top_h + 1, u - left, top_h);
+        if (area > best_area_) {
+          best_area_ = area;
+          best_ = cv::Rect(left, v - top_h + 1, u - left, top_h);
         }
       }
-      stack.push_back(u);
+      stack_.push_back(u);
     }
   }
-  return best;
-}
+  cv::Rect best() const { return best_; }
+
+ private:
+  std::vector<int> height_;  // Sentinel 0 at the end.
+  std::vector<int> stack_;
+  long long best_area_ = 0;
+  cv::Rect best_;
+};
 
 }  // namespace
 
@@ -765,6 +1158,12 @@ bool ComposeOptions::Validate(std::string* why) const {
     return fail("gain_sigma_gain must be positive and finite");
   }
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (tile_px < 64 || tile_px > 8192 || tile_px % 64 != 0) {
+    return fail("tile_px must be a multiple of 64 in [64, 8192], got " + std::to_string(tile_px));
+  }
+  if (!(std::isfinite(memory_budget_mb) && memory_budget_mb > 0.0)) {
+    return fail("memory_budget_mb must be positive and finite");
+  }
   return true;
 }
 
@@ -820,10 +1219,41 @@ CanvasResult ComputeCanvas(const PanoramaMapping& mapping) {
   return result;
 }
 
-ComposeResult Compose(const std::vector<const Image*>& images,
+Status MemoryPanoramaSink::Begin(const CanvasBounds& canvas,
+                                 int channels,
+                                 PixelFormat format,
+                                 std::string* /*message*/) {
+  image = Image::Zeros(canvas.width_px, canvas.height_px, channels, format);
+  return Status::kOk;
+}
+
+Status MemoryPanoramaSink::WriteRows(int y0, const Image& rows, std::string* /*message*/) {
+  CONVEXSTITCH_CHECK(rows.width_px == image.width_px && rows.channels == image.channels &&
+                         y0 >= 0 && y0 + rows.height_px <= image.height_px,
+                     "rows do not fit the panorama");
+  std::copy(rows.pixels.begin(), rows.pixels.end(),
+            image.pixels.begin() + static_cast<std::ptrdiff_t>(image.Index(0, y0)));
+  return Status::kOk;
+}
+
+namespace {
+
+// Rough working-set model of one tile in flight, bytes: per overlapping image its warped
+// pixels, mask, planes and pyramid temporaries; the tile's level sums, weights and labels.
+double TileBytes(const cv::Rect& context, int overlapping, int channels, bool multiband) {
+  const double area = static_cast<double>(context.area());
+  const double per_image = 4.0 * channels * (multiband ? 3.0 : 1.0) + 5.0;
+  const double shared = multiband ? 4.0 * (channels + 1) * 4.0 / 3.0 + 4.0 * channels : 0.0;
+  return area * (overlapping * per_image + shared + 2.0);
+}
+
+}  // namespace
+
+ComposeResult Compose(const std::vector<const ImageSource*>& sources,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,
-                      const ComposeOptions& options) {
+                      const ComposeOptions& options,
+                      PanoramaSink* sink) {
   ComposeResult result;
   std::string why;
   if (!options.Validate(&why)) {
@@ -831,18 +1261,18 @@ ComposeResult Compose(const std::vector<const Image*>& images,
     result.message = why;
     return result;
   }
-  const int n = static_cast<int>(images.size());
+  CONVEXSTITCH_CHECK(sink != nullptr, "Compose needs a sink");
+  const int n = static_cast<int>(sources.size());
   CONVEXSTITCH_CHECK(
-      mapping.cameras.size() == images.size() && mapping.image_sizes.size() == images.size(),
+      mapping.cameras.size() == sources.size() && mapping.image_sizes.size() == sources.size(),
       "Compose needs one camera and one image size per image");
   CONVEXSTITCH_CHECK(n <= kMaxImages, "too many images");
   for (int i = 0; i < n; ++i) {
-    const Image* image = images[static_cast<std::size_t>(i)];
-    CONVEXSTITCH_CHECK(image != nullptr, "image " + std::to_string(i) + " is null");
-    CONVEXSTITCH_CHECK(image->IsConsistent() && !image->empty(),
-                       "image " + std::to_string(i) + " is empty or inconsistent");
+    const ImageSource* source = sources[static_cast<std::size_t>(i)];
+    CONVEXSTITCH_CHECK(source != nullptr, "image " + std::to_string(i) + " is null");
     const ImageSize size = mapping.image_sizes[static_cast<std::size_t>(i)];
-    CONVEXSTITCH_CHECK(size.width_px == image->width_px && size.height_px == image->height_px,
+    CONVEXSTITCH_CHECK(source->width_px() == size.width_px &&
+                           source->height_px() == size.height_px && source->channels() > 0,
                        "image " + std::to_string(i) + " does not match mapping.image_sizes");
   }
   if (n == 0) {
@@ -859,155 +1289,280 @@ ComposeResult Compose(const std::vector<const Image*>& images,
   // Output channels: the inputs' colour channels; gray mixed with RGB is promoted to RGB.
   int channels = 0;
   PixelFormat format = PixelFormat::kUInt8;
-  for (const Image* image : images) {
-    channels = std::max(channels, ColourChannels(image->channels));
-    if (FormatRank(image->source_format) > FormatRank(format)) format = image->source_format;
+  for (const ImageSource* source : sources) {
+    channels = std::max(channels, ColourChannels(source->channels()));
+    if (FormatRank(source->format()) > FormatRank(format)) format = source->format();
   }
   for (int i = 0; i < n; ++i) {
-    const int c = ColourChannels(images[static_cast<std::size_t>(i)]->channels);
+    const int c = ColourChannels(sources[static_cast<std::size_t>(i)]->channels());
     if (c != channels && !(c == 1 && channels == 3)) {
       result.message = "image " + std::to_string(i) + " has " + std::to_string(c) +
                        " colour channels, the others " + std::to_string(channels);
       return result;
     }
   }
+  const auto fail = [&result](Status status, const std::string& message) {
+    result.status = status;
+    result.message = message;
+    return result;
+  };
 
-  // 1. Warp at full resolution, image by image (tiles in parallel).
-  std::vector<WarpedImage> warped;
-  warped.reserve(static_cast<std::size_t>(n));
+  std::vector<ImagePlan> plans;
+  plans.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    warped.push_back(WarpImage(*images[static_cast<std::size_t>(i)], mapping, canvas, i, channels,
-                               options.num_threads));
+    const ImageSource* source = sources[static_cast<std::size_t>(i)];
+    plans.push_back(
+        ImagePlan{WarpSource{source, mapping.image_sizes[static_cast<std::size_t>(i)],
+                             InverseMap(mapping, i), source->channels(),
+                             ColourChannels(source->channels()), ImageRoi(mapping, canvas, i)},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {}});
   }
 
-  // 2. Seam-resolution statistics, then gains (before seams, as in cv::Stitcher).
+  // 1. Seam-resolution images, then gains (before seams, as in cv::Stitcher), then seams.
   const SeamGrid grid = MakeSeamGrid(canvas, options.seam_megapixels);
-  std::vector<SeamImage> seams(static_cast<std::size_t>(n));
-  ParallelFor(options.num_threads, 0, n, [&](int i) {
-    seams[static_cast<std::size_t>(i)] =
-        MakeSeamImage(warped[static_cast<std::size_t>(i)], grid, channels);
-  });
-  result.gains.assign(static_cast<std::size_t>(n),
-                      std::vector<double>(static_cast<std::size_t>(channels), 1.0));
-  if (options.gain_compensation) {
-    result.gains = EstimateGains(seams, channels, options);
+  {
+    std::vector<SeamImage> seams(static_cast<std::size_t>(n));
+    std::vector<std::string> errors(static_cast<std::size_t>(n));
+    ParallelFor(options.num_threads, 0, n, [&](int i) {
+      MakeSeamImage(plans[static_cast<std::size_t>(i)].ws, mapping, i, canvas, grid, channels,
+                    &seams[static_cast<std::size_t>(i)], &errors[static_cast<std::size_t>(i)]);
+    });
     for (int i = 0; i < n; ++i) {
-      WarpedImage& w = warped[static_cast<std::size_t>(i)];
-      if (w.roi.empty()) continue;
-      std::vector<float> g(static_cast<std::size_t>(channels));
-      for (int k = 0; k < channels; ++k) {
-        g[static_cast<std::size_t>(k)] = static_cast<float>(
-            result.gains[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)]);
+      if (!errors[static_cast<std::size_t>(i)].empty()) {
+        return fail(Status::kIoError,
+                    "image " + std::to_string(i) + ": " + errors[static_cast<std::size_t>(i)]);
       }
-      ParallelFor(options.num_threads, 0, w.roi.height, [&](int r) {
-        float* px = w.pixels.ptr<float>(r);
-        for (int c = 0; c < w.roi.width; ++c) {
-          for (int k = 0; k < channels; ++k) {
-            px[static_cast<std::size_t>(c) * channels + k] *= g[static_cast<std::size_t>(k)];
+    }
+    result.gains.assign(static_cast<std::size_t>(n),
+                        std::vector<double>(static_cast<std::size_t>(channels), 1.0));
+    if (options.gain_compensation) result.gains = EstimateGains(seams, channels, options);
+    if (options.seam == SeamMode::kGraphCut) ApplyGraphCut(&seams, channels);
+    for (int i = 0; i < n; ++i) {
+      ImagePlan& plan = plans[static_cast<std::size_t>(i)];
+      plan.seam = std::move(seams[static_cast<std::size_t>(i)]);
+      for (int k = 0; k < channels; ++k) {
+        plan.gain.push_back(static_cast<float>(
+            result.gains[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)]));
+      }
+    }
+  }
+
+  // 2. Layout: multiband levels, the per-tile reach of the fine levels, the padded domain.
+  Layout layout;
+  layout.blend = options.blend;
+  layout.tile = options.tile_px;
+  if (layout.blend == BlendMode::kMultiband) {
+    layout.bands = DeriveNumBands(canvas, options.num_bands);
+    if (layout.bands == 0) layout.blend = BlendMode::kNone;  // Too small for any level.
+  }
+  const bool multiband = layout.blend == BlendMode::kMultiband;
+  layout.fine = std::min(layout.bands, kFineLevels);
+  layout.align = 1 << layout.fine;
+  layout.margin = multiband ? kFineReachFactor * layout.align : 0;
+  const int step = 1 << layout.bands;
+  layout.domain = multiband ? cv::Rect(0, 0, CeilDiv(canvas.width_px, step) * step,
+                                       CeilDiv(canvas.height_px, step) * step)
+                            : cv::Rect(0, 0, canvas.width_px, canvas.height_px);
+  if (multiband) {
+    for (ImagePlan& plan : plans) {
+      if (plan.ws.roi.empty()) continue;
+      plan.fine_domain = AlignOut(Grow(plan.ws.roi, layout.margin), layout.align) & layout.domain;
+      const cv::Rect level = Shift(plan.fine_domain, layout.fine);
+      for (int c = 0; c < channels; ++c) {
+        plan.coarse_pixels.push_back(cv::Mat::zeros(level.size(), CV_32F));
+      }
+      plan.coarse_weight = cv::Mat::zeros(level.size(), CV_32F);
+    }
+  }
+  const auto context_of = [&layout](const cv::Rect& core) {
+    return AlignOut(Grow(core, layout.margin), layout.align) & layout.domain;
+  };
+  const auto tiles_over = [&layout](const cv::Rect& area) {
+    std::vector<std::vector<cv::Rect>> rows;
+    const int t = layout.tile;
+    for (int ty = FloorDiv(area.y, t); ty * t < area.y + area.height; ++ty) {
+      std::vector<cv::Rect> row;
+      for (int tx = FloorDiv(area.x, t); tx * t < area.x + area.width; ++tx) {
+        const cv::Rect core = cv::Rect(tx * t, ty * t, t, t) & area;
+        if (!core.empty()) row.push_back(core);
+      }
+      rows.push_back(std::move(row));
+    }
+    return rows;
+  };
+
+  // Scheduling: the tile size and how many tiles fit the budget at once (never more than the
+  // threads). A row of finished tiles is buffered for the sink: when that alone would take
+  // more than half the budget, the tiles shrink (down to kMinAutoTilePx), which changes the
+  // result only by float rounding (see ComposeOptions).
+  const double level_mb =
+      multiband ? 4.0 * (channels + 1) *
+                      (static_cast<double>(layout.domain.area()) / (layout.align * layout.align)) *
+                      (4.0 / 3.0 + 2.0) / 1e6
+                : 0.0;
+  const double coverage_mb = canvas.width_px / 8.0 * canvas.height_px / 1e6;
+  const auto fixed_mb = [&](int tile) {
+    return 4.0 * (channels + 1) * canvas.width_px * tile / 1e6 + coverage_mb + level_mb;
+  };
+  while (layout.tile > kMinAutoTilePx && fixed_mb(layout.tile) > 0.5 * options.memory_budget_mb) {
+    layout.tile = std::max(kMinAutoTilePx, layout.tile / 2 / 64 * 64);
+  }
+  {
+    int max_overlap = 1;
+    for (const auto& row : tiles_over(layout.domain)) {
+      for (const cv::Rect& core : row) {
+        const cv::Rect context = context_of(core);
+        int count = 0;
+        for (const ImagePlan& plan : plans) {
+          const cv::Rect d = multiband ? plan.fine_domain : plan.ws.roi;
+          if (!(d & context).empty()) ++count;
+        }
+        max_overlap = std::max(max_overlap, count);
+      }
+    }
+    const cv::Rect probe = context_of(cv::Rect(0, 0, layout.tile, layout.tile));
+    const double tile_mb = TileBytes(probe, max_overlap, channels, multiband) / 1e6;
+    const int fit =
+        static_cast<int>(std::floor((options.memory_budget_mb - fixed_mb(layout.tile)) / tile_mb));
+    result.concurrent_tiles = std::clamp(fit, 1, options.num_threads);
+    result.estimated_peak_mb = fixed_mb(layout.tile) + result.concurrent_tiles * tile_mb;
+    result.tile_px = layout.tile;
+  }
+  const int workers = result.concurrent_tiles;
+
+  // 3. Pass 1 over the (padded) domain: coverage bits, and for multiband the level-`fine`
+  // Gaussians of every image.
+  const std::size_t row_bytes = static_cast<std::size_t>(canvas.width_px + 7) / 8;
+  std::vector<std::uint8_t> coverage(row_bytes * static_cast<std::size_t>(canvas.height_px), 0);
+  const cv::Rect canvas_rect(0, 0, canvas.width_px, canvas.height_px);
+  {
+    std::vector<cv::Rect> cores;
+    for (const auto& row : tiles_over(layout.domain))
+      cores.insert(cores.end(), row.begin(), row.end());
+    result.num_tiles = static_cast<int>(cores.size());
+    std::vector<std::string> errors(cores.size());
+    ParallelFor(workers, 0, static_cast<int>(cores.size()), [&](int t) {
+      const cv::Rect& core = cores[static_cast<std::size_t>(t)];
+      TileInputs tile;
+      if (!GatherTile(plans, layout, canvas, grid, multiband ? context_of(core) : core, channels,
+                      multiband, &tile, &errors[static_cast<std::size_t>(t)])) {
+        return;
+      }
+      // Tile columns start at multiples of tile_px (a multiple of 8): each coverage byte
+      // belongs to one tile.
+      const cv::Rect visible = core & canvas_rect;
+      for (int v = visible.y; v < visible.y + visible.height; ++v) {
+        const Label* label = tile.labels.ptr<Label>(v - tile.context.y);
+        std::uint8_t* bits = coverage.data() + static_cast<std::size_t>(v) * row_bytes;
+        for (int u = visible.x; u < visible.x + visible.width; ++u) {
+          if (label[u - tile.context.x] != kNoImage) {
+            bits[static_cast<std::size_t>(u >> 3)] |= static_cast<std::uint8_t>(1u << (u & 7));
           }
         }
-      });
-    }
-  }
-
-  // 3. Seams: each covered canvas pixel goes to the valid image that maximizes the
-  // (bilinearly upsampled) seam-resolution distance to its mask border; ties to the lower
-  // index. Evaluated at full resolution over the full-resolution masks, so every covered pixel
-  // gets exactly one image even where the seam-resolution masks are coarser.
-  // SeamMode::kGraphCut is not implemented yet and uses these distance seams.
-  cv::Mat labels(canvas.height_px, canvas.width_px, CV_16U);
-  ParallelFor(options.num_threads, 0, canvas.height_px, [&](int v) {
-    Label* label = labels.ptr<Label>(v);
-    std::fill(label, label + canvas.width_px, kNoImage);
-    std::vector<float> best(static_cast<std::size_t>(canvas.width_px), -1.0f);
-    const float ys = grid.row_coord[static_cast<std::size_t>(v)];
-    for (int i = 0; i < n; ++i) {
-      const WarpedImage& w = warped[static_cast<std::size_t>(i)];
-      if (w.roi.empty() || v < w.roi.y || v >= w.roi.y + w.roi.height) continue;
-      const std::uint8_t* valid = w.mask.ptr<std::uint8_t>(v - w.roi.y);
-      for (int c = 0; c < w.roi.width; ++c) {
-        if (!valid[c]) continue;
-        const int u = w.roi.x + c;
-        const float d = seams[static_cast<std::size_t>(i)].DistanceAt(
-            grid.col_coord[static_cast<std::size_t>(u)], ys);
-        if (d > best[static_cast<std::size_t>(u)]) {
-          best[static_cast<std::size_t>(u)] = d;
-          label[u] = static_cast<Label>(i);
-        }
       }
+      if (multiband) CoarseLevelsOfTile(tile, core, layout, channels, &plans);
+    });
+    for (const std::string& error : errors) {
+      if (!error.empty()) return fail(Status::kIoError, error);
     }
-  });
-  seams.clear();
-  const cv::Mat covered = labels != kNoImage;  // CV_8U, 255 where covered.
-  if (cv::countNonZero(covered) == 0) {
-    result.message = "no image covers the canvas";
-    return result;
+  }
+  // 4. The output rectangle: the canvas, or the largest fully covered rectangle.
+  cv::Rect output = canvas_rect;
+  {
+    bool any = false;
+    for (std::uint8_t b : coverage) any = any || b != 0;
+    if (!any) return fail(Status::kInvalidInput, "no image covers the canvas");
+    if (options.crop) {
+      LargestRectangle largest(canvas.width_px);
+      std::vector<std::uint8_t> bits(row_bytes);
+      for (int v = 0; v < canvas.height_px; ++v) {
+        std::copy_n(coverage.begin() + static_cast<std::ptrdiff_t>(row_bytes) * v, row_bytes,
+                    bits.begin());
+        largest.AddRow(v, bits);
+      }
+      output = largest.best();
+    }
+  }
+  std::vector<std::uint8_t>().swap(coverage);
+  result.canvas = canvas;
+  result.canvas.x0 += output.x;
+  result.canvas.y0 += output.y;
+  result.canvas.width_px = output.width;
+  result.canvas.height_px = output.height;
+  result.num_bands = multiband ? layout.bands : 0;
+  result.seam_scale = grid.scale;
+  if (sink->Begin(result.canvas, channels + 1, format, &why) != Status::kOk) {
+    return fail(Status::kIoError, why);
   }
 
-  // 4. Blend.
-  result.num_bands =
-      options.blend == BlendMode::kMultiband ? DeriveNumBands(canvas, options.num_bands) : 0;
-  Image panorama;
-  if (options.blend == BlendMode::kFeather) {
-    panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
-    BlendFeather(warped, canvas, channels, options.num_threads, &panorama);
-  } else if (options.blend == BlendMode::kMultiband && result.num_bands > 0) {
-    BlendMultiband(&warped, labels, canvas, channels, result.num_bands, format, options.num_threads,
-                   &panorama);
-  } else {  // Hard seams (kNone, or a canvas too small for any pyramid level).
-    panorama = Image::Zeros(canvas.width_px, canvas.height_px, channels + 1, format);
-    ParallelFor(options.num_threads, 0, canvas.height_px, [&](int v) {
-      const Label* label = labels.ptr<Label>(v);
-      for (int u = 0; u < canvas.width_px; ++u) {
-        if (label[u] == kNoImage) continue;
-        const WarpedImage& w = warped[label[u]];
-        const float* src =
-            w.pixels.ptr<float>(v - w.roi.y) + static_cast<std::size_t>(u - w.roi.x) * channels;
-        std::copy(src, src + channels, &panorama.at(u, v, 0));
+  // 5. The coarse levels for the whole canvas (multiband).
+  std::vector<cv::Mat> coarse;
+  if (multiband) {
+    coarse = BlendCoarse(plans, layout, channels, options.num_threads);
+    for (ImagePlan& plan : plans) {
+      plan.coarse_pixels.clear();
+      plan.coarse_weight.release();
+    }
+  }
+
+  // 6. Pass 2 over the output, one row of tiles at a time, into the sink.
+  const bool clamp = format != PixelFormat::kFloat32;
+  for (const std::vector<cv::Rect>& row : tiles_over(output)) {
+    if (row.empty()) continue;
+    const int band_y = row.front().y, band_h = row.front().height;
+    Image band = Image::Zeros(output.width, band_h, channels + 1, format);
+    std::vector<std::string> errors(row.size());
+    ParallelFor(workers, 0, static_cast<int>(row.size()), [&](int t) {
+      const cv::Rect& core = row[static_cast<std::size_t>(t)];
+      TileInputs tile;
+      if (!GatherTile(plans, layout, canvas, grid, context_of(core), channels, true, &tile,
+                      &errors[static_cast<std::size_t>(t)])) {
+        return;
+      }
+      cv::Mat rendered;
+      RenderTile(tile, core, plans, layout, grid, coarse, channels, clamp, &rendered);
+      for (int r = 0; r < core.height; ++r) {
+        const float* src = rendered.ptr<float>(r);
+        std::copy(src, src + static_cast<std::size_t>(core.width) * (channels + 1),
+                  &band.at(core.x - output.x, r, 0));
       }
     });
-  }
-  warped.clear();
-
-  // 5. Coverage as alpha, zeros outside it, integer formats clamped to their range.
-  const bool clamp = format != PixelFormat::kFloat32;
-  ParallelFor(options.num_threads, 0, canvas.height_px, [&](int v) {
-    const std::uint8_t* cov = covered.ptr<std::uint8_t>(v);
-    for (int u = 0; u < canvas.width_px; ++u) {
-      float* px = &panorama.at(u, v, 0);
-      if (!cov[u]) {
-        std::fill(px, px + channels + 1, 0.0f);
-        continue;
-      }
-      if (clamp) {
-        for (int k = 0; k < channels; ++k) px[k] = std::clamp(px[k], 0.0f, 1.0f);
-      }
-      px[channels] = 1.0f;
+    for (const std::string& error : errors) {
+      if (!error.empty()) return fail(Status::kIoError, error);
     }
-  });
-
-  // 6. Crop to the largest fully covered rectangle.
-  result.canvas = canvas;
-  if (options.crop) {
-    const cv::Rect r = LargestCoveredRectangle(covered);
-    Image cropped = Image::Zeros(r.width, r.height, channels + 1, format);
-    for (int v = 0; v < r.height; ++v) {
-      const float* src = &panorama.at(r.x, r.y + v, 0);
-      std::copy(src, src + static_cast<std::size_t>(r.width) * (channels + 1),
-                &cropped.at(0, v, 0));
+    if (sink->WriteRows(band_y - output.y, band, &why) != Status::kOk) {
+      return fail(Status::kIoError, why);
     }
-    panorama = std::move(cropped);
-    result.canvas.x0 += r.x;
-    result.canvas.y0 += r.y;
-    result.canvas.width_px = r.width;
-    result.canvas.height_px = r.height;
   }
-  result.panorama = std::move(panorama);
-  result.seam_scale = grid.scale;
   result.status = Status::kOk;
   result.message = "composed " + std::to_string(n) + " images on " +
                    std::to_string(result.canvas.width_px) + " x " +
                    std::to_string(result.canvas.height_px) + " px";
+  return result;
+}
+
+ComposeResult Compose(const std::vector<const Image*>& images,
+                      const PanoramaMapping& mapping,
+                      const CanvasBounds& canvas,
+                      const ComposeOptions& options) {
+  std::vector<MemoryImageSource> sources;
+  sources.reserve(images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const Image* image = images[i];
+    CONVEXSTITCH_CHECK(image != nullptr, "image " + std::to_string(i) + " is null");
+    CONVEXSTITCH_CHECK(image->IsConsistent() && !image->empty(),
+                       "image " + std::to_string(i) + " is empty or inconsistent");
+    sources.emplace_back(*image);
+  }
+  std::vector<const ImageSource*> pointers;
+  for (const MemoryImageSource& source : sources) pointers.push_back(&source);
+  MemoryPanoramaSink sink;
+  ComposeResult result = Compose(pointers, mapping, canvas, options, &sink);
+  if (result.ok()) result.panorama = std::move(sink.image);
   return result;
 }
 

@@ -5,11 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 
 #include "convexstitch/estimation/rng.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/io/image_io.h"
+#include "convexstitch/io/image_stream.h"
 #include "internal/parallel.h"
 
 namespace convexstitch {
@@ -27,10 +29,45 @@ Point2 ToFullResolution(const Point2& p, double sx, double sy) {
   return Point2((p.x() + 0.5) * sx - 0.5, (p.y() + 0.5) * sy - 0.5);
 }
 
+// Full-resolution pixels are not kept: compositing reads them again through a bounded cache.
 struct LoadedImage {
-  Image full;
+  ImageSize size;          // Full resolution, upright.
   ImageFeatures features;  // Keypoints already in full-resolution pixels.
 };
+
+// Below this the decoded-pixel cache and one render tile do not fit.
+constexpr double kMinMemoryBudgetMb = 64.0;
+
+// A quarter of the budget (at most 512 MB) caches decoded input pixels; the rest is the
+// compositor's working set.
+double CacheMegabytes(double budget_mb) { return std::clamp(budget_mb / 4.0, 16.0, 512.0); }
+
+// The output's metadata: the first image's copied attributes (LoadImageResult::metadata), and
+// who made the file (replacing the input's Software). No timestamp of our own, so that outputs
+// stay byte-identical across runs.
+std::vector<std::pair<std::string, std::string>> PanoramaMetadata(
+    std::vector<std::pair<std::string, std::string>> first_image) {
+  std::erase_if(first_image, [](const auto& attribute) { return attribute.first == "Software"; });
+  first_image.emplace_back("Software", "convexstitch");
+  return first_image;
+}
+
+// SIFT sees [0, 1] quantized to 8 bits: an HDR (float) image whose highlights exceed 1 would
+// saturate. Scale it so that its 99th percentile sample maps to kHdrFeatureWhite (values are
+// only used for detection; the image itself keeps its range).
+constexpr double kHdrFeaturePercentile = 0.99;
+constexpr float kHdrFeatureWhite = 0.9f;
+void ExposeForFeatures(Image* work) {
+  if (work->pixels.empty()) return;
+  std::vector<float> samples = work->pixels;
+  const auto nth =
+      samples.begin() +
+      static_cast<std::ptrdiff_t>(kHdrFeaturePercentile * static_cast<double>(samples.size() - 1));
+  std::nth_element(samples.begin(), nth, samples.end());
+  if (!(*nth > 1.0f) || !std::isfinite(*nth)) return;
+  const float scale = kHdrFeatureWhite / *nth;
+  for (float& v : work->pixels) v *= scale;
+}
 
 // Union-find over image indices.
 int Find(std::vector<int>* parent, int i) {
@@ -50,15 +87,23 @@ bool StitchOptions::Validate(std::string* why) const {
   if (!(min_pair_confidence >= 0.0)) return fail("StitchOptions::min_pair_confidence must be >= 0");
   if (!(max_megapixels > 0.0)) return fail("StitchOptions::max_megapixels must be > 0");
   if (num_threads < 1) return fail("StitchOptions::num_threads must be >= 1");
+  if (!(memory_budget_mb >= kMinMemoryBudgetMb)) {
+    return fail("StitchOptions::memory_budget_mb must be >= 64");
+  }
   return features.Validate(why) && matching.Validate(why) && estimation.Validate(why) &&
          alignment.Validate(why) && compose.Validate(why);
 }
 
 StitchResult Stitch(const std::vector<std::string>& image_paths,
                     const StitchOptions& options,
-                    const StitchProgress& progress) {
+                    const StitchProgress& progress,
+                    const StitchSinkFactory& sinks) {
   std::string why;
   CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  CONVEXSTITCH_CHECK(options.mask_paths.empty() || options.mask_paths.size() == image_paths.size(),
+                     "StitchOptions::mask_paths must be empty or have one entry per image (" +
+                         std::to_string(options.mask_paths.size()) + " for " +
+                         std::to_string(image_paths.size()) + " images)");
   const auto report = [&progress](const std::string& stage, int done, int total) {
     if (progress) progress(stage, done, total);
   };
@@ -76,6 +121,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   auto start = Clock::now();
   std::vector<LoadedImage> images(n);
   std::vector<std::string> load_errors(n);
+  // Per input, the metadata that its panorama's output inherits if it is the first image.
+  std::vector<std::vector<std::pair<std::string, std::string>>> input_metadata(n);
   int loaded_count = 0;
   report("load+features", 0, n);
   internal::ParallelFor(n, options.num_threads, [&](int i) {
@@ -84,8 +131,34 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       load_errors[i] = loaded.message;
       return;
     }
-    const Image work = ResizeToMegapixels(loaded.image, options.work_megapixels);
-    DetectFeaturesResult detected = DetectFeatures(work, options.features);
+    input_metadata[i] = std::move(loaded.metadata);
+    Image work = ResizeToMegapixels(loaded.image, options.work_megapixels);
+    if (work.source_format == PixelFormat::kFloat32) ExposeForFeatures(&work);
+    Image work_mask;  // Empty: no mask.
+    const std::string mask_path = options.mask_paths.empty() ? "" : options.mask_paths[i];
+    if (!mask_path.empty()) {
+      const LoadImageResult mask = LoadImage(mask_path);
+      if (!mask.ok()) {
+        load_errors[i] = "mask " + mask_path + ": " + mask.message;
+        return;
+      }
+      if (mask.image.width_px != loaded.image.width_px ||
+          mask.image.height_px != loaded.image.height_px) {
+        load_errors[i] = "mask " + mask_path + " is " + std::to_string(mask.image.width_px) + "x" +
+                         std::to_string(mask.image.height_px) + " px but the image is " +
+                         std::to_string(loaded.image.width_px) + "x" +
+                         std::to_string(loaded.image.height_px) + " px";
+        return;
+      }
+      // Channel 0 only (DetectFeatures reads no other), resized like the image; the area
+      // average of a 0/1 mask is then thresholded at 0.5 by DetectFeatures.
+      Image channel0 = Image::Zeros(mask.image.width_px, mask.image.height_px, 1);
+      for (std::size_t p = 0; p < channel0.pixels.size(); ++p) {
+        channel0.pixels[p] = mask.image.pixels[p * static_cast<std::size_t>(mask.image.channels)];
+      }
+      work_mask = ResizeImage(channel0, work.width_px, work.height_px);
+    }
+    DetectFeaturesResult detected = DetectFeatures(work, work_mask, options.features);
     if (!detected.ok()) {
       load_errors[i] = "feature detection failed: " + detected.message;
       return;
@@ -94,7 +167,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     const double sy = double(loaded.image.height_px) / work.height_px;
     for (Point2& p : detected.features.keypoints_px) p = ToFullResolution(p, sx, sy);
     images[i].features = std::move(detected.features);
-    images[i].full = std::move(loaded.image);
+    images[i].size = ImageSize{loaded.image.width_px, loaded.image.height_px};
   });
   for (int i = 0; i < n; ++i) {
     StitchInputReport& in = result.inputs[i];
@@ -103,7 +176,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       continue;
     }
     ++loaded_count;
-    in.size = ImageSize{images[i].full.width_px, images[i].full.height_px};
+    in.size = images[i].size;
     in.num_features = images[i].features.size();
   }
   report("load+features", n, n);
@@ -149,7 +222,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     // A seed per pair: results do not depend on the order or thread the pairs run in.
     estimation.lo_ransac.seed =
         DeriveSeed(options.seed, static_cast<std::uint64_t>(a), static_cast<std::uint64_t>(b));
-    estimation.image1 = ImageSize{images[a].full.width_px, images[a].full.height_px};
+    estimation.image1 = images[a].size;
     if (src.size() < 4) {
       rep.reason = "too few matches (" + std::to_string(src.size()) + ")";
       return;
@@ -209,6 +282,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   }
 
   // 6-8. Per component: align, guard every warp, compose.
+  const double cache_mb = CacheMegabytes(options.memory_budget_mb);
+  ImageSourceCache cache(cache_mb);
   for (size_t c = 0; c < components.size(); ++c) {
     StitchPanorama pano;
     pano.name = c == 0 ? "" : "." + std::to_string(c);
@@ -256,6 +331,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       members = kept;
     }
     pano.images = members;
+    if (!members.empty()) pano.metadata = PanoramaMetadata(input_metadata[members.front()]);
     if (members.size() < 2 || !pano.alignment.ok()) {
       pano.status_message = members.size() < 2 ? "fewer than 2 images left after the guard"
                                                : "alignment failed: " + pano.alignment.message;
@@ -299,12 +375,39 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       continue;
     }
     start = Clock::now();
-    std::vector<const Image*> inputs;
-    for (int i : members) inputs.push_back(&images[i].full);
+    // The inputs again, at full resolution, through a cache bounded by the memory budget.
+    std::vector<std::unique_ptr<ImageSource>> sources;
+    std::vector<const ImageSource*> inputs;
+    std::string open_error;
+    for (int i : members) {
+      ImageSourceCache::OpenResult opened = cache.Open(image_paths[i]);
+      if (opened.ok() && (opened.source->width_px() != result.inputs[i].size.width_px ||
+                          opened.source->height_px() != result.inputs[i].size.height_px)) {
+        opened.status = Status::kIoError;
+        opened.message = image_paths[i] + ": the file changed while stitching";
+      }
+      if (!opened.ok()) {
+        open_error = opened.message;
+        break;
+      }
+      inputs.push_back(opened.source.get());
+      sources.push_back(std::move(opened.source));
+    }
+    if (!open_error.empty()) {
+      pano.status_message = "compositing failed: " + open_error;
+      pano.composed.status = Status::kIoError;
+      pano.composed.message = open_error;
+      result.panoramas.push_back(std::move(pano));
+      continue;
+    }
     ComposeOptions compose = options.compose;
     compose.num_threads = options.num_threads;
+    compose.memory_budget_mb = options.memory_budget_mb - cache_mb;
     report("compose", static_cast<int>(c), static_cast<int>(components.size()));
-    pano.composed = Compose(inputs, mapping, canvas.bounds, compose);
+    PanoramaSink* sink = sinks ? sinks(pano) : nullptr;
+    MemoryPanoramaSink memory;
+    pano.composed = Compose(inputs, mapping, canvas.bounds, compose, sink ? sink : &memory);
+    if (sink == nullptr && pano.composed.ok()) pano.composed.panorama = std::move(memory.image);
     result.timings.push_back({"compose", SecondsSince(start)});
     if (!pano.composed.ok()) {
       pano.status_message = "compositing failed: " + pano.composed.message;

@@ -6,6 +6,7 @@
 // DetectFeatures detects without a cap, sorts by a total order and caps itself.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,44 @@ struct DetectFeaturesResult {
 // empty or inconsistent image gives kInvalidInput.
 DetectFeaturesResult DetectFeatures(const Image& image, const FeatureOptions& options = {});
 
+// As above, keeping only keypoints where channel 0 of `mask` is > 0.5 (at the keypoint's
+// nearest pixel; OpenCV's SIFT detection mask). Descriptors are computed on the whole image,
+// so keypoints away from the mask's edges are exactly those of the unmasked detection. An
+// empty mask (Image{}) means no mask. A mask of another size than `image`, or inconsistent,
+// gives kInvalidInput.
+DetectFeaturesResult DetectFeatures(const Image& image,
+                                    const Image& mask,
+                                    const FeatureOptions& options = {});
+
+// The nearest-neighbour search of MatchFeatures.
+enum class MatcherKind {
+  // Exhaustive: exact (cv::BFMatcher, NORM_L2). O(n1 n2) distance computations.
+  kBruteForce,
+  // Randomized kd-forest (FLANN's index, Muja & Lowe 2009; Silpa-Anan & Hartley 2008), our own
+  // implementation seeded by MatchOptions::kd_forest.seed: approximate, O(n1 checks) distance
+  // computations. cv::flann is not used because its trees are built from OpenCV's global RNG.
+  kKdForest,
+};
+
+// Parameters of MatcherKind::kKdForest.
+struct KdForestOptions {
+  // Number of randomized trees searched together (FLANN's default: 4). Must be >= 1.
+  int trees = 4;
+  // Descriptors compared per query before the search stops (FLANN's "checks"): the
+  // speed/recall trade-off. At 64, on 1000-2000 SIFT features per image of a synthetic
+  // overlapping pair, the search found 99% of the brute-force ratio-test matches at about a
+  // third of its CPU time for 2000 features (the features test prints recall and times). A
+  // value >= the number of features makes the search exact: the same matches as kBruteForce.
+  // Must be >= 1.
+  int checks = 64;
+  // Seed of the trees' random split dimensions and samples (PCG32, estimation/rng.h; the
+  // default is the library's kDefaultSeed, estimation/lo_ransac.h). Equal seeds give identical
+  // matches.
+  std::uint64_t seed = 0x5EEDC0DEull;
+
+  bool Validate(std::string* why) const;
+};
+
 struct MatchOptions {
   // Lowe's ratio test: keep the nearest neighbour only if its L2 distance is < ratio times the
   // distance of the second nearest (Lowe 2004, Sec. 7.1: 0.8). Must be in (0, 1].
@@ -91,6 +130,9 @@ struct MatchOptions {
   // Cross-check: additionally require that features1[index1] is the nearest neighbour of
   // features2[index2] among all of features1. The result is a subset of the plain result.
   bool mutual = false;
+  // Nearest-neighbour search; the ratio test and the cross-check are the same for both.
+  MatcherKind matcher = MatcherKind::kBruteForce;
+  KdForestOptions kd_forest;  // Used when matcher == kKdForest.
 
   bool Validate(std::string* why) const;
 };
@@ -101,11 +143,14 @@ struct FeatureMatch {
   float distance = 0.0f;  // L2 descriptor distance.
 };
 
-// Brute-force L2 2-nearest-neighbour matching of every descriptor of features1 against
-// features2, followed by the ratio test (and the cross-check if options.mutual). A feature of
-// features1 with fewer than two candidates in features2 is never matched. The output is sorted
-// by index1 (each index1 appears at most once) and is deterministic. Throws PreconditionError
-// if options are invalid, the features are inconsistent or the descriptor sizes differ.
+// L2 2-nearest-neighbour matching of every descriptor of features1 against features2
+// (brute force, or the kd-forest's approximate neighbours; ties go to the lower index),
+// followed by the ratio test (and the cross-check if options.mutual, with the same search in
+// the other direction). A feature of features1 with fewer than two candidates in features2 is
+// never matched. The output is sorted by index1 (each index1 appears at most once) and is
+// deterministic: bit-identical across runs and OpenCV thread counts; MatchFeatures may run
+// concurrently on other threads (no shared state). Throws PreconditionError if options are
+// invalid, the features are inconsistent or the descriptor sizes differ.
 std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
                                         const ImageFeatures& features2,
                                         const MatchOptions& options = {});

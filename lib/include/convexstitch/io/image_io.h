@@ -10,6 +10,8 @@
 
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
@@ -38,9 +40,23 @@ struct LoadImageResult {
   int file_height_px = 0;
   // OpenImageIO format name of the reader, e.g. "png", "jpeg", "tiff", "openexr".
   std::string format_name;
+  // Basic descriptive metadata found in the file, as {OpenImageIO attribute name, value as
+  // text}, in the order of kCopiedMetadataNames (absent attributes are left out; numbers are
+  // written in their shortest round-trip form, e.g. "2.8" for FNumber).
+  std::vector<std::pair<std::string, std::string>> metadata;
 
   bool ok() const { return status == Status::kOk; }
 };
+
+// The attributes LoadImage copies into LoadImageResult::metadata: who made the picture, with
+// what and when, and the exposure. Deliberately small: orientation, sizes, colour and
+// compression attributes describe the input file's pixels, not a stitched output's.
+inline constexpr const char* kCopiedMetadataNames[] = {
+    "Make", "Model", "Artist", "Copyright", "Software", "DateTime", "ExposureTime", "FNumber",
+    "Exif:FocalLength",
+    // The ISO speed: OpenImageIO 2.4 names EXIF tag 0x8827 by its EXIF 2.3 name.
+    "Exif:PhotographicSensitivity", "Exif:ISOSpeedRatings", "Exif:DateTimeOriginal",
+    "Exif:LensModel"};
 
 // Reads the first subimage of `path` with all its channels (see Image for the value range).
 // Missing files, directories, files that are not images, unsupported formats and truncated or
@@ -54,6 +70,9 @@ struct SaveImageOptions {
   std::optional<PixelFormat> format;
   // JPEG quality, 1 (smallest) .. 100 (best). Ignored by other formats.
   int jpeg_quality = 95;
+  // Metadata written as string attributes, e.g. {"Make", "Canon"}, {"Software", "..."}
+  // (ImageWriterOptions::metadata). Keys must not be empty.
+  std::vector<std::pair<std::string, std::string>> metadata;
 
   bool Validate(std::string* why) const;
 };

@@ -6,6 +6,7 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_stream.h"
 #include "convexstitch/stitching/camera.h"
 
 namespace convexstitch {
@@ -19,14 +20,19 @@ enum class SeamMode {
   kDistance,  // Each canvas pixel goes to the covering image for which it is farthest from
               // that image's border (distance transforms at seam resolution, bilinearly
               // upsampled); ties go to the lower image index.
-  kGraphCut,  // Colour-difference graph cut at seam resolution. NOT IMPLEMENTED YET: falls
-              // back to kDistance.
+  kGraphCut,  // Colour-gradient graph cut (OpenCV's GraphCutSeamFinder, COST_COLOR_GRAD) on the
+              // seam-resolution images; a full-resolution pixel takes the covering image that
+              // owns its seam cell, falling back to the distance rule where none does.
 };
 
-// Compositing of already aligned images. Memory: the warped images of all inputs are held at
-// once (about (4 C + 1) bytes per ROI pixel, C = colour channels), plus 2 bytes per canvas
-// pixel for the seam labels, plus for kMultiband 4/3 * 4 (C + 1) bytes per canvas pixel for the
-// blending pyramids, plus the output, 4 (C + 1) bytes per canvas pixel.
+// Compositing of already aligned images, tile by tile. The canvas is cut into tile_px x
+// tile_px tiles, each rendered with a margin of the pixels its pyramid levels depend on, so
+// that memory is bounded by the tiles in flight, one row of finished tiles (4 (C + 1) bytes per
+// canvas column per row) and small seam-resolution and 1/256-resolution buffers -- never by
+// the canvas. Multi-band blending is split exactly: the fine levels (< 4) are computed in each
+// tile, the coarse ones once for the whole canvas on the 1/16-scale Gaussian level that a first
+// pass over the tiles produces. Results do not depend on num_threads or memory_budget_mb, and
+// depend on tile_px only through float rounding at tile margins (tested).
 struct ComposeOptions {
   BlendMode blend = BlendMode::kMultiband;
   SeamMode seam = SeamMode::kDistance;
@@ -53,6 +59,13 @@ struct ComposeOptions {
   // Crop the output to the largest axis-aligned rectangle fully covered by images.
   bool crop = false;
   int num_threads = 1;  // >= 1. Results are bit-identical for every value.
+  // Side of the square render tiles, in canvas pixels: a multiple of 64 in [64, 8192].
+  int tile_px = 512;
+  // Working-memory budget of compositing in MB (the inputs' pixel cache is the caller's):
+  // limits how many tiles are rendered at once, and shrinks the tiles (to >= 128 px) when a
+  // row of finished tiles would take more than half of it. When even that exceeds it,
+  // compositing proceeds with one tile at a time and ComposeResult::estimated_peak_mb says so.
+  double memory_budget_mb = 1024.0;
   bool Validate(std::string* why) const;
 };
 
@@ -87,14 +100,53 @@ struct ComposeResult {
   std::vector<std::vector<double>> gains;  // Per image, per channel (all 1 when disabled).
   int num_bands = 0;                       // Multiband levels actually used (0 for other modes).
   double seam_scale = 0.0;                 // Seam-resolution pixels per canvas pixel (<= 1).
+  int num_tiles = 0;                       // Render tiles (per pass).
+  int tile_px = 0;                         // Tile side used (tile_px, or smaller for the budget).
+  int concurrent_tiles = 0;                // Tiles rendered at once (budget and threads).
+  double estimated_peak_mb = 0.0;          // Working set estimate of the chosen schedule.
   bool ok() const { return status == Status::kOk; }
 };
 
-// Renders the panorama of `images` (same order as mapping.cameras) on `canvas`: warps each
-// image at full resolution (cv::remap bilinear, in tiles below remap's 32767 px limit),
-// estimates and applies gains, finds seams, blends. Throws PreconditionError when the images
-// do not match the mapping (count, size, null, inconsistent); kInvalidOptions, or
-// kInvalidInput for an invalid canvas, incompatible channel counts, or no coverage at all.
+// Receives a composed panorama row band by row band, top to bottom.
+class PanoramaSink {
+ public:
+  virtual ~PanoramaSink() = default;
+  // Once, before any rows: the output canvas (after cropping), its samples per pixel (colour
+  // channels + alpha) and the inputs' highest sample format. A non-ok status aborts Compose.
+  virtual Status Begin(const CanvasBounds& canvas,
+                       int channels,
+                       PixelFormat format,
+                       std::string* message) = 0;
+  // Rows [y0, y0 + rows.height_px) of the output, full width; y0 is the number of rows
+  // delivered before. A non-ok status aborts Compose (with this message).
+  virtual Status WriteRows(int y0, const Image& rows, std::string* message) = 0;
+};
+
+// A sink that keeps the panorama in memory.
+class MemoryPanoramaSink final : public PanoramaSink {
+ public:
+  Status Begin(const CanvasBounds& canvas,
+               int channels,
+               PixelFormat format,
+               std::string* message) override;
+  Status WriteRows(int y0, const Image& rows, std::string* message) override;
+  Image image;  // The panorama after a successful Compose.
+};
+
+// Renders the panorama of `sources` (same order as mapping.cameras) on `canvas` into `sink`:
+// estimates gains and seams at seam resolution, then warps the images at full resolution
+// (cv::remap bilinear, split below remap's 32767 px limit) tile by tile, reading only the
+// source regions each tile needs, and blends. Throws PreconditionError when the sources do not
+// match the mapping (count, size, null); kInvalidOptions, kInvalidInput for an invalid canvas,
+// incompatible channel counts or no coverage at all, kIoError when a source cannot be read,
+// and the sink's status when it fails. ComposeResult::panorama stays empty.
+ComposeResult Compose(const std::vector<const ImageSource*>& sources,
+                      const PanoramaMapping& mapping,
+                      const CanvasBounds& canvas,
+                      const ComposeOptions& options,
+                      PanoramaSink* sink);
+
+// The same for images in memory, returning the panorama in ComposeResult::panorama.
 ComposeResult Compose(const std::vector<const Image*>& images,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,

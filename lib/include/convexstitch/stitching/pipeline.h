@@ -5,6 +5,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "convexstitch/core/status.h"
@@ -24,6 +25,14 @@ struct StitchOptions {
   // O(features^2) per pair, and 8000 features made matching 90% of the run time on a
   // 6-image set (docs/benchmarks.md) without improving the alignment.
   FeatureOptions features{.max_features = 2000};
+  // Optional feature masks: empty = none; else one path per input ("" = no mask for that
+  // image). A mask is an image file of the input's (upright) size whose channel 0 is > 0.5
+  // where features may be detected (e.g. not on a moving crowd or a watermark). It is resized
+  // with the image to the registration resolution (area averaging, then the 0.5 threshold).
+  // An unreadable mask, or one of another size, leaves its image out with the reason
+  // "mask PATH: ..." (for the size: "mask PATH is WxH px but the image is WxH px"). Stitch
+  // throws PreconditionError if the size of the list is neither 0 nor that of the inputs.
+  std::vector<std::string> mask_paths;
   MatchOptions matching;
   // 0 = match all pairs; k > 0 = only pairs at most k apart in file order (long sequences).
   int match_neighbors = 0;
@@ -38,6 +47,11 @@ struct StitchOptions {
   double max_megapixels = 250.0;
   int num_threads = 1;  // Results are bit-identical for every value.
   std::uint64_t seed = kDefaultSeed;
+  // Memory for compositing, MB (>= 64): a quarter (at most 512 MB) caches decoded input
+  // pixels, the rest bounds the tiles rendered at once (ComposeOptions::memory_budget_mb,
+  // which this overrides). Full-resolution inputs are never all held in memory; the
+  // registration copies and features are, and so is the output when no sink is given.
+  double memory_budget_mb = 1024.0;
   bool Validate(std::string* why) const;
 };
 
@@ -63,6 +77,9 @@ struct StitchPanorama {
   AlignmentResult alignment;
   PanoramaMapping mapping;  // Cameras in the order of `images`.
   ComposeResult composed;   // The rendered panorama (with alpha).
+  // Basic metadata for the output file (string attributes, e.g. {"Make", "..."}): those of the
+  // panorama's first image plus {"Software", "convexstitch"}.
+  std::vector<std::pair<std::string, std::string>> metadata;
   std::string status_message;
   bool rendered = false;
 };
@@ -85,11 +102,19 @@ struct StitchResult {
 // Progress callback: stage name, items done, items total. Called from the calling thread.
 using StitchProgress = std::function<void(const std::string& stage, int done, int total)>;
 
+// Destination of the panoramas: called once per component just before it is composed (with
+// its name, images and mapping filled in); returns the sink that receives its rows (owned by
+// the caller and alive until Stitch returns), or nullptr to keep the panorama in memory in
+// StitchPanorama::composed.panorama. A sink that fails makes that panorama's composition fail
+// with the sink's message (kIoError).
+using StitchSinkFactory = std::function<PanoramaSink*(const StitchPanorama& panorama)>;
+
 // Loads, matches, aligns and composes `image_paths`. Every connected component of two or more
 // images becomes a panorama. Expected failures (unreadable files, no overlap, canvas over
 // budget) are statuses with messages; partial success keeps the panoramas that worked.
 StitchResult Stitch(const std::vector<std::string>& image_paths,
                     const StitchOptions& options = {},
-                    const StitchProgress& progress = {});
+                    const StitchProgress& progress = {},
+                    const StitchSinkFactory& sinks = {});
 
 }  // namespace convexstitch

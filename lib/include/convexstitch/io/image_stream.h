@@ -1,0 +1,157 @@
+// Streaming image I/O for images larger than memory: region reads of input files through a
+// bounded cache, and row-ordered writes of an output file (scanline or tiled, BigTIFF when
+// needed) that never holds the whole image. OpenImageIO stays inside the .cc file.
+//
+// Value conventions are those of io/image.h and image_io.h: integer samples scaled to [0, 1],
+// float samples unchanged, pixel frames upright (EXIF orientation applied, as LoadImage does).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/io/image.h"
+
+namespace convexstitch {
+
+// Read access to an image by rectangular regions. Implementations are thread-safe: several
+// threads may call ReadRegion at once.
+class ImageSource {
+ public:
+  virtual ~ImageSource() = default;
+  virtual int width_px() const = 0;
+  virtual int height_px() const = 0;
+  virtual int channels() const = 0;
+  virtual PixelFormat format() const = 0;  // The file's (or image's) sample type.
+  // Writes the w x h region with top-left pixel (x0, y0) as interleaved float samples, row-major,
+  // channels() per pixel, into out[0 .. w * h * channels()). The region must lie inside the
+  // image (throws PreconditionError otherwise; an empty region is fine). kIoError when the file
+  // cannot be decoded; *message (if not null) is "ok" or says why.
+  virtual Status ReadRegion(
+      int x0, int y0, int w, int h, float* out, std::string* message) const = 0;
+};
+
+// An ImageSource over an Image in memory (not copied: `image` must outlive the source).
+class MemoryImageSource final : public ImageSource {
+ public:
+  explicit MemoryImageSource(const Image& image);
+  int width_px() const override { return image_->width_px; }
+  int height_px() const override { return image_->height_px; }
+  int channels() const override { return image_->channels; }
+  PixelFormat format() const override { return image_->source_format; }
+  Status ReadRegion(int x0, int y0, int w, int h, float* out, std::string* message) const override;
+
+ private:
+  const Image* image_;
+};
+
+// A cache of decoded file pixels shared by the FileImageSources opened from it, at most
+// max_megabytes of decoded pixels (least recently used tiles are evicted). Private to the
+// caller: it does not use or modify OpenImageIO's process-wide shared cache. Untiled files
+// (JPEG, PNG, scanline TIFF) are cached as full-width strips of 64 rows, so a region decodes
+// only the strips it touches (but sequential formats such as PNG and JPEG may re-decode from
+// the top of the file when an evicted strip is needed again). Limitation: a truncated JPEG
+// whose decoder only warns (libjpeg fills the missing rows with grey) is not reported by
+// OpenImageIO's ImageCache, so ReadRegion returns the grey rows with kOk where LoadImage gives
+// kIoError; truncated PNG, TIFF and OpenEXR data give kIoError.
+class ImageSourceCache {
+ public:
+  explicit ImageSourceCache(double max_megabytes = 256.0);
+  ~ImageSourceCache();
+  ImageSourceCache(const ImageSourceCache&) = delete;
+  ImageSourceCache& operator=(const ImageSourceCache&) = delete;
+
+  struct OpenResult {
+    Status status = Status::kIoError;
+    std::string message;
+    std::unique_ptr<ImageSource> source;  // Valid while this cache lives.
+    bool ok() const { return status == Status::kOk; }
+  };
+  // Opens `path` (first subimage, all channels, EXIF orientation applied). kIoError for
+  // missing, unreadable or non-image files.
+  OpenResult Open(const std::string& path);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+struct ImageWriterOptions {
+  // Sample type of the file. Unset: as SaveImage (the nearest the format can store to
+  // `source_format` given to Open). A type that the file format cannot store gives
+  // kInvalidOptions.
+  std::optional<PixelFormat> format;
+  int jpeg_quality = 95;  // 1 .. 100; JPEG only.
+  // Tiled TIFF (tile_px x tile_px tiles). Only for formats that support tiles (TIFF, EXR);
+  // others give kInvalidOptions.
+  bool tiled = false;
+  int tile_px = 256;  // Multiple of 16, in [16, 4096].
+  // TIFF only (other formats give kInvalidOptions): BigTIFF when true, or automatically when the
+  // uncompressed pixel data (pyramid levels included) would exceed 4 GiB - 64 MiB.
+  bool bigtiff = false;
+  // TIFF only (other formats give kInvalidOptions): also write reduced-resolution levels, each
+  // the 2x2 box average of the previous one (odd sizes round up), until both sides are
+  // <= tile_px, as further TIFF directories (OpenImageIO subimages 1, 2, ...) marked as
+  // reduced-resolution images (NewSubfileType 1), tiled like the base, for viewers. The levels
+  // are spooled to unlinked scratch files next to the output while the rows arrive (about a
+  // third of the base size as float; memory stays O(width)). Integer formats average the values
+  // clamped to [0, 1]. Pyramid files carry no EXIF directory (OpenImageIO 2.4 cannot write one
+  // into a multi-directory TIFF); metadata that are plain TIFF tags are kept.
+  bool pyramid = false;
+  // Metadata written as string attributes (e.g. {"Make", "Canon"}, {"Software", "..."}); keys
+  // must not be empty.
+  std::vector<std::pair<std::string, std::string>> metadata;
+
+  bool Validate(std::string* why) const;
+};
+
+// Writes an image of known size row by row, in order. The data go to a temporary file in the
+// output's directory; Finish() renames it over `path`. Destroying a writer that was not
+// finished (or whose Finish failed) removes the temporary: `path` is then untouched. Memory is
+// O(width_px * tile_px) for tiled files and O(width_px) otherwise, never the whole image.
+// Values are converted exactly as SaveImage converts them (SaveImage is implemented with this
+// class): float samples clamped to [0, 1] and rounded for integer formats. Not thread-safe: one
+// thread writes.
+class ImageWriter {
+ public:
+  struct OpenResult;
+  // Opens a writer for a width_px x height_px image with `channels` samples per pixel whose
+  // values come from images of `source_format`. Format by extension, like SaveImage.
+  static OpenResult Open(const std::string& path,
+                         int width_px,
+                         int height_px,
+                         int channels,
+                         PixelFormat source_format,
+                         const ImageWriterOptions& options = {});
+  ~ImageWriter();
+  ImageWriter(const ImageWriter&) = delete;
+  ImageWriter& operator=(const ImageWriter&) = delete;
+
+  // The next rows: rows.width_px == width, rows.channels == channels, y0 == rows written so far.
+  // Any band height is accepted (tiled output is buffered internally up to one tile row).
+  // Violations throw PreconditionError; I/O errors give kIoError.
+  Status WriteRows(int y0, const Image& rows, std::string* message);
+  // After all rows: flushes, closes and renames into place.
+  Status Finish(std::string* message);
+  PixelFormat written_format() const;
+  bool bigtiff() const;  // True if the file is (or will be) written as BigTIFF.
+
+  struct Impl;
+
+ private:
+  explicit ImageWriter(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+struct ImageWriter::OpenResult {
+  Status status = Status::kIoError;
+  std::string message;
+  std::unique_ptr<ImageWriter> writer;
+  bool ok() const { return status == Status::kOk; }
+};
+
+}  // namespace convexstitch

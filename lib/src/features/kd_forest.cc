@@ -1,0 +1,266 @@
+#include "features/kd_forest.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/core/hal/hal.hpp>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/estimation/rng.h"
+
+namespace convexstitch::internal {
+namespace {
+
+// FLANN's constants: the mean and variance of a node are estimated from at most this many of
+// its points, and the split dimension is drawn among this many of highest variance.
+constexpr int kSampleSize = 100;
+constexpr int kRandomDims = 5;
+// Nodes of at most this many points are leaves (FLANN's KDTreeIndex splits down to single
+// points). Small buckets keep the trees shallow: fewer nodes to build and fewer queued
+// branches per compared point, at the same number of comparisons (each point of a visited
+// bucket counts as one check).
+constexpr int kLeafSize = 4;
+
+// Pruning slack. A cell is skipped only if its lower bound exceeds the current k-th distance
+// by more than the rounding of the float distance (normL2Sqr_ accumulates the products in
+// float), of the incremental bound and of its float copy in the queue, so that rounding can
+// never drop a neighbour that the brute-force search would return (also one tied at the k-th
+// distance with a lower index).
+constexpr double kPruneRelativeSlack = 1e-4;
+constexpr double kPruneAbsoluteSlack = 1e-6;
+
+bool Before(const KdForest::Neighbor& a, const KdForest::Neighbor& b) {
+  return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+}
+
+// Min-heap order on the lower bound; ties by node so that the order of the pops does not
+// depend on the heap implementation. A function object (not a function pointer) so that the
+// heap operations inline it.
+struct HeapAfter {
+  bool operator()(const KdForest::Scratch::Branch& a, const KdForest::Scratch::Branch& b) const {
+    if (a.lower_bound_sq != b.lower_bound_sq) return a.lower_bound_sq > b.lower_bound_sq;
+    return a.node > b.node;
+  }
+};
+
+}  // namespace
+
+KdForest::KdForest(const float* data, int num_points, int dim, int num_trees, std::uint64_t seed)
+    : data_(data), num_points_(num_points), dim_(dim) {
+  CONVEXSTITCH_CHECK(num_points >= 0 && dim >= 1 && num_trees >= 1,
+                     "KdForest needs num_points >= 0, dim >= 1 and num_trees >= 1");
+  CONVEXSTITCH_CHECK(num_points == 0 || data != nullptr, "KdForest: null data");
+  if (num_points == 0) return;
+  roots_.reserve(static_cast<std::size_t>(num_trees));
+  leaf_points_.reserve(static_cast<std::size_t>(num_points) * static_cast<std::size_t>(num_trees));
+  for (int t = 0; t < num_trees; ++t) BuildTree(DeriveSeed(seed, static_cast<std::uint64_t>(t)));
+}
+
+void KdForest::BuildTree(std::uint64_t seed) {
+  Rng rng(seed);
+  // A random permutation per tree (Fisher-Yates), so that the first kSampleSize points of a
+  // node are a random sample of it, as in FLANN. The tree's leaves index into it.
+  const int offset = static_cast<int>(leaf_points_.size());
+  for (int i = 0; i < num_points_; ++i) leaf_points_.push_back(i);
+  int* const ind = leaf_points_.data() + offset;
+  for (int i = num_points_ - 1; i > 0; --i) {
+    const int j = static_cast<int>(rng.UniformInt(static_cast<std::uint32_t>(i) + 1u));
+    std::swap(ind[i], ind[j]);
+  }
+  const auto row = [this](int point) {
+    return data_ + static_cast<std::size_t>(point) * static_cast<std::size_t>(dim_);
+  };
+
+  roots_.push_back(static_cast<int>(nodes_.size()));
+  nodes_.emplace_back();
+  struct Task {
+    int node, begin, count;
+  };
+  // An explicit stack: mean splits can be unbalanced, and recursion depth would then grow
+  // with the number of points.
+  std::vector<Task> stack{{roots_.back(), 0, num_points_}};
+  std::vector<double> mean(static_cast<std::size_t>(dim_)), var(static_cast<std::size_t>(dim_));
+  std::vector<int> top(static_cast<std::size_t>(dim_));
+  while (!stack.empty()) {
+    const Task task = stack.back();
+    stack.pop_back();
+    int* const first = ind + task.begin;
+    if (task.count <= kLeafSize) {
+      Node& leaf = nodes_[static_cast<std::size_t>(task.node)];
+      leaf.first = offset + task.begin;
+      leaf.count = task.count;
+      continue;
+    }
+
+    // Mean and variance of every dimension over the sample.
+    const int sample = std::min(task.count, kSampleSize);
+    std::fill(mean.begin(), mean.end(), 0.0);
+    std::fill(var.begin(), var.end(), 0.0);
+    for (int s = 0; s < sample; ++s) {
+      const float* r = row(first[s]);
+      for (int d = 0; d < dim_; ++d) mean[static_cast<std::size_t>(d)] += r[d];
+    }
+    for (double& m : mean) m /= sample;
+    for (int s = 0; s < sample; ++s) {
+      const float* r = row(first[s]);
+      for (int d = 0; d < dim_; ++d) {
+        const double e = r[d] - mean[static_cast<std::size_t>(d)];
+        var[static_cast<std::size_t>(d)] += e * e;
+      }
+    }
+    // The kRandomDims dimensions of highest variance (ties: lower dimension first), one of
+    // them at random.
+    std::iota(top.begin(), top.end(), 0);
+    const int num_top = std::min(kRandomDims, dim_);
+    std::partial_sort(top.begin(), top.begin() + num_top, top.end(), [&var](int a, int b) {
+      const double va = var[static_cast<std::size_t>(a)], vb = var[static_cast<std::size_t>(b)];
+      return va > vb || (va == vb && a < b);
+    });
+    const int dim = top[rng.UniformInt(static_cast<std::uint32_t>(num_top))];
+    float value = static_cast<float>(mean[static_cast<std::size_t>(dim)]);
+
+    // Three-way partition (FLANN's planeSplit): [0, lim1) < value, [lim1, lim2) == value,
+    // [lim2, count) > value. Hand-written rather than std::partition, whose output order is
+    // unspecified and would make the trees depend on the standard library.
+    const auto partition = [&](int left, const auto& goes_left) {
+      int right = task.count - 1;
+      for (;;) {
+        while (left <= right && goes_left(row(first[left])[dim])) ++left;
+        while (left <= right && !goes_left(row(first[right])[dim])) --right;
+        if (left > right) break;
+        std::swap(first[left], first[right]);
+        ++left;
+        --right;
+      }
+      return left;
+    };
+    const int lim1 = partition(0, [value](float v) { return v < value; });
+    const int lim2 = partition(lim1, [value](float v) { return v <= value; });
+    const int half = task.count / 2;
+    int split = lim1 > half ? lim1 : (lim2 < half ? lim2 : half);
+    if (lim1 == task.count || lim2 == 0) {
+      // All points on one side of the (rounded) mean, e.g. identical values: split at the
+      // median instead. Sorting by (value, index) gives the same order everywhere and keeps
+      // child1 <= value <= child2, which the search's lower bound relies on.
+      std::sort(first, first + task.count, [&](int a, int b) {
+        const float va = row(a)[dim], vb = row(b)[dim];
+        return va < vb || (va == vb && a < b);
+      });
+      split = half;
+      value = row(first[split])[dim];
+    }
+
+    const int child1 = static_cast<int>(nodes_.size());
+    nodes_.resize(nodes_.size() + 2);
+    Node& node = nodes_[static_cast<std::size_t>(task.node)];
+    node.child1 = child1;
+    node.dim = dim;
+    node.value = value;
+    stack.push_back({child1 + 1, task.begin + split, task.count - split});
+    stack.push_back({child1, task.begin, split});
+  }
+}
+
+int KdForest::Search(const float* query, int k, int checks, Neighbor* out, Scratch* scratch) const {
+  CONVEXSTITCH_CHECK(k == 1 || k == 2, "KdForest::Search supports k = 1 or 2");
+  CONVEXSTITCH_CHECK(checks >= 1, "KdForest::Search needs checks >= 1");
+  if (num_points_ == 0) return 0;
+  Scratch& s = *scratch;
+  if (s.visited.size() != static_cast<std::size_t>(num_points_)) {
+    s.visited.assign(static_cast<std::size_t>(num_points_), 0u);
+    s.stamp = 0;
+  }
+  if (++s.stamp == 0) {  // Wrapped around: clear the stamps.
+    std::fill(s.visited.begin(), s.visited.end(), 0u);
+    s.stamp = 1;
+  }
+  s.offsets.assign(static_cast<std::size_t>(dim_), 0.0);
+  s.steps.clear();
+  s.heap.clear();
+
+  const int want = std::min(k, num_points_);
+  Neighbor best[2];
+  int found = 0;
+  int compared = 0;
+  double limit_sq = 0.0;  // Prune cells farther than this; meaningful once found == want.
+  const auto full = [&]() { return found == want; };
+
+  const auto consider = [&](int point) {
+    const float* r = data_ + static_cast<std::size_t>(point) * static_cast<std::size_t>(dim_);
+    const Neighbor candidate{point, std::sqrt(cv::hal::normL2Sqr_(query, r, dim_))};
+    if (found < want) {
+      best[found++] = candidate;
+    } else if (Before(candidate, best[want - 1])) {
+      best[want - 1] = candidate;
+    } else {
+      return;
+    }
+    if (found == 2 && Before(best[1], best[0])) std::swap(best[0], best[1]);
+    if (full()) {
+      const double worst = best[want - 1].distance;
+      limit_sq = worst * worst * (1.0 + kPruneRelativeSlack) + kPruneAbsoluteSlack;
+    }
+  };
+
+  // Descends from `start` to a leaf on the query's side of every split, queueing the other
+  // sides with their lower bounds, and compares the leaf's points. s.offsets holds the
+  // query's per-dimension distance to the cell of `start` (the splits of chain `step`), and
+  // lower_bound_sq their sum of squares: the exact squared distance to the cell (Arya &
+  // Mount's incremental distance). FLANN instead adds diff^2 at every split, which
+  // overestimates when a dimension is split twice on the path and can prune the true
+  // neighbour even with unlimited checks.
+  const auto descend = [&](int start, int step, double lower_bound_sq) {
+    if (full() && lower_bound_sq > limit_sq) return;
+    int node = start;
+    while (nodes_[static_cast<std::size_t>(node)].child1 >= 0) {
+      const Node& n = nodes_[static_cast<std::size_t>(node)];
+      const double diff = static_cast<double>(query[n.dim]) - static_cast<double>(n.value);
+      const int near = diff < 0.0 ? n.child1 : n.child1 + 1;
+      const int far = diff < 0.0 ? n.child1 + 1 : n.child1;
+      const double old_offset = s.offsets[static_cast<std::size_t>(n.dim)];
+      const double offset = std::max(old_offset, std::abs(diff));
+      const double far_bound_sq = lower_bound_sq + (offset * offset - old_offset * old_offset);
+      if (!full() || far_bound_sq <= limit_sq) {
+        s.steps.push_back({step, n.dim, offset});
+        s.heap.push_back(
+            {static_cast<float>(far_bound_sq), far, static_cast<int>(s.steps.size()) - 1});
+        std::push_heap(s.heap.begin(), s.heap.end(), HeapAfter{});
+      }
+      node = near;
+    }
+    const Node& leaf = nodes_[static_cast<std::size_t>(node)];
+    for (int i = leaf.first; i < leaf.first + leaf.count; ++i) {
+      const int point = leaf_points_[static_cast<std::size_t>(i)];
+      std::uint32_t& mark = s.visited[static_cast<std::size_t>(point)];
+      if (mark == s.stamp) continue;
+      if (compared >= checks && full()) return;
+      mark = s.stamp;
+      ++compared;
+      consider(point);
+    }
+  };
+
+  for (const int root : roots_) descend(root, -1, 0.0);
+  while (!s.heap.empty() && (compared < checks || !full())) {
+    std::pop_heap(s.heap.begin(), s.heap.end(), HeapAfter{});
+    const Scratch::Branch branch = s.heap.back();
+    s.heap.pop_back();
+    // The heap pops in increasing order of the bound: nothing left can be closer.
+    if (full() && branch.lower_bound_sq > limit_sq) break;
+    // The offsets of the branch's cell: the query's distance to the half-space of every split
+    // it lies outside of, the largest per dimension (offsets only grow along a chain).
+    for (int j = branch.step; j >= 0; j = s.steps[static_cast<std::size_t>(j)].previous) {
+      const Scratch::Step& st = s.steps[static_cast<std::size_t>(j)];
+      double& offset = s.offsets[static_cast<std::size_t>(st.dim)];
+      offset = std::max(offset, st.offset);
+    }
+    descend(branch.node, branch.step, branch.lower_bound_sq);
+    for (int j = branch.step; j >= 0; j = s.steps[static_cast<std::size_t>(j)].previous) {
+      s.offsets[static_cast<std::size_t>(s.steps[static_cast<std::size_t>(j)].dim)] = 0.0;
+    }
+  }
+  for (int i = 0; i < found; ++i) out[i] = best[i];
+  return found;
+}
+
+}  // namespace convexstitch::internal

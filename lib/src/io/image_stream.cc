@@ -1,0 +1,791 @@
+#include "convexstitch/io/image_stream.h"
+
+#include <OpenImageIO/imagecache.h>
+#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/ustring.h>
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include "oiio_helpers.h"
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+using internal::PixelFormatFromTypeDesc;
+using internal::TypeDescFromPixelFormat;
+using internal::WithDetail;
+
+// Tile height of the cache's virtual tiles for untiled files (JPEG, PNG, scanline TIFF). With
+// autoscanline the tiles are full-width strips of this many rows, so a request decodes only the
+// strips it touches instead of the whole file. 64 rows rather than 256 keeps one strip of a
+// wide panorama (30000 px x 4 channels x float = 30 MB at 64 rows) well below the default
+// cache size.
+constexpr int kAutoTileRows = 64;
+
+// BigTIFF is chosen automatically above this much uncompressed pixel data: classic TIFF has
+// 32-bit offsets (4 GiB), and the margin leaves room for directories, tags and compression
+// that does not compress.
+constexpr std::uint64_t kClassicTiffLimitBytes =
+    (std::uint64_t{4} << 30) - (std::uint64_t{64} << 20);
+
+std::size_t SampleCount(int w, int h, int channels) {
+  return static_cast<std::size_t>(w) * static_cast<std::size_t>(h) *
+         static_cast<std::size_t>(channels);
+}
+
+std::size_t BytesPerSample(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kUInt8:
+      return 1;
+    case PixelFormat::kUInt16:
+      return 2;
+    case PixelFormat::kFloat32:
+      return 4;
+  }
+  return 4;
+}
+
+// TIFF NewSubfileType bit 0 (FILETYPE_REDUCEDIMAGE): "a reduced-resolution version of another
+// image in this file", the marker that pyramidal TIFF readers look for.
+constexpr int kTiffReducedImage = 1;
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+// File pixel (x, y) shown at upright pixel (u, v) for EXIF orientation 1..8, with the file
+// stored as file_w x file_h: exactly what OIIO::ImageBufAlgo::reorient (used by LoadImage)
+// does, which the tests check for all eight values, so that regions and LoadImage agree. 2
+// mirrors x, 3 rotates by 180 degrees, 4 mirrors y, 6 rotates by 90 degrees clockwise, 8
+// counter-clockwise. 5 and 7 are OpenImageIO 2.4's, which are swapped with respect to the EXIF
+// standard (5 should be the transpose x = v, y = u; OpenImageIO issue #4661): if LoadImage is
+// corrected, swap cases 5 and 7 here too (the orientation test will say so).
+struct FilePixel {
+  int x;
+  int y;
+};
+FilePixel FilePixelOfUpright(int orientation, int file_w, int file_h, int u, int v) {
+  switch (orientation) {
+    case 2:
+      return {file_w - 1 - u, v};
+    case 3:
+      return {file_w - 1 - u, file_h - 1 - v};
+    case 4:
+      return {u, file_h - 1 - v};
+    case 5:
+      return {file_w - 1 - v, file_h - 1 - u};
+    case 6:
+      return {v, file_h - 1 - u};
+    case 7:
+      return {v, u};
+    case 8:
+      return {file_w - 1 - v, u};
+    default:
+      return {u, v};
+  }
+}
+
+void CheckRegion(const ImageSource& source, int x0, int y0, int w, int h, const float* out) {
+  CONVEXSTITCH_CHECK(w >= 0 && h >= 0 && x0 >= 0 && y0 >= 0 && x0 <= source.width_px() - w &&
+                         y0 <= source.height_px() - h,
+                     "region " + std::to_string(w) + "x" + std::to_string(h) + " at (" +
+                         std::to_string(x0) + ", " + std::to_string(y0) + ") is not inside the " +
+                         std::to_string(source.width_px()) + "x" +
+                         std::to_string(source.height_px()) + " image");
+  CONVEXSTITCH_CHECK(out != nullptr || w == 0 || h == 0, "output buffer is null");
+}
+
+class FileImageSource final : public ImageSource {
+ public:
+  FileImageSource(OIIO::ImageCache* cache,
+                  std::string path,
+                  const OIIO::ImageSpec& native_spec,
+                  int orientation)
+      : cache_(cache),
+        path_(std::move(path)),
+        upath_(path_),
+        file_x_(native_spec.x),
+        file_y_(native_spec.y),
+        file_width_px_(native_spec.width),
+        file_height_px_(native_spec.height),
+        channels_(native_spec.nchannels),
+        orientation_(orientation),
+        format_(PixelFormatFromTypeDesc(native_spec.format)) {}
+
+  int width_px() const override { return swaps_axes() ? file_height_px_ : file_width_px_; }
+  int height_px() const override { return swaps_axes() ? file_width_px_ : file_height_px_; }
+  int channels() const override { return channels_; }
+  PixelFormat format() const override { return format_; }
+
+  Status ReadRegion(int x0, int y0, int w, int h, float* out, std::string* message) const override {
+    CheckRegion(*this, x0, y0, w, h, out);
+    if (w == 0 || h == 0) return Ok(message);
+    if (orientation_ == 1) return ReadFileRect(x0, y0, x0 + w, y0 + h, out, message);
+
+    // The upright rectangle is a rectangle in the file too (the map is a flip/transpose); its
+    // file bounds are those of two opposite corners.
+    const FilePixel a = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0, y0);
+    const FilePixel b =
+        FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0 + w - 1, y0 + h - 1);
+    const int fx0 = std::min(a.x, b.x), fx1 = std::max(a.x, b.x) + 1;
+    const int fy0 = std::min(a.y, b.y), fy1 = std::max(a.y, b.y) + 1;
+    const int fw = fx1 - fx0;
+    std::vector<float> file_rect(SampleCount(fw, fy1 - fy0, channels_));
+    const Status status = ReadFileRect(fx0, fy0, fx1, fy1, file_rect.data(), message);
+    if (status != Status::kOk) return status;
+    const std::size_t nc = static_cast<std::size_t>(channels_);
+    float* dst = out;
+    for (int v = y0; v < y0 + h; ++v) {
+      for (int u = x0; u < x0 + w; ++u, dst += nc) {
+        const FilePixel p = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, u, v);
+        const float* src =
+            file_rect.data() + (static_cast<std::size_t>(p.y - fy0) * static_cast<std::size_t>(fw) +
+                                static_cast<std::size_t>(p.x - fx0)) *
+                                   nc;
+        std::copy(src, src + nc, dst);
+      }
+    }
+    return Status::kOk;
+  }
+
+ private:
+  bool swaps_axes() const { return orientation_ >= 5; }
+
+  static Status Ok(std::string* message) {
+    if (message != nullptr) *message = "ok";
+    return Status::kOk;
+  }
+
+  // [fx0, fx1) x [fy0, fy1) in file pixels (relative to the data window's origin).
+  Status ReadFileRect(int fx0, int fy0, int fx1, int fy1, float* out, std::string* message) const {
+    const bool read_ok =
+        cache_->get_pixels(upath_, 0, 0, file_x_ + fx0, file_x_ + fx1, file_y_ + fy0, file_y_ + fy1,
+                           0, 1, OIIO::TypeDesc::FLOAT, out);
+    // ImageCache errors are kept per thread, so this collects exactly this call's errors. A
+    // reader may report a decode error while still returning data; treat it as a failure.
+    const std::string error = cache_->geterror();
+    if (!read_ok || !error.empty()) {
+      if (message != nullptr) {
+        *message = WithDetail(path_ + ": cannot decode region (truncated or corrupt file?)", error);
+      }
+      return Status::kIoError;
+    }
+    return Ok(message);
+  }
+
+  OIIO::ImageCache* cache_;
+  std::string path_;
+  OIIO::ustring upath_;
+  int file_x_;  // Data-window origin (non-zero for some EXR files).
+  int file_y_;
+  int file_width_px_;
+  int file_height_px_;
+  int channels_;
+  int orientation_;
+  PixelFormat format_;
+};
+
+ImageSourceCache::OpenResult OpenFailure(std::string message) {
+  ImageSourceCache::OpenResult result;
+  result.status = Status::kIoError;
+  result.message = std::move(message);
+  return result;
+}
+
+}  // namespace
+
+MemoryImageSource::MemoryImageSource(const Image& image) : image_(&image) {
+  CONVEXSTITCH_CHECK(image.IsConsistent(), "pixel buffer does not match the image shape");
+}
+
+Status MemoryImageSource::ReadRegion(
+    int x0, int y0, int w, int h, float* out, std::string* message) const {
+  CheckRegion(*this, x0, y0, w, h, out);
+  const std::size_t row_samples = SampleCount(w, 1, image_->channels);
+  for (int y = y0; y < y0 + h; ++y) {
+    const float* src = image_->pixels.data() + image_->Index(x0, y);
+    std::copy(src, src + row_samples, out + static_cast<std::size_t>(y - y0) * row_samples);
+  }
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
+struct ImageSourceCache::Impl {
+  OIIO::ImageCache* cache = nullptr;
+};
+
+ImageSourceCache::ImageSourceCache(double max_megabytes) : impl_(std::make_unique<Impl>()) {
+  CONVEXSTITCH_CHECK(max_megabytes > 0.0,
+                     "max_megabytes must be positive, got " + std::to_string(max_megabytes));
+  // A private cache: the process-wide shared one belongs to whoever else uses OpenImageIO.
+  impl_->cache = OIIO::ImageCache::create(/*shared=*/false);
+  impl_->cache->attribute("max_memory_MB", static_cast<float>(max_megabytes));
+  impl_->cache->attribute("autotile", kAutoTileRows);
+  impl_->cache->attribute("autoscanline", 1);
+  // Tiles stay in the file's sample type (a quarter of the memory of float for 8-bit files);
+  // get_pixels converts to float exactly as ImageInput::read_image does for LoadImage.
+  impl_->cache->attribute("forcefloat", 0);
+}
+
+ImageSourceCache::~ImageSourceCache() { OIIO::ImageCache::destroy(impl_->cache); }
+
+ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
+  // OpenImageIO's message for these cases is a generic "could not open"; say what is wrong.
+  std::error_code ec;
+  const fs::file_status file_status = fs::status(path, ec);
+  if (file_status.type() == fs::file_type::not_found) {
+    return OpenFailure(path + ": cannot read image: no such file");
+  }
+  if (ec) return OpenFailure(path + ": cannot read image: " + ec.message());
+  if (fs::is_directory(file_status)) {
+    return OpenFailure(path + ": cannot read image: is a directory");
+  }
+
+  OIIO::ImageCache* cache = impl_->cache;
+  const OIIO::ustring upath(path);
+  // Drops what the cache holds for `path` only if the file changed since it was cached, so a
+  // file rewritten between two Open calls is not served from stale tiles.
+  cache->invalidate(upath, /*force=*/false);
+  OIIO::ImageSpec spec;
+  if (!cache->get_imagespec(upath, spec, 0, 0, /*native=*/true)) {
+    const std::string detail = cache->geterror();
+    // The cache remembers broken files; forget this one so that a later Open retries.
+    cache->invalidate(upath, /*force=*/true);
+    return OpenFailure(WithDetail(path + ": cannot read image", detail));
+  }
+  if (spec.deep || spec.depth > 1) {
+    return OpenFailure(path + ": cannot read image: deep and volume images are not supported");
+  }
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+    return OpenFailure(path + ": cannot read image: empty image (" + std::to_string(spec.width) +
+                       "x" + std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
+                       ")");
+  }
+  const int orientation = spec.get_int_attribute("Orientation", 1);
+  if (orientation < 1 || orientation > 8) {
+    return OpenFailure(path + ": invalid EXIF orientation " + std::to_string(orientation) +
+                       " (expected 1..8)");
+  }
+  OpenResult result;
+  result.source = std::make_unique<FileImageSource>(cache, path, spec, orientation);
+  result.status = Status::kOk;
+  result.message = "ok";
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+
+bool ImageWriterOptions::Validate(std::string* why) const {
+  std::string reason;
+  if (jpeg_quality < 1 || jpeg_quality > 100) {
+    reason = "jpeg_quality must be in [1, 100], got " + std::to_string(jpeg_quality);
+  } else if (tile_px < 16 || tile_px > 4096 || tile_px % 16 != 0) {
+    reason = "tile_px must be a multiple of 16 in [16, 4096], got " + std::to_string(tile_px);
+  } else {
+    for (const auto& [key, value] : metadata) {
+      if (key.empty()) {
+        reason = "metadata keys must not be empty (value '" + value + "')";
+        break;
+      }
+    }
+  }
+  if (why != nullptr) *why = reason;
+  return reason.empty();
+}
+
+namespace {
+
+// An anonymous scratch file in `directory`: unlinked right after creation, so it disappears
+// when closed, also if the process dies. Holds one pyramid level as raw float rows.
+class ScratchFile {
+ public:
+  bool Create(const fs::path& name, std::string* why) {
+    file_.reset(std::fopen(name.c_str(), "w+b"));
+    if (file_ == nullptr) {
+      *why = name.string() + ": cannot create scratch file: " + std::strerror(errno);
+      return false;
+    }
+    std::error_code ec;
+    fs::remove(name, ec);
+    return true;
+  }
+  bool Append(const float* data, std::size_t count, std::string* why) {
+    if (std::fwrite(data, sizeof(float), count, file_.get()) != count) {
+      *why = std::string("cannot write pyramid scratch file: ") + std::strerror(errno);
+      return false;
+    }
+    return true;
+  }
+  bool Rewind(std::string* why) {
+    if (std::fflush(file_.get()) != 0 || std::fseek(file_.get(), 0, SEEK_SET) != 0) {
+      *why = std::string("cannot rewind pyramid scratch file: ") + std::strerror(errno);
+      return false;
+    }
+    return true;
+  }
+  bool Read(float* data, std::size_t count, std::string* why) {
+    if (std::fread(data, sizeof(float), count, file_.get()) != count) {
+      *why = "cannot read back pyramid scratch file (short read)";
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  struct Closer {
+    void operator()(std::FILE* file) const { std::fclose(file); }
+  };
+  std::unique_ptr<std::FILE, Closer> file_;
+};
+
+// One reduced-resolution level: its size, its rows so far (in a scratch file) and the first row
+// of a pair still waiting for its partner to produce the next level's row.
+struct PyramidLevel {
+  int width_px = 0;
+  int height_px = 0;
+  int rows_stored = 0;
+  ScratchFile rows;
+  std::vector<float> pending_row;  // Of the level above (the finer one).
+  bool has_pending = false;
+};
+
+// 2x2 box average of two rows (b == nullptr: the last row of an odd height, averaged alone)
+// into a row of ceil(w / 2) pixels; an odd last column averages its available pixels.
+void ReduceRows(const float* a, const float* b, int w, int channels, float* out) {
+  const int out_w = (w + 1) / 2;
+  for (int X = 0; X < out_w; ++X) {
+    const int x0 = 2 * X, x1 = std::min(2 * X + 1, w - 1);
+    const float n = static_cast<float>((x1 > x0 ? 2 : 1) * (b != nullptr ? 2 : 1));
+    for (int c = 0; c < channels; ++c) {
+      float sum = a[x0 * channels + c];
+      if (x1 > x0) sum += a[x1 * channels + c];
+      if (b != nullptr) {
+        sum += b[x0 * channels + c];
+        if (x1 > x0) sum += b[x1 * channels + c];
+      }
+      out[X * channels + c] = sum / n;
+    }
+  }
+}
+
+}  // namespace
+
+// See ImageWriter::Open: a fixed TIFF DateTime for byte-identical output.
+constexpr const char* kFixedTiffDateTime = "1970:01:01 00:00:00";
+
+// Metadata arrive as text; EXIF writers store only typed values for the numeric tags, so those
+// are converted back (a value that does not parse stays text).
+void SetMetadataAttribute(OIIO::ImageSpec* spec, const std::string& key, const std::string& value) {
+  static constexpr const char* kFloatNames[] = {"ExposureTime", "FNumber", "Exif:FocalLength"};
+  static constexpr const char* kIntNames[] = {"Exif:PhotographicSensitivity",
+                                              "Exif:ISOSpeedRatings"};
+  try {
+    for (const char* name : kFloatNames) {
+      if (key == name) {
+        spec->attribute(key, std::stof(value));
+        return;
+      }
+    }
+    for (const char* name : kIntNames) {
+      if (key == name) {
+        spec->attribute(key, std::stoi(value));
+        return;
+      }
+    }
+  } catch (const std::exception&) {
+    // Not a number: keep the text.
+  }
+  spec->attribute(key, value);
+}
+
+struct ImageWriter::Impl {
+  std::string path;
+  fs::path temporary;
+  std::unique_ptr<OIIO::ImageOutput> out;
+  OIIO::ImageSpec spec;  // As accepted by the plugin.
+  std::string format_name;
+  int width_px = 0;
+  int height_px = 0;
+  int channels = 0;
+  PixelFormat written_format = PixelFormat::kUInt8;
+  bool integer_samples = true;
+  bool tiled = false;
+  int tile_px = 256;
+  bool bigtiff = false;
+  int rows_written = 0;
+  bool opened = false;    // out->open succeeded.
+  bool failed = false;    // An I/O error happened; the writer only cleans up from now on.
+  bool finished = false;  // Renamed into place.
+
+  // Tiled output: rows [tile_row_y0, tile_row_y0 + buffered_rows) of the current tile row.
+  std::vector<float> tile_rows;
+  int tile_row_y0 = 0;
+  int buffered_rows = 0;
+
+  std::vector<PyramidLevel> levels;  // levels[0] is half the base size.
+
+  ~Impl() {
+    if (finished) return;
+    // libpng prints "No IDATs written into file" to stderr when a PNG is closed before its
+    // compressed data were flushed; complete the abandoned file with zero rows so that the
+    // library stays silent. (OpenImageIO's JPEG writer does the same itself; TIFF and OpenEXR
+    // close incomplete files quietly.) Zero rows compress at memory speed.
+    if (out && opened && !failed && format_name == "png") {
+      constexpr int kZeroBandRows = 64;
+      const std::vector<float> zeros(SampleCount(width_px, kZeroBandRows, channels), 0.0f);
+      for (int y0 = rows_written; y0 < height_px; y0 += kZeroBandRows) {
+        const int rows = std::min(kZeroBandRows, height_px - y0);
+        if (!out->write_scanlines(spec.y + y0, spec.y + y0 + rows, 0, OIIO::TypeDesc::FLOAT,
+                                  zeros.data())) {
+          break;
+        }
+      }
+    }
+    out.reset();  // Closes the file (if open) before removing it.
+    std::error_code ec;
+    fs::remove(temporary, ec);
+  }
+
+  Status Fail(Status status, std::string message_text, std::string* message) {
+    failed = true;
+    if (message != nullptr) *message = std::move(message_text);
+    return status;
+  }
+  Status OiioFail(const std::string& what, std::string* message) {
+    return Fail(Status::kIoError, WithDetail(path + ": " + what, out->geterror()), message);
+  }
+
+  Status WriteBand(int y0, int rows, const float* data, std::string* message) {
+    const bool ok = tiled ? out->write_tiles(spec.x, spec.x + width_px, spec.y + y0,
+                                             spec.y + y0 + rows, 0, 1, OIIO::TypeDesc::FLOAT, data)
+                          : out->write_scanlines(spec.y + y0, spec.y + y0 + rows, 0,
+                                                 OIIO::TypeDesc::FLOAT, data);
+    if (!ok) return OiioFail("cannot write image", message);
+    return Status::kOk;
+  }
+
+  // Level k receives a row of level k - 1 (k = 0: of the base); every second row completes a
+  // row of level k, which is stored and passed on to level k + 1.
+  bool FeedPyramid(std::size_t k, const float* row, std::string* why) {
+    if (k >= levels.size()) return true;
+    PyramidLevel& level = levels[k];
+    const int finer_w = k == 0 ? width_px : levels[k - 1].width_px;
+    if (!level.has_pending) {
+      level.pending_row.assign(row, row + SampleCount(finer_w, 1, channels));
+      level.has_pending = true;
+      return true;
+    }
+    level.has_pending = false;
+    return EmitLevelRow(k, level.pending_row.data(), row, finer_w, why);
+  }
+  bool EmitLevelRow(std::size_t k, const float* a, const float* b, int finer_w, std::string* why) {
+    PyramidLevel& level = levels[k];
+    // A fresh row per call: the recursion below must not overwrite it.
+    std::vector<float> row(SampleCount(level.width_px, 1, channels));
+    ReduceRows(a, b, finer_w, channels, row.data());
+    if (!level.rows.Append(row.data(), row.size(), why)) return false;
+    ++level.rows_stored;
+    return FeedPyramid(k + 1, row.data(), why);
+  }
+  // After the last base row: odd heights leave a pending row per level, reduced alone.
+  bool FlushPyramid(std::string* why) {
+    for (std::size_t k = 0; k < levels.size(); ++k) {
+      PyramidLevel& level = levels[k];
+      if (!level.has_pending) continue;
+      level.has_pending = false;
+      const int finer_w = k == 0 ? width_px : levels[k - 1].width_px;
+      if (!EmitLevelRow(k, level.pending_row.data(), nullptr, finer_w, why)) return false;
+    }
+    return true;
+  }
+
+  Status WritePyramidLevels(std::string* message) {
+    std::string why;
+    if (!FlushPyramid(&why)) return Fail(Status::kIoError, path + ": " + why, message);
+    for (PyramidLevel& level : levels) {
+      CONVEXSTITCH_CHECK(level.rows_stored == level.height_px, "pyramid row count mismatch");
+      OIIO::ImageSpec level_spec = spec;
+      level_spec.width = level_spec.full_width = level.width_px;
+      level_spec.height = level_spec.full_height = level.height_px;
+      level_spec.x = level_spec.y = level_spec.full_x = level_spec.full_y = 0;
+      level_spec.attribute("tiff:subfiletype", kTiffReducedImage);
+      if (!out->open(temporary.string(), level_spec, OIIO::ImageOutput::AppendSubimage)) {
+        return OiioFail("cannot append a pyramid level", message);
+      }
+      if (!level.rows.Rewind(&why)) return Fail(Status::kIoError, path + ": " + why, message);
+      // Bands of one tile row: bounded memory, and whole tile rows for write_tiles.
+      std::vector<float> band;
+      for (int y0 = 0; y0 < level.height_px; y0 += tile_px) {
+        const int rows = std::min(tile_px, level.height_px - y0);
+        band.resize(SampleCount(level.width_px, rows, channels));
+        if (!level.rows.Read(band.data(), band.size(), &why)) {
+          return Fail(Status::kIoError, path + ": " + why, message);
+        }
+        const bool ok =
+            tiled ? out->write_tiles(0, level.width_px, y0, y0 + rows, 0, 1, OIIO::TypeDesc::FLOAT,
+                                     band.data())
+                  : out->write_scanlines(y0, y0 + rows, 0, OIIO::TypeDesc::FLOAT, band.data());
+        if (!ok) return OiioFail("cannot write a pyramid level", message);
+      }
+    }
+    return Status::kOk;
+  }
+};
+
+ImageWriter::ImageWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ImageWriter::~ImageWriter() = default;
+
+PixelFormat ImageWriter::written_format() const { return impl_->written_format; }
+bool ImageWriter::bigtiff() const { return impl_->bigtiff; }
+
+ImageWriter::OpenResult ImageWriter::Open(const std::string& path,
+                                          int width_px,
+                                          int height_px,
+                                          int channels,
+                                          PixelFormat source_format,
+                                          const ImageWriterOptions& options) {
+  CONVEXSTITCH_CHECK(width_px >= 1 && height_px >= 1 && channels >= 1,
+                     "bad image shape " + std::to_string(width_px) + "x" +
+                         std::to_string(height_px) + "x" + std::to_string(channels));
+  OpenResult result;
+  auto failure = [&result](Status status, std::string message) {
+    result.status = status;
+    result.message = std::move(message);
+    return std::move(result);
+  };
+  std::string why;
+  if (!options.Validate(&why)) return failure(Status::kInvalidOptions, why);
+
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->width_px = width_px;
+  impl->height_px = height_px;
+  impl->channels = channels;
+  impl->tile_px = options.tile_px;
+  impl->tiled = options.tiled;
+
+  // The writer is chosen from the real path's extension; the data then go to a temporary.
+  impl->out = OIIO::ImageOutput::create(path);
+  if (!impl->out) {
+    return failure(Status::kIoError,
+                   WithDetail(path + ": cannot write image: no writer for the extension '" +
+                                  fs::path(path).extension().string() + "'",
+                              OIIO::geterror()));
+  }
+  OIIO::ImageOutput& out = *impl->out;
+  impl->format_name = out.format_name();
+  const std::string& format_name = impl->format_name;
+  const bool is_tiff = format_name == "tiff";
+
+  if (options.tiled && !out.supports("tiles")) {
+    return failure(Status::kInvalidOptions,
+                   path + ": the " + format_name + " format cannot store tiles");
+  }
+  if ((options.bigtiff || options.pyramid) && !is_tiff) {
+    return failure(Status::kInvalidOptions,
+                   path + ": bigtiff and pyramid are TIFF options, not " + format_name);
+  }
+  // OpenImageIO 2.4's TIFF writer has no MIP levels ("mipmap"); pyramid levels are further
+  // directories (subimages) marked as reduced-resolution images, as pyramidal TIFF readers expect.
+  if (options.pyramid && !out.supports("appendsubimage")) {
+    return failure(Status::kInvalidOptions,
+                   path + ": this OpenImageIO's TIFF writer cannot append pyramid levels");
+  }
+
+  // Default depth: the source depth, adapted to what the common formats can store.
+  PixelFormat format = options.format.value_or(source_format);
+  if (!options.format) {
+    if (format_name == "jpeg") {
+      format = PixelFormat::kUInt8;
+    } else if (format_name == "png" && format == PixelFormat::kFloat32) {
+      format = PixelFormat::kUInt16;
+    } else if (format_name == "openexr") {
+      format = PixelFormat::kFloat32;
+    }
+  }
+
+  OIIO::ImageSpec spec(width_px, height_px, channels, TypeDescFromPixelFormat(format));
+  if (format_name == "jpeg") {
+    spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
+  }
+  for (const auto& [key, value] : options.metadata) SetMetadataAttribute(&spec, key, value);
+  // OpenImageIO's TIFF writer stamps the current time when there is no DateTime, which would
+  // make equal inputs give different files: keep the inputs' DateTime, or the epoch.
+  if (format_name == "tiff" && spec.find_attribute("DateTime") == nullptr) {
+    spec.attribute("DateTime", kFixedTiffDateTime);
+  }
+  if (options.pyramid) {
+    // OpenImageIO 2.4 fails to write the EXIF directory of a TIFF that gets further directories
+    // ("failed TIFFWriteCustomDirectory() of the Exif data"); pyramid files go without EXIF.
+    spec.attribute("tiff:write_exif", 0);
+  }
+  if (options.tiled) {
+    spec.tile_width = spec.tile_height = options.tile_px;
+    spec.tile_depth = 1;
+  }
+
+  if (options.pyramid) {
+    int w = width_px, h = height_px;
+    while (w > options.tile_px || h > options.tile_px) {
+      w = (w + 1) / 2;
+      h = (h + 1) / 2;
+      impl->levels.emplace_back();
+      impl->levels.back().width_px = w;
+      impl->levels.back().height_px = h;
+    }
+  }
+  if (is_tiff) {
+    std::uint64_t pixel_bytes = SampleCount(width_px, height_px, channels) * BytesPerSample(format);
+    for (const PyramidLevel& level : impl->levels) {
+      pixel_bytes +=
+          SampleCount(level.width_px, level.height_px, channels) * BytesPerSample(format);
+    }
+    impl->bigtiff = options.bigtiff || pixel_bytes > kClassicTiffLimitBytes;
+    if (impl->bigtiff) spec.attribute("tiff:bigtiff", 1);
+  }
+
+  impl->temporary = internal::TemporaryPathFor(path);
+  // From here on, impl's destructor removes the temporary on every failure path.
+  if (!out.open(impl->temporary.string(), spec)) {
+    return failure(Status::kIoError, WithDetail(path + ": cannot write image", out.geterror()));
+  }
+  impl->opened = true;
+  impl->spec = out.spec();
+  // Plugins adjust the spec to what they can store; an explicit request must be honoured.
+  impl->written_format = PixelFormatFromTypeDesc(impl->spec.format);
+  impl->integer_samples = impl->written_format != PixelFormat::kFloat32;
+  if (options.format && impl->written_format != *options.format) {
+    return failure(Status::kInvalidOptions,
+                   path + ": the " + format_name + " format cannot store " +
+                       std::string(PixelFormatToString(*options.format)) + " samples");
+  }
+  if (options.tiled &&
+      (impl->spec.tile_width != options.tile_px || impl->spec.tile_height != options.tile_px)) {
+    return failure(Status::kInvalidOptions, path + ": the " + format_name +
+                                                " writer did not accept " +
+                                                std::to_string(options.tile_px) + " px tiles");
+  }
+  if (options.tiled) impl->tile_rows.resize(SampleCount(width_px, options.tile_px, channels));
+  for (std::size_t k = 0; k < impl->levels.size(); ++k) {
+    fs::path scratch = impl->temporary;
+    scratch += ".level" + std::to_string(k + 1);
+    if (!impl->levels[k].rows.Create(scratch, &why)) return failure(Status::kIoError, why);
+  }
+
+  result.status = Status::kOk;
+  result.message = "ok";
+  result.writer.reset(new ImageWriter(std::move(impl)));
+  return result;
+}
+
+Status ImageWriter::WriteRows(int y0, const Image& rows, std::string* message) {
+  Impl& impl = *impl_;
+  CONVEXSTITCH_CHECK(!impl.finished, "WriteRows after Finish");
+  CONVEXSTITCH_CHECK(rows.IsConsistent(), "pixel buffer does not match the image shape");
+  CONVEXSTITCH_CHECK(rows.width_px == impl.width_px && rows.channels == impl.channels,
+                     "rows are " + std::to_string(rows.width_px) + " px x " +
+                         std::to_string(rows.channels) + " channels, the image " +
+                         std::to_string(impl.width_px) + " px x " + std::to_string(impl.channels));
+  CONVEXSTITCH_CHECK(y0 == impl.rows_written,
+                     "rows must come in order: expected y0 = " + std::to_string(impl.rows_written) +
+                         ", got " + std::to_string(y0));
+  CONVEXSTITCH_CHECK(rows.height_px <= impl.height_px - y0,
+                     "rows " + std::to_string(y0) + " + " + std::to_string(rows.height_px) +
+                         " exceed the image height " + std::to_string(impl.height_px));
+  if (impl.failed) {
+    if (message != nullptr) *message = impl.path + ": an earlier write failed";
+    return Status::kIoError;
+  }
+  if (rows.height_px == 0) {
+    if (message != nullptr) *message = "ok";
+    return Status::kOk;
+  }
+
+  const std::size_t row_samples = SampleCount(impl.width_px, 1, impl.channels);
+  if (!impl.tiled) {
+    const Status status = impl.WriteBand(y0, rows.height_px, rows.pixels.data(), message);
+    if (status != Status::kOk) return status;
+  } else {
+    // Collect whole tile rows (or the image's last, shorter one) for write_tiles.
+    int done = 0;
+    while (done < rows.height_px) {
+      const int take = std::min(rows.height_px - done, impl.tile_px - impl.buffered_rows);
+      std::copy(rows.pixels.data() + static_cast<std::size_t>(done) * row_samples,
+                rows.pixels.data() + static_cast<std::size_t>(done + take) * row_samples,
+                impl.tile_rows.data() + static_cast<std::size_t>(impl.buffered_rows) * row_samples);
+      impl.buffered_rows += take;
+      done += take;
+      const bool last = impl.tile_row_y0 + impl.buffered_rows == impl.height_px;
+      if (impl.buffered_rows == impl.tile_px || last) {
+        const Status status =
+            impl.WriteBand(impl.tile_row_y0, impl.buffered_rows, impl.tile_rows.data(), message);
+        if (status != Status::kOk) return status;
+        impl.tile_row_y0 += impl.buffered_rows;
+        impl.buffered_rows = 0;
+      }
+    }
+  }
+
+  if (!impl.levels.empty()) {
+    // Reduce what the file will hold: integer formats store values clamped to [0, 1].
+    std::vector<float> row(row_samples);
+    std::string why;
+    for (int r = 0; r < rows.height_px; ++r) {
+      const float* src = rows.pixels.data() + static_cast<std::size_t>(r) * row_samples;
+      if (impl.integer_samples) {
+        std::transform(src, src + row_samples, row.begin(),
+                       [](float v) { return std::clamp(v, 0.0f, 1.0f); });
+      } else {
+        std::copy(src, src + row_samples, row.begin());
+      }
+      if (!impl.FeedPyramid(0, row.data(), &why)) {
+        return impl.Fail(Status::kIoError, impl.path + ": " + why, message);
+      }
+    }
+  }
+  impl.rows_written += rows.height_px;
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
+Status ImageWriter::Finish(std::string* message) {
+  Impl& impl = *impl_;
+  CONVEXSTITCH_CHECK(!impl.finished, "Finish called twice");
+  CONVEXSTITCH_CHECK(impl.rows_written == impl.height_px,
+                     "Finish after " + std::to_string(impl.rows_written) + " of " +
+                         std::to_string(impl.height_px) + " rows");
+  if (impl.failed) {
+    if (message != nullptr) *message = impl.path + ": an earlier write failed";
+    return Status::kIoError;
+  }
+  if (!impl.levels.empty()) {
+    const Status status = impl.WritePyramidLevels(message);
+    if (status != Status::kOk) return status;
+  }
+  if (!impl.out->close()) return impl.OiioFail("cannot finish writing image", message);
+  impl.out.reset();
+  std::error_code ec;
+  fs::rename(impl.temporary, impl.path, ec);
+  if (ec) {
+    // The destructor removes the temporary.
+    return impl.Fail(Status::kIoError,
+                     impl.path + ": cannot move the written image into place: " + ec.message(),
+                     message);
+  }
+  impl.finished = true;
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
+}  // namespace convexstitch

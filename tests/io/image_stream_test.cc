@@ -1,0 +1,679 @@
+// Tests of streaming image I/O: region reads through a bounded cache must equal LoadImage
+// (bit for bit, every EXIF orientation), and row-streamed writes must equal SaveImage, in
+// scanline, tiled, BigTIFF and pyramid files, with the same failure behaviour (no file and no
+// temporary left behind). All images are generated here; files go to a temp dir.
+#include "convexstitch/io/image_stream.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A pyramid level is a 2x2 float average of the level above; summing four floats and dividing
+// by four rounds at most twice, so a few ulps of values in [0, 1] suffice.
+constexpr float kAverageTolerance = 1e-6f;
+
+class ImageStreamTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("convexstitch_stream_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  std::vector<std::string> DirEntries() const {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir_)) {
+      names.push_back(entry.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  fs::path dir_;
+};
+
+// Random samples on the grid k / levels (exactly representable by the integer format).
+Image QuantizedImage(int w, int h, int channels, int levels, PixelFormat format, int seed) {
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  Image image = Image::Zeros(w, h, channels, format);
+  for (float& v : image.pixels) {
+    v = static_cast<float>(rng() % static_cast<unsigned>(levels + 1)) / static_cast<float>(levels);
+  }
+  return image;
+}
+
+// Float samples including HDR and negative values.
+Image FloatImage(int w, int h, int channels, int seed) {
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  Image image = Image::Zeros(w, h, channels, PixelFormat::kFloat32);
+  for (float& v : image.pixels) v = static_cast<float>(rng() % 100000) / 9999.0f - 2.0f;
+  image.pixels[0] = 1234.5678f;
+  return image;
+}
+
+// A smooth pattern plus noise: compressible like a photo, yet every pixel differs.
+Image PhotoLikeImage(int w, int h, int channels, int seed) {
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  Image image = Image::Zeros(w, h, channels, PixelFormat::kUInt8);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < channels; ++c) {
+        const double smooth = 0.5 + 0.4 * std::sin(0.01 * x + 0.7 * c) * std::cos(0.013 * y);
+        const double noisy = smooth + static_cast<double>(rng() % 9) / 255.0;
+        image.at(x, y, c) =
+            static_cast<float>(std::round(std::clamp(noisy, 0.0, 1.0) * 255.0) / 255.0);
+      }
+    }
+  }
+  return image;
+}
+
+Image Crop(const Image& image, int x0, int y0, int w, int h) {
+  Image out = Image::Zeros(w, h, image.channels, image.source_format);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < image.channels; ++c) out.at(x, y, c) = image.at(x0 + x, y0 + y, c);
+    }
+  }
+  return out;
+}
+
+struct Region {
+  int x0, y0, w, h;
+};
+
+std::vector<Region> RandomRegions(int width, int height, int count, int max_side, int seed) {
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  std::vector<Region> regions = {{0, 0, width, height}, {width - 1, height - 1, 1, 1}};
+  for (int i = 0; i < count; ++i) {
+    const int w = 1 + static_cast<int>(rng() % static_cast<unsigned>(std::min(width, max_side)));
+    const int h = 1 + static_cast<int>(rng() % static_cast<unsigned>(std::min(height, max_side)));
+    const int x0 = static_cast<int>(rng() % static_cast<unsigned>(width - w + 1));
+    const int y0 = static_cast<int>(rng() % static_cast<unsigned>(height - h + 1));
+    regions.push_back({x0, y0, w, h});
+  }
+  return regions;
+}
+
+// Reads each region from `source` and checks it equals the same crop of `expected`, exactly.
+void ExpectRegionsMatch(const ImageSource& source,
+                        const Image& expected,
+                        const std::vector<Region>& regions) {
+  ASSERT_EQ(source.width_px(), expected.width_px);
+  ASSERT_EQ(source.height_px(), expected.height_px);
+  ASSERT_EQ(source.channels(), expected.channels);
+  for (const Region& r : regions) {
+    SCOPED_TRACE(std::to_string(r.w) + "x" + std::to_string(r.h) + " at " + std::to_string(r.x0) +
+                 "," + std::to_string(r.y0));
+    std::vector<float> pixels(static_cast<std::size_t>(r.w) * r.h * source.channels(), -7.0f);
+    std::string message;
+    ASSERT_EQ(source.ReadRegion(r.x0, r.y0, r.w, r.h, pixels.data(), &message), Status::kOk)
+        << message;
+    ASSERT_EQ(pixels, Crop(expected, r.x0, r.y0, r.w, r.h).pixels);
+  }
+}
+
+// Writes through OpenImageIO directly, to set tags (Orientation) that SaveImage never writes.
+void WriteWithOiio(const std::string& path,
+                   const Image& image,
+                   OIIO::TypeDesc type,
+                   int orientation) {
+  auto out = OIIO::ImageOutput::create(path);
+  ASSERT_TRUE(out) << OIIO::geterror();
+  OIIO::ImageSpec spec(image.width_px, image.height_px, image.channels, type);
+  spec.attribute("Orientation", orientation);
+  ASSERT_TRUE(out->open(path, spec)) << out->geterror();
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data())) << out->geterror();
+  ASSERT_TRUE(out->close()) << out->geterror();
+}
+
+Image Load(const std::string& path) {
+  LoadImageResult loaded = LoadImage(path);
+  EXPECT_TRUE(loaded.ok()) << loaded.message;
+  return std::move(loaded.image);
+}
+
+// Streams `image` into `path` in bands of random heights (1 .. max_band rows).
+Status StreamImage(const std::string& path,
+                   const Image& image,
+                   const ImageWriterOptions& options,
+                   int max_band,
+                   int seed,
+                   std::string* message,
+                   PixelFormat* written = nullptr) {
+  ImageWriter::OpenResult opened = ImageWriter::Open(path, image.width_px, image.height_px,
+                                                     image.channels, image.source_format, options);
+  if (!opened.ok()) {
+    *message = opened.message;
+    return opened.status;
+  }
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  for (int y0 = 0; y0 < image.height_px;) {
+    const int rows = std::min(image.height_px - y0,
+                              1 + static_cast<int>(rng() % static_cast<unsigned>(max_band)));
+    const Status status =
+        opened.writer->WriteRows(y0, Crop(image, 0, y0, image.width_px, rows), message);
+    if (status != Status::kOk) return status;
+    y0 += rows;
+  }
+  if (written != nullptr) *written = opened.writer->written_format();
+  return opened.writer->Finish(message);
+}
+
+std::string FileHead(const std::string& path, std::size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes(n, '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(n));
+  return bytes;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+TEST_F(ImageStreamTest, MemorySourceCopiesRegionsAndChecksBounds) {
+  const Image image = FloatImage(13, 9, 3, 1);
+  const MemoryImageSource source(image);
+  EXPECT_EQ(source.format(), PixelFormat::kFloat32);
+  ExpectRegionsMatch(source, image, RandomRegions(13, 9, 20, 9, 2));
+  std::vector<float> buffer(1000);
+  EXPECT_THROW(source.ReadRegion(10, 0, 4, 1, buffer.data(), nullptr), PreconditionError);
+  EXPECT_THROW(source.ReadRegion(-1, 0, 1, 1, buffer.data(), nullptr), PreconditionError);
+  EXPECT_THROW(source.ReadRegion(0, 0, 1, 10, buffer.data(), nullptr), PreconditionError);
+}
+
+TEST_F(ImageStreamTest, FileRegionsEqualLoadImageForEveryFormat) {
+  ASSERT_TRUE(SaveImage(Path("a.jpg"), PhotoLikeImage(211, 157, 3, 1)).ok());
+  ASSERT_TRUE(
+      SaveImage(Path("a.png"), QuantizedImage(211, 157, 4, 255, PixelFormat::kUInt8, 2)).ok());
+  ASSERT_TRUE(
+      SaveImage(Path("a.tif"), QuantizedImage(211, 157, 1, 65535, PixelFormat::kUInt16, 3)).ok());
+  ASSERT_TRUE(SaveImage(Path("a.exr"), FloatImage(211, 157, 3, 4)).ok());
+  struct Case {
+    std::string name;
+    PixelFormat format;
+  };
+  ImageSourceCache cache(16.0);
+  for (const Case& c :
+       {Case{"a.jpg", PixelFormat::kUInt8}, Case{"a.png", PixelFormat::kUInt8},
+        Case{"a.tif", PixelFormat::kUInt16}, Case{"a.exr", PixelFormat::kFloat32}}) {
+    SCOPED_TRACE(c.name);
+    ImageSourceCache::OpenResult opened = cache.Open(Path(c.name));
+    ASSERT_TRUE(opened.ok()) << opened.message;
+    EXPECT_EQ(opened.source->format(), c.format);
+    ExpectRegionsMatch(*opened.source, Load(Path(c.name)), RandomRegions(211, 157, 25, 120, 5));
+  }
+}
+
+TEST_F(ImageStreamTest, AllEightOrientationsEqualLoadImage) {
+  // Non-square, with distinct values everywhere, so any wrong flip or transpose shows.
+  constexpr int kFileW = 37, kFileH = 23;
+  // JPEG, not PNG: OpenImageIO 2.4 keeps no orientation tag in PNG files.
+  const Image stored8 = QuantizedImage(kFileW, kFileH, 3, 255, PixelFormat::kUInt8, 6);
+  const Image stored16 = QuantizedImage(kFileW, kFileH, 3, 65535, PixelFormat::kUInt16, 7);
+  ImageSourceCache cache;
+  for (int orientation = 1; orientation <= 8; ++orientation) {
+    SCOPED_TRACE("orientation " + std::to_string(orientation));
+    // Built with += : GCC 12 gives a false -Wrestrict for "literal" + std::string&& (PR 105329).
+    std::string stem = "o";
+    stem += std::to_string(orientation);
+    const std::string tif = Path(stem + ".tif");
+    const std::string jpg = Path(stem + ".jpg");
+    WriteWithOiio(tif, stored16, OIIO::TypeDesc::UINT16, orientation);
+    WriteWithOiio(jpg, stored8, OIIO::TypeDesc::UINT8, orientation);
+    for (const std::string& path : {tif, jpg}) {
+      SCOPED_TRACE(path);
+      const LoadImageResult loaded = LoadImage(path);
+      ASSERT_TRUE(loaded.ok()) << loaded.message;
+      // The test is only meaningful if the file really carries the tag.
+      ASSERT_EQ(loaded.file_orientation, orientation);
+      const bool swapped = orientation >= 5;
+      ASSERT_EQ(loaded.image.width_px, swapped ? kFileH : kFileW);
+      ImageSourceCache::OpenResult opened = cache.Open(path);
+      ASSERT_TRUE(opened.ok()) << opened.message;
+      ExpectRegionsMatch(
+          *opened.source, loaded.image,
+          RandomRegions(loaded.image.width_px, loaded.image.height_px, 30, 20, orientation));
+    }
+  }
+}
+
+TEST_F(ImageStreamTest, CacheSmallerThanTheImageStillReturnsCorrectRegions) {
+  // 3000 x 2000 x 3 is 18 MB as 8-bit samples and 72 MB as float; the cache holds 2 MB.
+  constexpr int kW = 3000, kH = 2000;
+  const Image image = PhotoLikeImage(kW, kH, 3, 8);
+  ASSERT_TRUE(SaveImage(Path("big.png"), image).ok());
+  ImageSourceCache cache(2.0);
+  ImageSourceCache::OpenResult opened = cache.Open(Path("big.png"));
+  ASSERT_TRUE(opened.ok()) << opened.message;
+  ExpectRegionsMatch(*opened.source, Load(Path("big.png")), RandomRegions(kW, kH, 30, 400, 9));
+}
+
+TEST_F(ImageStreamTest, TwoThreadsReadTheSameSourceConcurrently) {
+  constexpr int kW = 640, kH = 480;
+  ASSERT_TRUE(SaveImage(Path("t.tif"), PhotoLikeImage(kW, kH, 3, 10)).ok());
+  const Image image = Load(Path("t.tif"));
+  ImageSourceCache cache(1.0);  // Small, so that the threads evict each other's tiles.
+  ImageSourceCache::OpenResult opened = cache.Open(Path("t.tif"));
+  ASSERT_TRUE(opened.ok()) << opened.message;
+  const ImageSource& source = *opened.source;
+  int mismatches[2] = {0, 0};
+  int failures[2] = {0, 0};
+  auto worker = [&](int index) {
+    for (const Region& r : RandomRegions(kW, kH, 60, 200, 100 + index)) {
+      std::vector<float> pixels(static_cast<std::size_t>(r.w) * r.h * 3);
+      std::string message;
+      if (source.ReadRegion(r.x0, r.y0, r.w, r.h, pixels.data(), &message) != Status::kOk) {
+        ++failures[index];
+      } else if (pixels != Crop(image, r.x0, r.y0, r.w, r.h).pixels) {
+        ++mismatches[index];
+      }
+    }
+  };
+  std::thread a(worker, 0), b(worker, 1);
+  a.join();
+  b.join();
+  EXPECT_EQ(failures[0] + failures[1], 0);
+  EXPECT_EQ(mismatches[0] + mismatches[1], 0);
+}
+
+TEST_F(ImageStreamTest, OpenFailuresGiveIoErrorWithMessage) {
+  std::ofstream(Path("text.png")) << "this is not an image\n";
+  fs::create_directories(Path("folder.png"));
+  ImageSourceCache cache;
+  struct Case {
+    std::string name;
+    std::string message_part;
+  };
+  for (const Case& c : {Case{"missing.png", "no such file"}, Case{"folder.png", "directory"},
+                        Case{"text.png", "text.png"}}) {
+    SCOPED_TRACE(c.name);
+    const ImageSourceCache::OpenResult r = cache.Open(Path(c.name));
+    EXPECT_EQ(r.status, Status::kIoError);
+    EXPECT_EQ(r.source, nullptr);
+    EXPECT_NE(r.message.find(c.message_part), std::string::npos) << r.message;
+  }
+  // A broken file is not remembered once it has been fixed.
+  ASSERT_TRUE(
+      SaveImage(Path("text.png"), QuantizedImage(5, 4, 1, 255, PixelFormat::kUInt8, 11)).ok());
+  EXPECT_TRUE(cache.Open(Path("text.png")).ok());
+}
+
+// A truncated OpenEXR file: its header and chunk table are intact, the last chunks are gone.
+// (Not PNG: OpenImageIO 2.4 leaks when libpng aborts on a truncated PNG, which the sanitizer run
+// tolerates only in the one test scripts/test.sh runs with full unwinding. Not JPEG: see
+// ImageSourceCache in image_stream.h.)
+TEST_F(ImageStreamTest, TruncatedFileGivesIoErrorOnRead) {
+  ASSERT_TRUE(SaveImage(Path("full.exr"), FloatImage(300, 200, 3, 31)).ok());
+  std::string bytes;
+  {
+    std::ifstream in(Path("full.exr"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::ofstream(Path("cut.exr"), std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  ImageSourceCache cache;
+  ImageSourceCache::OpenResult opened = cache.Open(Path("cut.exr"));
+  ASSERT_TRUE(opened.ok()) << opened.message;
+  std::vector<float> pixels(300 * 10 * 3);
+  std::string message;
+  EXPECT_EQ(opened.source->ReadRegion(0, 190, 300, 10, pixels.data(), &message), Status::kIoError);
+  EXPECT_NE(message.find("cut.exr"), std::string::npos) << message;
+  std::cout << "  " << message << "\n";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+
+TEST_F(ImageStreamTest, StreamedScanlineFilesEqualSaveImage) {
+  struct Case {
+    std::string ext;
+    Image image;
+    PixelFormat written;
+  };
+  const std::vector<Case> cases = {
+      {"png", QuantizedImage(129, 97, 4, 255, PixelFormat::kUInt8, 12), PixelFormat::kUInt8},
+      {"jpg", PhotoLikeImage(129, 97, 3, 13), PixelFormat::kUInt8},
+      {"tif", QuantizedImage(129, 97, 3, 65535, PixelFormat::kUInt16, 14), PixelFormat::kUInt16},
+      {"exr", FloatImage(129, 97, 3, 15), PixelFormat::kFloat32},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.ext);
+    const SaveImageResult saved = SaveImage(Path("saved." + c.ext), c.image);
+    ASSERT_TRUE(saved.ok()) << saved.message;
+    std::string message;
+    PixelFormat written = PixelFormat::kFloat32;
+    ASSERT_EQ(StreamImage(Path("streamed." + c.ext), c.image, {}, 17, 16, &message, &written),
+              Status::kOk)
+        << message;
+    EXPECT_EQ(written, c.written);
+    // Bit-exact for every format, JPEG included: the encoder sees the same samples.
+    EXPECT_EQ(Load(Path("streamed." + c.ext)).pixels, Load(Path("saved." + c.ext)).pixels);
+  }
+  EXPECT_EQ(DirEntries().size(), 2 * cases.size());  // No temporaries left.
+}
+
+TEST_F(ImageStreamTest, OutOfRangeFloatsAreClampedAndRoundedLikeSaveImage) {
+  Image image = FloatImage(40, 30, 3, 17);
+  image.source_format = PixelFormat::kUInt16;
+  ASSERT_TRUE(SaveImage(Path("saved.png"), image).ok());
+  std::string message;
+  ASSERT_EQ(StreamImage(Path("streamed.png"), image, {}, 7, 18, &message), Status::kOk) << message;
+  const Image loaded = Load(Path("streamed.png"));
+  EXPECT_EQ(loaded.pixels, Load(Path("saved.png")).pixels);
+  EXPECT_EQ(*std::max_element(loaded.pixels.begin(), loaded.pixels.end()), 1.0f);
+  EXPECT_EQ(*std::min_element(loaded.pixels.begin(), loaded.pixels.end()), 0.0f);
+}
+
+TEST_F(ImageStreamTest, SixteenBitTiffStreamKeepsValuesThatEightBitsCannotRepresent) {
+  Image image = QuantizedImage(61, 43, 3, 65535, PixelFormat::kUInt16, 19);
+  int off_8bit_grid = 0;  // Codes that are not multiples of 257 need 16 bits.
+  for (const float v : image.pixels) {
+    if (static_cast<int>(std::lround(v * 65535.0f)) % 257 != 0) ++off_8bit_grid;
+  }
+  ASSERT_GT(off_8bit_grid, static_cast<int>(image.pixels.size()) * 9 / 10);
+  for (const bool tiled : {false, true}) {
+    SCOPED_TRACE(tiled ? "tiled" : "scanline");
+    ImageWriterOptions options;
+    options.tiled = tiled;
+    options.tile_px = 16;
+    const std::string path = Path(tiled ? "tiled.tif" : "scan.tif");
+    std::string message;
+    ASSERT_EQ(StreamImage(path, image, options, 9, 20, &message), Status::kOk) << message;
+    const LoadImageResult loaded = LoadImage(path);
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    EXPECT_EQ(loaded.image.source_format, PixelFormat::kUInt16);
+    ASSERT_EQ(loaded.image.pixels.size(), image.pixels.size());
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+      ASSERT_EQ(std::lround(loaded.image.pixels[i] * 65535.0f),
+                std::lround(image.pixels[i] * 65535.0f))
+          << "sample " << i;
+    }
+  }
+}
+
+TEST_F(ImageStreamTest, TiledFilesWithAPartialLastTileRowReadBackExactly) {
+  // 77 rows = 2 full 32-px tile rows + 13; 100 columns = 3 tiles + 4.
+  struct Case {
+    std::string name;
+    Image image;
+  };
+  for (const Case& c : {Case{"t.tif", QuantizedImage(100, 77, 3, 255, PixelFormat::kUInt8, 21)},
+                        Case{"t.exr", FloatImage(100, 77, 4, 22)}}) {
+    SCOPED_TRACE(c.name);
+    ImageWriterOptions options;
+    options.tiled = true;
+    options.tile_px = 32;
+    std::string message;
+    ASSERT_EQ(StreamImage(Path(c.name), c.image, options, 45, 23, &message), Status::kOk)
+        << message;
+    auto in = OIIO::ImageInput::open(Path(c.name));
+    ASSERT_TRUE(in) << OIIO::geterror();
+    EXPECT_EQ(in->spec().tile_width, 32);
+    EXPECT_EQ(in->spec().tile_height, 32);
+    in->close();
+    // The same values as a whole-image save (decoding 8-bit codes is not bit-exact to k / 255).
+    ASSERT_TRUE(SaveImage(Path("saved_" + c.name), c.image).ok());
+    EXPECT_EQ(Load(Path(c.name)).pixels, Load(Path("saved_" + c.name)).pixels);
+  }
+}
+
+TEST_F(ImageStreamTest, BigTiffIsWrittenOnRequestAndReadsBack) {
+  const Image image = QuantizedImage(50, 40, 3, 65535, PixelFormat::kUInt16, 24);
+  for (const bool tiled : {false, true}) {
+    SCOPED_TRACE(tiled ? "tiled" : "scanline");
+    ImageWriterOptions options;
+    options.bigtiff = true;
+    options.tiled = tiled;
+    options.tile_px = 16;
+    const std::string path = Path(tiled ? "big_tiled.tif" : "big.tif");
+    ImageWriter::OpenResult opened =
+        ImageWriter::Open(path, 50, 40, 3, PixelFormat::kUInt16, options);
+    ASSERT_TRUE(opened.ok()) << opened.message;
+    EXPECT_TRUE(opened.writer->bigtiff());
+    std::string message;
+    ASSERT_EQ(opened.writer->WriteRows(0, image, &message), Status::kOk) << message;
+    ASSERT_EQ(opened.writer->Finish(&message), Status::kOk) << message;
+    // Classic TIFF: "II" 42; BigTIFF: "II" 43 (little-endian byte order on x86).
+    EXPECT_EQ(FileHead(path, 4), std::string("II\x2B\x00", 4));
+    const Image loaded = Load(path);
+    ASSERT_EQ(loaded.pixels.size(), image.pixels.size());
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+      ASSERT_EQ(std::lround(loaded.pixels[i] * 65535.0f), std::lround(image.pixels[i] * 65535.0f));
+    }
+  }
+  // Small files without the option stay classic TIFF.
+  ImageWriter::OpenResult classic = ImageWriter::Open(Path("c.tif"), 8, 8, 1, PixelFormat::kUInt8);
+  ASSERT_TRUE(classic.ok()) << classic.message;
+  EXPECT_FALSE(classic.writer->bigtiff());
+  std::string message;
+  ASSERT_EQ(classic.writer->WriteRows(0, Image::Zeros(8, 8, 1), &message), Status::kOk);
+  ASSERT_EQ(classic.writer->Finish(&message), Status::kOk) << message;
+  EXPECT_EQ(FileHead(Path("c.tif"), 4), std::string("II\x2A\x00", 4));
+}
+
+// Sizes of the subimages (TIFF directories) of `path`, and whether each one after the first is
+// marked as a reduced-resolution image (NewSubfileType 1), as pyramidal TIFF readers expect.
+struct Level {
+  int width_px;
+  int height_px;
+  bool reduced;
+  bool operator==(const Level&) const = default;
+};
+void PrintTo(const Level& level, std::ostream* os) {
+  *os << level.width_px << "x" << level.height_px << (level.reduced ? " reduced" : "");
+}
+std::vector<Level> Levels(const std::string& path) {
+  std::vector<Level> levels;
+  auto in = OIIO::ImageInput::open(path);
+  EXPECT_TRUE(in) << OIIO::geterror();
+  if (!in) return levels;
+  for (int sub = 0; in->seek_subimage(sub, 0); ++sub) {
+    levels.push_back({in->spec().width, in->spec().height,
+                      in->spec().get_int_attribute("tiff:subfiletype", 0) == 1});
+  }
+  in->geterror();  // The error of the seek past the last subimage.
+  return levels;
+}
+
+// Reads subimage `index` as float.
+Image ReadSubimage(const std::string& path, int index) {
+  auto in = OIIO::ImageInput::open(path);
+  EXPECT_TRUE(in);
+  Image image;
+  if (!in || !in->seek_subimage(index, 0)) return image;
+  const OIIO::ImageSpec spec = in->spec();
+  image = Image::Zeros(spec.width, spec.height, spec.nchannels);
+  EXPECT_TRUE(
+      in->read_image(index, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
+      << in->geterror();
+  return image;
+}
+
+TEST_F(ImageStreamTest, PyramidTiffHasHalvingLevelsOfBoxAverages) {
+  // 300 x 201 with 64-px tiles: 150 x 101, 75 x 51, 38 x 26 (down to <= 64; odd sizes round up).
+  const Image image = FloatImage(300, 201, 2, 25);
+  const std::vector<Level> expected = {
+      {300, 201, false}, {150, 101, true}, {75, 51, true}, {38, 26, true}};
+  for (const bool tiled : {false, true}) {
+    SCOPED_TRACE(tiled ? "tiled" : "scanline");
+    ImageWriterOptions options;
+    options.pyramid = true;
+    options.tiled = tiled;
+    options.tile_px = 64;
+    const std::string path = Path(tiled ? "pyr_tiled.tif" : "pyr.tif");
+    std::string message;
+    ASSERT_EQ(StreamImage(path, image, options, 40, 26, &message), Status::kOk) << message;
+    EXPECT_EQ(Levels(path), expected);
+    EXPECT_EQ(Load(path).pixels, image.pixels);  // The base is untouched.
+    // Level 1 is the 2x2 average of the base; its last row averages the base's last row alone.
+    const Image level1 = ReadSubimage(path, 1);
+    ASSERT_EQ(level1.width_px, 150);
+    ASSERT_EQ(level1.height_px, 101);
+    for (int y = 0; y < 101; ++y) {
+      for (int x = 0; x < 150; ++x) {
+        for (int c = 0; c < 2; ++c) {
+          const int y1 = std::min(2 * y + 1, 200);
+          const float mean =
+              y1 > 2 * y ? (image.at(2 * x, 2 * y, c) + image.at(2 * x + 1, 2 * y, c) +
+                            image.at(2 * x, y1, c) + image.at(2 * x + 1, y1, c)) /
+                               4.0f
+                         : (image.at(2 * x, 2 * y, c) + image.at(2 * x + 1, 2 * y, c)) / 2.0f;
+          ASSERT_NEAR(level1.at(x, y, c), mean, kAverageTolerance * std::max(1.0f, std::abs(mean)))
+              << x << "," << y << "," << c;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(DirEntries().size(), 2u);  // No scratch files left.
+}
+
+TEST_F(ImageStreamTest, MetadataIsWrittenAsStringAttributes) {
+  ImageWriterOptions options;
+  options.metadata = {{"Software", "convexstitch test"}, {"Artist", "A. Tester"}};
+  std::string message;
+  ASSERT_EQ(StreamImage(Path("m.tif"), QuantizedImage(9, 7, 3, 255, PixelFormat::kUInt8, 27),
+                        options, 3, 28, &message),
+            Status::kOk)
+      << message;
+  auto in = OIIO::ImageInput::open(Path("m.tif"));
+  ASSERT_TRUE(in) << OIIO::geterror();
+  EXPECT_EQ(in->spec().get_string_attribute("Software"), "convexstitch test");
+  EXPECT_EQ(in->spec().get_string_attribute("Artist"), "A. Tester");
+}
+
+TEST_F(ImageStreamTest, FailuresLeaveNoFileAndNoTemporary) {
+  // A missing directory, and a "directory" that is a regular file (fails even for root).
+  std::ofstream(Path("plain_file")) << "x";
+  for (const std::string& path : {Path("no/such/dir/out.tif"), Path("plain_file/out.png")}) {
+    SCOPED_TRACE(path);
+    const ImageWriter::OpenResult r = ImageWriter::Open(path, 8, 8, 3, PixelFormat::kUInt8);
+    EXPECT_EQ(r.status, Status::kIoError);
+    EXPECT_EQ(r.writer, nullptr);
+    EXPECT_NE(r.message.find("out."), std::string::npos) << r.message;
+  }
+  const ImageWriter::OpenResult unknown =
+      ImageWriter::Open(Path("out.xyz"), 8, 8, 3, PixelFormat::kUInt8);
+  EXPECT_EQ(unknown.status, Status::kIoError);
+  EXPECT_NE(unknown.message.find(".xyz"), std::string::npos) << unknown.message;
+  EXPECT_EQ(DirEntries(), std::vector<std::string>{"plain_file"});
+
+  // Destroyed half-way (scanline, tiled, pyramid): neither the output nor a temporary remains.
+  struct Abandoned {
+    std::string name;
+    bool tiled;
+    bool pyramid;
+  };
+  for (const Abandoned& c :
+       {Abandoned{"half.png", false, false}, Abandoned{"half.jpg", false, false},
+        Abandoned{"half.exr", true, false}, Abandoned{"half.tif", false, true},
+        Abandoned{"half.tif", true, true}}) {
+    SCOPED_TRACE(c.name + (c.tiled ? " tiled" : ""));
+    ImageWriterOptions options;
+    options.tiled = c.tiled;
+    options.tile_px = 16;
+    options.pyramid = c.pyramid;
+    ImageWriter::OpenResult opened =
+        ImageWriter::Open(Path(c.name), 40, 40, 3, PixelFormat::kUInt8, options);
+    ASSERT_TRUE(opened.ok()) << opened.message;
+    std::string message;
+    ASSERT_EQ(opened.writer->WriteRows(0, Image::Zeros(40, 20, 3), &message), Status::kOk)
+        << message;
+    EXPECT_GT(DirEntries().size(), 1u);  // The temporary exists while writing.
+    opened.writer.reset();
+    EXPECT_EQ(DirEntries(), std::vector<std::string>{"plain_file"});
+  }
+
+  // The rename fails (target is a directory): the temporary is removed, the target kept.
+  fs::create_directories(Path("taken.png"));
+  std::string message;
+  EXPECT_EQ(StreamImage(Path("taken.png"), QuantizedImage(8, 8, 1, 255, PixelFormat::kUInt8, 29),
+                        {}, 3, 30, &message),
+            Status::kIoError);
+  EXPECT_NE(message.find("taken.png"), std::string::npos) << message;
+  EXPECT_EQ(DirEntries(), (std::vector<std::string>{"plain_file", "taken.png"}));
+}
+
+TEST_F(ImageStreamTest, FormatRulesFollowSaveImage) {
+  // Float source into JPEG: unset format -> uint8 (SaveImage's nearest-format rule); an explicit
+  // float32 request -> kInvalidOptions and no file.
+  ImageWriter::OpenResult jpeg = ImageWriter::Open(Path("f.jpg"), 8, 8, 3, PixelFormat::kFloat32);
+  ASSERT_TRUE(jpeg.ok()) << jpeg.message;
+  EXPECT_EQ(jpeg.writer->written_format(), PixelFormat::kUInt8);
+  jpeg.writer.reset();
+  ImageWriterOptions float_options;
+  float_options.format = PixelFormat::kFloat32;
+  const ImageWriter::OpenResult refused =
+      ImageWriter::Open(Path("g.jpg"), 8, 8, 3, PixelFormat::kFloat32, float_options);
+  EXPECT_EQ(refused.status, Status::kInvalidOptions);
+  EXPECT_NE(refused.message.find("float32"), std::string::npos) << refused.message;
+  EXPECT_EQ(
+      ImageWriter::Open(Path("h.png"), 8, 8, 3, PixelFormat::kFloat32).writer->written_format(),
+      PixelFormat::kUInt16);
+  EXPECT_EQ(ImageWriter::Open(Path("i.exr"), 8, 8, 3, PixelFormat::kUInt8).writer->written_format(),
+            PixelFormat::kFloat32);
+
+  // Options a format cannot honour, and invalid values.
+  ImageWriterOptions tiled_png;
+  tiled_png.tiled = true;
+  EXPECT_EQ(ImageWriter::Open(Path("t.png"), 8, 8, 3, PixelFormat::kUInt8, tiled_png).status,
+            Status::kInvalidOptions);
+  ImageWriterOptions pyramid_exr;
+  pyramid_exr.pyramid = true;
+  EXPECT_EQ(ImageWriter::Open(Path("p.exr"), 8, 8, 3, PixelFormat::kUInt8, pyramid_exr).status,
+            Status::kInvalidOptions);
+  ImageWriterOptions bad_tile;
+  bad_tile.tile_px = 40;
+  std::string why;
+  EXPECT_FALSE(bad_tile.Validate(&why));
+  EXPECT_NE(why.find("tile_px"), std::string::npos) << why;
+  EXPECT_EQ(ImageWriter::Open(Path("b.tif"), 8, 8, 3, PixelFormat::kUInt8, bad_tile).status,
+            Status::kInvalidOptions);
+  ImageWriterOptions bad_quality;
+  bad_quality.jpeg_quality = 0;
+  EXPECT_EQ(ImageWriter::Open(Path("q.jpg"), 8, 8, 3, PixelFormat::kUInt8, bad_quality).status,
+            Status::kInvalidOptions);
+  EXPECT_TRUE(DirEntries().empty());
+}
+
+TEST_F(ImageStreamTest, ProtocolViolationsThrow) {
+  EXPECT_THROW(ImageWriter::Open(Path("z.png"), 0, 8, 3, PixelFormat::kUInt8), PreconditionError);
+  ImageWriter::OpenResult opened = ImageWriter::Open(Path("w.png"), 8, 8, 3, PixelFormat::kUInt8);
+  ASSERT_TRUE(opened.ok()) << opened.message;
+  ImageWriter& writer = *opened.writer;
+  std::string message;
+  EXPECT_THROW(writer.WriteRows(1, Image::Zeros(8, 1, 3), &message), PreconditionError);
+  EXPECT_THROW(writer.WriteRows(0, Image::Zeros(7, 1, 3), &message), PreconditionError);
+  EXPECT_THROW(writer.WriteRows(0, Image::Zeros(8, 9, 3), &message), PreconditionError);
+  ASSERT_EQ(writer.WriteRows(0, Image::Zeros(8, 5, 3), &message), Status::kOk);
+  EXPECT_THROW(writer.Finish(&message), PreconditionError);  // 3 rows missing.
+  ASSERT_EQ(writer.WriteRows(5, Image::Zeros(8, 3, 3), &message), Status::kOk);
+  ASSERT_EQ(writer.Finish(&message), Status::kOk) << message;
+  EXPECT_THROW(writer.Finish(&message), PreconditionError);
+  EXPECT_EQ(DirEntries(), std::vector<std::string>{"w.png"});
+}
+
+}  // namespace
+}  // namespace convexstitch
