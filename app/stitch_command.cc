@@ -54,6 +54,8 @@ options:
   --no-gain                disable gain compensation
   --crop                   crop to the largest fully covered rectangle
   --jpeg-quality Q         1..100 (default 95)
+  --matcher NAME           bruteforce (default, exact) | kdforest (approximate, ~3x fewer
+                           distance computations at 2000 features, seeded per pair)
   --memory-budget MB       compositing memory, decoded-input cache included (default 1024)
   --depth D                auto (default: the inputs' highest) | 8 | 16 | float
   --tiled                  tiled TIFF/EXR output (256 px tiles); BigTIFF is automatic past 4 GB
@@ -217,6 +219,14 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     if (o->writer.jpeg_quality < 1 || o->writer.jpeg_quality > 100) {
       throw UsageError("--jpeg-quality: 1..100");
     }
+  } else if (token == "--matcher") {
+    const std::string v = args->Value(token);
+    if (v == "bruteforce")
+      s.matching.matcher = MatcherKind::kBruteForce;
+    else if (v == "kdforest")
+      s.matching.matcher = MatcherKind::kKdForest;
+    else
+      throw UsageError("unknown --matcher '" + v + "' (bruteforce or kdforest)");
   } else if (token == "--memory-budget") {
     s.memory_budget_mb = args->DoubleValue(token);
     if (!(s.memory_budget_mb >= 64)) throw UsageError("--memory-budget must be >= 64 (MB)");

@@ -542,6 +542,23 @@ TEST_F(StitchCliTest, FloatExrInputsKeepHighDynamicRange) {
   EXPECT_GT(max_out, 0.9f * max_in);
 }
 
+// The approximate matcher finds ~99 % of the exact matches: the same alignment, a panorama
+// that agrees with the brute-force one, and byte-identical files across runs and threads.
+TEST_F(StitchCliTest, KdForestMatcherAgreesWithBruteForce) {
+  const test::PlanarViews truth =
+      test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 37);
+  WriteViews(in_, truth.views);
+  const std::string base = "stitch " + in_.string() + " --quiet -o ";
+  ASSERT_EQ(Run(base + Output("bf.png")).exit_code, 0);
+  ASSERT_EQ(Run(base + Output("kd1.png") + " --matcher kdforest").exit_code, 0);
+  ASSERT_EQ(Run(base + Output("kd2.png") + " --matcher kdforest --threads 2").exit_code, 0);
+  EXPECT_TRUE(ReadFile(Output("kd1.png")) == ReadFile(Output("kd2.png")));
+  const RunResult agree =
+      Run("compare " + Output("bf.png") + " " + Output("kd1.png") + " --fail 0.05 --failpercent 1");
+  EXPECT_EQ(agree.exit_code, 0) << agree.out;
+  EXPECT_EQ(Run(base + Output("x.png") + " --matcher flann").exit_code, 2);
+}
+
 // ---------------------------------------------------------------------------------------------
 // compare.
 

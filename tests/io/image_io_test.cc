@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -181,12 +182,15 @@ TEST_F(ImageIoTest, JpegQualityOptionChangesSizeAndHighQualityIsClose) {
   EXPECT_FALSE(fs::exists(Path("bad.jpg")));
 }
 
-// Writes a single-channel image with EXIF Orientation directly through OpenImageIO (SaveImage
-// never writes orientation tags).
-void WriteWithOrientation(const std::string& path, const Image& image, int orientation) {
+// Writes an image with EXIF Orientation directly through OpenImageIO (SaveImage never writes
+// orientation tags), as `type` samples.
+void WriteWithOrientation(const std::string& path,
+                          const Image& image,
+                          int orientation,
+                          OIIO::TypeDesc type = OIIO::TypeDesc::UINT8) {
   auto out = OIIO::ImageOutput::create(path);
   ASSERT_TRUE(out) << OIIO::geterror();
-  OIIO::ImageSpec spec(image.width_px, image.height_px, image.channels, OIIO::TypeDesc::UINT8);
+  OIIO::ImageSpec spec(image.width_px, image.height_px, image.channels, type);
   spec.attribute("Orientation", orientation);
   ASSERT_TRUE(out->open(path, spec)) << out->geterror();
   ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data())) << out->geterror();
@@ -235,6 +239,132 @@ TEST_F(ImageIoTest, ExifOrientationSixIsHonoured) {
   // Block centre (3.5, 11.5) -> (47 - 11.5, 3.5) = (35.5, 3.5).
   EXPECT_GT(jpeg.image.at(35, 3), 0.8f);
   EXPECT_LT(jpeg.image.at(3, 11), 0.2f);
+}
+
+// Where the EXIF / TIFF 6 standard displays stored pixel (x, y) of a w x h file, written out
+// from the tag's definition ("the 0th row represents the visual ..., the 0th column the visual
+// ..."), independently of the library's own (inverse) map.
+struct Displayed {
+  int x;
+  int y;
+};
+Displayed DisplayedPixelOfStored(int orientation, int w, int h, int x, int y) {
+  switch (orientation) {
+    case 1:  // Row 0 top, column 0 left.
+      return {x, y};
+    case 2:  // Row 0 top, column 0 right: mirror horizontally.
+      return {w - 1 - x, y};
+    case 3:  // Row 0 bottom, column 0 right: rotate 180 degrees.
+      return {w - 1 - x, h - 1 - y};
+    case 4:  // Row 0 bottom, column 0 left: mirror vertically.
+      return {x, h - 1 - y};
+    case 5:  // Row 0 left, column 0 top: transpose.
+      return {y, x};
+    case 6:  // Row 0 right, column 0 top: rotate 90 degrees clockwise.
+      return {h - 1 - y, x};
+    case 7:  // Row 0 right, column 0 bottom: transverse.
+      return {h - 1 - y, w - 1 - x};
+    case 8:  // Row 0 left, column 0 bottom: rotate 90 degrees counter-clockwise.
+      return {y, w - 1 - x};
+    default:
+      ADD_FAILURE() << "orientation " << orientation;
+      return {x, y};
+  }
+}
+
+int Code16(float v) { return static_cast<int>(std::lround(v * 65535.0f)); }
+
+TEST_F(ImageIoTest, AllEightExifOrientationsFollowTheStandard) {
+  // Ground truth: every stored pixel of a non-square 16-bit TIFF carries its own coordinates
+  // (R = (x + 1) * 1000, G = (y + 1) * 1000 as 16-bit codes, B = 7 as a constant), so the
+  // upright image shows exactly where each stored pixel went. Orientations 5 and 7 are the
+  // ones OpenImageIO 2.4's reorient() swaps (OpenImageIO issue #4661).
+  constexpr int kW = 13, kH = 7;
+  Image stored = Image::Zeros(kW, kH, 3, PixelFormat::kUInt16);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      stored.at(x, y, 0) = static_cast<float>((x + 1) * 1000) / 65535.0f;
+      stored.at(x, y, 1) = static_cast<float>((y + 1) * 1000) / 65535.0f;
+      stored.at(x, y, 2) = 7.0f / 65535.0f;
+    }
+  }
+  for (int orientation = 1; orientation <= 8; ++orientation) {
+    SCOPED_TRACE("orientation " + std::to_string(orientation));
+    std::string name = "o";
+    name += std::to_string(orientation);
+    name += ".tif";
+    const std::string path = Path(name);
+    WriteWithOrientation(path, stored, orientation, OIIO::TypeDesc::UINT16);
+
+    const LoadImageResult loaded = LoadImage(path);
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    ASSERT_EQ(loaded.file_orientation, orientation);  // The file really carries the tag.
+    EXPECT_EQ(loaded.file_width_px, kW);
+    EXPECT_EQ(loaded.file_height_px, kH);
+    const bool swapped = orientation >= 5;
+    ASSERT_EQ(loaded.image.width_px, swapped ? kH : kW);
+    ASSERT_EQ(loaded.image.height_px, swapped ? kW : kH);
+    ASSERT_EQ(loaded.image.channels, 3);
+    // Distinct codes and equal pixel counts: checking every stored pixel at its displayed
+    // position also checks every displayed pixel.
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        const Displayed d = DisplayedPixelOfStored(orientation, kW, kH, x, y);
+        ASSERT_TRUE(d.x >= 0 && d.x < loaded.image.width_px && d.y >= 0 &&
+                    d.y < loaded.image.height_px);
+        EXPECT_EQ(Code16(loaded.image.at(d.x, d.y, 0)), (x + 1) * 1000)
+            << "stored (" << x << ", " << y << ") displayed at (" << d.x << ", " << d.y << ")";
+        EXPECT_EQ(Code16(loaded.image.at(d.x, d.y, 1)), (y + 1) * 1000)
+            << "stored (" << x << ", " << y << ") displayed at (" << d.x << ", " << d.y << ")";
+        EXPECT_EQ(Code16(loaded.image.at(d.x, d.y, 2)), 7);
+      }
+    }
+
+    // Without apply_orientation the pixels come back in file order.
+    const LoadImageResult raw = LoadImage(path, {.apply_orientation = false});
+    ASSERT_TRUE(raw.ok()) << raw.message;
+    EXPECT_EQ(raw.file_orientation, orientation);
+    ASSERT_EQ(raw.image.width_px, kW);
+    ASSERT_EQ(raw.image.height_px, kH);
+    EXPECT_EQ(MaxAbsDifference(raw.image, stored), 0.0f);
+  }
+}
+
+TEST_F(ImageIoTest, AllEightExifOrientationsFollowTheStandardInJpeg) {
+  // JPEG carries the tag in its EXIF block. Lossy, so each stored 8 x 8 DCT block is constant
+  // and one channel (no chroma subsampling): block (bx, by) of a 4 x 3 grid has level
+  // (by * 4 + bx) * 20 + 10 out of 255, which JPEG keeps to within a few levels.
+  constexpr int kBlocksX = 4, kBlocksY = 3, kW = 8 * kBlocksX, kH = 8 * kBlocksY;
+  auto level = [](int bx, int by) { return (by * kBlocksX + bx) * 20 + 10; };
+  Image stored = Image::Zeros(kW, kH, 1, PixelFormat::kUInt8);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      stored.at(x, y) = static_cast<float>(level(x / 8, y / 8)) / 255.0f;
+    }
+  }
+  for (int orientation = 1; orientation <= 8; ++orientation) {
+    SCOPED_TRACE("orientation " + std::to_string(orientation));
+    std::string name = "o";
+    name += std::to_string(orientation);
+    name += ".jpg";
+    const std::string path = Path(name);
+    WriteWithOrientation(path, stored, orientation);
+
+    const LoadImageResult loaded = LoadImage(path);
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    ASSERT_EQ(loaded.file_orientation, orientation);
+    const bool swapped = orientation >= 5;
+    ASSERT_EQ(loaded.image.width_px, swapped ? kH : kW);
+    ASSERT_EQ(loaded.image.height_px, swapped ? kW : kH);
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        const Displayed d = DisplayedPixelOfStored(orientation, kW, kH, x, y);
+        const float got = loaded.image.at(d.x, d.y) * 255.0f;
+        EXPECT_NEAR(got, static_cast<float>(level(x / 8, y / 8)), 5.0f)
+            << "stored (" << x << ", " << y << ") displayed at (" << d.x << ", " << d.y << ")";
+      }
+    }
+  }
 }
 
 TEST_F(ImageIoTest, UnreadableFilesGiveIoErrorWithMessage) {

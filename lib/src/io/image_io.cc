@@ -1,9 +1,9 @@
 #include "convexstitch/io/image_io.h"
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
+#include <algorithm>
 #include <charconv>
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <system_error>
@@ -144,20 +144,22 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                                                std::to_string(result.file_orientation) +
                                                " (expected 1..8)");
     }
-    OIIO::ImageSpec float_spec(spec.width, spec.height, spec.nchannels, OIIO::TypeDesc::FLOAT);
-    float_spec.attribute("Orientation", result.file_orientation);
-    // Wraps image.pixels without copying; reorient() produces a new buffer.
-    const OIIO::ImageBuf wrapped(float_spec, image.pixels.data());
-    OIIO::ImageBuf upright = OIIO::ImageBufAlgo::reorient(wrapped);
-    if (upright.has_error()) {
-      return LoadFailure(Status::kIoError,
-                         WithDetail(path + ": cannot apply EXIF orientation", upright.geterror()));
-    }
-    const OIIO::ROI roi = upright.roi();
-    Image rotated = Image::Zeros(roi.width(), roi.height(), spec.nchannels, image.source_format);
-    if (!upright.get_pixels(roi, OIIO::TypeDesc::FLOAT, rotated.pixels.data())) {
-      return LoadFailure(Status::kIoError,
-                         WithDetail(path + ": cannot apply EXIF orientation", upright.geterror()));
+    // Explicit index map (the one ReadRegion uses), not OIIO::ImageBufAlgo::reorient, which in
+    // OpenImageIO 2.4 swaps orientations 5 and 7 with respect to the EXIF standard.
+    const int orientation = result.file_orientation;
+    const bool swapped = internal::OrientationSwapsAxes(orientation);
+    const int upright_w = swapped ? spec.height : spec.width;
+    const int upright_h = swapped ? spec.width : spec.height;
+    Image rotated = Image::Zeros(upright_w, upright_h, spec.nchannels, image.source_format);
+    const std::size_t nc = static_cast<std::size_t>(spec.nchannels);
+    float* dst = rotated.pixels.data();
+    for (int v = 0; v < upright_h; ++v) {
+      for (int u = 0; u < upright_w; ++u, dst += nc) {
+        const internal::FilePixel p =
+            internal::FilePixelOfUpright(orientation, spec.width, spec.height, u, v);
+        const float* src = image.pixels.data() + image.Index(p.x, p.y, 0);
+        std::copy(src, src + nc, dst);
+      }
     }
     image = std::move(rotated);
   }

@@ -22,6 +22,8 @@ namespace convexstitch {
 namespace {
 
 namespace fs = std::filesystem;
+using internal::FilePixel;
+using internal::FilePixelOfUpright;
 using internal::PixelFormatFromTypeDesc;
 using internal::TypeDescFromPixelFormat;
 using internal::WithDetail;
@@ -63,38 +65,6 @@ constexpr int kTiffReducedImage = 1;
 // ---------------------------------------------------------------------------------------------
 // Reading
 
-// File pixel (x, y) shown at upright pixel (u, v) for EXIF orientation 1..8, with the file
-// stored as file_w x file_h: exactly what OIIO::ImageBufAlgo::reorient (used by LoadImage)
-// does, which the tests check for all eight values, so that regions and LoadImage agree. 2
-// mirrors x, 3 rotates by 180 degrees, 4 mirrors y, 6 rotates by 90 degrees clockwise, 8
-// counter-clockwise. 5 and 7 are OpenImageIO 2.4's, which are swapped with respect to the EXIF
-// standard (5 should be the transpose x = v, y = u; OpenImageIO issue #4661): if LoadImage is
-// corrected, swap cases 5 and 7 here too (the orientation test will say so).
-struct FilePixel {
-  int x;
-  int y;
-};
-FilePixel FilePixelOfUpright(int orientation, int file_w, int file_h, int u, int v) {
-  switch (orientation) {
-    case 2:
-      return {file_w - 1 - u, v};
-    case 3:
-      return {file_w - 1 - u, file_h - 1 - v};
-    case 4:
-      return {u, file_h - 1 - v};
-    case 5:
-      return {file_w - 1 - v, file_h - 1 - u};
-    case 6:
-      return {v, file_h - 1 - u};
-    case 7:
-      return {v, u};
-    case 8:
-      return {file_w - 1 - v, u};
-    default:
-      return {u, v};
-  }
-}
-
 void CheckRegion(const ImageSource& source, int x0, int y0, int w, int h, const float* out) {
   CONVEXSTITCH_CHECK(w >= 0 && h >= 0 && x0 >= 0 && y0 >= 0 && x0 <= source.width_px() - w &&
                          y0 <= source.height_px() - h,
@@ -132,8 +102,9 @@ class FileImageSource final : public ImageSource {
     if (w == 0 || h == 0) return Ok(message);
     if (orientation_ == 1) return ReadFileRect(x0, y0, x0 + w, y0 + h, out, message);
 
-    // The upright rectangle is a rectangle in the file too (the map is a flip/transpose); its
-    // file bounds are those of two opposite corners.
+    // Upright pixel -> file pixel is FilePixelOfUpright (oiio_helpers.h), the map LoadImage
+    // uses. The upright rectangle is a rectangle in the file too (the map is a flip/transpose);
+    // its file bounds are those of two opposite corners.
     const FilePixel a = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0, y0);
     const FilePixel b =
         FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0 + w - 1, y0 + h - 1);
@@ -159,7 +130,7 @@ class FileImageSource final : public ImageSource {
   }
 
  private:
-  bool swaps_axes() const { return orientation_ >= 5; }
+  bool swaps_axes() const { return internal::OrientationSwapsAxes(orientation_); }
 
   static Status Ok(std::string* message) {
     if (message != nullptr) *message = "ok";

@@ -53,6 +53,49 @@ inline OIIO::TypeDesc TypeDescFromPixelFormat(PixelFormat format) {
   return OIIO::TypeDesc::FLOAT;
 }
 
+// Stored (file) pixel shown at upright pixel (u, v) under EXIF / TIFF Orientation 1..8, for a
+// file stored as file_w x file_h pixels (the upright image is file_h x file_w for 5..8). The
+// standard defines where stored row 0 and column 0 appear when displayed; written as forward
+// maps, stored (x, y) is displayed at
+//   1: (x, y)                      identity
+//   2: (W - 1 - x, y)              mirror horizontally
+//   3: (W - 1 - x, H - 1 - y)      rotate 180 degrees
+//   4: (x, H - 1 - y)              mirror vertically
+//   5: (y, x)                      transpose (row 0 = visual left, column 0 = visual top)
+//   6: (H - 1 - y, x)              rotate 90 degrees clockwise
+//   7: (H - 1 - y, W - 1 - x)      transverse (row 0 = visual right, column 0 = visual bottom)
+//   8: (y, W - 1 - x)              rotate 90 degrees counter-clockwise
+// and this function is their inverse. LoadImage and FileImageSource::ReadRegion both use it,
+// so whole-image loads and regions agree bit for bit. (Not OIIO::ImageBufAlgo::reorient: in
+// OpenImageIO 2.4 it swaps 5 and 7, OpenImageIO issue #4661.) Any other value is treated as 1.
+struct FilePixel {
+  int x;
+  int y;
+};
+inline FilePixel FilePixelOfUpright(int orientation, int file_w, int file_h, int u, int v) {
+  switch (orientation) {
+    case 2:
+      return {file_w - 1 - u, v};
+    case 3:
+      return {file_w - 1 - u, file_h - 1 - v};
+    case 4:
+      return {u, file_h - 1 - v};
+    case 5:
+      return {v, u};
+    case 6:
+      return {v, file_h - 1 - u};
+    case 7:
+      return {file_w - 1 - v, file_h - 1 - u};
+    case 8:
+      return {file_w - 1 - v, u};
+    default:
+      return {u, v};
+  }
+}
+
+// True if the orientation exchanges width and height (5..8).
+inline bool OrientationSwapsAxes(int orientation) { return orientation >= 5 && orientation <= 8; }
+
 // A temporary name next to `path` (same directory, hence same file system, so the final rename
 // is atomic). Unique per process and call: the pid separates concurrent processes, the counter
 // concurrent writers of one process. (An inline function's static is one object program-wide.)

@@ -35,6 +35,9 @@ struct LoadedImage {
   ImageFeatures features;  // Keypoints already in full-resolution pixels.
 };
 
+// Separates the matcher's per-pair seeds from the estimator's (both derive from options.seed).
+constexpr std::uint64_t kMatcherSeedSalt = 0x6B64666F72657374ULL;  // "kdforest"
+
 // Below this the decoded-pixel cache and one render tile do not fit.
 constexpr double kMinMemoryBudgetMb = 64.0;
 
@@ -208,8 +211,14 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     StitchPairReport& rep = pair_reports[k];
     rep.image_a = a;
     rep.image_b = b;
+    // The kd-forest's trees get a seed per pair, like the estimator: results do not depend
+    // on the order or thread the pairs run in.
+    MatchOptions matching = options.matching;
+    matching.kd_forest.seed =
+        DeriveSeed(options.seed ^ kMatcherSeedSalt, static_cast<std::uint64_t>(a),
+                   static_cast<std::uint64_t>(b));
     const std::vector<FeatureMatch> matches =
-        MatchFeatures(images[a].features, images[b].features, options.matching);
+        MatchFeatures(images[a].features, images[b].features, matching);
     rep.num_matches = static_cast<int>(matches.size());
     Points2 src, dst;
     src.reserve(matches.size());

@@ -20,7 +20,10 @@ namespace convexstitch {
 
 struct LoadImageOptions {
   // Rotate/flip the pixels so that the image appears upright, according to the EXIF
-  // orientation tag (OpenImageIO attribute "Orientation", 1..8; 5..8 swap width and height).
+  // orientation tag (OpenImageIO attribute "Orientation", 1..8, with the EXIF / TIFF 6
+  // meanings: stored (x, y) of a W x H file is displayed at 2: (W-1-x, y), 3: (W-1-x, H-1-y),
+  // 4: (x, H-1-y), 5 (transpose): (y, x), 6 (90 degrees clockwise): (H-1-y, x), 7 (transverse):
+  // (H-1-y, W-1-x), 8 (90 degrees counter-clockwise): (y, W-1-x); 5..8 swap width and height).
   // When false the pixels are returned in file order.
   bool apply_orientation = true;
 
