@@ -54,8 +54,8 @@ options:
   --no-gain                disable gain compensation
   --crop                   crop to the largest fully covered rectangle
   --jpeg-quality Q         1..100 (default 95)
-  --matcher NAME           bruteforce (default, exact) | kdforest (approximate, ~3x fewer
-                           distance computations at 2000 features, seeded per pair)
+  --matcher NAME           kdforest (default: approximate, ~2x faster at 2000 features,
+                           seeded per pair) | bruteforce (exact)
   --memory-budget MB       compositing memory, decoded-input cache included (default 1024)
   --depth D                auto (default: the inputs' highest) | 8 | 16 | float
   --tiled                  tiled TIFF/EXR output (256 px tiles); BigTIFF is automatic past 4 GB

@@ -179,15 +179,42 @@ class InverseMap {
     }
   }
 
-  // Maps the canvas pixels (u0 + c, v), c in [0, count), of `canvas`; x/y get the image pixel
-  // (or NaN where there is none).
-  void MapRow(const CanvasBounds& canvas, int u0, int v, int count, double* x, double* y) const {
+  // The longitude terms of canvas columns u0 .. u0 + count - 1, shared by all rows
+  // (cylindrical/spherical: sin and cos of the longitude; NaN beyond +-pi).
+  struct Columns {
+    std::vector<double> ux, sin_ux, cos_ux;
+  };
+  void PrepareColumns(const CanvasBounds& canvas, int u0, int count, Columns* columns) const {
+    constexpr double kPi = std::numbers::pi;
+    columns->ux.resize(static_cast<std::size_t>(count));
+    columns->sin_ux.resize(static_cast<std::size_t>(count));
+    columns->cos_ux.resize(static_cast<std::size_t>(count));
+    const bool curved = model_ == MotionModel::kRotation && projection_ != ProjectionKind::kPlane;
+    for (int c = 0; c < count; ++c) {
+      const double ux = (canvas.x0 + (u0 + c)) * inv_scale_;
+      columns->ux[static_cast<std::size_t>(c)] = ux;
+      if (!curved) continue;
+      const bool ok = std::abs(ux) <= kPi;
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      columns->sin_ux[static_cast<std::size_t>(c)] = ok ? std::sin(ux) : nan;
+      columns->cos_ux[static_cast<std::size_t>(c)] = ok ? std::cos(ux) : nan;
+    }
+  }
+
+  // Maps the canvas pixels (u0 + c, v), c in [0, count), of `canvas` (`columns` prepared for
+  // the same u0 and count); x/y get the image pixel (or NaN where there is none).
+  void MapRow(const CanvasBounds& canvas,
+              const Columns& columns,
+              int v,
+              int count,
+              double* x,
+              double* y) const {
     constexpr double kPi = std::numbers::pi;
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const double uy = (canvas.y0 + v) * inv_scale_;
     if (model_ == MotionModel::kPlanar) {
       for (int c = 0; c < count; ++c) {
-        const double ux = (canvas.x0 + (u0 + c)) * inv_scale_;
+        const double ux = columns.ux[static_cast<std::size_t>(c)];
         const double hx = M_(0, 0) * ux + M_(0, 1) * uy + M_(0, 2);
         const double hy = M_(1, 0) * ux + M_(1, 1) * uy + M_(1, 2);
         const double hz = M_(2, 0) * ux + M_(2, 1) * uy + M_(2, 2);
@@ -209,13 +236,13 @@ class InverseMap {
       e = std::sin(uy);
     }
     for (int c = 0; c < count; ++c) {
-      const double ux = (canvas.x0 + (u0 + c)) * inv_scale_;
-      double dx = ux, dz = 1.0;
+      double dx = columns.ux[static_cast<std::size_t>(c)], dz = 1.0;
       bool ok = row_ok;
       if (projection_ != ProjectionKind::kPlane) {
-        ok = ok && std::abs(ux) <= kPi;
-        dx = std::sin(ux) * b;
-        dz = std::cos(ux) * b;
+        const double sin_ux = columns.sin_ux[static_cast<std::size_t>(c)];
+        ok = ok && std::isfinite(sin_ux);
+        dx = sin_ux * b;
+        dz = columns.cos_ux[static_cast<std::size_t>(c)] * b;
       }
       const double rx = R_(0, 0) * dx + R_(0, 1) * e + R_(0, 2) * dz;
       const double ry = R_(1, 0) * dx + R_(1, 1) * e + R_(1, 2) * dz;
@@ -287,11 +314,13 @@ bool WarpInto(const WarpSource& ws,
     map_y.create(rect.height, rect.width, CV_32F);
   }
   std::vector<double> xs(static_cast<std::size_t>(rect.width)), ys(xs.size());
+  InverseMap::Columns columns;
+  ws.inverse.PrepareColumns(canvas, rect.x, rect.width, &columns);
   int crop_x0 = 0, crop_y0 = 0, crop_x1 = 0, crop_y1 = 0;
   double min_x = std::numeric_limits<double>::infinity(), max_x_seen = -min_x;
   double min_y = min_x, max_y_seen = -min_x;
   for (int r = 0; r < rect.height; ++r) {
-    ws.inverse.MapRow(canvas, rect.x, rect.y + r, rect.width, xs.data(), ys.data());
+    ws.inverse.MapRow(canvas, columns, rect.y + r, rect.width, xs.data(), ys.data());
     std::uint8_t* valid = mask.ptr<std::uint8_t>(r);
     float* mx = need_pixels ? map_x.ptr<float>(r) : nullptr;
     float* my = need_pixels ? map_y.ptr<float>(r) : nullptr;

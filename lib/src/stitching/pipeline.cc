@@ -38,6 +38,10 @@ struct LoadedImage {
 // Separates the matcher's per-pair seeds from the estimator's (both derive from options.seed).
 constexpr std::uint64_t kMatcherSeedSalt = 0x6B64666F72657374ULL;  // "kdforest"
 
+// OpenCV's SIFT on a registration image: the doubled base octave's 6 Gaussian and 5 DoG float
+// levels (~4 x 11 x 4 bytes per input pixel) and the upper octaves (1/3 more), plus slack.
+constexpr double kSiftBytesPerWorkPixel = 250.0;
+
 // Below this the decoded-pixel cache and one render tile do not fit.
 constexpr double kMinMemoryBudgetMb = 64.0;
 
@@ -128,7 +132,25 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   std::vector<std::vector<std::pair<std::string, std::string>>> input_metadata(n);
   int loaded_count = 0;
   report("load+features", 0, n);
-  internal::ParallelFor(n, options.num_threads, [&](int i) {
+  // The decoded-pixel cache (compositing reads the inputs through it) also gives the sizes
+  // that bound the registration stage's memory: a full-resolution float image plus SIFT's
+  // pyramids per image in flight, as many images at once as fit in the budget.
+  const double cache_mb = CacheMegabytes(options.memory_budget_mb);
+  ImageSourceCache cache(cache_mb);
+  double largest_load_mb = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const ImageSourceCache::OpenResult probe = cache.Open(image_paths[i]);
+    if (!probe.ok()) continue;  // LoadImage reports it below.
+    const double pixels = double(probe.source->width_px()) * probe.source->height_px();
+    const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
+    largest_load_mb = std::max(
+        largest_load_mb,
+        (4.0 * probe.source->channels() * pixels + kSiftBytesPerWorkPixel * work_pixels) / 1e6);
+  }
+  const int load_threads =
+      std::clamp(static_cast<int>(options.memory_budget_mb / std::max(largest_load_mb, 1.0)), 1,
+                 options.num_threads);
+  internal::ParallelFor(n, load_threads, [&](int i) {
     LoadImageResult loaded = LoadImage(image_paths[i]);
     if (!loaded.ok()) {
       load_errors[i] = loaded.message;
@@ -291,8 +313,6 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   }
 
   // 6-8. Per component: align, guard every warp, compose.
-  const double cache_mb = CacheMegabytes(options.memory_budget_mb);
-  ImageSourceCache cache(cache_mb);
   for (size_t c = 0; c < components.size(); ++c) {
     StitchPanorama pano;
     pano.name = c == 0 ? "" : "." + std::to_string(c);

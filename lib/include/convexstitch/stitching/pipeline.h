@@ -33,7 +33,10 @@ struct StitchOptions {
   // "mask PATH: ..." (for the size: "mask PATH is WxH px but the image is WxH px"). Stitch
   // throws PreconditionError if the size of the list is neither 0 nor that of the inputs.
   std::vector<std::string> mask_paths;
-  MatchOptions matching;
+  // The kd-forest (seeded per pair from `seed`) with 128 checks: ~99.9 % of the exact
+  // ratio-test matches at 2000 features for about half the brute-force time (64 checks, 99.5 %,
+  // moved a synthetic planar set's frame error from < 1 px to 1.1 px).
+  MatchOptions matching{.matcher = MatcherKind::kKdForest, .kd_forest = {.checks = 128}};
   // 0 = match all pairs; k > 0 = only pairs at most k apart in file order (long sequences).
   int match_neighbors = 0;
   HomographyEstimationOptions estimation;  // Pairwise geometry (default: M-estimator+ConvexDLT).
