@@ -814,7 +814,10 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     const cv::Rect domain =
         (layout.blend == BlendMode::kMultiband && need_pixels) ? plan.fine_domain : plan.ws.roi;
     const cv::Rect region = domain & context;
-    if (region.empty() || (region & plan.ws.roi & canvas_rect).empty()) continue;
+    // Multiband needs every image's values over its whole fine domain (its level-`fine`
+    // Gaussian is stored there), also where the image itself covers nothing.
+    if (region.empty()) continue;
+    if (domain == plan.ws.roi && (region & canvas_rect).empty()) continue;
     cv::Mat pixels;
     if (need_pixels) pixels.create(region.height, region.width, CV_32FC(channels));
     cv::Mat mask(region.height, region.width, CV_8U);
@@ -1407,6 +1410,10 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       plan.coarse_weight = cv::Mat::zeros(level.size(), CV_32F);
     }
   }
+  // Pass 1 needs only the Gaussian chain to level `fine`, whose reach is 2 (2^fine - 1) px.
+  const auto pass1_context_of = [&layout](const cv::Rect& core) {
+    return AlignOut(Grow(core, 2 * layout.align), layout.align) & layout.domain;
+  };
   const auto context_of = [&layout](const cv::Rect& core) {
     return AlignOut(Grow(core, layout.margin), layout.align) & layout.domain;
   };
@@ -1477,8 +1484,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     ParallelFor(workers, 0, static_cast<int>(cores.size()), [&](int t) {
       const cv::Rect& core = cores[static_cast<std::size_t>(t)];
       TileInputs tile;
-      if (!GatherTile(plans, layout, canvas, grid, multiband ? context_of(core) : core, channels,
-                      multiband, &tile, &errors[static_cast<std::size_t>(t)])) {
+      if (!GatherTile(plans, layout, canvas, grid, multiband ? pass1_context_of(core) : core,
+                      channels, multiband, &tile, &errors[static_cast<std::size_t>(t)])) {
         return;
       }
       // Tile columns start at multiples of tile_px (a multiple of 8): each coverage byte
