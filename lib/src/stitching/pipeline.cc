@@ -133,8 +133,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   int loaded_count = 0;
   report("load+features", 0, n);
   // The decoded-pixel cache (compositing reads the inputs through it) also gives the sizes
-  // that bound the registration stage's memory: a full-resolution float image plus SIFT's
-  // pyramids per image in flight, as many images at once as fit in the budget.
+  // that bound the registration stage's memory: per image in flight a full-resolution float
+  // image, then (after it is freed) SIFT's pyramids; as many images at once as fit the budget.
   const double cache_mb = CacheMegabytes(options.memory_budget_mb);
   ImageSourceCache cache(cache_mb);
   double largest_load_mb = 0.0;
@@ -143,9 +143,9 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     if (!probe.ok()) continue;  // LoadImage reports it below.
     const double pixels = double(probe.source->width_px()) * probe.source->height_px();
     const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
-    largest_load_mb = std::max(
-        largest_load_mb,
-        (4.0 * probe.source->channels() * pixels + kSiftBytesPerWorkPixel * work_pixels) / 1e6);
+    largest_load_mb = std::max(largest_load_mb, std::max(4.0 * probe.source->channels() * pixels,
+                                                         kSiftBytesPerWorkPixel * work_pixels) /
+                                                    1e6);
   }
   const int load_threads =
       std::clamp(static_cast<int>(options.memory_budget_mb / std::max(largest_load_mb, 1.0)), 1,
@@ -159,6 +159,10 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     input_metadata[i] = std::move(loaded.metadata);
     Image work = ResizeToMegapixels(loaded.image, options.work_megapixels);
     if (work.source_format == PixelFormat::kFloat32) ExposeForFeatures(&work);
+    // Only the size of the full-resolution image is needed from here on: free its pixels
+    // before SIFT allocates its pyramids, so the two never coexist.
+    const ImageSize full_size{loaded.image.width_px, loaded.image.height_px};
+    std::vector<float>().swap(loaded.image.pixels);
     Image work_mask;  // Empty: no mask.
     const std::string mask_path = options.mask_paths.empty() ? "" : options.mask_paths[i];
     if (!mask_path.empty()) {
@@ -167,12 +171,12 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
         load_errors[i] = "mask " + mask_path + ": " + mask.message;
         return;
       }
-      if (mask.image.width_px != loaded.image.width_px ||
-          mask.image.height_px != loaded.image.height_px) {
+      if (mask.image.width_px != full_size.width_px ||
+          mask.image.height_px != full_size.height_px) {
         load_errors[i] = "mask " + mask_path + " is " + std::to_string(mask.image.width_px) + "x" +
                          std::to_string(mask.image.height_px) + " px but the image is " +
-                         std::to_string(loaded.image.width_px) + "x" +
-                         std::to_string(loaded.image.height_px) + " px";
+                         std::to_string(full_size.width_px) + "x" +
+                         std::to_string(full_size.height_px) + " px";
         return;
       }
       // Channel 0 only (DetectFeatures reads no other), resized like the image; the area
@@ -188,11 +192,11 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       load_errors[i] = "feature detection failed: " + detected.message;
       return;
     }
-    const double sx = double(loaded.image.width_px) / work.width_px;
-    const double sy = double(loaded.image.height_px) / work.height_px;
+    const double sx = double(full_size.width_px) / work.width_px;
+    const double sy = double(full_size.height_px) / work.height_px;
     for (Point2& p : detected.features.keypoints_px) p = ToFullResolution(p, sx, sy);
     images[i].features = std::move(detected.features);
-    images[i].size = ImageSize{loaded.image.width_px, loaded.image.height_px};
+    images[i].size = full_size;
   });
   for (int i = 0; i < n; ++i) {
     StitchInputReport& in = result.inputs[i];
