@@ -829,7 +829,12 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
       if (!outside_check.empty()) keep(outside_check - region.tl()).setTo(255);
       cv::bitwise_and(mask, keep, mask);
     }
-    if (need_pixels) {
+    if (need_pixels && channels <= 4) {
+      // cv::Scalar holds 4 values; SIMD, and the same float products as the loop below.
+      cv::Scalar gain;
+      for (int k = 0; k < channels; ++k) gain[k] = plan.gain[static_cast<std::size_t>(k)];
+      cv::multiply(pixels, gain, pixels);
+    } else if (need_pixels) {
       for (int r = 0; r < pixels.rows; ++r) {
         float* px = pixels.ptr<float>(r);
         for (int c = 0; c < pixels.cols; ++c) {
