@@ -479,6 +479,18 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     log << "convexstitch: " << *summary << '\n';
     return kExitIo;
   }
+  {
+    // Output options the format cannot honour (--tiled for PNG, --depth float for JPEG, ...)
+    // are a usage error before any work, not an I/O error after it: probe with a 1 x 1 writer
+    // (its temporary file is removed when the unfinished writer is destroyed).
+    const ImageWriter::OpenResult probe =
+        ImageWriter::Open(o.output, 1, 1, 4, PixelFormat::kUInt8, o.writer);
+    if (probe.status == Status::kInvalidOptions) {
+      *summary = probe.message;
+      log << "convexstitch: " << probe.message << '\n';
+      return kExitUsage;
+    }
+  }
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO) && &log == &std::cerr;
   StitchProgress progress;
   if (!o.quiet) {

@@ -542,6 +542,21 @@ TEST_F(StitchCliTest, FloatExrInputsKeepHighDynamicRange) {
   EXPECT_GT(max_out, 0.9f * max_in);
 }
 
+// Output options the format cannot store are rejected before stitching, with nothing left.
+TEST_F(StitchCliTest, OutputOptionsTheFormatCannotHonourAreUsageErrors) {
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 47);
+  WriteViews(in_, truth.views);
+  const RunResult tiled_png =
+      Run("stitch " + in_.string() + " --quiet --tiled -o " + Output("pano.png"));
+  EXPECT_EQ(tiled_png.exit_code, 2) << tiled_png.err;
+  EXPECT_FALSE(tiled_png.err.empty());
+  const RunResult float_jpeg =
+      Run("stitch " + in_.string() + " --quiet --depth float -o " + Output("pano.jpg"));
+  EXPECT_EQ(float_jpeg.exit_code, 2) << float_jpeg.err;
+  ExpectNoOutput();
+}
+
 // The approximate matcher finds ~99 % of the exact matches: the same alignment, a panorama
 // that agrees with the brute-force one, and byte-identical files across runs and threads.
 TEST_F(StitchCliTest, KdForestMatcherAgreesWithBruteForce) {
