@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -504,21 +506,20 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     };
   }
   // Every panorama streams into its file while it is composed (never whole in memory).
-  std::vector<std::unique_ptr<FileSink>> sinks;
+  std::map<std::string, std::unique_ptr<FileSink>> sinks;  // By panorama name.
   const StitchSinkFactory factory = [&](const StitchPanorama& pano) -> PanoramaSink* {
     ImageWriterOptions writer = o.writer;
     writer.metadata = pano.metadata;
-    sinks.push_back(std::make_unique<FileSink>(ComponentPath(o.output, pano.name), writer));
-    return sinks.back().get();
+    auto& sink = sinks[pano.name];
+    sink = std::make_unique<FileSink>(ComponentPath(o.output, pano.name), writer);
+    return sink.get();
   };
   const StitchResult result = Stitch(images, stitch_options, progress, factory);
   std::vector<std::string> written;
   int code = result.ok() ? kExitOk : (result.status == Status::kIoError ? kExitIo : kExitFailed);
   for (const StitchPanorama& pano : result.panoramas) {
-    FileSink* sink = nullptr;
-    for (const auto& s : sinks) {
-      if (s->path() == ComponentPath(o.output, pano.name)) sink = s.get();
-    }
+    const auto found = sinks.find(pano.name);
+    FileSink* sink = found == sinks.end() ? nullptr : found->second.get();
     if (!pano.rendered) {
       written.emplace_back("");
       if (!o.quiet) log << "convexstitch: panorama not rendered: " << pano.status_message << '\n';

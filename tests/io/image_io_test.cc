@@ -16,6 +16,7 @@
 
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_io.h"
+#include "io_test_util.h"
 
 namespace convexstitch {
 namespace {
@@ -28,41 +29,12 @@ namespace fs = std::filesystem;
 constexpr float kQuarterStep8 = 0.25f / 255.0f;
 constexpr float kQuarterStep16 = 0.25f / 65535.0f;
 
-class ImageIoTest : public ::testing::Test {
+class ImageIoTest : public test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("convexstitch_io_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(dir_, ec);
-  }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  std::vector<std::string> DirEntries() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(dir_)) {
-      names.push_back(entry.path().filename().string());
-    }
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  fs::path dir_;
+  ImageIoTest() : ScratchDirTest("convexstitch_io_test_") {}
 };
 
-// Random samples on the grid k / levels (exactly representable by the integer format).
-Image QuantizedImage(int w, int h, int channels, int levels, PixelFormat format, int seed) {
-  std::mt19937 rng(static_cast<unsigned>(seed));
-  Image image = Image::Zeros(w, h, channels, format);
-  for (float& v : image.pixels) {
-    v = static_cast<float>(rng() % static_cast<unsigned>(levels + 1)) / static_cast<float>(levels);
-  }
-  return image;
-}
+using test::QuantizedImage;
 
 float MaxAbsDifference(const Image& a, const Image& b) {
   EXPECT_EQ(a.pixels.size(), b.pixels.size());

@@ -465,19 +465,6 @@ SeamGrid MakeSeamGrid(const CanvasBounds& canvas, double megapixels) {
   return grid;
 }
 
-// Distance of each non-zero pixel of `mask` (CV_8U) to the nearest zero pixel, treating
-// everything outside the mask's rectangle as zero. The 5x5 chamfer approximation of the
-// Euclidean distance (relative error ~1 %): OpenCV 4.6's exact DIST_MASK_PRECISE computes the
-// parabola envelope in float and returns non-zero distances OUTSIDE the mask once a row is a
-// few thousand pixels long (measured: 1 px at 8000 px, 4 px at 20000 px).
-cv::Mat DistanceInside(const cv::Mat& mask) {
-  cv::Mat padded;
-  cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::Mat distance;
-  cv::distanceTransform(padded, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
-  return distance(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
-}
-
 // One image at seam resolution, on the cells its ROI touches.
 struct SeamImage {
   cv::Rect cells;            // In seam-grid cells; empty if the image misses the canvas.
@@ -613,7 +600,7 @@ bool MakeSeamImage(const WarpSource& ws,
       }
     }
   }
-  seam->distance = DistanceInside(seam->mask);
+  seam->distance = internal::DistanceInside(seam->mask);
   seam->score = seam->distance.clone();
   return true;
 }

@@ -137,15 +137,18 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   // image, then (after it is freed) SIFT's pyramids; as many images at once as fit the budget.
   const double cache_mb = CacheMegabytes(options.memory_budget_mb);
   ImageSourceCache cache(cache_mb);
+  // The sources opened here are the ones compositing reads later.
+  std::vector<ImageSourceCache::OpenResult> file_sources(n);
   double largest_load_mb = 0.0;
   for (int i = 0; i < n; ++i) {
-    const ImageSourceCache::OpenResult probe = cache.Open(image_paths[i]);
-    if (!probe.ok()) continue;  // LoadImage reports it below.
-    const double pixels = double(probe.source->width_px()) * probe.source->height_px();
+    file_sources[i] = cache.Open(image_paths[i]);
+    if (!file_sources[i].ok()) continue;  // LoadImage reports it below.
+    const ImageSource& source = *file_sources[i].source;
+    const double pixels = double(source.width_px()) * source.height_px();
     const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
-    largest_load_mb = std::max(largest_load_mb, std::max(4.0 * probe.source->channels() * pixels,
-                                                         kSiftBytesPerWorkPixel * work_pixels) /
-                                                    1e6);
+    largest_load_mb = std::max(
+        largest_load_mb,
+        std::max(4.0 * source.channels() * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
   }
   const int load_threads =
       std::clamp(static_cast<int>(options.memory_budget_mb / std::max(largest_load_mb, 1.0)), 1,
@@ -409,22 +412,18 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     }
     start = Clock::now();
     // The inputs again, at full resolution, through a cache bounded by the memory budget.
-    std::vector<std::unique_ptr<ImageSource>> sources;
     std::vector<const ImageSource*> inputs;
     std::string open_error;
     for (int i : members) {
-      ImageSourceCache::OpenResult opened = cache.Open(image_paths[i]);
-      if (opened.ok() && (opened.source->width_px() != result.inputs[i].size.width_px ||
-                          opened.source->height_px() != result.inputs[i].size.height_px)) {
-        opened.status = Status::kIoError;
-        opened.message = image_paths[i] + ": the file changed while stitching";
-      }
+      const ImageSourceCache::OpenResult& opened = file_sources[i];
       if (!opened.ok()) {
         open_error = opened.message;
-        break;
+      } else if (opened.source->width_px() != result.inputs[i].size.width_px ||
+                 opened.source->height_px() != result.inputs[i].size.height_px) {
+        open_error = image_paths[i] + ": the file changed while stitching";
       }
+      if (!open_error.empty()) break;
       inputs.push_back(opened.source.get());
-      sources.push_back(std::move(opened.source));
     }
     if (!open_error.empty()) {
       pano.status_message = "compositing failed: " + open_error;

@@ -149,9 +149,8 @@ std::vector<cv::Mat> GraphCutMasks(const std::vector<SeamCellImage>& images,
   return result;
 }
 
-// Distance of each non-zero cell of `mask` to the nearest zero cell, everything outside the
-// rectangle counting as zero (as in compose.cc: the 5x5 chamfer, exact DIST_MASK_PRECISE is
-// unreliable on long rows in OpenCV 4.6).
+}  // namespace
+
 cv::Mat DistanceInside(const cv::Mat& mask) {
   cv::Mat padded;
   cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
@@ -159,8 +158,6 @@ cv::Mat DistanceInside(const cv::Mat& mask) {
   cv::distanceTransform(padded, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
   return distance(cv::Rect(1, 1, mask.cols, mask.rows)).clone();
 }
-
-}  // namespace
 
 std::vector<cv::Mat> FindGraphCutSeams(const std::vector<SeamCellImage>& images) {
   Validate(images);

@@ -36,4 +36,12 @@ struct SeamCellImage {
 // does not fit in int, or a non-empty image's colour / mask has the wrong type or size.
 std::vector<cv::Mat> FindGraphCutSeams(const std::vector<SeamCellImage>& images);
 
+// Distance of each non-zero pixel of `mask` (CV_8U) to the nearest zero pixel, treating
+// everything outside the mask's rectangle as zero (CV_32F, 0 outside the mask). The 5x5
+// chamfer approximation of the Euclidean distance (relative error ~1 %): OpenCV 4.6's exact
+// DIST_MASK_PRECISE computes the parabola envelope in float and returns non-zero distances
+// OUTSIDE the mask once a row is a few thousand pixels long (measured: 1 px at 8000 px, 4 px at
+// 20000 px). Shared by the seam finder and the compositor's seam scores.
+cv::Mat DistanceInside(const cv::Mat& mask);
+
 }  // namespace convexstitch::internal
