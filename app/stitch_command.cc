@@ -50,12 +50,15 @@ options:
   --max-megapixels M       canvas budget: larger panoramas are not rendered (default 250)
   --work-megapixels W      registration resolution for features (default 0.6)
   --match-neighbors K      match only images at most K apart in name order (default 0 = all)
+  --match-candidates M     past 2M+1 images, match each image only with its M best candidates
+                           by feature votes (Brown & Lowe; default 6; 0 = all pairs)
   --min-confidence C       pair confidence threshold, inliers/(8+0.3*matches) (default 1)
   --blend NAME             multiband (default) | feather | none
   --seam NAME              distance (default) | graphcut
   --no-gain                disable gain compensation
   --crop                   crop to the largest fully covered rectangle
   --jpeg-quality Q         1..100 (default 95)
+  --deflate-level N        TIFF/PNG compression effort 1 (fastest) .. 9 (smallest) (default 4)
   --matcher NAME           kdforest (default: approximate, ~2x faster at 2000 features,
                            seeded per pair) | bruteforce (exact)
   --memory-budget MB       compositing memory, decoded-input cache included (default 1024)
@@ -108,7 +111,8 @@ struct StitchCliOptions {
   std::string report;
   bool quiet = false;
   std::string masks_dir;      // --masks: folder of feature masks, by file stem.
-  ImageWriterOptions writer;  // --depth, --tiled, --bigtiff, --pyramid, --jpeg-quality.
+  ImageWriterOptions writer;  // --depth, --tiled, --bigtiff, --pyramid, --jpeg-quality,
+                              // --deflate-level.
   StitchOptions stitch;
 };
 
@@ -134,6 +138,11 @@ class FileSink final : public PanoramaSink {
   }
   Status WriteRows(int y0, const Image& rows, std::string* message) override {
     return writer_->WriteRows(y0, rows, message);
+  }
+  // The writer rounds to the file's integer type: the compositor may buffer rows in it.
+  std::optional<PixelFormat> quantized_format() const override {
+    if (!writer_ || writer_->written_format() == PixelFormat::kFloat32) return std::nullopt;
+    return writer_->written_format();
   }
   Status Finish(std::string* message) {
     if (!writer_) {
@@ -191,6 +200,9 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
   } else if (token == "--match-neighbors") {
     s.match_neighbors = static_cast<int>(args->IntValue(token));
     if (s.match_neighbors < 0) throw UsageError("--match-neighbors must be >= 0");
+  } else if (token == "--match-candidates") {
+    s.match_candidates = static_cast<int>(args->IntValue(token));
+    if (s.match_candidates < 0) throw UsageError("--match-candidates must be >= 0");
   } else if (token == "--min-confidence") {
     s.min_pair_confidence = args->DoubleValue(token);
     if (!(s.min_pair_confidence >= 0)) throw UsageError("--min-confidence must be >= 0");
@@ -220,6 +232,11 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     o->writer.jpeg_quality = static_cast<int>(args->IntValue(token));
     if (o->writer.jpeg_quality < 1 || o->writer.jpeg_quality > 100) {
       throw UsageError("--jpeg-quality: 1..100");
+    }
+  } else if (token == "--deflate-level") {
+    o->writer.deflate_level = static_cast<int>(args->IntValue(token));
+    if (o->writer.deflate_level < 1 || o->writer.deflate_level > 9) {
+      throw UsageError("--deflate-level: 1..9");
     }
   } else if (token == "--matcher") {
     const std::string v = args->Value(token);
@@ -383,6 +400,8 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
                            {"features", in.num_features},
                            {"reason", in.reason}});
   }
+  j["pair_selection"] = PairSelectionToString(result.pair_selection);
+  j["num_candidate_pairs"] = result.pairs.size();
   j["pairs"] = nlohmann::ordered_json::array();
   for (const StitchPairReport& p : result.pairs) {
     j["pairs"].push_back({{"a", p.image_a},
@@ -416,6 +435,8 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
       pj["concurrent_tiles"] = pano.composed.concurrent_tiles;
       pj["estimated_compose_mb"] = pano.composed.estimated_peak_mb;
       pj["num_bands"] = pano.composed.num_bands;
+      pj["fine_levels"] = pano.composed.fine_levels;
+      pj["tile_px"] = pano.composed.tile_px;
       // Per image, the transform into OUTPUT pixel coordinates.
       const CanvasBounds& c = pano.composed.canvas;
       Eigen::Matrix3d T_pano_from_surface = Eigen::Matrix3d::Identity();

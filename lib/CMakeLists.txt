@@ -43,6 +43,7 @@ convexstitch_add_module(NAME io
 # features: SIFT detection and matching. OpenCV only inside the .cc files.
 convexstitch_add_module(NAME features
   SOURCES src/features/features.cc
+          src/features/candidate_pairs.cc
           src/features/kd_forest.cc
   PUBLIC_LINK convexstitch::io convexstitch::geometry
   PRIVATE_LINK opencv_core opencv_features2d opencv_imgproc)

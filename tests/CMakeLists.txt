@@ -68,6 +68,11 @@ convexstitch_add_test(NAME io_image_stream_test MODULE io
 convexstitch_add_test(NAME features_features_test MODULE features
   SOURCES features/features_test.cc features/synthetic_image.cc
   LINK opencv_core opencv_imgproc)
+# SelectCandidatePairs, and the internal kd-forest (lib/src) against brute force.
+convexstitch_add_test(NAME features_candidate_pairs_test MODULE features
+  SOURCES features/candidate_pairs_test.cc
+  LINK opencv_core)
+target_include_directories(features_candidate_pairs_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 
 if(CONVEXSTITCH_BUILD_APP)
   add_subdirectory(app)

@@ -372,6 +372,8 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
     EXPECT_GT(in["features"].get<int>(), 0);
   }
   ASSERT_EQ(j["pairs"].size(), 3u);  // All pairs of 3 images.
+  EXPECT_EQ(j["pair_selection"], "all-pairs");
+  EXPECT_EQ(j["num_candidate_pairs"], 3);
   for (const auto& p : j["pairs"]) {
     EXPECT_LE(p["inliers"].get<int>(), p["matches"].get<int>());
     if (p["accepted"].get<bool>()) {
@@ -572,6 +574,7 @@ TEST_F(StitchCliTest, KdForestMatcherAgreesWithBruteForce) {
       Run("compare " + Output("bf.png") + " " + Output("kd1.png") + " --fail 0.05 --failpercent 1");
   EXPECT_EQ(agree.exit_code, 0) << agree.out;
   EXPECT_EQ(Run(base + Output("x.png") + " --matcher flann").exit_code, 2);
+  EXPECT_EQ(Run(base + Output("x.png") + " --match-candidates -1").exit_code, 2);
 }
 
 // ---------------------------------------------------------------------------------------------

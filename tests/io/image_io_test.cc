@@ -28,6 +28,9 @@ namespace fs = std::filesystem;
 // an off-by-one code would.
 constexpr float kQuarterStep8 = 0.25f / 255.0f;
 constexpr float kQuarterStep16 = 0.25f / 65535.0f;
+// Downscaled loads average integer codes with cv::INTER_AREA's fixed-point weights: beyond
+// the half-code rounding, float rounding of the averages.
+constexpr double kDownscaleTolerance = 1e-6;
 
 class ImageIoTest : public test::ScratchDirTest {
  protected:
@@ -211,6 +214,59 @@ TEST_F(ImageIoTest, ExifOrientationSixIsHonoured) {
   // Block centre (3.5, 11.5) -> (47 - 11.5, 3.5) = (35.5, 3.5).
   EXPECT_GT(jpeg.image.at(35, 3), 0.8f);
   EXPECT_LT(jpeg.image.at(3, 11), 0.2f);
+}
+
+// A downscaled load (max_megapixels) equals the full load resized, up to the rounding of the
+// area averages to whole codes (half a code), in every orientation, and reports the full size.
+TEST_F(ImageIoTest, DownscaledLoadEqualsResizedFullLoad) {
+  constexpr int kW = 300, kH = 200;
+  constexpr double kMegapixels = 0.012;  // 134 x 89.
+  std::mt19937 rng(23);
+  Image stored = Image::Zeros(kW, kH, 3, PixelFormat::kUInt8);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        const double v = 0.5 + 0.3 * std::sin(0.05 * x + c) * std::cos(0.07 * y) +
+                         static_cast<double>(rng() % 20) / 255.0;
+        stored.at(x, y, c) = static_cast<float>(std::round(std::clamp(v, 0.0, 1.0) * 255) / 255);
+      }
+    }
+  }
+  using Case = std::pair<int, OIIO::TypeDesc>;
+  for (const auto& [orientation, type] :
+       {Case{1, OIIO::TypeDesc::UINT8}, Case{6, OIIO::TypeDesc::UINT8},
+        Case{1, OIIO::TypeDesc::UINT16}, Case{8, OIIO::TypeDesc::FLOAT}}) {
+    SCOPED_TRACE("orientation " + std::to_string(orientation) + " type " + type.c_str());
+    const std::string path = Path("d" + std::to_string(orientation) + type.c_str() + ".tif");
+    WriteWithOrientation(path, stored, orientation, type);
+    const LoadImageResult full = LoadImage(path);
+    ASSERT_TRUE(full.ok()) << full.message;
+    LoadImageOptions options;
+    options.max_megapixels = kMegapixels;
+    const LoadImageResult small = LoadImage(path, options);
+    ASSERT_TRUE(small.ok()) << small.message;
+    EXPECT_EQ(small.full_size.width_px, full.image.width_px);
+    EXPECT_EQ(small.full_size.height_px, full.image.height_px);
+    EXPECT_EQ(small.image.source_format, full.image.source_format);
+    const Image expected = ResizeToMegapixels(full.image, kMegapixels);
+    ASSERT_EQ(small.image.width_px, expected.width_px);
+    ASSERT_EQ(small.image.height_px, expected.height_px);
+    const double half_code = type == OIIO::TypeDesc::UINT8    ? 0.5 / 255.0
+                             : type == OIIO::TypeDesc::UINT16 ? 0.5 / 65535.0
+                                                              : 0.0;
+    double max_error = 0.0;
+    for (std::size_t k = 0; k < expected.pixels.size(); ++k) {
+      max_error = std::max(
+          max_error, std::abs(static_cast<double>(small.image.pixels[k]) - expected.pixels[k]));
+    }
+    // cv::INTER_AREA's fixed-point weights on integer data add a little to the rounding.
+    EXPECT_LE(max_error, half_code + kDownscaleTolerance) << max_error;
+  }
+  LoadImageOptions bad;
+  bad.max_megapixels = -1.0;
+  std::string why;
+  EXPECT_FALSE(bad.Validate(&why));
+  EXPECT_EQ(LoadImage(Path("none.tif"), bad).status, Status::kInvalidOptions);
 }
 
 // Where the EXIF / TIFF 6 standard displays stored pixel (x, y) of a w x h file, written out

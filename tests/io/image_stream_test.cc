@@ -10,6 +10,7 @@
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -231,6 +232,85 @@ TEST_F(ImageStreamTest, AllEightOrientationsEqualLoadImage) {
           RandomRegions(loaded.image.width_px, loaded.image.height_px, 30, 20, orientation));
     }
   }
+}
+
+// Native reads return the file's integer codes: exactly the float reads times 255 / 65535
+// (which are code / 255 or code / 65535), in every orientation; memory sources have none.
+TEST_F(ImageStreamTest, NativeRegionsAreTheFileCodesOfTheFloatRegions) {
+  constexpr int kFileW = 37, kFileH = 23;
+  const Image stored8 = QuantizedImage(kFileW, kFileH, 3, 255, PixelFormat::kUInt8, 16);
+  const Image stored16 = QuantizedImage(kFileW, kFileH, 2, 65535, PixelFormat::kUInt16, 17);
+  ImageSourceCache cache(4.0);
+  for (int orientation : {1, 3, 6}) {
+    SCOPED_TRACE("orientation " + std::to_string(orientation));
+    std::string stem = "n";
+    stem += std::to_string(orientation);
+    WriteWithOiio(Path(stem + ".png"), stored8, OIIO::TypeDesc::UINT8, orientation);
+    WriteWithOiio(Path(stem + ".tif"), stored16, OIIO::TypeDesc::UINT16, orientation);
+    for (const std::string& path : {Path(stem + ".png"), Path(stem + ".tif")}) {
+      ImageSourceCache::OpenResult opened = cache.Open(path);
+      ASSERT_TRUE(opened.ok()) << opened.message;
+      const ImageSource& source = *opened.source;
+      ASSERT_TRUE(source.has_native_samples());
+      const bool eight = source.format() == PixelFormat::kUInt8;
+      const float code_max = eight ? 255.0f : 65535.0f;
+      for (const Region& r :
+           RandomRegions(source.width_px(), source.height_px(), 12, 20, orientation)) {
+        const std::size_t n = static_cast<std::size_t>(r.w) * r.h * source.channels();
+        std::vector<float> expected(n);
+        ASSERT_EQ(source.ReadRegion(r.x0, r.y0, r.w, r.h, expected.data(), nullptr), Status::kOk);
+        std::vector<std::uint16_t> codes16(n);
+        std::vector<std::uint8_t> codes8(n);
+        void* out = eight ? static_cast<void*>(codes8.data()) : codes16.data();
+        std::string message;
+        ASSERT_EQ(source.ReadRegionNative(r.x0, r.y0, r.w, r.h, out, &message), Status::kOk)
+            << message;
+        for (std::size_t k = 0; k < n; ++k) {
+          const int code = eight ? codes8[k] : codes16[k];
+          ASSERT_EQ(code, static_cast<int>(std::lround(expected[k] * code_max))) << k;
+        }
+      }
+    }
+  }
+  const Image image = FloatImage(5, 4, 1, 18);
+  const MemoryImageSource memory(image);
+  EXPECT_FALSE(memory.has_native_samples());
+  float buffer[20];
+  EXPECT_THROW(memory.ReadRegionNative(0, 0, 1, 1, buffer, nullptr), PreconditionError);
+}
+
+// The deflate level trades size for time; every level decodes to the same pixels.
+TEST_F(ImageStreamTest, DeflateLevelChangesTheSizeNotThePixels) {
+  const Image image = PhotoLikeImage(320, 240, 3, 19);
+  for (const std::string ext : {".tif", ".png"}) {
+    SCOPED_TRACE(ext);
+    std::string message;
+    ImageWriterOptions fastest, smallest;
+    fastest.deflate_level = 1;
+    smallest.deflate_level = 9;
+    ASSERT_EQ(StreamImage(Path("fast" + ext), image, fastest, 50, 20, &message), Status::kOk)
+        << message;
+    ASSERT_EQ(StreamImage(Path("small" + ext), image, smallest, 50, 21, &message), Status::kOk)
+        << message;
+    EXPECT_GT(fs::file_size(Path("fast" + ext)), fs::file_size(Path("small" + ext)));
+    const auto codes = [](const Image& im) {
+      std::vector<long> out;
+      for (float v : im.pixels) out.push_back(std::lround(v * 255.0f));
+      return out;
+    };
+    EXPECT_EQ(codes(Load(Path("fast" + ext))), codes(image));
+    EXPECT_EQ(codes(Load(Path("small" + ext))), codes(image));
+  }
+  std::string why;
+  ImageWriterOptions bad;
+  bad.deflate_level = 0;
+  EXPECT_FALSE(bad.Validate(&why));
+  EXPECT_NE(why.find("deflate_level"), std::string::npos) << why;
+  bad.deflate_level = 10;
+  EXPECT_FALSE(bad.Validate(&why));
+  SaveImageOptions bad_save;
+  bad_save.deflate_level = 0;
+  EXPECT_FALSE(bad_save.Validate(&why));
 }
 
 TEST_F(ImageStreamTest, CacheSmallerThanTheImageStillReturnsCorrectRegions) {

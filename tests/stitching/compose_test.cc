@@ -18,6 +18,7 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_stream.h"
 #include "convexstitch/stitching/camera.h"
 
 namespace convexstitch {
@@ -48,6 +49,8 @@ constexpr double kRemapPositionErrorSourcePx = 1.0 / 64.0;
 constexpr float kFloatSumTolerance = 1e-5f;
 // Tiled vs single-tile rendering: float rounding of pyramid sums at different offsets only.
 constexpr float kTiledTolerance = 1e-5f;
+// Different fine/coarse splits (K levels per tile): the same sums in another order.
+constexpr float kFineSplitTolerance = 1e-5f;
 // The ghost disc is 1.0, the world at most 0.8 (+ bilinear blur at the disc's edge).
 constexpr float kGhostBrightThreshold = 0.9f;
 // A seam "keeps the disc whole" when at most this fraction of it is on the other side.
@@ -592,6 +595,82 @@ TEST(ComposeTiles, TiledRenderingMatchesOneTile) {
       EXPECT_LE(max_error, kTiledTolerance);
     }
   }
+}
+
+// The fine/coarse split of multiband blending (K levels per tile) follows the budget; the
+// blend is the same for every K up to float rounding (each image's pixels are extended over a
+// domain that does not depend on K, so the coarse levels see the same padding).
+TEST(ComposeTiles, FineLevelSplitFollowsTheBudgetNotTheResult) {
+  const Scene scene = MakeScene(2.0, {0.9, 1.0, 1.1});
+  ComposeOptions options;
+  options.num_bands = 7;
+  const ComposeResult roomy = ComposeScene(scene, options);
+  options.memory_budget_mb = 1.0;  // The coarse buffers at 1/4 scale no longer fit 1/8 of it.
+  const ComposeResult tight = ComposeScene(scene, options);
+  ASSERT_TRUE(roomy.ok() && tight.ok()) << tight.message;
+  EXPECT_EQ(roomy.fine_levels, 2);
+  EXPECT_EQ(tight.fine_levels, 4);
+  ASSERT_EQ(roomy.panorama.pixels.size(), tight.panorama.pixels.size());
+  float max_error = 0.0f;
+  for (std::size_t k = 0; k < roomy.panorama.pixels.size(); ++k) {
+    max_error = std::max(max_error, std::abs(roomy.panorama.pixels[k] - tight.panorama.pixels[k]));
+  }
+  std::printf("max |K=2 - K=4| = %g\n", max_error);
+  EXPECT_LE(max_error, kFineSplitTolerance);
+}
+
+// A sink that stores integer codes receives rows already rounded to them: k / 255 exactly,
+// the nearest code of the float panorama, delivered top to bottom in order.
+class QuantizingSink final : public PanoramaSink {
+ public:
+  explicit QuantizingSink(PixelFormat format) : format_(format) {}
+  Status Begin(const CanvasBounds& canvas, int channels, PixelFormat, std::string*) override {
+    image = Image::Zeros(canvas.width_px, canvas.height_px, channels);
+    return Status::kOk;
+  }
+  Status WriteRows(int y0, const Image& rows, std::string*) override {
+    EXPECT_EQ(y0, next_row_);
+    next_row_ += rows.height_px;
+    std::copy(rows.pixels.begin(), rows.pixels.end(),
+              image.pixels.begin() + static_cast<std::ptrdiff_t>(image.Index(0, y0)));
+    return Status::kOk;
+  }
+  std::optional<PixelFormat> quantized_format() const override { return format_; }
+  Image image;
+
+ private:
+  PixelFormat format_;
+  int next_row_ = 0;
+};
+
+TEST(ComposeSink, QuantizingSinkReceivesTheRoundedCodes) {
+  Scene scene = MakeScene(1.5);
+  for (Image& view : scene.views) view.source_format = PixelFormat::kUInt8;
+  const CanvasResult canvas = ComputeCanvas(scene.mapping);
+  ASSERT_TRUE(canvas.ok());
+  ComposeOptions options;
+  options.tile_px = 128;
+  const ComposeResult exact = Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options);
+  ASSERT_TRUE(exact.ok()) << exact.message;
+  std::vector<MemoryImageSource> sources;
+  for (const Image& view : scene.views) sources.emplace_back(view);
+  std::vector<const ImageSource*> pointers;
+  for (const MemoryImageSource& source : sources) pointers.push_back(&source);
+  QuantizingSink sink(PixelFormat::kUInt8);
+  const ComposeResult quantized = Compose(pointers, scene.mapping, canvas.bounds, options, &sink);
+  ASSERT_TRUE(quantized.ok()) << quantized.message;
+  ASSERT_EQ(sink.image.pixels.size(), exact.panorama.pixels.size());
+  int off_by_rounding = 0;
+  for (std::size_t k = 0; k < exact.panorama.pixels.size(); ++k) {
+    const float v = sink.image.pixels[k];
+    const long code = std::lround(v * 255.0f);
+    ASSERT_EQ(v, static_cast<float>(code) * (1.0f / 255.0f)) << k;
+    // The nearest code, except where the float value sits on a rounding tie.
+    const double distance = std::abs(exact.panorama.pixels[k] * 255.0 - code);
+    ASSERT_LE(distance, 0.5 + kFloatSumTolerance * 255.0) << k;
+    off_by_rounding += distance > 0.5 ? 1 : 0;
+  }
+  EXPECT_LE(off_by_rounding, 2);
 }
 
 TEST(ComposeCrop, GivesAFullyCoveredRectangle) {

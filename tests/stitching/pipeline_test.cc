@@ -6,8 +6,11 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
+#include <utility>
 
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/io/image_io.h"
@@ -292,6 +295,45 @@ TEST_F(PipelineTest, PanoramaMetadataIsTheFirstImagesPlusSoftware) {
   const std::vector<std::pair<std::string, std::string>> expected = {
       {"Make", "Cam0"}, {"Model", "M0"}, {"Software", "convexstitch"}};
   EXPECT_EQ(result.panoramas[0].metadata, expected);
+}
+
+TEST_F(PipelineTest, ManyImagesMatchOnlyCandidatePairsAndStillConnect) {
+  // 8 views in a row, each overlapping its neighbours by 60 % (at 400 x 300 px: smaller or
+  // less overlapping views of this texture have too few features to connect the row even when
+  // all pairs are matched). With 2 candidates per image all 28 pairs would exceed 8 x 2, so
+  // Brown & Lowe's candidates are matched instead, and they still chain the row into one
+  // panorama.
+  constexpr int kViews = 8, kCandidates = 2;
+  const test::PlanarViews truth = test::MakePlanarViews(kViews, 400, 300, 0.6, 51);
+  const std::vector<std::string> paths = WriteViews(truth.views);
+  StitchOptions options;
+  options.match_candidates = kCandidates;
+  const StitchResult result = Stitch(paths, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.pair_selection, PairSelection::kCandidates);
+  EXPECT_LE(result.pairs.size(), static_cast<std::size_t>(kViews * kCandidates));
+  std::set<std::pair<int, int>> matched;
+  for (const StitchPairReport& pair : result.pairs) matched.insert({pair.image_a, pair.image_b});
+  for (int i = 0; i + 1 < kViews; ++i) EXPECT_TRUE(matched.count({i, i + 1})) << i;
+  EXPECT_TRUE(std::any_of(result.timings.begin(), result.timings.end(),
+                          [](const StitchStageTiming& t) { return t.stage == "candidate-pairs"; }));
+  ASSERT_EQ(result.panoramas.size(), 1u);
+  EXPECT_TRUE(result.panoramas[0].rendered) << result.panoramas[0].status_message;
+  EXPECT_EQ(result.panoramas[0].images.size(), static_cast<std::size_t>(kViews));
+
+  // Up to 2 x 6 + 1 = 13 images the default matches every pair, as before; so does 0. (A tiny
+  // canvas budget skips compositing: only the pairs are looked at.)
+  StitchOptions defaults;
+  defaults.max_megapixels = 1e-6;
+  for (const int candidates : {StitchOptions{}.match_candidates, 0}) {
+    defaults.match_candidates = candidates;
+    const StitchResult all = Stitch(paths, defaults);
+    EXPECT_EQ(all.pair_selection, PairSelection::kAllPairs);
+    EXPECT_EQ(all.pairs.size(), static_cast<std::size_t>(kViews * (kViews - 1) / 2));
+  }
+  StitchOptions bad;
+  bad.match_candidates = -1;
+  EXPECT_FALSE(bad.Validate(nullptr));
 }
 
 }  // namespace

@@ -162,9 +162,24 @@ void KdForest::BuildTree(std::uint64_t seed) {
 }
 
 int KdForest::Search(const float* query, int k, int checks, Neighbor* out, Scratch* scratch) const {
-  CONVEXSTITCH_CHECK(k == 1 || k == 2, "KdForest::Search supports k = 1 or 2");
+  return SearchExcluding(query, k, checks, 0, 0, out, scratch);
+}
+
+int KdForest::SearchExcluding(const float* query,
+                              int k,
+                              int checks,
+                              int excluded_begin,
+                              int excluded_end,
+                              Neighbor* out,
+                              Scratch* scratch) const {
+  CONVEXSTITCH_CHECK(k >= 1 && k <= kMaxNeighbors, "KdForest::Search supports 1 <= k <= 16");
   CONVEXSTITCH_CHECK(checks >= 1, "KdForest::Search needs checks >= 1");
-  if (num_points_ == 0) return 0;
+  CONVEXSTITCH_CHECK(
+      0 <= excluded_begin && excluded_begin <= excluded_end && excluded_end <= num_points_,
+      "KdForest::SearchExcluding needs 0 <= excluded_begin <= excluded_end <= "
+      "num_points");
+  const int num_candidates = num_points_ - (excluded_end - excluded_begin);
+  if (num_candidates == 0) return 0;
   Scratch& s = *scratch;
   if (s.visited.size() != static_cast<std::size_t>(num_points_)) {
     s.visited.assign(static_cast<std::size_t>(num_points_), 0u);
@@ -178,8 +193,13 @@ int KdForest::Search(const float* query, int k, int checks, Neighbor* out, Scrat
   s.steps.clear();
   s.heap.clear();
 
-  const int want = std::min(k, num_points_);
-  Neighbor best[2];
+  const int want = std::min(k, num_candidates);
+  // One unsigned comparison: point - excluded_begin wraps around for points below the range.
+  const auto excluded = [excluded_begin, excluded_end](int point) {
+    return static_cast<unsigned>(point - excluded_begin) <
+           static_cast<unsigned>(excluded_end - excluded_begin);
+  };
+  Neighbor best[kMaxNeighbors];
   int found = 0;
   int compared = 0;
   double limit_sq = 0.0;  // Prune cells farther than this; meaningful once found == want.
@@ -188,14 +208,19 @@ int KdForest::Search(const float* query, int k, int checks, Neighbor* out, Scrat
   const auto consider = [&](int point) {
     const float* r = data_ + static_cast<std::size_t>(point) * static_cast<std::size_t>(dim_);
     const Neighbor candidate{point, std::sqrt(cv::hal::normL2Sqr_(query, r, dim_))};
+    int slot = found;
     if (found < want) {
       best[found++] = candidate;
     } else if (Before(candidate, best[want - 1])) {
-      best[want - 1] = candidate;
+      slot = want - 1;
+      best[slot] = candidate;
     } else {
       return;
     }
-    if (found == 2 && Before(best[1], best[0])) std::swap(best[0], best[1]);
+    // Insertion into the sorted prefix (for k = 2: the one swap of the two-slot version).
+    for (; slot > 0 && Before(best[slot], best[slot - 1]); --slot) {
+      std::swap(best[slot], best[slot - 1]);
+    }
     if (full()) {
       const double worst = best[want - 1].distance;
       limit_sq = worst * worst * (1.0 + kPruneRelativeSlack) + kPruneAbsoluteSlack;
@@ -233,6 +258,10 @@ int KdForest::Search(const float* query, int k, int checks, Neighbor* out, Scrat
       const int point = leaf_points_[static_cast<std::size_t>(i)];
       std::uint32_t& mark = s.visited[static_cast<std::size_t>(point)];
       if (mark == s.stamp) continue;
+      if (excluded(point)) {
+        mark = s.stamp;  // Not a candidate: no distance, not counted against `checks`.
+        continue;
+      }
       if (compared >= checks && full()) return;
       mark = s.stamp;
       ++compared;

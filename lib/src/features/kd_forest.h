@@ -56,11 +56,32 @@ class KdForest {
   // (`dim` floats per row), which must outlive the forest. Deterministic in `seed`.
   KdForest(const float* data, int num_points, int dim, int num_trees, std::uint64_t seed);
 
-  // Up to `k` (1 or 2) nearest neighbours of `query` (`dim` floats) in increasing order of
-  // (distance, index); returns how many were found (min(k, num_points)). Stops after `checks`
-  // distinct points were compared once k neighbours are known; with checks >= num_points the
-  // search is exact (pruning uses a true lower bound of the distance to each cell).
+  // Largest k of Search (the neighbours are kept in a fixed-size sorted array).
+  static constexpr int kMaxNeighbors = 16;
+
+  // Up to `k` (1 <= k <= kMaxNeighbors) nearest neighbours of `query` (`dim` floats) in
+  // increasing order of (distance, index), written to out[0, k); returns how many were found
+  // (min(k, num_points)). Stops after `checks` distinct points were compared once k neighbours
+  // are known; with checks >= num_points the search is exact (pruning uses a true lower bound
+  // of the distance to each cell). The neighbours are kept by insertion into a sorted array,
+  // which for k = 1 and 2 is exactly the earlier two-slot update: results do not depend on
+  // the k-range supported.
   int Search(const float* query, int k, int checks, Neighbor* out, Scratch* scratch) const;
+
+  // As Search, but the points [excluded_begin, excluded_end) are not candidates (e.g. the
+  // features of the query's own image when they are stored contiguously): they are skipped
+  // without computing a distance and do not count towards `checks`, so the search compares
+  // as many candidate points as an unrestricted one would; each is visited at most once per
+  // search, so they add at most excluded_end - excluded_begin leaf visits. Returns
+  // min(k, number of candidate points) with checks >= num_points (exact); an empty range is
+  // Search itself.
+  int SearchExcluding(const float* query,
+                      int k,
+                      int checks,
+                      int excluded_begin,
+                      int excluded_end,
+                      Neighbor* out,
+                      Scratch* scratch) const;
 
   int num_points() const { return num_points_; }
 

@@ -1,13 +1,18 @@
 #include "convexstitch/io/image_io.h"
 
 #include <OpenImageIO/imageio.h>
+
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstddef>
 #include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <system_error>
 #include <utility>
+#include <vector>
 
 #include "convexstitch/io/image_stream.h"
 #include "oiio_helpers.h"
@@ -57,6 +62,10 @@ SaveImageResult SaveFailure(Status status, std::string message) {
 }  // namespace
 
 bool LoadImageOptions::Validate(std::string* why) const {
+  if (!(std::isfinite(max_megapixels) && max_megapixels >= 0.0)) {
+    if (why != nullptr) *why = "max_megapixels must be finite and >= 0";
+    return false;
+  }
   if (why != nullptr) why->clear();
   return true;
 }
@@ -65,6 +74,12 @@ bool SaveImageOptions::Validate(std::string* why) const {
   if (jpeg_quality < 1 || jpeg_quality > 100) {
     if (why != nullptr) {
       *why = "jpeg_quality must be in [1, 100], got " + std::to_string(jpeg_quality);
+    }
+    return false;
+  }
+  if (deflate_level < 1 || deflate_level > 9) {
+    if (why != nullptr) {
+      *why = "deflate_level must be in [1, 9], got " + std::to_string(deflate_level);
     }
     return false;
   }
@@ -120,11 +135,20 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                                              std::to_string(spec.nchannels) + ")");
   }
 
-  Image image =
-      Image::Zeros(spec.width, spec.height, spec.nchannels, PixelFormatFromTypeDesc(spec.format));
-  // Converting to FLOAT scales integer samples to [0, 1] (OpenImageIO convention).
-  const bool read_ok =
-      in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data());
+  const PixelFormat source_format = PixelFormatFromTypeDesc(spec.format);
+  // Decoded in the file's type when it is downscaled before the float conversion (8/16-bit
+  // files); otherwise as float, which scales integer samples to [0, 1] (OpenImageIO convention).
+  const bool native = options.max_megapixels > 0.0 && (spec.format == OIIO::TypeDesc::UINT8 ||
+                                                       spec.format == OIIO::TypeDesc::UINT16);
+  const OIIO::TypeDesc read_type = native ? spec.format : OIIO::TypeDesc::FLOAT;
+  const int depth = !native ? CV_32F : spec.format == OIIO::TypeDesc::UINT8 ? CV_8U : CV_16U;
+  // Float data are decoded straight into the result when nothing else is to be done.
+  Image image;
+  if (!native) image = Image::Zeros(spec.width, spec.height, spec.nchannels, source_format);
+  cv::Mat decoded =
+      native ? cv::Mat(spec.height, spec.width, CV_MAKETYPE(depth, spec.nchannels))
+             : cv::Mat(spec.height, spec.width, CV_32FC(spec.nchannels), image.pixels.data());
+  const bool read_ok = in->read_image(0, 0, 0, spec.nchannels, read_type, decoded.data);
   // Some readers (libjpeg, libpng) report truncation as an error but still return data;
   // treat any pending error as a failure rather than hand out a half-grey image.
   const std::string read_error = in->geterror();
@@ -150,18 +174,39 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     const bool swapped = internal::OrientationSwapsAxes(orientation);
     const int upright_w = swapped ? spec.height : spec.width;
     const int upright_h = swapped ? spec.width : spec.height;
-    Image rotated = Image::Zeros(upright_w, upright_h, spec.nchannels, image.source_format);
-    const std::size_t nc = static_cast<std::size_t>(spec.nchannels);
-    float* dst = rotated.pixels.data();
+    cv::Mat rotated(upright_h, upright_w, decoded.type());
+    const std::size_t pixel_bytes = decoded.elemSize();
     for (int v = 0; v < upright_h; ++v) {
-      for (int u = 0; u < upright_w; ++u, dst += nc) {
+      unsigned char* dst = rotated.ptr<unsigned char>(v);
+      for (int u = 0; u < upright_w; ++u, dst += pixel_bytes) {
         const internal::FilePixel p =
             internal::FilePixelOfUpright(orientation, spec.width, spec.height, u, v);
-        const float* src = image.pixels.data() + image.Index(p.x, p.y, 0);
-        std::copy(src, src + nc, dst);
+        const unsigned char* src = decoded.ptr<unsigned char>(p.y) + p.x * pixel_bytes;
+        std::copy(src, src + pixel_bytes, dst);
       }
     }
-    image = std::move(rotated);
+    decoded = rotated;
+  }
+  result.full_size = ImageSize{decoded.cols, decoded.rows};
+
+  ImageSize size = result.full_size;
+  if (options.max_megapixels > 0.0) {
+    size = SizeForMegapixels(decoded.cols, decoded.rows, options.max_megapixels);
+  }
+  if (size.width_px != decoded.cols || size.height_px != decoded.rows) {
+    CONVEXSTITCH_CHECK(spec.nchannels <= CV_CN_MAX, "too many channels for cv::resize");
+    cv::Mat small;
+    cv::resize(decoded, small, cv::Size(size.width_px, size.height_px), 0.0, 0.0, cv::INTER_AREA);
+    decoded = small;
+  }
+  if (decoded.data != reinterpret_cast<uchar*>(image.pixels.data())) {
+    std::vector<float>().swap(image.pixels);  // Not referenced by `decoded` any more.
+    image = Image::Zeros(size.width_px, size.height_px, spec.nchannels, source_format);
+    cv::Mat as_float(size.height_px, size.width_px, CV_32FC(spec.nchannels), image.pixels.data());
+    const double scale = depth == CV_8U ? 1.0 / 255.0 : depth == CV_16U ? 1.0 / 65535.0 : 1.0;
+    decoded.convertTo(as_float, CV_32F, scale);
+    CONVEXSTITCH_CHECK(as_float.data == reinterpret_cast<uchar*>(image.pixels.data()),
+                       "cv::Mat::convertTo reallocated its output");
   }
 
   result.image = std::move(image);
@@ -183,6 +228,7 @@ SaveImageResult SaveImage(const std::string& path,
   ImageWriterOptions writer_options;
   writer_options.format = options.format;
   writer_options.jpeg_quality = options.jpeg_quality;
+  writer_options.deflate_level = options.deflate_level;
   writer_options.metadata = options.metadata;
   ImageWriter::OpenResult opened = ImageWriter::Open(
       path, image.width_px, image.height_px, image.channels, image.source_format, writer_options);

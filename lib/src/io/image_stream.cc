@@ -65,7 +65,7 @@ constexpr int kTiffReducedImage = 1;
 // ---------------------------------------------------------------------------------------------
 // Reading
 
-void CheckRegion(const ImageSource& source, int x0, int y0, int w, int h, const float* out) {
+void CheckRegion(const ImageSource& source, int x0, int y0, int w, int h, const void* out) {
   CONVEXSTITCH_CHECK(w >= 0 && h >= 0 && x0 >= 0 && y0 >= 0 && x0 <= source.width_px() - w &&
                          y0 <= source.height_px() - h,
                      "region " + std::to_string(w) + "x" + std::to_string(h) + " at (" +
@@ -99,34 +99,15 @@ class FileImageSource final : public ImageSource {
 
   Status ReadRegion(int x0, int y0, int w, int h, float* out, std::string* message) const override {
     CheckRegion(*this, x0, y0, w, h, out);
-    if (w == 0 || h == 0) return Ok(message);
-    if (orientation_ == 1) return ReadFileRect(x0, y0, x0 + w, y0 + h, out, message);
+    return ReadUpright(x0, y0, w, h, OIIO::TypeDesc::FLOAT, out, message);
+  }
 
-    // Upright pixel -> file pixel is FilePixelOfUpright (oiio_helpers.h), the map LoadImage
-    // uses. The upright rectangle is a rectangle in the file too (the map is a flip/transpose);
-    // its file bounds are those of two opposite corners.
-    const FilePixel a = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0, y0);
-    const FilePixel b =
-        FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0 + w - 1, y0 + h - 1);
-    const int fx0 = std::min(a.x, b.x), fx1 = std::max(a.x, b.x) + 1;
-    const int fy0 = std::min(a.y, b.y), fy1 = std::max(a.y, b.y) + 1;
-    const int fw = fx1 - fx0;
-    std::vector<float> file_rect(SampleCount(fw, fy1 - fy0, channels_));
-    const Status status = ReadFileRect(fx0, fy0, fx1, fy1, file_rect.data(), message);
-    if (status != Status::kOk) return status;
-    const std::size_t nc = static_cast<std::size_t>(channels_);
-    float* dst = out;
-    for (int v = y0; v < y0 + h; ++v) {
-      for (int u = x0; u < x0 + w; ++u, dst += nc) {
-        const FilePixel p = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, u, v);
-        const float* src =
-            file_rect.data() + (static_cast<std::size_t>(p.y - fy0) * static_cast<std::size_t>(fw) +
-                                static_cast<std::size_t>(p.x - fx0)) *
-                                   nc;
-        std::copy(src, src + nc, dst);
-      }
-    }
-    return Status::kOk;
+  bool has_native_samples() const override { return true; }
+
+  Status ReadRegionNative(
+      int x0, int y0, int w, int h, void* out, std::string* message) const override {
+    CheckRegion(*this, x0, y0, w, h, out);
+    return ReadUpright(x0, y0, w, h, TypeDescFromPixelFormat(format_), out, message);
   }
 
  private:
@@ -137,11 +118,49 @@ class FileImageSource final : public ImageSource {
     return Status::kOk;
   }
 
+  // The upright region in samples of `type` (FLOAT, or the file's own type).
+  Status ReadUpright(
+      int x0, int y0, int w, int h, OIIO::TypeDesc type, void* out, std::string* message) const {
+    if (w == 0 || h == 0) return Ok(message);
+    if (orientation_ == 1) return ReadFileRect(x0, y0, x0 + w, y0 + h, type, out, message);
+
+    // Upright pixel -> file pixel is FilePixelOfUpright (oiio_helpers.h), the map LoadImage
+    // uses. The upright rectangle is a rectangle in the file too (the map is a flip/transpose);
+    // its file bounds are those of two opposite corners.
+    const FilePixel a = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0, y0);
+    const FilePixel b =
+        FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, x0 + w - 1, y0 + h - 1);
+    const int fx0 = std::min(a.x, b.x), fx1 = std::max(a.x, b.x) + 1;
+    const int fy0 = std::min(a.y, b.y), fy1 = std::max(a.y, b.y) + 1;
+    const int fw = fx1 - fx0;
+    const std::size_t pixel_bytes = static_cast<std::size_t>(channels_) * type.size();
+    std::vector<unsigned char> file_rect(SampleCount(fw, fy1 - fy0, channels_) * type.size());
+    const Status status = ReadFileRect(fx0, fy0, fx1, fy1, type, file_rect.data(), message);
+    if (status != Status::kOk) return status;
+    auto* dst = static_cast<unsigned char*>(out);
+    for (int v = y0; v < y0 + h; ++v) {
+      for (int u = x0; u < x0 + w; ++u, dst += pixel_bytes) {
+        const FilePixel p = FilePixelOfUpright(orientation_, file_width_px_, file_height_px_, u, v);
+        const unsigned char* src =
+            file_rect.data() + (static_cast<std::size_t>(p.y - fy0) * static_cast<std::size_t>(fw) +
+                                static_cast<std::size_t>(p.x - fx0)) *
+                                   pixel_bytes;
+        std::copy(src, src + pixel_bytes, dst);
+      }
+    }
+    return Status::kOk;
+  }
+
   // [fx0, fx1) x [fy0, fy1) in file pixels (relative to the data window's origin).
-  Status ReadFileRect(int fx0, int fy0, int fx1, int fy1, float* out, std::string* message) const {
-    const bool read_ok =
-        cache_->get_pixels(upath_, 0, 0, file_x_ + fx0, file_x_ + fx1, file_y_ + fy0, file_y_ + fy1,
-                           0, 1, OIIO::TypeDesc::FLOAT, out);
+  Status ReadFileRect(int fx0,
+                      int fy0,
+                      int fx1,
+                      int fy1,
+                      OIIO::TypeDesc type,
+                      void* out,
+                      std::string* message) const {
+    const bool read_ok = cache_->get_pixels(upath_, 0, 0, file_x_ + fx0, file_x_ + fx1,
+                                            file_y_ + fy0, file_y_ + fy1, 0, 1, type, out);
     // ImageCache errors are kept per thread, so this collects exactly this call's errors. A
     // reader may report a decode error while still returning data; treat it as a failure.
     const std::string error = cache_->geterror();
@@ -174,6 +193,11 @@ ImageSourceCache::OpenResult OpenFailure(std::string message) {
 }
 
 }  // namespace
+
+Status ImageSource::ReadRegionNative(
+    int /*x0*/, int /*y0*/, int /*w*/, int /*h*/, void* /*out*/, std::string* /*message*/) const {
+  throw PreconditionError("this ImageSource has no native samples (has_native_samples())");
+}
 
 MemoryImageSource::MemoryImageSource(const Image& image) : image_(&image) {
   CONVEXSTITCH_CHECK(image.IsConsistent(), "pixel buffer does not match the image shape");
@@ -209,6 +233,12 @@ ImageSourceCache::ImageSourceCache(double max_megabytes) : impl_(std::make_uniqu
 }
 
 ImageSourceCache::~ImageSourceCache() { OIIO::ImageCache::destroy(impl_->cache); }
+
+void ImageSourceCache::SetMaxMegabytes(double max_megabytes) {
+  CONVEXSTITCH_CHECK(max_megabytes > 0.0,
+                     "max_megabytes must be positive, got " + std::to_string(max_megabytes));
+  impl_->cache->attribute("max_memory_MB", static_cast<float>(max_megabytes));
+}
 
 ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
   // OpenImageIO's message for these cases is a generic "could not open"; say what is wrong.
@@ -261,6 +291,8 @@ bool ImageWriterOptions::Validate(std::string* why) const {
   std::string reason;
   if (jpeg_quality < 1 || jpeg_quality > 100) {
     reason = "jpeg_quality must be in [1, 100], got " + std::to_string(jpeg_quality);
+  } else if (deflate_level < 1 || deflate_level > 9) {
+    reason = "deflate_level must be in [1, 9], got " + std::to_string(deflate_level);
   } else if (tile_px < 16 || tile_px > 4096 || tile_px % 16 != 0) {
     reason = "tile_px must be a multiple of 16 in [16, 4096], got " + std::to_string(tile_px);
   } else {
@@ -399,8 +431,10 @@ struct ImageWriter::Impl {
   bool failed = false;    // An I/O error happened; the writer only cleans up from now on.
   bool finished = false;  // Renamed into place.
 
-  // Tiled output: rows [tile_row_y0, tile_row_y0 + buffered_rows) of the current tile row.
-  std::vector<float> tile_rows;
+  // Tiled output: rows [tile_row_y0, tile_row_y0 + buffered_rows) of the current tile row, in
+  // the file's sample type (converted by OpenImageIO as write_tiles would: a quarter of the
+  // float buffer for 8-bit files, and no second, converted copy of the tile row).
+  std::vector<unsigned char> tile_rows;
   int tile_row_y0 = 0;
   int buffered_rows = 0;
 
@@ -437,6 +471,13 @@ struct ImageWriter::Impl {
     return Fail(Status::kIoError, WithDetail(path + ": " + what, out->geterror()), message);
   }
 
+  Status WriteTileRow(int y0, int rows, const unsigned char* data, std::string* message) {
+    if (!out->write_tiles(spec.x, spec.x + width_px, spec.y + y0, spec.y + y0 + rows, 0, 1,
+                          spec.format, data)) {
+      return OiioFail("cannot write image", message);
+    }
+    return Status::kOk;
+  }
   Status WriteBand(int y0, int rows, const float* data, std::string* message) {
     const bool ok = tiled ? out->write_tiles(spec.x, spec.x + width_px, spec.y + y0,
                                              spec.y + y0 + rows, 0, 1, OIIO::TypeDesc::FLOAT, data)
@@ -589,6 +630,11 @@ ImageWriter::OpenResult ImageWriter::Open(const std::string& path,
   OIIO::ImageSpec spec(width_px, height_px, channels, TypeDescFromPixelFormat(format));
   if (format_name == "jpeg") {
     spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
+  } else if (is_tiff) {
+    spec.attribute("Compression", "zip:" + std::to_string(options.deflate_level));
+  } else if (format_name == "png") {
+    // OpenImageIO 2.4's PNG writer ignores a "zip:N" compression; it reads this attribute.
+    spec.attribute("png:compressionLevel", options.deflate_level);
   }
   for (const auto& [key, value] : options.metadata) SetMetadataAttribute(&spec, key, value);
   // OpenImageIO's TIFF writer stamps the current time when there is no DateTime, which would
@@ -647,7 +693,10 @@ ImageWriter::OpenResult ImageWriter::Open(const std::string& path,
                                                 " writer did not accept " +
                                                 std::to_string(options.tile_px) + " px tiles");
   }
-  if (options.tiled) impl->tile_rows.resize(SampleCount(width_px, options.tile_px, channels));
+  if (options.tiled) {
+    impl->tile_rows.resize(SampleCount(width_px, options.tile_px, channels) *
+                           impl->spec.format.size());
+  }
   for (std::size_t k = 0; k < impl->levels.size(); ++k) {
     fs::path scratch = impl->temporary;
     scratch += ".level" + std::to_string(k + 1);
@@ -692,15 +741,22 @@ Status ImageWriter::WriteRows(int y0, const Image& rows, std::string* message) {
     int done = 0;
     while (done < rows.height_px) {
       const int take = std::min(rows.height_px - done, impl.tile_px - impl.buffered_rows);
-      std::copy(rows.pixels.data() + static_cast<std::size_t>(done) * row_samples,
-                rows.pixels.data() + static_cast<std::size_t>(done + take) * row_samples,
-                impl.tile_rows.data() + static_cast<std::size_t>(impl.buffered_rows) * row_samples);
+      const std::size_t samples = static_cast<std::size_t>(take) * row_samples;
+      if (!OIIO::convert_pixel_values(
+              OIIO::TypeDesc::FLOAT,
+              rows.pixels.data() + static_cast<std::size_t>(done) * row_samples, impl.spec.format,
+              impl.tile_rows.data() + static_cast<std::size_t>(impl.buffered_rows) * row_samples *
+                                          impl.spec.format.size(),
+              static_cast<int>(samples))) {
+        return impl.Fail(Status::kIoError, impl.path + ": cannot convert samples to the file type",
+                         message);
+      }
       impl.buffered_rows += take;
       done += take;
       const bool last = impl.tile_row_y0 + impl.buffered_rows == impl.height_px;
       if (impl.buffered_rows == impl.tile_px || last) {
         const Status status =
-            impl.WriteBand(impl.tile_row_y0, impl.buffered_rows, impl.tile_rows.data(), message);
+            impl.WriteTileRow(impl.tile_row_y0, impl.buffered_rows, impl.tile_rows.data(), message);
         if (status != Status::kOk) return status;
         impl.tile_row_y0 += impl.buffered_rows;
         impl.buffered_rows = 0;

@@ -27,12 +27,18 @@ constexpr int kMaxRemapSidePx = SHRT_MAX - 1;
 constexpr double kMaxWarpCropPixels = 16e6;
 // Rows of source read at once when downsampling an image for the seam grid.
 constexpr int kDownsampleStripPx = 256;
-// Multiband levels rendered per tile; the coarser ones are blended once for the whole canvas
-// at 1 / 2^kFineLevels scale. The tile margin, kFineReachFactor * 2^kFineLevels px, covers the
-// reach of those levels: 2^(K+1) for the Gaussian chain, 2^K for the Laplacian's expand and
-// 2^(K+1) for the collapse (4 * 2^K), plus one level of slack.
-constexpr int kFineLevels = 4;
+// Multiband levels rendered per tile (K); the coarser ones are blended once for the whole
+// canvas at 1 / 2^K scale. The tile margin, kFineReachFactor * 2^K px, covers the reach of
+// those levels: 2^(K+1) for the Gaussian chain, 2^K for the Laplacian's expand and 2^(K+1) for
+// the collapse (4 * 2^K), plus one level of slack. K is the fewest levels in [min, max] whose
+// whole-canvas coarse buffers fit kCoarseBudgetFraction of the budget: a smaller K means a
+// narrower margin (K = 2: 20 px, 1.16x the work of a 512 px core; K = 4: 80 px, 1.72x).
+constexpr int kMinFineLevels = 2;
+constexpr int kMaxFineLevels = 4;
 constexpr int kFineReachFactor = 5;
+constexpr double kCoarseBudgetFraction = 1.0 / 8.0;
+// Rows handed to the sink at once from a quantized row of tiles (converted back to float).
+constexpr int kSinkChunkRows = 64;
 // Floor of the feathering weight (seam cells) of a covering image.
 constexpr float kMinFeatherWeight = 1e-3f;
 // Seam score of a cell the graph cut assigns to an image: above any distance in cells.
@@ -293,16 +299,35 @@ void ToOutputChannels(const float* src,
   }
 }
 
+// dst[i] = src[i] * scale[i % channels] for `count` interleaved samples (dst may be src).
+template <typename T>
+void ScaleRow(const T* src, std::size_t count, const float* scale, int channels, float* dst) {
+  if (channels == 3) {
+    const float s0 = scale[0], s1 = scale[1], s2 = scale[2];
+    for (std::size_t i = 0; i + 2 < count; i += 3) {
+      dst[i] = static_cast<float>(src[i]) * s0;
+      dst[i + 1] = static_cast<float>(src[i + 1]) * s1;
+      dst[i + 2] = static_cast<float>(src[i + 2]) * s2;
+    }
+    return;
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    dst[i] = static_cast<float>(src[i]) * scale[i % static_cast<std::size_t>(channels)];
+  }
+}
+
 // Warps the canvas rectangle `rect` of one image into `pixels` (rect.size(),
 // CV_32FC(out_channels); skipped when empty) and `mask` (CV_8U, 255 where the source point lies
 // in the image's pixel area). Outside the mask the values are the nearest image edge samples
 // (BORDER_REPLICATE, via clamped source coordinates): a smooth extension that keeps the
 // Laplacian pyramids free of the step a zero fill would cause. Source regions beyond remap's
-// limits or kMaxWarpCropPixels are split. Returns false with *error on a read failure.
+// limits or kMaxWarpCropPixels are split. The pixels are multiplied by `gain` (one per
+// channel). Returns false with *error on a read failure.
 bool WarpInto(const WarpSource& ws,
               const CanvasBounds& canvas,
               const cv::Rect& rect,
               int out_channels,
+              const std::vector<float>& gain,
               cv::Mat pixels,
               cv::Mat mask,
               std::string* error) {
@@ -373,11 +398,66 @@ bool WarpInto(const WarpSource& ws,
       a = cv::Rect(0, 0, rect.width, half);
       b = cv::Rect(0, half, rect.width, rect.height - half);
     }
-    return WarpInto(ws, canvas, a + rect.tl(), out_channels, pixels(a), mask(a), error) &&
-           WarpInto(ws, canvas, b + rect.tl(), out_channels, pixels(b), mask(b), error);
+    return WarpInto(ws, canvas, a + rect.tl(), out_channels, gain, pixels(a), mask(a), error) &&
+           WarpInto(ws, canvas, b + rect.tl(), out_channels, gain, pixels(b), mask(b), error);
+  }
+  map_x -= static_cast<double>(crop.x);
+  map_y -= static_cast<double>(crop.y);
+  std::string why;
+  const PixelFormat format = ws.source->format();
+  if (ws.source->has_native_samples() && format != PixelFormat::kFloat32) {
+    // Integer files: warp the file's codes (cv::remap's fixed-point bilinear on 8/16-bit data,
+    // a quarter / half of the float data and no conversion pass), then scale to [0, 1]. The
+    // warped codes are rounded to integers, as cv::Stitcher's are: 0.5 code values at most,
+    // below the output's own rounding for 16-bit and equal to it for 8-bit files.
+    const bool eight_bit = format == PixelFormat::kUInt8;
+    const int depth = eight_bit ? CV_8U : CV_16U;
+    cv::Mat raw(crop.height, crop.width, CV_MAKETYPE(depth, ws.src_channels));
+    if (ws.source->ReadRegionNative(crop.x, crop.y, crop.width, crop.height, raw.data, &why) !=
+        Status::kOk) {
+      *error = why;
+      return false;
+    }
+    cv::Mat src = raw;
+    if (ws.src_channels != out_channels) {  // Alpha dropped, gray replicated into RGB.
+      src.create(crop.height, crop.width, CV_MAKETYPE(depth, out_channels));
+      std::vector<int> from_to;
+      for (int k = 0; k < out_channels; ++k) {
+        from_to.push_back(ws.colour_channels == 1 ? 0 : k);
+        from_to.push_back(k);
+      }
+      cv::mixChannels(&raw, 1, &src, 1, from_to.data(), static_cast<std::size_t>(out_channels));
+    }
+    cv::Mat warped;
+    if (out_channels <= 4) {
+      cv::remap(src, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    } else {
+      std::vector<cv::Mat> planes, warped_planes(static_cast<std::size_t>(out_channels));
+      cv::split(src, planes);
+      for (int c = 0; c < out_channels; ++c) {
+        cv::remap(planes[static_cast<std::size_t>(c)], warped_planes[static_cast<std::size_t>(c)],
+                  map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      }
+      cv::merge(warped_planes, warped);
+    }
+    // Codes to [0, 1] and the gain in one pass.
+    std::vector<float> scale(static_cast<std::size_t>(out_channels));
+    for (int k = 0; k < out_channels; ++k) {
+      scale[static_cast<std::size_t>(k)] =
+          gain[static_cast<std::size_t>(k)] / (eight_bit ? 255.0f : 65535.0f);
+    }
+    const std::size_t row_samples = static_cast<std::size_t>(rect.width) * out_channels;
+    for (int r = 0; r < rect.height; ++r) {
+      float* dst = pixels.ptr<float>(r);
+      if (eight_bit) {
+        ScaleRow(warped.ptr<std::uint8_t>(r), row_samples, scale.data(), out_channels, dst);
+      } else {
+        ScaleRow(warped.ptr<std::uint16_t>(r), row_samples, scale.data(), out_channels, dst);
+      }
+    }
+    return true;
   }
   std::vector<float> raw(static_cast<std::size_t>(crop.area()) * ws.src_channels);
-  std::string why;
   if (ws.source->ReadRegion(crop.x, crop.y, crop.width, crop.height, raw.data(), &why) !=
       Status::kOk) {
     *error = why;
@@ -391,19 +471,22 @@ bool WarpInto(const WarpSource& ws,
     ToOutputChannels(raw.data(), static_cast<std::size_t>(crop.area()), ws.src_channels,
                      ws.colour_channels, out_channels, src.ptr<float>());
   }
-  map_x -= static_cast<double>(crop.x);
-  map_y -= static_cast<double>(crop.y);
   if (out_channels <= 4) {
     cv::remap(src, pixels, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    return true;
+  } else {
+    std::vector<cv::Mat> planes, warped(static_cast<std::size_t>(out_channels));
+    cv::split(src, planes);
+    for (int c = 0; c < out_channels; ++c) {
+      cv::remap(planes[static_cast<std::size_t>(c)], warped[static_cast<std::size_t>(c)], map_x,
+                map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    }
+    cv::merge(warped, pixels);
   }
-  std::vector<cv::Mat> planes, warped(static_cast<std::size_t>(out_channels));
-  cv::split(src, planes);
-  for (int c = 0; c < out_channels; ++c) {
-    cv::remap(planes[static_cast<std::size_t>(c)], warped[static_cast<std::size_t>(c)], map_x,
-              map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  const std::size_t row_samples = static_cast<std::size_t>(rect.width) * out_channels;
+  for (int r = 0; r < rect.height; ++r) {
+    float* px = pixels.ptr<float>(r);
+    ScaleRow(px, row_samples, gain.data(), out_channels, px);
   }
-  cv::merge(warped, pixels);
   return true;
 }
 
@@ -738,8 +821,9 @@ struct ImagePlan {
   WarpSource ws;
   SeamImage seam;
   std::vector<float> gain;  // Per colour channel.
-  // kMultiband: the fine-level domain, the ROI grown by the fine levels' reach and aligned to
-  // 2^fine (canvas pixels, inside the padded canvas); empty if the image misses the canvas.
+  // kMultiband: the fine-level domain, the ROI grown by the reach of kMaxFineLevels levels and
+  // aligned to 2^kMaxFineLevels (canvas pixels, inside the padded canvas); empty if the image
+  // misses the canvas.
   cv::Rect fine_domain;
   // kMultiband: Gaussian level `fine` of the gain-corrected warped image (per channel) and of
   // its binary seam weight, over fine_domain >> fine (filled by the first pass).
@@ -808,29 +892,13 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     cv::Mat pixels;
     if (need_pixels) pixels.create(region.height, region.width, CV_32FC(channels));
     cv::Mat mask(region.height, region.width, CV_8U);
-    if (!WarpInto(plan.ws, canvas, region, channels, pixels, mask, error)) return false;
+    if (!WarpInto(plan.ws, canvas, region, channels, plan.gain, pixels, mask, error)) return false;
     // Pixels outside the canvas (the padded domain) are never covered.
     const cv::Rect outside_check = region & canvas_rect;
     if (outside_check != region) {
       cv::Mat keep = cv::Mat::zeros(region.height, region.width, CV_8U);
       if (!outside_check.empty()) keep(outside_check - region.tl()).setTo(255);
       cv::bitwise_and(mask, keep, mask);
-    }
-    if (need_pixels && channels <= 4) {
-      // cv::Scalar holds 4 values; SIMD, and the same float products as the loop below.
-      cv::Scalar gain;
-      for (int k = 0; k < channels; ++k) gain[k] = plan.gain[static_cast<std::size_t>(k)];
-      cv::multiply(pixels, gain, pixels);
-    } else if (need_pixels) {
-      for (int r = 0; r < pixels.rows; ++r) {
-        float* px = pixels.ptr<float>(r);
-        for (int c = 0; c < pixels.cols; ++c) {
-          for (int k = 0; k < channels; ++k) {
-            px[static_cast<std::size_t>(c) * channels + k] *=
-                plan.gain[static_cast<std::size_t>(k)];
-          }
-        }
-      }
     }
     tile->images.push_back(i);
     tile->regions.push_back(region);
@@ -994,6 +1062,43 @@ std::vector<cv::Mat> BlendCoarse(const std::vector<ImagePlan>& plans,
   return result;
 }
 
+// dst += (a - b) * w per channel: a, b, dst CV_32FC(channels) of one size, w CV_32F.
+void AccumulateWeightedDifference(
+    const cv::Mat& a, const cv::Mat& b, const cv::Mat& w, int channels, cv::Mat& dst) {
+  for (int r = 0; r < a.rows; ++r) {
+    const float* pa = a.ptr<float>(r);
+    const float* pb = b.ptr<float>(r);
+    const float* pw = w.ptr<float>(r);
+    float* pd = dst.ptr<float>(r);
+    if (channels == 3) {
+      for (int c = 0; c < a.cols; ++c, pa += 3, pb += 3, pd += 3) {
+        const float wc = pw[c];
+        pd[0] += (pa[0] - pb[0]) * wc;
+        pd[1] += (pa[1] - pb[1]) * wc;
+        pd[2] += (pa[2] - pb[2]) * wc;
+      }
+      continue;
+    }
+    for (int c = 0; c < a.cols; ++c) {
+      const float wc = pw[c];
+      for (int k = 0; k < channels; ++k, ++pa, ++pb, ++pd) *pd += (*pa - *pb) * wc;
+    }
+  }
+}
+
+// io += sum / weight per channel: sum, io CV_32FC(channels), weight CV_32F (floored > 0).
+void AddNormalized(const cv::Mat& sum, const cv::Mat& weight, int channels, cv::Mat& io) {
+  for (int r = 0; r < sum.rows; ++r) {
+    const float* ps = sum.ptr<float>(r);
+    const float* pw = weight.ptr<float>(r);
+    float* pio = io.ptr<float>(r);
+    for (int c = 0; c < sum.cols; ++c) {
+      const float inv = 1.0f / pw[c];
+      for (int k = 0; k < channels; ++k, ++ps, ++pio) *pio += *ps * inv;
+    }
+  }
+}
+
 // Pass 2 for one tile: renders the core (canvas pixels) into `out` (core.size(),
 // CV_32FC(channels + 1), alpha last).
 void RenderTile(const TileInputs& tile,
@@ -1009,22 +1114,23 @@ void RenderTile(const TileInputs& tile,
   const int out_channels = channels + 1;
   out->create(core.height, core.width, CV_32FC(out_channels));
   out->setTo(0);
-  // Colour without coverage handling first, into `colour` (context-sized planes).
-  std::vector<cv::Mat> colour(static_cast<std::size_t>(channels));
+  // Colour without coverage handling first, into `colour` (context-sized, interleaved).
+  cv::Mat colour;
   const bool multiband = layout.blend == BlendMode::kMultiband && layout.bands > 0;
   if (multiband) {
     const int fine = layout.fine;
-    std::vector<std::vector<cv::Mat>> sum(static_cast<std::size_t>(fine));
+    std::vector<cv::Mat> sum(static_cast<std::size_t>(fine));  // CV_32FC(channels).
     std::vector<cv::Mat> weight(static_cast<std::size_t>(fine));
     for (int k = 0; k < fine; ++k) {
       const cv::Size size(context.width >> k, context.height >> k);
-      for (int c = 0; c < channels; ++c) sum[k].push_back(cv::Mat::zeros(size, CV_32F));
+      sum[static_cast<std::size_t>(k)] = cv::Mat::zeros(size, CV_32FC(channels));
       weight[static_cast<std::size_t>(k)] = cv::Mat::zeros(size, CV_32F);
     }
+    std::vector<cv::Mat> w(static_cast<std::size_t>(fine));
+    cv::Mat current, next, up;
     for (std::size_t e = 0; e < tile.images.size(); ++e) {
       const cv::Rect& region = tile.regions[e];
-      std::vector<cv::Mat> w(static_cast<std::size_t>(fine));
-      w[0] = cv::Mat::zeros(region.height, region.width, CV_32F);
+      w[0].create(region.height, region.width, CV_32F);
       const Label entry = static_cast<Label>(e);
       for (int r = 0; r < region.height; ++r) {
         const Label* l = tile.labels.ptr<Label>(region.y - context.y + r) + (region.x - context.x);
@@ -1034,33 +1140,32 @@ void RenderTile(const TileInputs& tile,
       for (int k = 0; k + 1 < fine; ++k) cv::pyrDown(w[k], w[k + 1]);
       const cv::Rect local = region - context.tl();
       for (int k = 0; k < fine; ++k) weight[k](Shift(local, k)) += w[k];
-      std::vector<cv::Mat> planes;
-      cv::split(tile.pixels[e], planes);
-      cv::Mat next, up;
-      for (int c = 0; c < channels; ++c) {
-        cv::Mat current = planes[static_cast<std::size_t>(c)];
-        for (int k = 0; k < fine; ++k) {
-          cv::pyrDown(current, next);
-          cv::pyrUp(next, up, current.size());
-          cv::subtract(current, up, up);
-          cv::Mat dst = sum[k][static_cast<std::size_t>(c)](Shift(local, k));
-          cv::accumulateProduct(up, w[k], dst);
-          std::swap(current, next);
-        }
+      // Laplacian level k = G_k - expand(G_k+1), accumulated with weight w_k (Burt & Adelson),
+      // all channels at once.
+      current = tile.pixels[e];
+      for (int k = 0; k < fine; ++k) {
+        cv::pyrDown(current, next);
+        cv::pyrUp(next, up, current.size());
+        cv::Mat dst = sum[static_cast<std::size_t>(k)](Shift(local, k));
+        AccumulateWeightedDifference(current, up, w[static_cast<std::size_t>(k)], channels, dst);
+        std::swap(current, next);
       }
     }
-    for (cv::Mat& w : weight) cv::max(w, kWeightEps, w);
+    for (cv::Mat& wk : weight) cv::max(wk, kWeightEps, wk);
     const cv::Rect coarse_rect = Shift(context, fine);
-    cv::Mat level, up;
+    std::vector<cv::Mat> coarse_planes(static_cast<std::size_t>(channels));
     for (int c = 0; c < channels; ++c) {
-      cv::Mat current = coarse[static_cast<std::size_t>(c)](coarse_rect).clone();
-      for (int k = fine - 1; k >= 0; --k) {
-        cv::divide(sum[k][static_cast<std::size_t>(c)], weight[k], level);
-        cv::pyrUp(current, up, level.size());
-        current = level + up;
-      }
-      colour[static_cast<std::size_t>(c)] = current;
+      coarse_planes[static_cast<std::size_t>(c)] = coarse[static_cast<std::size_t>(c)](coarse_rect);
     }
+    cv::merge(coarse_planes, current);
+    for (int k = fine - 1; k >= 0; --k) {
+      cv::pyrUp(current, up, sum[static_cast<std::size_t>(k)].size());
+      AddNormalized(sum[static_cast<std::size_t>(k)], weight[static_cast<std::size_t>(k)], channels,
+                    up);
+      current = up;
+      up = cv::Mat();
+    }
+    colour = current;
   }
   for (int r = 0; r < core.height; ++r) {
     const int cr = core.y - context.y + r;
@@ -1072,9 +1177,8 @@ void RenderTile(const TileInputs& tile,
       float* px = dst + static_cast<std::size_t>(c) * out_channels;
       const int cc = core.x - context.x + c;
       if (multiband) {
-        for (int k = 0; k < channels; ++k) {
-          px[k] = colour[static_cast<std::size_t>(k)].ptr<float>(cr)[cc];
-        }
+        const float* src = colour.ptr<float>(cr) + static_cast<std::size_t>(cc) * channels;
+        std::copy(src, src + channels, px);
       } else if (layout.blend == BlendMode::kFeather) {
         // Weighted mean with the seam-resolution distance to each image's border (in cells;
         // a floor keeps pixels at the very border, where it interpolates to 0, defined).
@@ -1384,17 +1488,33 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     if (layout.bands == 0) layout.blend = BlendMode::kNone;  // Too small for any level.
   }
   const bool multiband = layout.blend == BlendMode::kMultiband;
-  layout.fine = std::min(layout.bands, kFineLevels);
-  layout.align = 1 << layout.fine;
-  layout.margin = multiband ? kFineReachFactor * layout.align : 0;
   const int step = 1 << layout.bands;
   layout.domain = multiband ? cv::Rect(0, 0, CeilDiv(canvas.width_px, step) * step,
                                        CeilDiv(canvas.height_px, step) * step)
                             : cv::Rect(0, 0, canvas.width_px, canvas.height_px);
+  // Whole-canvas buffers at level `fine`: BlendCoarse's sums and weights over the levels above
+  // (4/3) plus the images' stored Gaussians (about 2 canvases' worth with the overlaps).
+  const auto level_mb_at = [&](int fine) {
+    if (!multiband) return 0.0;
+    const double align = static_cast<double>(1 << fine);
+    return 4.0 * (channels + 1) * (static_cast<double>(layout.domain.area()) / (align * align)) *
+           (4.0 / 3.0 + 2.0) / 1e6;
+  };
+  layout.fine = std::min(layout.bands, kMinFineLevels);
+  while (layout.fine < std::min(layout.bands, kMaxFineLevels) &&
+         level_mb_at(layout.fine) > kCoarseBudgetFraction * options.memory_budget_mb) {
+    ++layout.fine;
+  }
+  layout.align = 1 << layout.fine;
+  layout.margin = multiband ? kFineReachFactor * layout.align : 0;
   if (multiband) {
     for (ImagePlan& plan : plans) {
       if (plan.ws.roi.empty()) continue;
-      plan.fine_domain = AlignOut(Grow(plan.ws.roi, layout.margin), layout.align) & layout.domain;
+      // The reach of the most fine levels whatever K is: the coarse levels then see the same
+      // extension of each image (and reflection beyond it) for every K the budget may pick.
+      plan.fine_domain =
+          AlignOut(Grow(plan.ws.roi, kFineReachFactor << kMaxFineLevels), 1 << kMaxFineLevels) &
+          layout.domain;
       const cv::Rect level = Shift(plan.fine_domain, layout.fine);
       for (int c = 0; c < channels; ++c) {
         plan.coarse_pixels.push_back(cv::Mat::zeros(level.size(), CV_32F));
@@ -1423,44 +1543,38 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     return rows;
   };
 
-  // Scheduling: the tile size and how many tiles fit the budget at once (never more than the
-  // threads). A row of finished tiles is buffered for the sink: when that alone would take
-  // more than half the budget, the tiles shrink (down to kMinAutoTilePx), which changes the
-  // result only by float rounding (see ComposeOptions).
-  const double level_mb =
-      multiband ? 4.0 * (channels + 1) *
-                      (static_cast<double>(layout.domain.area()) / (layout.align * layout.align)) *
-                      (4.0 / 3.0 + 2.0) / 1e6
-                : 0.0;
+  // Scheduling: how many tiles fit the budget at once (never more than the threads). Pass 2
+  // also buffers a row of finished tiles for the sink: when that alone would take more than
+  // half the budget, its tiles shrink (down to kMinAutoTilePx), which changes the result only
+  // by float rounding (see ComposeOptions).
+  const double level_mb = level_mb_at(layout.fine);
   const double coverage_mb = canvas.width_px / 8.0 * canvas.height_px / 1e6;
-  const auto fixed_mb = [&](int tile) {
-    return 4.0 * (channels + 1) * canvas.width_px * tile / 1e6 + coverage_mb + level_mb;
-  };
-  while (layout.tile > kMinAutoTilePx && fixed_mb(layout.tile) > 0.5 * options.memory_budget_mb) {
-    layout.tile = std::max(kMinAutoTilePx, layout.tile / 2 / 64 * 64);
-  }
-  {
-    int max_overlap = 1;
-    for (const auto& row : tiles_over(layout.domain)) {
-      for (const cv::Rect& core : row) {
-        const cv::Rect context = context_of(core);
-        int count = 0;
-        for (const ImagePlan& plan : plans) {
-          const cv::Rect d = multiband ? plan.fine_domain : plan.ws.roi;
-          if (!(d & context).empty()) ++count;
-        }
-        max_overlap = std::max(max_overlap, count);
+  int max_overlap = 1;
+  for (const auto& row : tiles_over(layout.domain)) {
+    for (const cv::Rect& core : row) {
+      const cv::Rect context = context_of(core);
+      int count = 0;
+      for (const ImagePlan& plan : plans) {
+        const cv::Rect d = multiband ? plan.fine_domain : plan.ws.roi;
+        if (!(d & context).empty()) ++count;
       }
+      max_overlap = std::max(max_overlap, count);
     }
-    const cv::Rect probe = context_of(cv::Rect(0, 0, layout.tile, layout.tile));
-    const double tile_mb = TileBytes(probe, max_overlap, channels, multiband) / 1e6;
-    const int fit =
-        static_cast<int>(std::floor((options.memory_budget_mb - fixed_mb(layout.tile)) / tile_mb));
-    result.concurrent_tiles = std::clamp(fit, 1, options.num_threads);
-    result.estimated_peak_mb = fixed_mb(layout.tile) + result.concurrent_tiles * tile_mb;
-    result.tile_px = layout.tile;
   }
-  const int workers = result.concurrent_tiles;
+  struct Schedule {
+    int workers = 1;
+    double peak_mb = 0.0;
+  };
+  const auto schedule = [&](int tile, double fixed_mb) {
+    const cv::Rect probe = context_of(cv::Rect(0, 0, tile, tile));
+    const double tile_mb = TileBytes(probe, max_overlap, channels, multiband) / 1e6;
+    const int fit = static_cast<int>(std::floor((options.memory_budget_mb - fixed_mb) / tile_mb));
+    Schedule sched;
+    sched.workers = std::clamp(fit, 1, options.num_threads);
+    sched.peak_mb = fixed_mb + sched.workers * tile_mb;
+    return sched;
+  };
+  const Schedule pass1 = schedule(layout.tile, coverage_mb + level_mb);
 
   // 3. Pass 1 over the (padded) domain: coverage bits, and for multiband the level-`fine`
   // Gaussians of every image.
@@ -1473,7 +1587,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       cores.insert(cores.end(), row.begin(), row.end());
     result.num_tiles = static_cast<int>(cores.size());
     std::vector<std::string> errors(cores.size());
-    ParallelFor(workers, 0, static_cast<int>(cores.size()), [&](int t) {
+    ParallelFor(pass1.workers, 0, static_cast<int>(cores.size()), [&](int t) {
       const cv::Rect& core = cores[static_cast<std::size_t>(t)];
       TileInputs tile;
       if (!GatherTile(plans, layout, canvas, grid, multiband ? pass1_context_of(core) : core,
@@ -1522,6 +1636,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   result.canvas.width_px = output.width;
   result.canvas.height_px = output.height;
   result.num_bands = multiband ? layout.bands : 0;
+  result.fine_levels = multiband ? layout.fine : 0;
   result.seam_scale = grid.scale;
   if (sink->Begin(result.canvas, channels + 1, format, &why) != Status::kOk) {
     return fail(Status::kIoError, why);
@@ -1537,14 +1652,40 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     }
   }
 
-  // 6. Pass 2 over the output, one row of tiles at a time, into the sink.
+  // 6. Pass 2 over the output, one row of tiles at a time, into the sink. A sink that rounds
+  // to an integer format gets the row of tiles buffered in that format's codes.
+  const std::optional<PixelFormat> quantized =
+      format == PixelFormat::kFloat32 ? std::nullopt : sink->quantized_format();
+  const bool quantize = quantized && *quantized != PixelFormat::kFloat32;
+  const int band_sample_bytes = !quantize ? 4 : *quantized == PixelFormat::kUInt8 ? 1 : 2;
+  const float code_max = !quantize ? 1.0f : *quantized == PixelFormat::kUInt8 ? 255.0f : 65535.0f;
+  const auto band_mb = [&](int tile) {
+    return static_cast<double>(band_sample_bytes) * (channels + 1) * output.width * tile / 1e6;
+  };
+  while (layout.tile > kMinAutoTilePx && band_mb(layout.tile) > 0.5 * options.memory_budget_mb) {
+    layout.tile = std::max(kMinAutoTilePx, layout.tile / 2 / 64 * 64);
+  }
+  const Schedule pass2 = schedule(layout.tile, band_mb(layout.tile) + level_mb);
+  result.tile_px = layout.tile;
+  result.concurrent_tiles = pass2.workers;
+  result.estimated_peak_mb = std::max(pass1.peak_mb, pass2.peak_mb);
   const bool clamp = format != PixelFormat::kFloat32;
+  const std::size_t row_samples = static_cast<std::size_t>(output.width) * (channels + 1);
+  std::vector<float> band;                  // Float rows (no quantization).
+  std::vector<std::uint8_t> band_codes8;    // Quantized rows, 8-bit codes.
+  std::vector<std::uint16_t> band_codes16;  // Quantized rows, 16-bit codes.
   for (const std::vector<cv::Rect>& row : tiles_over(output)) {
     if (row.empty()) continue;
     const int band_y = row.front().y, band_h = row.front().height;
-    Image band = Image::Zeros(output.width, band_h, channels + 1, format);
+    if (quantize && band_sample_bytes == 1) {
+      band_codes8.assign(row_samples * band_h, 0);
+    } else if (quantize) {
+      band_codes16.assign(row_samples * band_h, 0);
+    } else {
+      band.assign(row_samples * band_h, 0.0f);
+    }
     std::vector<std::string> errors(row.size());
-    ParallelFor(workers, 0, static_cast<int>(row.size()), [&](int t) {
+    ParallelFor(pass2.workers, 0, static_cast<int>(row.size()), [&](int t) {
       const cv::Rect& core = row[static_cast<std::size_t>(t)];
       TileInputs tile;
       if (!GatherTile(plans, layout, canvas, grid, context_of(core), channels, true, &tile,
@@ -1553,17 +1694,52 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       }
       cv::Mat rendered;
       RenderTile(tile, core, plans, layout, grid, coarse, channels, clamp, &rendered);
+      const std::size_t count = static_cast<std::size_t>(core.width) * (channels + 1);
       for (int r = 0; r < core.height; ++r) {
         const float* src = rendered.ptr<float>(r);
-        std::copy(src, src + static_cast<std::size_t>(core.width) * (channels + 1),
-                  &band.at(core.x - output.x, r, 0));
+        const std::size_t at =
+            static_cast<std::size_t>(r) * row_samples +
+            static_cast<std::size_t>(core.x - output.x) * static_cast<std::size_t>(channels + 1);
+        // Quantized: the values are in [0, 1] already (clamp).
+        if (quantize && band_sample_bytes == 1) {
+          for (std::size_t k = 0; k < count; ++k) {
+            band_codes8[at + k] = static_cast<std::uint8_t>(src[k] * code_max + 0.5f);
+          }
+        } else if (quantize) {
+          for (std::size_t k = 0; k < count; ++k) {
+            band_codes16[at + k] = static_cast<std::uint16_t>(src[k] * code_max + 0.5f);
+          }
+        } else {
+          std::copy(src, src + count, band.begin() + static_cast<std::ptrdiff_t>(at));
+        }
       }
     });
     for (const std::string& error : errors) {
       if (!error.empty()) return fail(Status::kIoError, error);
     }
-    if (sink->WriteRows(band_y - output.y, band, &why) != Status::kOk) {
-      return fail(Status::kIoError, why);
+    const int chunk_rows = quantize ? kSinkChunkRows : band_h;
+    for (int r0 = 0; r0 < band_h; r0 += chunk_rows) {
+      const int rows = std::min(chunk_rows, band_h - r0);
+      Image chunk;
+      chunk.width_px = output.width;
+      chunk.height_px = rows;
+      chunk.channels = channels + 1;
+      chunk.source_format = format;
+      if (quantize) {
+        chunk.pixels.resize(row_samples * rows);
+        const float scale = 1.0f / code_max;
+        const std::size_t first = row_samples * static_cast<std::size_t>(r0);
+        for (std::size_t k = 0; k < chunk.pixels.size(); ++k) {
+          chunk.pixels[k] = static_cast<float>(band_sample_bytes == 1 ? band_codes8[first + k]
+                                                                      : band_codes16[first + k]) *
+                            scale;
+        }
+      } else {
+        chunk.pixels = std::move(band);
+      }
+      if (sink->WriteRows(band_y + r0 - output.y, chunk, &why) != Status::kOk) {
+        return fail(Status::kIoError, why);
+      }
     }
   }
   result.status = Status::kOk;

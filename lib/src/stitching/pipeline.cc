@@ -2,6 +2,9 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -35,8 +38,18 @@ struct LoadedImage {
   ImageFeatures features;  // Keypoints already in full-resolution pixels.
 };
 
+// Returns the heap memory freed by a stage (decoded images, SIFT pyramids) to the system: the
+// worker threads' malloc arenas keep it otherwise, and the next stage's peak adds to it.
+void ReleaseFreedMemory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 // Separates the matcher's per-pair seeds from the estimator's (both derive from options.seed).
 constexpr std::uint64_t kMatcherSeedSalt = 0x6B64666F72657374ULL;  // "kdforest"
+// Derives the candidate selection's kd-forest seed from options.seed.
+constexpr std::uint64_t kCandidateSeedSalt = 0x63616E6469646174ULL;  // "candidat"
 
 // OpenCV's SIFT on a registration image: the doubled base octave's 6 Gaussian and 5 DoG float
 // levels (~4 x 11 x 4 bytes per input pixel) and the upper octaves (1/3 more), plus slack.
@@ -45,9 +58,23 @@ constexpr double kSiftBytesPerWorkPixel = 250.0;
 // Below this the decoded-pixel cache and one render tile do not fit.
 constexpr double kMinMemoryBudgetMb = 64.0;
 
-// A quarter of the budget (at most 512 MB) caches decoded input pixels; the rest is the
-// compositor's working set.
-double CacheMegabytes(double budget_mb) { return std::clamp(budget_mb / 4.0, 16.0, 512.0); }
+// Input rows the compositor reads per image for one row of tiles: a 512 px tile row, its
+// pyramid margins (2 x 80 px at most), the cache's 64-row strips at both ends, and slack for
+// the row of tiles before (its margin rows are read again) and rotated views.
+constexpr double kCacheRowsPerImage = 1024.0;
+constexpr double kCacheSlack = 1.25;
+
+double BytesPerSample(PixelFormat format) {
+  return format == PixelFormat::kUInt8 ? 1.0 : format == PixelFormat::kUInt16 ? 2.0 : 4.0;
+}
+
+// The decoded-pixel cache: enough for the input rows of a row of tiles (so that no strip is
+// decoded twice while the compositor sweeps down the canvas), at most a quarter of the budget
+// (and 512 MB); the rest is the compositor's working set. Caching more gains nothing: each
+// input strip is needed by two consecutive rows of tiles at most.
+double CacheMegabytes(double budget_mb, double row_band_mb) {
+  return std::clamp(kCacheSlack * row_band_mb, 16.0, std::clamp(budget_mb / 4.0, 16.0, 512.0));
+}
 
 // The output's metadata: the first image's copied attributes (LoadImageResult::metadata), and
 // who made the file (replacing the input's Software). No timestamp of our own, so that outputs
@@ -84,6 +111,16 @@ int Find(std::vector<int>* parent, int i) {
 
 }  // namespace
 
+std::string_view PairSelectionToString(PairSelection selection) {
+  switch (selection) {
+    case PairSelection::kAllPairs:
+      return "all-pairs";
+    case PairSelection::kCandidates:
+      return "candidates";
+  }
+  return "unknown";
+}
+
 bool StitchOptions::Validate(std::string* why) const {
   const auto fail = [why](const char* text) {
     if (why != nullptr) *why = text;
@@ -91,6 +128,13 @@ bool StitchOptions::Validate(std::string* why) const {
   };
   if (!(work_megapixels > 0.0)) return fail("StitchOptions::work_megapixels must be > 0");
   if (match_neighbors < 0) return fail("StitchOptions::match_neighbors must be >= 0");
+  if (match_candidates < 0) return fail("StitchOptions::match_candidates must be >= 0");
+  if (match_candidates > 0) {
+    CandidatePairOptions candidates = candidate_pairs;
+    candidates.num_candidates = match_candidates;
+    candidates.num_threads = std::max(num_threads, 1);
+    if (!candidates.Validate(why)) return false;
+  }
   if (!(min_pair_confidence >= 0.0)) return fail("StitchOptions::min_pair_confidence must be >= 0");
   if (!(max_megapixels > 0.0)) return fail("StitchOptions::max_megapixels must be > 0");
   if (num_threads < 1) return fail("StitchOptions::num_threads must be >= 1");
@@ -133,39 +177,50 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   int loaded_count = 0;
   report("load+features", 0, n);
   // The decoded-pixel cache (compositing reads the inputs through it) also gives the sizes
-  // that bound the registration stage's memory: per image in flight a full-resolution float
-  // image, then (after it is freed) SIFT's pyramids; as many images at once as fit the budget.
-  const double cache_mb = CacheMegabytes(options.memory_budget_mb);
-  ImageSourceCache cache(cache_mb);
+  // that bound the registration stage's memory: per image in flight its full-resolution file
+  // codes, then (after they are freed) SIFT's pyramids; as many images at once as fit the
+  // budget.
+  // The cache starts at its largest size and is set to what compositing needs once the
+  // sources' sizes are known (ImageSourceCache::SetMaxMegabytes).
+  ImageSourceCache cache(CacheMegabytes(options.memory_budget_mb, 1e9));
   // The sources opened here are the ones compositing reads later.
   std::vector<ImageSourceCache::OpenResult> file_sources(n);
-  double largest_load_mb = 0.0;
+  double largest_load_mb = 0.0, row_band_mb = 0.0;
   for (int i = 0; i < n; ++i) {
     file_sources[i] = cache.Open(image_paths[i]);
     if (!file_sources[i].ok()) continue;  // LoadImage reports it below.
     const ImageSource& source = *file_sources[i].source;
     const double pixels = double(source.width_px()) * source.height_px();
     const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
-    largest_load_mb = std::max(
-        largest_load_mb,
-        std::max(4.0 * source.channels() * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
+    const double sample_bytes = BytesPerSample(source.format()) * source.channels();
+    // In flight per image: its codes at full resolution (twice with an EXIF rotation), then
+    // (after they are freed) SIFT's pyramids.
+    largest_load_mb =
+        std::max(largest_load_mb,
+                 std::max(2.0 * sample_bytes * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
+    row_band_mb += sample_bytes * source.width_px() *
+                   std::min<double>(source.height_px(), kCacheRowsPerImage) / 1e6;
   }
+  const double cache_mb = CacheMegabytes(options.memory_budget_mb, row_band_mb);
+  cache.SetMaxMegabytes(cache_mb);
   const int load_threads =
       std::clamp(static_cast<int>(options.memory_budget_mb / std::max(largest_load_mb, 1.0)), 1,
                  options.num_threads);
   internal::ParallelFor(n, load_threads, [&](int i) {
-    LoadImageResult loaded = LoadImage(image_paths[i]);
+    // Decoded and downscaled in the file's sample type: the full-resolution pixels exist only
+    // as codes (3 bytes per pixel for 8-bit RGB), and are freed before SIFT allocates its
+    // pyramids, so the two never coexist. Compositing reads them again through the cache.
+    LoadImageOptions load;
+    load.max_megapixels = options.work_megapixels;
+    LoadImageResult loaded = LoadImage(image_paths[i], load);
     if (!loaded.ok()) {
       load_errors[i] = loaded.message;
       return;
     }
     input_metadata[i] = std::move(loaded.metadata);
-    Image work = ResizeToMegapixels(loaded.image, options.work_megapixels);
+    Image work = std::move(loaded.image);
     if (work.source_format == PixelFormat::kFloat32) ExposeForFeatures(&work);
-    // Only the size of the full-resolution image is needed from here on: free its pixels
-    // before SIFT allocates its pyramids, so the two never coexist.
-    const ImageSize full_size{loaded.image.width_px, loaded.image.height_px};
-    std::vector<float>().swap(loaded.image.pixels);
+    const ImageSize full_size = loaded.full_size;
     Image work_mask;  // Empty: no mask.
     const std::string mask_path = options.mask_paths.empty() ? "" : options.mask_paths[i];
     if (!mask_path.empty()) {
@@ -213,6 +268,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   }
   report("load+features", n, n);
   result.timings.push_back({"load+features", SecondsSince(start)});
+  ReleaseFreedMemory();
   if (loaded_count < 2) {
     result.status = Status::kIoError;
     result.message = "fewer than 2 readable images (" + std::to_string(loaded_count) + " of " +
@@ -220,17 +276,55 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     return result;
   }
 
-  // 3-4. Match pairs and estimate their homographies, in parallel, one output slot per pair.
+  // 3. The pairs to match: all (within the match_neighbors window), unless that is more than
+  // match_candidates per loaded image; then Brown & Lowe's candidates (within the window).
   start = Clock::now();
-  std::vector<std::pair<int, int>> pair_list;
-  for (int a = 0; a < n; ++a) {
-    if (!load_errors[a].empty()) continue;
-    for (int b = a + 1; b < n; ++b) {
-      if (!load_errors[b].empty()) continue;
-      if (options.match_neighbors > 0 && b - a > options.match_neighbors) continue;
-      pair_list.emplace_back(a, b);
+  const auto in_window = [&options](int a, int b) {
+    return options.match_neighbors == 0 || b - a <= options.match_neighbors;
+  };
+  // How many pairs the window holds, counted in O(n) (enumerating them is quadratic).
+  long long window_pairs = 0;
+  if (options.match_neighbors == 0) {
+    window_pairs = static_cast<long long>(loaded_count) * (loaded_count - 1) / 2;
+  } else {
+    std::vector<int> loaded_before(n + 1, 0);  // Loaded images among [0, i).
+    for (int i = 0; i < n; ++i) loaded_before[i + 1] = loaded_before[i] + load_errors[i].empty();
+    for (int a = 0; a < n; ++a) {
+      if (!load_errors[a].empty()) continue;
+      const int last = static_cast<int>(
+          std::min<long long>(n - 1, static_cast<long long>(a) + options.match_neighbors));
+      window_pairs += loaded_before[last + 1] - loaded_before[a + 1];
     }
   }
+  std::vector<std::pair<int, int>> pair_list;
+  if (options.match_candidates == 0 ||
+      window_pairs <= static_cast<long long>(loaded_count) * options.match_candidates) {
+    result.pair_selection = PairSelection::kAllPairs;
+    for (int a = 0; a < n; ++a) {
+      if (!load_errors[a].empty()) continue;
+      for (int b = a + 1; b < n && in_window(a, b); ++b) {
+        if (!load_errors[b].empty()) continue;
+        pair_list.emplace_back(a, b);
+      }
+    }
+  } else {
+    result.pair_selection = PairSelection::kCandidates;
+    std::vector<const ImageFeatures*> features(n, nullptr);
+    for (int i = 0; i < n; ++i) {
+      if (load_errors[i].empty()) features[i] = &images[i].features;
+    }
+    CandidatePairOptions candidates = options.candidate_pairs;
+    candidates.num_candidates = options.match_candidates;
+    candidates.num_threads = options.num_threads;
+    candidates.kd_forest.seed = DeriveSeed(options.seed, kCandidateSeedSalt);
+    for (const auto& [a, b] : SelectCandidatePairs(features, candidates)) {
+      if (in_window(a, b)) pair_list.emplace_back(a, b);
+    }
+    result.timings.push_back({"candidate-pairs", SecondsSince(start)});
+    start = Clock::now();
+  }
+
+  // 4. Match the pairs and estimate their homographies, in parallel, one output slot per pair.
   const int num_pairs = static_cast<int>(pair_list.size());
   std::vector<StitchPairReport> pair_reports(num_pairs);
   std::vector<PairMatches> pair_matches(num_pairs);

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "convexstitch/core/status.h"
@@ -154,5 +155,45 @@ struct FeatureMatch {
 std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
                                         const ImageFeatures& features2,
                                         const MatchOptions& options = {});
+
+// Which image pairs are worth matching, from one nearest-neighbour search over all images
+// (Brown & Lowe, "Automatic panoramic image stitching using invariant features", IJCV 2007,
+// Sec. 3-4): every feature votes for the images of its k nearest neighbours in feature space,
+// and each image keeps the m images with the most votes as its matching candidates.
+struct CandidatePairOptions {
+  // Candidate images kept per image (Brown & Lowe's m = 6). Must be >= 1.
+  int num_candidates = 6;
+  // Features of each image that vote: its strongest, by ImageFeatures::responses (ties: lower
+  // index). Bounds the index at (number of images) x features_per_image points. Must be >= 1.
+  int features_per_image = 500;
+  // Nearest neighbours per voting feature, in other images (Brown & Lowe's k = 4: a scene
+  // point may be seen by several images). Must be in [1, 16].
+  int neighbors = 4;
+  // The one kd-forest over the voting features of all images; its checks count only the
+  // features of other images. Votes are a coarse overlap signal, so the default 64 checks
+  // (not the pipeline matcher's 128) suffice.
+  KdForestOptions kd_forest;
+  // Threads of the neighbour search; the result is identical for every value. Must be >= 1.
+  int num_threads = 1;
+
+  bool Validate(std::string* why) const;
+};
+
+// Candidate pairs of `images` (entries may be null: images that failed to load, which are
+// skipped), as indices into `images`, each pair (a, b) with a < b, sorted, no duplicates.
+// Every non-null image's strongest options.features_per_image features go into one randomized
+// kd-forest; each of them is searched for its options.neighbors nearest neighbours among the
+// features of the other images, and every neighbour found is one vote for the pair (own image,
+// neighbour's image). Each image then keeps the options.num_candidates other images with the
+// most of its votes (ties: lower index; at least one vote), and the result is the union of
+// these choices, so an image is in at most num_candidates pairs of its own choosing and the
+// result has at most (number of images) x num_candidates pairs. Cost: O(n s log(n s)) for n
+// images of s voting features (the kd-forest build; the search is O(checks log) per feature)
+// and O(n s) memory, never quadratic in n. Deterministic: bit-identical for equal inputs and
+// options, for every num_threads. Fewer than two non-null images give no pairs. Throws
+// PreconditionError if options are invalid, a feature set is inconsistent or the descriptor
+// sizes differ.
+std::vector<std::pair<int, int>> SelectCandidatePairs(
+    const std::vector<const ImageFeatures*>& images, const CandidatePairOptions& options = {});
 
 }  // namespace convexstitch

@@ -26,8 +26,14 @@ struct LoadImageOptions {
   // (H-1-y, W-1-x), 8 (90 degrees counter-clockwise): (y, W-1-x); 5..8 swap width and height).
   // When false the pixels are returned in file order.
   bool apply_orientation = true;
+  // > 0: return a copy downscaled to SizeForMegapixels(upright size, max_megapixels) (area
+  // averaging, cv::INTER_AREA). Integer files are decoded and averaged in their own sample type
+  // (the averages rounded to whole codes), so the full-resolution image never exists as float:
+  // an 8-bit RGB file needs 3 bytes per pixel instead of 12 (twice that with an orientation).
+  // 0 = full resolution.
+  double max_megapixels = 0.0;
 
-  // Always true (there is nothing to get wrong yet); kept for the uniform options convention.
+  // max_megapixels must be finite and >= 0.
   bool Validate(std::string* why) const;
 };
 
@@ -41,6 +47,8 @@ struct LoadImageResult {
   // Size as stored in the file, before reorientation.
   int file_width_px = 0;
   int file_height_px = 0;
+  // Full-resolution size after reorientation (image's size unless max_megapixels downscaled it).
+  ImageSize full_size;
   // OpenImageIO format name of the reader, e.g. "png", "jpeg", "tiff", "openexr".
   std::string format_name;
   // Basic descriptive metadata found in the file, as {OpenImageIO attribute name, value as
@@ -73,6 +81,9 @@ struct SaveImageOptions {
   std::optional<PixelFormat> format;
   // JPEG quality, 1 (smallest) .. 100 (best). Ignored by other formats.
   int jpeg_quality = 95;
+  // Deflate effort of TIFF (zip) and PNG files, 1 (fastest) .. 9 (smallest)
+  // (ImageWriterOptions::deflate_level). Ignored by other formats.
+  int deflate_level = 4;
   // Metadata written as string attributes, e.g. {"Make", "Canon"}, {"Software", "..."}
   // (ImageWriterOptions::metadata). Keys must not be empty.
   std::vector<std::pair<std::string, std::string>> metadata;

@@ -32,6 +32,14 @@ class ImageSource {
   // cannot be decoded; *message (if not null) is "ok" or says why.
   virtual Status ReadRegion(
       int x0, int y0, int w, int h, float* out, std::string* message) const = 0;
+  // True if ReadRegionNative is available: the samples in the file's own type, without the
+  // conversion to float (a quarter of the data for 8-bit files, and no conversion pass).
+  virtual bool has_native_samples() const { return false; }
+  // As ReadRegion, but the samples in format()'s type: uint8 or uint16 codes (unscaled), or
+  // float, w * h * channels() of them into `out`. Throws PreconditionError when
+  // !has_native_samples(). For integer formats ReadRegion returns these codes / 255 or / 65535.
+  virtual Status ReadRegionNative(
+      int x0, int y0, int w, int h, void* out, std::string* message) const;
 };
 
 // An ImageSource over an Image in memory (not copied: `image` must outlive the source).
@@ -73,6 +81,8 @@ class ImageSourceCache {
   // Opens `path` (first subimage, all channels, EXIF orientation applied). kIoError for
   // missing, unreadable or non-image files.
   OpenResult Open(const std::string& path);
+  // Changes the bound of the decoded pixels (> 0); tiles beyond it are evicted as needed.
+  void SetMaxMegabytes(double max_megabytes);
 
   struct Impl;
 
@@ -86,6 +96,10 @@ struct ImageWriterOptions {
   // kInvalidOptions.
   std::optional<PixelFormat> format;
   int jpeg_quality = 95;  // 1 .. 100; JPEG only.
+  // Deflate effort of the lossless formats, 1 (fastest) .. 9 (smallest): TIFF's zip
+  // compression and PNG. The default 4 writes a 20 MP RGBA TIFF ~2.4x faster than OpenImageIO's
+  // default 6 for a 6.6 % larger file (docs/benchmarks.md); other formats ignore it.
+  int deflate_level = 4;
   // Tiled TIFF (tile_px x tile_px tiles). Only for formats that support tiles (TIFF, EXR);
   // others give kInvalidOptions.
   bool tiled = false;

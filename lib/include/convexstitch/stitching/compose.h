@@ -1,6 +1,7 @@
 // Compositing: warping at full resolution, gain compensation, seams, multi-band blending.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,11 +29,13 @@ enum class SeamMode {
 // Compositing of already aligned images, tile by tile. The canvas is cut into tile_px x
 // tile_px tiles, each rendered with a margin of the pixels its pyramid levels depend on, so
 // that memory is bounded by the tiles in flight, one row of finished tiles (4 (C + 1) bytes per
-// canvas column per row) and small seam-resolution and 1/256-resolution buffers -- never by
-// the canvas. Multi-band blending is split exactly: the fine levels (< 4) are computed in each
-// tile, the coarse ones once for the whole canvas on the 1/16-scale Gaussian level that a first
-// pass over the tiles produces. Results do not depend on num_threads or memory_budget_mb, and
-// depend on tile_px only through float rounding at tile margins (tested).
+// canvas column per row, 1 or 2 for a sink that quantizes) and small seam-resolution and
+// low-resolution buffers -- never by the canvas. Multi-band blending is split exactly: the K
+// fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit an eighth of the
+// budget: fewer levels per tile mean narrower tile margins) are computed in each tile, the
+// coarse ones once for the whole canvas on the 1 / 2^K-scale Gaussian level that a first pass
+// over the tiles produces. Results do not depend on num_threads, and depend on tile_px and
+// memory_budget_mb only through float rounding at tile margins (tested).
 struct ComposeOptions {
   BlendMode blend = BlendMode::kMultiband;
   SeamMode seam = SeamMode::kDistance;
@@ -99,6 +102,7 @@ struct ComposeResult {
   CanvasBounds canvas;                     // After cropping.
   std::vector<std::vector<double>> gains;  // Per image, per channel (all 1 when disabled).
   int num_bands = 0;                       // Multiband levels actually used (0 for other modes).
+  int fine_levels = 0;                     // Of those, rendered per tile (the rest canvas-wide).
   double seam_scale = 0.0;                 // Seam-resolution pixels per canvas pixel (<= 1).
   int num_tiles = 0;                       // Render tiles (per pass).
   int tile_px = 0;                         // Tile side used (tile_px, or smaller for the budget).
@@ -120,6 +124,12 @@ class PanoramaSink {
   // Rows [y0, y0 + rows.height_px) of the output, full width; y0 is the number of rows
   // delivered before. A non-ok status aborts Compose (with this message).
   virtual Status WriteRows(int y0, const Image& rows, std::string* message) = 0;
+  // Asked after Begin: the integer format the sink stores the samples in, if it rounds them to
+  // one (a file writer), else nullopt (keep the float values). When set, Compose may deliver
+  // rows already rounded to that format's codes (values k / 255 or k / 65535, clamped to
+  // [0, 1]), which lets it buffer a row of finished tiles in 1 or 2 bytes per sample instead
+  // of 4; the sink's own rounding then reproduces the same codes.
+  virtual std::optional<PixelFormat> quantized_format() const { return std::nullopt; }
 };
 
 // A sink that keeps the panorama in memory.

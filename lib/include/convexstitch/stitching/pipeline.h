@@ -5,6 +5,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -39,6 +40,16 @@ struct StitchOptions {
   MatchOptions matching{.matcher = MatcherKind::kKdForest, .kd_forest = {.checks = 128}};
   // 0 = match all pairs; k > 0 = only pairs at most k apart in file order (long sequences).
   int match_neighbors = 0;
+  // 0 = match every pair (within match_neighbors). m > 0: when that would match more than
+  // m x (loaded images) pairs - without match_neighbors, for more than 2m + 1 images - only
+  // the pairs SelectCandidatePairs chooses are matched (Brown & Lowe 2007, Sec. 4: each image
+  // with its m best candidates by k-nearest-neighbour votes), intersected with the
+  // match_neighbors window if set: at most m x (loaded images) pairs, so no stage is quadratic
+  // in the image count. Smaller sets match every pair as before. Must be >= 0.
+  int match_candidates = 6;
+  // The candidate selection's other parameters. Its num_candidates (match_candidates),
+  // num_threads (num_threads) and kd_forest.seed (derived from seed) are overridden.
+  CandidatePairOptions candidate_pairs;
   HomographyEstimationOptions estimation;  // Pairwise geometry (default: M-estimator+ConvexDLT).
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
@@ -87,6 +98,13 @@ struct StitchPanorama {
   bool rendered = false;
 };
 
+// How StitchResult::pairs were chosen (StitchOptions::match_candidates).
+enum class PairSelection {
+  kAllPairs,    // Every pair of loaded images (within match_neighbors if set).
+  kCandidates,  // SelectCandidatePairs (within match_neighbors if set).
+};
+std::string_view PairSelectionToString(PairSelection selection);  // "all-pairs", "candidates"
+
 struct StitchStageTiming {
   std::string stage;
   double seconds = 0.0;
@@ -96,7 +114,8 @@ struct StitchResult {
   Status status = Status::kInvalidInput;
   std::string message = "Stitch() was not called.";
   std::vector<StitchInputReport> inputs;
-  std::vector<StitchPairReport> pairs;
+  std::vector<StitchPairReport> pairs;  // The pairs matched, in increasing (a, b) order.
+  PairSelection pair_selection = PairSelection::kAllPairs;
   std::vector<StitchPanorama> panoramas;
   std::vector<StitchStageTiming> timings;
   bool ok() const { return status == Status::kOk; }
