@@ -190,14 +190,16 @@ class InverseMap {
   struct Columns {
     std::vector<double> ux, sin_ux, cos_ux;
   };
-  void PrepareColumns(const CanvasBounds& canvas, int u0, int count, Columns* columns) const {
+  // Columns u0, u0 + step, ..., u0 + (count - 1) step.
+  void PrepareColumns(
+      const CanvasBounds& canvas, int u0, int count, Columns* columns, int step = 1) const {
     constexpr double kPi = std::numbers::pi;
     columns->ux.resize(static_cast<std::size_t>(count));
     columns->sin_ux.resize(static_cast<std::size_t>(count));
     columns->cos_ux.resize(static_cast<std::size_t>(count));
     const bool curved = model_ == MotionModel::kRotation && projection_ != ProjectionKind::kPlane;
     for (int c = 0; c < count; ++c) {
-      const double ux = (canvas.x0 + (u0 + c)) * inv_scale_;
+      const double ux = (canvas.x0 + (u0 + c * step)) * inv_scale_;
       columns->ux[static_cast<std::size_t>(c)] = ux;
       if (!curved) continue;
       const bool ok = std::abs(ux) <= kPi;
@@ -270,6 +272,131 @@ class InverseMap {
   double f_ = 1.0, cx_ = 0.0, cy_ = 0.0;
 };
 
+// Canvas pixels between exactly mapped knots, per side: the map of a rotation or homography
+// bends by well under 0.01 px over 8 px at panorama focal lengths, below cv::remap's own 1/32 px
+// quantization, and the exact map (two divisions and a 3 x 3 product per pixel) was the
+// largest single cost of warping.
+constexpr int kMapKnotPx = 8;
+// Largest summed source displacement along a knot cell's edges that is interpolated: 16
+// source px per canvas px (a strong minification); steeper cells are mapped exactly.
+constexpr double kMaxKnotStepPx = 6.0 * 16.0 * kMapKnotPx;
+
+// Surface -> image coordinates of the canvas pixels of `rect`, row by row: exact at the knots
+// (canvas pixels whose u and v are multiples of kMapKnotPx), bilinear in between, and exact in
+// a knot cell with a corner that has no image point (behind the camera, beyond +-pi). A
+// pixel's value depends on its canvas position only, not on `rect`, so the overlapping warps
+// of neighbouring tiles agree bit for bit.
+class RowMapper {
+ public:
+  RowMapper(const InverseMap& inverse, const CanvasBounds& canvas, const cv::Rect& rect)
+      : inverse_(inverse), canvas_(canvas), rect_(rect) {
+    constexpr int g = kMapKnotPx;
+    kc0_ = FloorDiv(rect.x, g);
+    kr0_ = FloorDiv(rect.y, g);
+    num_kc_ = FloorDiv(rect.x + rect.width - 1, g) + 2 - kc0_;
+    const int num_kr = FloorDiv(rect.y + rect.height - 1, g) + 2 - kr0_;
+    InverseMap::Columns knot_columns;
+    inverse.PrepareColumns(canvas, kc0_ * g, num_kc_, &knot_columns, g);
+    knot_x_.resize(static_cast<std::size_t>(num_kc_) * num_kr);
+    knot_y_.resize(knot_x_.size());
+    for (int kr = 0; kr < num_kr; ++kr) {
+      const std::size_t at = static_cast<std::size_t>(kr) * num_kc_;
+      inverse.MapRow(canvas, knot_columns, (kr0_ + kr) * g, num_kc_, &knot_x_[at], &knot_y_[at]);
+    }
+    for (int kr = 0; kr + 1 < num_kr; ++kr) {
+      for (int k = 0; k + 1 < num_kc_; ++k) {
+        const std::size_t a = static_cast<std::size_t>(kr) * num_kc_ + k;
+        const std::size_t b = a + static_cast<std::size_t>(num_kc_);
+        if (!CellOk(&knot_x_[a], &knot_y_[a], &knot_x_[b], &knot_y_[b])) continue;
+        for (const std::size_t i : {a, a + 1, b, b + 1}) {
+          min_x_ = std::min(min_x_, knot_x_[i]);
+          max_x_ = std::max(max_x_, knot_x_[i]);
+          min_y_ = std::min(min_y_, knot_y_[i]);
+          max_y_ = std::max(max_y_, knot_y_[i]);
+        }
+      }
+    }
+    cell_ok_.resize(static_cast<std::size_t>(num_kc_));
+    row_x_.resize(static_cast<std::size_t>(num_kc_));
+    row_y_.resize(static_cast<std::size_t>(num_kc_));
+  }
+
+  // Bounds of every knot of a cell that MapRow interpolates (rows that need exact values
+  // report it, and their values must be bounded separately): interpolated values are convex
+  // combinations of their cell's corners.
+  double min_x() const { return min_x_; }
+  double max_x() const { return max_x_; }
+  double min_y() const { return min_y_; }
+  double max_y() const { return max_y_; }
+
+  // x, y of canvas row v (rect's columns); NaN where there is no image point. Returns true
+  // if some of them were mapped exactly (not interpolated).
+  bool MapRow(int v, double* x, double* y) const {
+    constexpr int g = kMapKnotPx;
+    const int kr = FloorDiv(v, g) - kr0_;
+    const double fy = static_cast<double>(v - (kr + kr0_) * g) / g;
+    const double* x0 = &knot_x_[static_cast<std::size_t>(kr) * num_kc_];
+    const double* y0 = &knot_y_[static_cast<std::size_t>(kr) * num_kc_];
+    const double* x1 = x0 + num_kc_;
+    const double* y1 = y0 + num_kc_;
+    for (int k = 0; k < num_kc_; ++k) {
+      row_x_[static_cast<std::size_t>(k)] = (1.0 - fy) * x0[k] + fy * x1[k];
+      row_y_[static_cast<std::size_t>(k)] = (1.0 - fy) * y0[k] + fy * y1[k];
+    }
+    for (int k = 0; k + 1 < num_kc_; ++k) {
+      cell_ok_[static_cast<std::size_t>(k)] = CellOk(x0 + k, y0 + k, x1 + k, y1 + k);
+    }
+    bool exact_needed = false;
+    for (int c = 0; c < rect_.width; ++c) {
+      const int u = rect_.x + c;
+      const int k = FloorDiv(u, g) - kc0_;
+      if (!cell_ok_[static_cast<std::size_t>(k)]) {
+        exact_needed = true;
+        continue;
+      }
+      const double fx = static_cast<double>(u - (k + kc0_) * g) / g;
+      x[c] = (1.0 - fx) * row_x_[static_cast<std::size_t>(k)] +
+             fx * row_x_[static_cast<std::size_t>(k) + 1];
+      y[c] = (1.0 - fx) * row_y_[static_cast<std::size_t>(k)] +
+             fx * row_y_[static_cast<std::size_t>(k) + 1];
+    }
+    if (!exact_needed) return false;
+    InverseMap::Columns columns;
+    inverse_.PrepareColumns(canvas_, rect_.x, rect_.width, &columns);
+    std::vector<double> ex(static_cast<std::size_t>(rect_.width)), ey(ex.size());
+    inverse_.MapRow(canvas_, columns, v, rect_.width, ex.data(), ey.data());
+    for (int c = 0; c < rect_.width; ++c) {
+      const int k = FloorDiv(rect_.x + c, g) - kc0_;
+      if (cell_ok_[static_cast<std::size_t>(k)]) continue;
+      x[c] = ex[static_cast<std::size_t>(c)];
+      y[c] = ey[static_cast<std::size_t>(c)];
+    }
+    return true;
+  }
+
+ private:
+  // Whether the cell with corners (x0, y0)[0..1] (upper knots) and (x1, y1)[0..1] is
+  // interpolated: all corners mapped, and knot steps within kMaxKnotStepPx (steeper means a
+  // near-singular map, a horizon: exact there).
+  static bool CellOk(const double* x0, const double* y0, const double* x1, const double* y1) {
+    const double step = std::abs(x0[1] - x0[0]) + std::abs(y0[1] - y0[0]) +
+                        std::abs(x1[0] - x0[0]) + std::abs(y1[0] - y0[0]) +
+                        std::abs(x1[1] - x1[0]) + std::abs(y1[1] - y1[0]);
+    return step <= kMaxKnotStepPx;  // False for NaN and infinities.
+  }
+
+  const InverseMap& inverse_;
+  const CanvasBounds& canvas_;
+  cv::Rect rect_;
+  int kc0_ = 0, kr0_ = 0, num_kc_ = 0;
+  std::vector<double> knot_x_, knot_y_;  // num_kr x num_kc knots, row-major.
+  double min_x_ = std::numeric_limits<double>::infinity(), max_x_ = -min_x_;
+  double min_y_ = min_x_, max_y_ = -min_x_;
+  // Per MapRow call (MapRow is const for callers; one mapper per thread).
+  mutable std::vector<char> cell_ok_;
+  mutable std::vector<double> row_x_, row_y_;
+};
+
 // Everything needed to warp one image.
 struct WarpSource {
   const ImageSource* source = nullptr;
@@ -339,13 +466,20 @@ bool WarpInto(const WarpSource& ws,
     map_y.create(rect.height, rect.width, CV_32F);
   }
   std::vector<double> xs(static_cast<std::size_t>(rect.width)), ys(xs.size());
-  InverseMap::Columns columns;
-  ws.inverse.PrepareColumns(canvas, rect.x, rect.width, &columns);
+  const RowMapper mapper(ws.inverse, canvas, rect);
   int crop_x0 = 0, crop_y0 = 0, crop_x1 = 0, crop_y1 = 0;
-  double min_x = std::numeric_limits<double>::infinity(), max_x_seen = -min_x;
-  double min_y = min_x, max_y_seen = -min_x;
+  // The source region: the interpolated coordinates lie within the knots' bounds; rows with
+  // exactly mapped pixels are bounded pixel by pixel below.
+  double min_x = std::clamp(mapper.min_x(), -1.0, max_x + 0.5);
+  double max_x_seen = std::clamp(mapper.max_x(), -1.0, max_x + 0.5);
+  double min_y = std::clamp(mapper.min_y(), -1.0, max_y + 0.5);
+  double max_y_seen = std::clamp(mapper.max_y(), -1.0, max_y + 0.5);
+  if (!(mapper.min_x() <= mapper.max_x())) {  // No interpolated cell.
+    min_x = min_y = std::numeric_limits<double>::infinity();
+    max_x_seen = max_y_seen = -min_x;
+  }
   for (int r = 0; r < rect.height; ++r) {
-    ws.inverse.MapRow(canvas, columns, rect.y + r, rect.width, xs.data(), ys.data());
+    const bool exact_row = mapper.MapRow(rect.y + r, xs.data(), ys.data());
     std::uint8_t* valid = mask.ptr<std::uint8_t>(r);
     float* mx = need_pixels ? map_x.ptr<float>(r) : nullptr;
     float* my = need_pixels ? map_y.ptr<float>(r) : nullptr;
@@ -367,6 +501,7 @@ bool WarpInto(const WarpSource& ws,
       y = std::clamp(y, -1.0, max_y + 0.5);
       mx[c] = static_cast<float>(x);
       my[c] = static_cast<float>(y);
+      if (!exact_row) continue;
       min_x = std::min(min_x, x);
       max_x_seen = std::max(max_x_seen, x);
       min_y = std::min(min_y, y);
@@ -567,13 +702,29 @@ bool DownsampleSource(
   out->create(h, w, CV_32FC(out_channels));
   const int strip_rows = std::max(1, kDownsampleStripPx / fy);
   std::vector<float> raw, converted;
+  std::vector<unsigned char> codes;
+  const PixelFormat format = ws.source->format();
+  const bool native = ws.source->has_native_samples() && format != PixelFormat::kFloat32;
+  const bool eight_bit = format == PixelFormat::kUInt8;
   std::string why;
   for (int r0 = 0; r0 < h; r0 += strip_rows) {
     const int rows = std::min(strip_rows, h - r0);
     const int src_rows = rows * fy;
-    raw.resize(static_cast<std::size_t>(ws.size.width_px) * src_rows * ws.src_channels);
-    if (ws.source->ReadRegion(0, r0 * fy, ws.size.width_px, src_rows, raw.data(), &why) !=
-        Status::kOk) {
+    const std::size_t samples = static_cast<std::size_t>(ws.size.width_px) * src_rows *
+                                static_cast<std::size_t>(ws.src_channels);
+    raw.resize(samples);
+    if (native) {  // The file's codes, scaled here (cheaper than the cache's conversion).
+      codes.resize(samples * (eight_bit ? 1 : 2));
+      if (ws.source->ReadRegionNative(0, r0 * fy, ws.size.width_px, src_rows, codes.data(), &why) !=
+          Status::kOk) {
+        *error = why;
+        return false;
+      }
+      const cv::Mat coded(1, static_cast<int>(samples), eight_bit ? CV_8U : CV_16U, codes.data());
+      cv::Mat as_float(1, static_cast<int>(samples), CV_32F, raw.data());
+      coded.convertTo(as_float, CV_32F, eight_bit ? 1.0 / 255.0 : 1.0 / 65535.0);
+    } else if (ws.source->ReadRegion(0, r0 * fy, ws.size.width_px, src_rows, raw.data(), &why) !=
+               Status::kOk) {
       *error = why;
       return false;
     }
@@ -867,7 +1018,10 @@ struct TileInputs {
 };
 
 // Warps every image that touches `context` (pixels over its fine domain or ROI, masks) and
-// labels each pixel with the valid image of highest seam score (ties: lower index).
+// labels each pixel with the valid image of highest seam score (ties: lower index). With
+// `rendering` (pass 2), images whose ROI misses the context are left out: their seam weight
+// is 0 over the whole context, so they add nothing to its fine levels (pass 1 needs them for
+// their stored coarse Gaussian).
 bool GatherTile(const std::vector<ImagePlan>& plans,
                 const Layout& layout,
                 const CanvasBounds& canvas,
@@ -875,6 +1029,7 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
                 const cv::Rect& context,
                 int channels,
                 bool need_pixels,
+                bool rendering,
                 TileInputs* tile,
                 std::string* error) {
   tile->context = context;
@@ -889,6 +1044,7 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     // Gaussian is stored there), also where the image itself covers nothing.
     if (region.empty()) continue;
     if (domain == plan.ws.roi && (region & canvas_rect).empty()) continue;
+    if (rendering && (plan.ws.roi & context).empty()) continue;
     cv::Mat pixels;
     if (need_pixels) pixels.create(region.height, region.width, CV_32FC(channels));
     cv::Mat mask(region.height, region.width, CV_8U);
@@ -1591,7 +1747,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       const cv::Rect& core = cores[static_cast<std::size_t>(t)];
       TileInputs tile;
       if (!GatherTile(plans, layout, canvas, grid, multiband ? pass1_context_of(core) : core,
-                      channels, multiband, &tile, &errors[static_cast<std::size_t>(t)])) {
+                      channels, multiband, /*rendering=*/false, &tile,
+                      &errors[static_cast<std::size_t>(t)])) {
         return;
       }
       // Tile columns start at multiples of tile_px (a multiple of 8): each coverage byte
@@ -1688,8 +1845,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     ParallelFor(pass2.workers, 0, static_cast<int>(row.size()), [&](int t) {
       const cv::Rect& core = row[static_cast<std::size_t>(t)];
       TileInputs tile;
-      if (!GatherTile(plans, layout, canvas, grid, context_of(core), channels, true, &tile,
-                      &errors[static_cast<std::size_t>(t)])) {
+      if (!GatherTile(plans, layout, canvas, grid, context_of(core), channels, true,
+                      /*rendering=*/true, &tile, &errors[static_cast<std::size_t>(t)])) {
         return;
       }
       cv::Mat rendered;
