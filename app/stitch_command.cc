@@ -437,6 +437,10 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
       pj["num_bands"] = pano.composed.num_bands;
       pj["fine_levels"] = pano.composed.fine_levels;
       pj["tile_px"] = pano.composed.tile_px;
+      pj["compose_timings_s"] = {{"seams", pano.composed.seams_s},
+                                 {"pass1", pano.composed.pass1_s},
+                                 {"coarse", pano.composed.coarse_s},
+                                 {"pass2", pano.composed.pass2_s}};
       // Per image, the transform into OUTPUT pixel coordinates.
       const CanvasBounds& c = pano.composed.canvas;
       Eigen::Matrix3d T_pano_from_surface = Eigen::Matrix3d::Identity();

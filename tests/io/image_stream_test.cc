@@ -279,6 +279,53 @@ TEST_F(ImageStreamTest, NativeRegionsAreTheFileCodesOfTheFloatRegions) {
   EXPECT_THROW(memory.ReadRegionNative(0, 0, 1, 1, buffer, nullptr), PreconditionError);
 }
 
+// The full-resolution codes a downscaled load keeps read exactly like the file through the
+// cache: same floats, same codes, every orientation; float files keep none.
+TEST_F(ImageStreamTest, KeptFullResolutionCodesReadLikeTheFile) {
+  constexpr int kFileW = 61, kFileH = 45;
+  WriteWithOiio(Path("k8.tif"), QuantizedImage(kFileW, kFileH, 3, 255, PixelFormat::kUInt8, 24),
+                OIIO::TypeDesc::UINT8, 6);
+  WriteWithOiio(Path("k16.tif"), QuantizedImage(kFileW, kFileH, 1, 65535, PixelFormat::kUInt16, 25),
+                OIIO::TypeDesc::UINT16, 1);
+  ImageSourceCache cache(4.0);
+  LoadImageOptions options;
+  options.max_megapixels = 0.001;
+  options.keep_full_resolution = true;
+  for (const std::string& name : {"k8.tif", "k16.tif"}) {
+    SCOPED_TRACE(name);
+    const LoadImageResult loaded = LoadImage(Path(name), options);
+    ASSERT_TRUE(loaded.ok()) << loaded.message;
+    ASSERT_NE(loaded.full_resolution, nullptr);
+    EXPECT_LT(loaded.image.width_px, loaded.full_size.width_px);  // The downscaled copy.
+    ImageSourceCache::OpenResult opened = cache.Open(Path(name));
+    ASSERT_TRUE(opened.ok()) << opened.message;
+    const ImageSource& file = *opened.source;
+    const CodedImageSource& kept = *loaded.full_resolution;
+    ASSERT_EQ(kept.width_px(), file.width_px());
+    ASSERT_EQ(kept.height_px(), file.height_px());
+    ASSERT_EQ(kept.channels(), file.channels());
+    ASSERT_EQ(kept.format(), file.format());
+    const std::size_t sample_bytes = file.format() == PixelFormat::kUInt8 ? 1 : 2;
+    for (const Region& r : RandomRegions(file.width_px(), file.height_px(), 15, 30, 26)) {
+      const std::size_t n = static_cast<std::size_t>(r.w) * r.h * file.channels();
+      std::vector<float> a(n), b(n);
+      ASSERT_EQ(file.ReadRegion(r.x0, r.y0, r.w, r.h, a.data(), nullptr), Status::kOk);
+      ASSERT_EQ(kept.ReadRegion(r.x0, r.y0, r.w, r.h, b.data(), nullptr), Status::kOk);
+      ASSERT_EQ(a, b);
+      std::vector<unsigned char> ca(n * sample_bytes), cb(n * sample_bytes);
+      ASSERT_EQ(file.ReadRegionNative(r.x0, r.y0, r.w, r.h, ca.data(), nullptr), Status::kOk);
+      ASSERT_EQ(kept.ReadRegionNative(r.x0, r.y0, r.w, r.h, cb.data(), nullptr), Status::kOk);
+      ASSERT_EQ(ca, cb);
+    }
+  }
+  ASSERT_TRUE(SaveImage(Path("f.exr"), FloatImage(40, 30, 3, 27)).ok());
+  const LoadImageResult float_file = LoadImage(Path("f.exr"), options);
+  ASSERT_TRUE(float_file.ok()) << float_file.message;
+  EXPECT_EQ(float_file.full_resolution, nullptr);
+  EXPECT_THROW(CodedImageSource(4, 4, 3, PixelFormat::kUInt8, std::vector<unsigned char>(47)),
+               PreconditionError);
+}
+
 // The deflate level trades size for time; every level decodes to the same pixels.
 TEST_F(ImageStreamTest, DeflateLevelChangesTheSizeNotThePixels) {
   const Image image = PhotoLikeImage(320, 240, 3, 19);

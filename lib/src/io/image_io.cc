@@ -188,6 +188,13 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     decoded = rotated;
   }
   result.full_size = ImageSize{decoded.cols, decoded.rows};
+  if (native && options.keep_full_resolution) {
+    CONVEXSTITCH_CHECK(decoded.isContinuous(), "decoded image is not continuous");
+    const auto* bytes = decoded.ptr<unsigned char>();
+    result.full_resolution = std::make_shared<CodedImageSource>(
+        decoded.cols, decoded.rows, spec.nchannels, source_format,
+        std::vector<unsigned char>(bytes, bytes + decoded.total() * decoded.elemSize()));
+  }
 
   ImageSize size = result.full_size;
   if (options.max_megapixels > 0.0) {

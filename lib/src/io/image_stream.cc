@@ -199,6 +199,52 @@ Status ImageSource::ReadRegionNative(
   throw PreconditionError("this ImageSource has no native samples (has_native_samples())");
 }
 
+CodedImageSource::CodedImageSource(
+    int width_px, int height_px, int channels, PixelFormat format, std::vector<unsigned char> codes)
+    : width_px_(width_px),
+      height_px_(height_px),
+      channels_(channels),
+      format_(format),
+      codes_(std::move(codes)) {
+  CONVEXSTITCH_CHECK(width_px >= 0 && height_px >= 0 && channels >= 1, "invalid coded image shape");
+  CONVEXSTITCH_CHECK(codes_.size() == SampleCount(width_px, height_px, channels) *
+                                          TypeDescFromPixelFormat(format).size(),
+                     "codes do not match the image shape");
+}
+
+Status CodedImageSource::ReadRegion(
+    int x0, int y0, int w, int h, float* out, std::string* message) const {
+  CheckRegion(*this, x0, y0, w, h, out);
+  const OIIO::TypeDesc type = TypeDescFromPixelFormat(format_);
+  const std::size_t row_samples = SampleCount(w, 1, channels_);
+  for (int y = y0; y < y0 + h; ++y) {
+    const unsigned char* src = codes_.data() + SampleCount(width_px_, y, channels_) * type.size() +
+                               SampleCount(x0, 1, channels_) * type.size();
+    // The conversion OpenImageIO's cache applies to file tiles (integer codes / 255, / 65535).
+    OIIO::convert_pixel_values(type, src, OIIO::TypeDesc::FLOAT,
+                               out + static_cast<std::size_t>(y - y0) * row_samples,
+                               static_cast<int>(row_samples));
+  }
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
+Status CodedImageSource::ReadRegionNative(
+    int x0, int y0, int w, int h, void* out, std::string* message) const {
+  CheckRegion(*this, x0, y0, w, h, out);
+  const std::size_t sample_bytes = TypeDescFromPixelFormat(format_).size();
+  const std::size_t row_bytes = SampleCount(w, 1, channels_) * sample_bytes;
+  auto* dst = static_cast<unsigned char*>(out);
+  for (int y = y0; y < y0 + h; ++y) {
+    const unsigned char* src =
+        codes_.data() +
+        (SampleCount(width_px_, y, channels_) + SampleCount(x0, 1, channels_)) * sample_bytes;
+    std::copy(src, src + row_bytes, dst + static_cast<std::size_t>(y - y0) * row_bytes);
+  }
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
 MemoryImageSource::MemoryImageSource(const Image& image) : image_(&image) {
   CONVEXSTITCH_CHECK(image.IsConsistent(), "pixel buffer does not match the image shape");
 }

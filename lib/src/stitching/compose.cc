@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -1606,6 +1607,11 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
                   {}});
   }
 
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  Clock::time_point stage_start = Clock::now();
   // 1. Seam-resolution images, then gains (before seams, as in cv::Stitcher), then seams.
   const SeamGrid grid = MakeSeamGrid(canvas, options.seam_megapixels);
   {
@@ -1732,6 +1738,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   };
   const Schedule pass1 = schedule(layout.tile, coverage_mb + level_mb);
 
+  result.seams_s = seconds_since(stage_start);
+  stage_start = Clock::now();
   // 3. Pass 1 over the (padded) domain: coverage bits, and for multiband the level-`fine`
   // Gaussians of every image.
   const std::size_t row_bytes = static_cast<std::size_t>(canvas.width_px + 7) / 8;
@@ -1799,6 +1807,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     return fail(Status::kIoError, why);
   }
 
+  result.pass1_s = seconds_since(stage_start);
+  stage_start = Clock::now();
   // 5. The coarse levels for the whole canvas (multiband).
   std::vector<cv::Mat> coarse;
   if (multiband) {
@@ -1809,6 +1819,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     }
   }
 
+  result.coarse_s = seconds_since(stage_start);
+  stage_start = Clock::now();
   // 6. Pass 2 over the output, one row of tiles at a time, into the sink. A sink that rounds
   // to an integer format gets the row of tiles buffered in that format's codes.
   const std::optional<PixelFormat> quantized =
@@ -1822,24 +1834,78 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   while (layout.tile > kMinAutoTilePx && band_mb(layout.tile) > 0.5 * options.memory_budget_mb) {
     layout.tile = std::max(kMinAutoTilePx, layout.tile / 2 / 64 * 64);
   }
-  const Schedule pass2 = schedule(layout.tile, band_mb(layout.tile) + level_mb);
+  // With more than one thread, the sink writes a row of tiles (compression, file I/O) while
+  // the next one renders, when two rows fit half the budget.
+  const bool overlap_writes =
+      options.num_threads > 1 && 2.0 * band_mb(layout.tile) <= 0.5 * options.memory_budget_mb;
+  const Schedule pass2 =
+      schedule(layout.tile, (overlap_writes ? 2.0 : 1.0) * band_mb(layout.tile) + level_mb);
   result.tile_px = layout.tile;
   result.concurrent_tiles = pass2.workers;
   result.estimated_peak_mb = std::max(pass1.peak_mb, pass2.peak_mb);
   const bool clamp = format != PixelFormat::kFloat32;
   const std::size_t row_samples = static_cast<std::size_t>(output.width) * (channels + 1);
-  std::vector<float> band;                  // Float rows (no quantization).
-  std::vector<std::uint8_t> band_codes8;    // Quantized rows, 8-bit codes.
-  std::vector<std::uint16_t> band_codes16;  // Quantized rows, 16-bit codes.
+  struct Band {
+    int y = 0, h = 0;                    // Output rows.
+    std::vector<float> values;           // Float rows (no quantization).
+    std::vector<std::uint8_t> codes8;    // Quantized rows, 8-bit codes.
+    std::vector<std::uint16_t> codes16;  // Quantized rows, 16-bit codes.
+  };
+  // Hands a band to the sink, in chunks of kSinkChunkRows rows when quantized.
+  const auto deliver = [&](Band* band, std::string* message) {
+    const int chunk_rows = quantize ? kSinkChunkRows : band->h;
+    for (int r0 = 0; r0 < band->h; r0 += chunk_rows) {
+      const int rows = std::min(chunk_rows, band->h - r0);
+      Image chunk;
+      chunk.width_px = output.width;
+      chunk.height_px = rows;
+      chunk.channels = channels + 1;
+      chunk.source_format = format;
+      if (quantize) {
+        chunk.pixels.resize(row_samples * rows);
+        const float scale = 1.0f / code_max;
+        const std::size_t first = row_samples * static_cast<std::size_t>(r0);
+        for (std::size_t k = 0; k < chunk.pixels.size(); ++k) {
+          chunk.pixels[k] = static_cast<float>(band_sample_bytes == 1 ? band->codes8[first + k]
+                                                                      : band->codes16[first + k]) *
+                            scale;
+        }
+      } else {
+        chunk.pixels = std::move(band->values);
+      }
+      if (sink->WriteRows(band->y + r0, chunk, message) != Status::kOk) return false;
+    }
+    return true;
+  };
+  Band bands[2];
+  int next_band = 0;
+  std::thread writer;
+  // Joins a running write on every way out (early returns, exceptions from the tiles).
+  struct JoinOnExit {
+    std::thread* thread;
+    ~JoinOnExit() {
+      if (thread->joinable()) thread->join();
+    }
+  } join_on_exit{&writer};
+  bool write_ok = true;
+  std::string write_error;
+  std::exception_ptr write_exception;
+  const auto finish_write = [&]() {
+    if (writer.joinable()) writer.join();
+    if (write_exception) std::rethrow_exception(write_exception);
+    return write_ok;
+  };
   for (const std::vector<cv::Rect>& row : tiles_over(output)) {
     if (row.empty()) continue;
-    const int band_y = row.front().y, band_h = row.front().height;
+    Band& band = bands[next_band];
+    band.y = row.front().y - output.y;
+    band.h = row.front().height;
     if (quantize && band_sample_bytes == 1) {
-      band_codes8.assign(row_samples * band_h, 0);
+      band.codes8.assign(row_samples * band.h, 0);
     } else if (quantize) {
-      band_codes16.assign(row_samples * band_h, 0);
+      band.codes16.assign(row_samples * band.h, 0);
     } else {
-      band.assign(row_samples * band_h, 0.0f);
+      band.values.assign(row_samples * band.h, 0.0f);
     }
     std::vector<std::string> errors(row.size());
     ParallelFor(pass2.workers, 0, static_cast<int>(row.size()), [&](int t) {
@@ -1860,45 +1926,37 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
         // Quantized: the values are in [0, 1] already (clamp).
         if (quantize && band_sample_bytes == 1) {
           for (std::size_t k = 0; k < count; ++k) {
-            band_codes8[at + k] = static_cast<std::uint8_t>(src[k] * code_max + 0.5f);
+            band.codes8[at + k] = static_cast<std::uint8_t>(src[k] * code_max + 0.5f);
           }
         } else if (quantize) {
           for (std::size_t k = 0; k < count; ++k) {
-            band_codes16[at + k] = static_cast<std::uint16_t>(src[k] * code_max + 0.5f);
+            band.codes16[at + k] = static_cast<std::uint16_t>(src[k] * code_max + 0.5f);
           }
         } else {
-          std::copy(src, src + count, band.begin() + static_cast<std::ptrdiff_t>(at));
+          std::copy(src, src + count, band.values.begin() + static_cast<std::ptrdiff_t>(at));
         }
       }
     });
+    // The previous band's write must end before this one starts (rows go in order).
+    if (!finish_write()) return fail(Status::kIoError, write_error);
     for (const std::string& error : errors) {
       if (!error.empty()) return fail(Status::kIoError, error);
     }
-    const int chunk_rows = quantize ? kSinkChunkRows : band_h;
-    for (int r0 = 0; r0 < band_h; r0 += chunk_rows) {
-      const int rows = std::min(chunk_rows, band_h - r0);
-      Image chunk;
-      chunk.width_px = output.width;
-      chunk.height_px = rows;
-      chunk.channels = channels + 1;
-      chunk.source_format = format;
-      if (quantize) {
-        chunk.pixels.resize(row_samples * rows);
-        const float scale = 1.0f / code_max;
-        const std::size_t first = row_samples * static_cast<std::size_t>(r0);
-        for (std::size_t k = 0; k < chunk.pixels.size(); ++k) {
-          chunk.pixels[k] = static_cast<float>(band_sample_bytes == 1 ? band_codes8[first + k]
-                                                                      : band_codes16[first + k]) *
-                            scale;
-        }
-      } else {
-        chunk.pixels = std::move(band);
-      }
-      if (sink->WriteRows(band_y + r0 - output.y, chunk, &why) != Status::kOk) {
-        return fail(Status::kIoError, why);
-      }
+    if (!overlap_writes) {
+      if (!deliver(&band, &why)) return fail(Status::kIoError, why);
+      continue;
     }
+    writer = std::thread([&deliver, &band, &write_ok, &write_error, &write_exception] {
+      try {
+        write_ok = deliver(&band, &write_error);
+      } catch (...) {
+        write_exception = std::current_exception();
+      }
+    });
+    next_band = 1 - next_band;
   }
+  if (!finish_write()) return fail(Status::kIoError, write_error);
+  result.pass2_s = seconds_since(stage_start);
   result.status = Status::kOk;
   result.message = "composed " + std::to_string(n) + " images on " +
                    std::to_string(result.canvas.width_px) + " x " +

@@ -32,10 +32,12 @@ Point2 ToFullResolution(const Point2& p, double sx, double sy) {
   return Point2((p.x() + 0.5) * sx - 0.5, (p.y() + 0.5) * sy - 0.5);
 }
 
-// Full-resolution pixels are not kept: compositing reads them again through a bounded cache.
+// Full-resolution pixels are kept as file codes only when all inputs' codes fit the cache's
+// share of the budget; otherwise compositing reads them again through the bounded cache.
 struct LoadedImage {
-  ImageSize size;          // Full resolution, upright.
-  ImageFeatures features;  // Keypoints already in full-resolution pixels.
+  ImageSize size;                                 // Full resolution, upright.
+  ImageFeatures features;                         // Keypoints already in full-resolution pixels.
+  std::shared_ptr<const CodedImageSource> codes;  // Or null: read through the cache.
 };
 
 // Returns the heap memory freed by a stage (decoded images, SIFT pyramids) to the system: the
@@ -72,8 +74,12 @@ double BytesPerSample(PixelFormat format) {
 // decoded twice while the compositor sweeps down the canvas), at most a quarter of the budget
 // (and 512 MB); the rest is the compositor's working set. Caching more gains nothing: each
 // input strip is needed by two consecutive rows of tiles at most.
+constexpr double kMinCacheMb = 16.0;
+// Share of the budget for the registration stage's images in flight.
+constexpr double kLoadBudgetFraction = 0.25;
 double CacheMegabytes(double budget_mb, double row_band_mb) {
-  return std::clamp(kCacheSlack * row_band_mb, 16.0, std::clamp(budget_mb / 4.0, 16.0, 512.0));
+  return std::clamp(kCacheSlack * row_band_mb, kMinCacheMb,
+                    std::clamp(budget_mb / 4.0, kMinCacheMb, 512.0));
 }
 
 // The output's metadata: the first image's copied attributes (LoadImageResult::metadata), and
@@ -185,7 +191,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   ImageSourceCache cache(CacheMegabytes(options.memory_budget_mb, 1e9));
   // The sources opened here are the ones compositing reads later.
   std::vector<ImageSourceCache::OpenResult> file_sources(n);
-  double largest_load_mb = 0.0, row_band_mb = 0.0;
+  double largest_load_mb = 0.0, row_band_mb = 0.0, all_codes_mb = 0.0;
+  bool all_integer = true;
   for (int i = 0; i < n; ++i) {
     file_sources[i] = cache.Open(image_paths[i]);
     if (!file_sources[i].ok()) continue;  // LoadImage reports it below.
@@ -200,23 +207,37 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
                  std::max(2.0 * sample_bytes * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
     row_band_mb += sample_bytes * source.width_px() *
                    std::min<double>(source.height_px(), kCacheRowsPerImage) / 1e6;
+    all_codes_mb += sample_bytes * pixels / 1e6;
+    all_integer = all_integer && source.format() != PixelFormat::kFloat32;
   }
-  const double cache_mb = CacheMegabytes(options.memory_budget_mb, row_band_mb);
-  cache.SetMaxMegabytes(cache_mb);
+  // When every input's codes fit the cache's share of the budget, the load stage keeps them
+  // (as decoded for registration) and compositing reads them from memory: no second decode of
+  // every file and no cache look-ups. Otherwise a cache of a row of tiles' input rows.
+  const double cache_cap_mb = CacheMegabytes(options.memory_budget_mb, 1e9);
+  const bool keep_codes = all_integer && all_codes_mb <= cache_cap_mb;
+  const double cache_mb =
+      keep_codes ? all_codes_mb : CacheMegabytes(options.memory_budget_mb, row_band_mb);
+  cache.SetMaxMegabytes(keep_codes ? kMinCacheMb : cache_mb);
+  // Images in flight: as many as fit a quarter of the budget (SIFT's pyramids are ~150 MB per
+  // 0.6 MP registration image; OpenCV parallelizes inside each detection). At the default
+  // budget that is one: measured on 7 x 3.8 MP, 0.15 s slower than two and 120 MB less peak.
   const int load_threads =
-      std::clamp(static_cast<int>(options.memory_budget_mb / std::max(largest_load_mb, 1.0)), 1,
-                 options.num_threads);
+      std::clamp(static_cast<int>(kLoadBudgetFraction * options.memory_budget_mb /
+                                  std::max(largest_load_mb, 1.0)),
+                 1, options.num_threads);
   internal::ParallelFor(n, load_threads, [&](int i) {
     // Decoded and downscaled in the file's sample type: the full-resolution pixels exist only
     // as codes (3 bytes per pixel for 8-bit RGB), and are freed before SIFT allocates its
     // pyramids, so the two never coexist. Compositing reads them again through the cache.
     LoadImageOptions load;
     load.max_megapixels = options.work_megapixels;
+    load.keep_full_resolution = keep_codes;
     LoadImageResult loaded = LoadImage(image_paths[i], load);
     if (!loaded.ok()) {
       load_errors[i] = loaded.message;
       return;
     }
+    images[i].codes = std::move(loaded.full_resolution);
     input_metadata[i] = std::move(loaded.metadata);
     Image work = std::move(loaded.image);
     if (work.source_format == PixelFormat::kFloat32) ExposeForFeatures(&work);
@@ -505,7 +526,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       continue;
     }
     start = Clock::now();
-    // The inputs again, at full resolution, through a cache bounded by the memory budget.
+    // The inputs again, at full resolution: kept codes, or through a cache bounded by the
+    // memory budget.
     std::vector<const ImageSource*> inputs;
     std::string open_error;
     for (int i : members) {
@@ -517,7 +539,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
         open_error = image_paths[i] + ": the file changed while stitching";
       }
       if (!open_error.empty()) break;
-      inputs.push_back(opened.source.get());
+      inputs.push_back(images[i].codes ? static_cast<const ImageSource*>(images[i].codes.get())
+                                       : opened.source.get());
     }
     if (!open_error.empty()) {
       pano.status_message = "compositing failed: " + open_error;

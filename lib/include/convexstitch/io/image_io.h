@@ -8,6 +8,7 @@
 // calling thread immediately).
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -15,6 +16,7 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_stream.h"
 
 namespace convexstitch {
 
@@ -32,6 +34,10 @@ struct LoadImageOptions {
   // an 8-bit RGB file needs 3 bytes per pixel instead of 12 (twice that with an orientation).
   // 0 = full resolution.
   double max_megapixels = 0.0;
+  // With max_megapixels > 0, for 8- and 16-bit files: also keep the full-resolution codes
+  // (upright) in LoadImageResult::full_resolution, e.g. to compose from them without decoding
+  // the file again (3 bytes per pixel for 8-bit RGB).
+  bool keep_full_resolution = false;
 
   // max_megapixels must be finite and >= 0.
   bool Validate(std::string* why) const;
@@ -49,6 +55,8 @@ struct LoadImageResult {
   int file_height_px = 0;
   // Full-resolution size after reorientation (image's size unless max_megapixels downscaled it).
   ImageSize full_size;
+  // keep_full_resolution: the full-resolution codes (null for float files or when not asked).
+  std::shared_ptr<const CodedImageSource> full_resolution;
   // OpenImageIO format name of the reader, e.g. "png", "jpeg", "tiff", "openexr".
   std::string format_name;
   // Basic descriptive metadata found in the file, as {OpenImageIO attribute name, value as

@@ -6,6 +6,7 @@
 // float samples unchanged, pixel frames upright (EXIF orientation applied, as LoadImage does).
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <string>
@@ -40,6 +41,34 @@ class ImageSource {
   // !has_native_samples(). For integer formats ReadRegion returns these codes / 255 or / 65535.
   virtual Status ReadRegionNative(
       int x0, int y0, int w, int h, void* out, std::string* message) const;
+};
+
+// An ImageSource over decoded file samples held in memory: uint8 or uint16 codes (unscaled)
+// or floats, channels() per pixel, row-major (LoadImage keeps them with
+// LoadImageOptions::keep_full_resolution). Float reads convert exactly as the cache's sources
+// do, so both kinds of source give the same values for the same file.
+class CodedImageSource final : public ImageSource {
+ public:
+  // codes.size() must be width_px * height_px * channels * (1, 2 or 4 bytes by format).
+  CodedImageSource(int width_px,
+                   int height_px,
+                   int channels,
+                   PixelFormat format,
+                   std::vector<unsigned char> codes);
+  int width_px() const override { return width_px_; }
+  int height_px() const override { return height_px_; }
+  int channels() const override { return channels_; }
+  PixelFormat format() const override { return format_; }
+  Status ReadRegion(int x0, int y0, int w, int h, float* out, std::string* message) const override;
+  bool has_native_samples() const override { return true; }
+  Status ReadRegionNative(
+      int x0, int y0, int w, int h, void* out, std::string* message) const override;
+  std::size_t size_bytes() const { return codes_.size(); }
+
+ private:
+  int width_px_, height_px_, channels_;
+  PixelFormat format_;
+  std::vector<unsigned char> codes_;
 };
 
 // An ImageSource over an Image in memory (not copied: `image` must outlive the source).

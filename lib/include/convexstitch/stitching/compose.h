@@ -108,10 +108,15 @@ struct ComposeResult {
   int tile_px = 0;                         // Tile side used (tile_px, or smaller for the budget).
   int concurrent_tiles = 0;                // Tiles rendered at once (budget and threads).
   double estimated_peak_mb = 0.0;          // Working set estimate of the chosen schedule.
+  // Wall time of the stages, seconds: seam grid, gains and seams; pass 1 (coverage, coarse
+  // Gaussians); the canvas-wide coarse blend; pass 2 (rendering, including the sink's writes).
+  double seams_s = 0.0, pass1_s = 0.0, coarse_s = 0.0, pass2_s = 0.0;
   bool ok() const { return status == Status::kOk; }
 };
 
-// Receives a composed panorama row band by row band, top to bottom.
+// Receives a composed panorama row band by row band, top to bottom. With num_threads > 1,
+// Compose may call WriteRows from a thread of its own (never two calls at once, always in row
+// order) while it renders the next band.
 class PanoramaSink {
  public:
   virtual ~PanoramaSink() = default;
