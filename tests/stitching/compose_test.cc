@@ -185,6 +185,15 @@ double PsnrAgainstWorld(const Scene& scene, const ComposeResult& composed) {
   return 10.0 * std::log10(1.0 / (squared / static_cast<double>(count)));
 }
 
+// Largest |a - b| over the samples of two images of one shape.
+float MaxAbsDifference(const Image& a, const Image& b) {
+  float max_error = 0.0f;
+  for (std::size_t k = 0; k < a.pixels.size(); ++k) {
+    max_error = std::max(max_error, std::abs(a.pixels[k] - b.pixels[k]));
+  }
+  return max_error;
+}
+
 ComposeResult ComposeScene(const Scene& scene, const ComposeOptions& options) {
   const CanvasResult canvas = ComputeCanvas(scene.mapping);
   EXPECT_TRUE(canvas.ok()) << canvas.message;
@@ -585,11 +594,7 @@ TEST(ComposeTiles, TiledRenderingMatchesOneTile) {
       EXPECT_EQ(whole.num_tiles, 1);
       EXPECT_GT(tiled.num_tiles, 10);
       ASSERT_EQ(whole.panorama.pixels.size(), tiled.panorama.pixels.size());
-      float max_error = 0.0f;
-      for (std::size_t k = 0; k < whole.panorama.pixels.size(); ++k) {
-        max_error =
-            std::max(max_error, std::abs(whole.panorama.pixels[k] - tiled.panorama.pixels[k]));
-      }
+      const float max_error = MaxAbsDifference(whole.panorama, tiled.panorama);
       std::printf("blend %d bands %d (used %d): max |tiled - whole| = %g\n", static_cast<int>(mode),
                   bands, whole.num_bands, max_error);
       EXPECT_LE(max_error, kTiledTolerance);
@@ -611,10 +616,7 @@ TEST(ComposeTiles, FineLevelSplitFollowsTheBudgetNotTheResult) {
   EXPECT_EQ(roomy.fine_levels, 2);
   EXPECT_EQ(tight.fine_levels, 4);
   ASSERT_EQ(roomy.panorama.pixels.size(), tight.panorama.pixels.size());
-  float max_error = 0.0f;
-  for (std::size_t k = 0; k < roomy.panorama.pixels.size(); ++k) {
-    max_error = std::max(max_error, std::abs(roomy.panorama.pixels[k] - tight.panorama.pixels[k]));
-  }
+  const float max_error = MaxAbsDifference(roomy.panorama, tight.panorama);
   std::printf("max |K=2 - K=4| = %g\n", max_error);
   EXPECT_LE(max_error, kFineSplitTolerance);
 }

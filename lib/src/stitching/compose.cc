@@ -427,6 +427,21 @@ void ToOutputChannels(const float* src,
   }
 }
 
+// Bilinear cv::remap with BORDER_REPLICATE into `dst` (allocated: src's type, the maps' size;
+// written in place). Plane by plane beyond the 4 channels remap takes.
+void RemapReplicate(const cv::Mat& src, const cv::Mat& map_x, const cv::Mat& map_y, cv::Mat dst) {
+  if (src.channels() <= 4) {
+    cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    return;
+  }
+  std::vector<cv::Mat> planes, warped(static_cast<std::size_t>(src.channels()));
+  cv::split(src, planes);
+  for (std::size_t c = 0; c < planes.size(); ++c) {
+    cv::remap(planes[c], warped[c], map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  }
+  cv::merge(warped, dst);
+}
+
 // dst[i] = src[i] * scale[i % channels] for `count` interleaved samples (dst may be src).
 template <typename T>
 void ScaleRow(const T* src, std::size_t count, const float* scale, int channels, float* dst) {
@@ -564,18 +579,8 @@ bool WarpInto(const WarpSource& ws,
       }
       cv::mixChannels(&raw, 1, &src, 1, from_to.data(), static_cast<std::size_t>(out_channels));
     }
-    cv::Mat warped;
-    if (out_channels <= 4) {
-      cv::remap(src, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    } else {
-      std::vector<cv::Mat> planes, warped_planes(static_cast<std::size_t>(out_channels));
-      cv::split(src, planes);
-      for (int c = 0; c < out_channels; ++c) {
-        cv::remap(planes[static_cast<std::size_t>(c)], warped_planes[static_cast<std::size_t>(c)],
-                  map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-      }
-      cv::merge(warped_planes, warped);
-    }
+    cv::Mat warped(rect.height, rect.width, src.type());
+    RemapReplicate(src, map_x, map_y, warped);
     // Codes to [0, 1] and the gain in one pass.
     std::vector<float> scale(static_cast<std::size_t>(out_channels));
     for (int k = 0; k < out_channels; ++k) {
@@ -607,17 +612,7 @@ bool WarpInto(const WarpSource& ws,
     ToOutputChannels(raw.data(), static_cast<std::size_t>(crop.area()), ws.src_channels,
                      ws.colour_channels, out_channels, src.ptr<float>());
   }
-  if (out_channels <= 4) {
-    cv::remap(src, pixels, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  } else {
-    std::vector<cv::Mat> planes, warped(static_cast<std::size_t>(out_channels));
-    cv::split(src, planes);
-    for (int c = 0; c < out_channels; ++c) {
-      cv::remap(planes[static_cast<std::size_t>(c)], warped[static_cast<std::size_t>(c)], map_x,
-                map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    }
-    cv::merge(warped, pixels);
-  }
+  RemapReplicate(src, map_x, map_y, pixels);
   const std::size_t row_samples = static_cast<std::size_t>(rect.width) * out_channels;
   for (int r = 0; r < rect.height; ++r) {
     float* px = pixels.ptr<float>(r);
