@@ -447,6 +447,14 @@ TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
   EXPECT_TRUE(a == ReadFile(Output("c.png"))) << "--threads 1 and 2 differ";
   // And `compare` agrees at its strictest default.
   EXPECT_EQ(Run("compare " + Output("a.png") + " " + Output("c.png")).exit_code, 0);
+  // Tiled TIFF too, whose last tile row and column are partial (padding included in the bytes).
+  ASSERT_EQ(Run(base + Output("a.tif") + " --tiled --threads 2").exit_code, 0);
+  ASSERT_EQ(Run(base + Output("b.tif") + " --tiled --threads 2").exit_code, 0);
+  ASSERT_EQ(Run(base + Output("c.tif") + " --tiled --threads 1").exit_code, 0);
+  const std::string tiled = ReadFile(Output("a.tif"));
+  ASSERT_GT(tiled.size(), 1000u);
+  EXPECT_TRUE(tiled == ReadFile(Output("b.tif"))) << "two tiled runs differ";
+  EXPECT_TRUE(tiled == ReadFile(Output("c.tif"))) << "tiled --threads 1 and 2 differ";
 }
 
 // ---------------------------------------------------------------------------------------------

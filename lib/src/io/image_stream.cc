@@ -481,6 +481,7 @@ struct ImageWriter::Impl {
   // the file's sample type (converted by OpenImageIO as write_tiles would: a quarter of the
   // float buffer for 8-bit files, and no second, converted copy of the tile row).
   std::vector<unsigned char> tile_rows;
+  std::vector<unsigned char> tile_buffer;  // One zero-padded tile for write_tile.
   int tile_row_y0 = 0;
   int buffered_rows = 0;
 
@@ -517,10 +518,28 @@ struct ImageWriter::Impl {
     return Fail(Status::kIoError, WithDetail(path + ": " + what, out->geterror()), message);
   }
 
+  // One row of tiles from `data` (rows x width_px pixels of the file type), tile by tile, each
+  // from a full tile buffer whose part beyond the image is zero: OpenImageIO 2.4's write_tiles
+  // pads partial edge tiles with whatever its scratch memory held, which made the bytes of
+  // equal files differ between runs.
   Status WriteTileRow(int y0, int rows, const unsigned char* data, std::string* message) {
-    if (!out->write_tiles(spec.x, spec.x + width_px, spec.y + y0, spec.y + y0 + rows, 0, 1,
-                          spec.format, data)) {
-      return OiioFail("cannot write image", message);
+    const std::size_t pixel_bytes = static_cast<std::size_t>(channels) * spec.format.size();
+    const std::size_t row_bytes = static_cast<std::size_t>(width_px) * pixel_bytes;
+    const std::size_t tile_row_bytes = static_cast<std::size_t>(tile_px) * pixel_bytes;
+    tile_buffer.resize(tile_row_bytes * static_cast<std::size_t>(tile_px));
+    for (int x0 = 0; x0 < width_px; x0 += tile_px) {
+      const std::size_t copy_bytes =
+          static_cast<std::size_t>(std::min(tile_px, width_px - x0)) * pixel_bytes;
+      std::fill(tile_buffer.begin(), tile_buffer.end(), static_cast<unsigned char>(0));
+      for (int r = 0; r < rows; ++r) {
+        const unsigned char* src = data + static_cast<std::size_t>(r) * row_bytes +
+                                   static_cast<std::size_t>(x0) * pixel_bytes;
+        std::copy(src, src + copy_bytes,
+                  tile_buffer.begin() + static_cast<std::ptrdiff_t>(r * tile_row_bytes));
+      }
+      if (!out->write_tile(spec.x + x0, spec.y + y0, 0, spec.format, tile_buffer.data())) {
+        return OiioFail("cannot write image", message);
+      }
     }
     return Status::kOk;
   }

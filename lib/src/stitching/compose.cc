@@ -1008,7 +1008,8 @@ struct TileInputs {
   cv::Rect context;               // Canvas pixels.
   std::vector<int> images;        // Indices of the images touching the context.
   std::vector<cv::Rect> regions;  // Per entry: warped region (canvas pixels).
-  std::vector<cv::Mat> pixels;    // Per entry: CV_32FC(C), gain-corrected (may be empty).
+  std::vector<cv::Mat> pixels;    // Per entry: CV_32FC(C), gain-corrected; empty when not needed
+                                  // (rendering: the image owns no pixel of the context).
   std::vector<cv::Mat> masks;     // Per entry: CV_8U.
   cv::Mat labels;                 // context.size(), CV_16U: entry index, kNoImage = none.
 };
@@ -1030,6 +1031,10 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
                 std::string* error) {
   tile->context = context;
   const cv::Rect canvas_rect(0, 0, canvas.width_px, canvas.height_px);
+  // Rendering (except feathering, which mixes every covering image): masks first, pixels only
+  // for the images that own some pixel of the context after the seams. An image without any
+  // has a zero seam weight over the context, so it adds exactly nothing to the tile.
+  const bool deferred = rendering && need_pixels && layout.blend != BlendMode::kFeather;
   for (int i = 0; i < static_cast<int>(plans.size()); ++i) {
     const ImagePlan& plan = plans[static_cast<std::size_t>(i)];
     if (plan.ws.roi.empty()) continue;
@@ -1042,7 +1047,7 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     if (domain == plan.ws.roi && (region & canvas_rect).empty()) continue;
     if (rendering && (plan.ws.roi & context).empty()) continue;
     cv::Mat pixels;
-    if (need_pixels) pixels.create(region.height, region.width, CV_32FC(channels));
+    if (need_pixels && !deferred) pixels.create(region.height, region.width, CV_32FC(channels));
     cv::Mat mask(region.height, region.width, CV_8U);
     if (!WarpInto(plan.ws, canvas, region, channels, plan.gain, pixels, mask, error)) return false;
     // Pixels outside the canvas (the padded domain) are never covered.
@@ -1108,6 +1113,25 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
           best[k] = score;
           label[k] = static_cast<Label>(e);
         }
+      }
+    }
+  }
+  if (deferred) {
+    std::vector<char> owns(tile->images.size(), 0);
+    for (int r = 0; r < context.height; ++r) {
+      const Label* label = tile->labels.ptr<Label>(r);
+      for (int c = 0; c < context.width; ++c) {
+        if (label[c] != kNoImage) owns[label[c]] = 1;
+      }
+    }
+    for (std::size_t e = 0; e < tile->images.size(); ++e) {
+      if (!owns[e]) continue;  // Left empty: RenderTile skips it.
+      const ImagePlan& plan = plans[static_cast<std::size_t>(tile->images[e])];
+      const cv::Rect& region = tile->regions[e];
+      tile->pixels[e].create(region.height, region.width, CV_32FC(channels));
+      cv::Mat mask(region.height, region.width, CV_8U);  // Computed again; already known.
+      if (!WarpInto(plan.ws, canvas, region, channels, plan.gain, tile->pixels[e], mask, error)) {
+        return false;
       }
     }
   }
@@ -1281,6 +1305,7 @@ void RenderTile(const TileInputs& tile,
     std::vector<cv::Mat> w(static_cast<std::size_t>(fine));
     cv::Mat current, next, up;
     for (std::size_t e = 0; e < tile.images.size(); ++e) {
+      if (tile.pixels[e].empty()) continue;  // Owns no pixel of the context: weight 0.
       const cv::Rect& region = tile.regions[e];
       w[0].create(region.height, region.width, CV_32F);
       const Label entry = static_cast<Label>(e);
