@@ -53,6 +53,10 @@ convexstitch_add_test(NAME stitching_seam_graphcut_test MODULE stitching
   SOURCES stitching/seam_graphcut_test.cc
   LINK opencv_core)
 target_include_directories(stitching_seam_graphcut_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
+convexstitch_add_test(NAME stitching_warp_map_test MODULE stitching
+  SOURCES stitching/warp_map_test.cc
+  LINK opencv_core)
+target_include_directories(stitching_warp_map_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 target_include_directories(estimation_refine_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 
 # io and features: OpenImageIO / OpenCV are used directly by the tests to write files with

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "seam_graphcut.h"
+#include "warp_map.h"
 
 namespace convexstitch {
 namespace {
@@ -100,8 +101,10 @@ void ParallelFor(int num_threads, int begin, int end, const F& fn) {
   }
 }
 
-int FloorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
-int CeilDiv(int a, int b) { return -FloorDiv(-a, b); }
+using internal::CeilDiv;
+using internal::FloorDiv;
+using internal::InverseMap;
+using internal::RowMapper;
 
 // Bounding box on the surface of an image's mapped border.
 struct SurfaceBox {
@@ -165,238 +168,6 @@ int FormatRank(PixelFormat format) {
   }
   return 2;
 }
-
-// Surface -> image pixel for one image, with the matrices of PanoramaMapping::SurfaceToImage
-// precomputed (that function factorizes H per call) and the projection's trigonometry shared
-// along rows and columns. Agrees with SurfaceToImage up to float rounding.
-class InverseMap {
- public:
-  InverseMap(const PanoramaMapping& mapping, int image)
-      : model_(mapping.model), projection_(mapping.projection), inv_scale_(1.0 / mapping.scale) {
-    const ImageCamera& camera = mapping.cameras[static_cast<std::size_t>(image)];
-    if (model_ == MotionModel::kPlanar) {
-      const Eigen::FullPivLU<Eigen::Matrix3d> lu(camera.H_ref_from_image);
-      invertible_ = lu.isInvertible();
-      if (invertible_) M_ = lu.inverse();
-    } else {
-      R_ = camera.R_camera_from_ref;
-      f_ = camera.focal_px;
-      cx_ = camera.principal_point_px.x();
-      cy_ = camera.principal_point_px.y();
-    }
-  }
-
-  // The longitude terms of canvas columns u0 .. u0 + count - 1, shared by all rows
-  // (cylindrical/spherical: sin and cos of the longitude; NaN beyond +-pi).
-  struct Columns {
-    std::vector<double> ux, sin_ux, cos_ux;
-  };
-  // Columns u0, u0 + step, ..., u0 + (count - 1) step.
-  void PrepareColumns(
-      const CanvasBounds& canvas, int u0, int count, Columns* columns, int step = 1) const {
-    constexpr double kPi = std::numbers::pi;
-    columns->ux.resize(static_cast<std::size_t>(count));
-    columns->sin_ux.resize(static_cast<std::size_t>(count));
-    columns->cos_ux.resize(static_cast<std::size_t>(count));
-    const bool curved = model_ == MotionModel::kRotation && projection_ != ProjectionKind::kPlane;
-    for (int c = 0; c < count; ++c) {
-      const double ux = (canvas.x0 + (u0 + c * step)) * inv_scale_;
-      columns->ux[static_cast<std::size_t>(c)] = ux;
-      if (!curved) continue;
-      const bool ok = std::abs(ux) <= kPi;
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      columns->sin_ux[static_cast<std::size_t>(c)] = ok ? std::sin(ux) : nan;
-      columns->cos_ux[static_cast<std::size_t>(c)] = ok ? std::cos(ux) : nan;
-    }
-  }
-
-  // Maps the canvas pixels (u0 + c, v), c in [0, count), of `canvas` (`columns` prepared for
-  // the same u0 and count); x/y get the image pixel (or NaN where there is none).
-  void MapRow(const CanvasBounds& canvas,
-              const Columns& columns,
-              int v,
-              int count,
-              double* x,
-              double* y) const {
-    constexpr double kPi = std::numbers::pi;
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    const double uy = (canvas.y0 + v) * inv_scale_;
-    if (model_ == MotionModel::kPlanar) {
-      for (int c = 0; c < count; ++c) {
-        const double ux = columns.ux[static_cast<std::size_t>(c)];
-        const double hx = M_(0, 0) * ux + M_(0, 1) * uy + M_(0, 2);
-        const double hy = M_(1, 0) * ux + M_(1, 1) * uy + M_(1, 2);
-        const double hz = M_(2, 0) * ux + M_(2, 1) * uy + M_(2, 2);
-        const bool ok = invertible_ && hz > kMinDepth;
-        x[c] = ok ? hx / hz : nan;
-        y[c] = ok ? hy / hz : nan;
-      }
-      return;
-    }
-    // Row terms of the ray d(ux, uy) = (a(ux) b(uy), e(uy), g(ux) b(uy)).
-    double b = 1.0, e = uy;
-    bool row_ok = std::isfinite(uy);
-    if (projection_ == ProjectionKind::kCylindrical) {
-      b = 1.0;
-      e = uy;
-    } else if (projection_ == ProjectionKind::kSpherical) {
-      row_ok = row_ok && std::abs(uy) <= kPi / 2;
-      b = std::cos(uy);
-      e = std::sin(uy);
-    }
-    for (int c = 0; c < count; ++c) {
-      double dx = columns.ux[static_cast<std::size_t>(c)], dz = 1.0;
-      bool ok = row_ok;
-      if (projection_ != ProjectionKind::kPlane) {
-        const double sin_ux = columns.sin_ux[static_cast<std::size_t>(c)];
-        ok = ok && std::isfinite(sin_ux);
-        dx = sin_ux * b;
-        dz = columns.cos_ux[static_cast<std::size_t>(c)] * b;
-      }
-      const double rx = R_(0, 0) * dx + R_(0, 1) * e + R_(0, 2) * dz;
-      const double ry = R_(1, 0) * dx + R_(1, 1) * e + R_(1, 2) * dz;
-      const double rz = R_(2, 0) * dx + R_(2, 1) * e + R_(2, 2) * dz;
-      ok = ok && rz > kMinDepth;
-      x[c] = ok ? f_ * rx / rz + cx_ : nan;
-      y[c] = ok ? f_ * ry / rz + cy_ : nan;
-    }
-  }
-
- private:
-  static constexpr double kMinDepth = 1e-300;  // As camera.cc.
-  MotionModel model_;
-  ProjectionKind projection_;
-  double inv_scale_;
-  bool invertible_ = true;
-  Eigen::Matrix3d M_ = Eigen::Matrix3d::Identity();  // kPlanar: H_image_from_ref.
-  Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
-  double f_ = 1.0, cx_ = 0.0, cy_ = 0.0;
-};
-
-// Canvas pixels between exactly mapped knots, per side: the map of a rotation or homography
-// bends by well under 0.01 px over 8 px at panorama focal lengths, below cv::remap's own 1/32 px
-// quantization, and the exact map (two divisions and a 3 x 3 product per pixel) was the
-// largest single cost of warping.
-constexpr int kMapKnotPx = 8;
-// Largest summed source displacement along a knot cell's edges that is interpolated: 16
-// source px per canvas px (a strong minification); steeper cells are mapped exactly.
-constexpr double kMaxKnotStepPx = 6.0 * 16.0 * kMapKnotPx;
-
-// Surface -> image coordinates of the canvas pixels of `rect`, row by row: exact at the knots
-// (canvas pixels whose u and v are multiples of kMapKnotPx), bilinear in between, and exact in
-// a knot cell with a corner that has no image point (behind the camera, beyond +-pi). A
-// pixel's value depends on its canvas position only, not on `rect`, so the overlapping warps
-// of neighbouring tiles agree bit for bit.
-class RowMapper {
- public:
-  RowMapper(const InverseMap& inverse, const CanvasBounds& canvas, const cv::Rect& rect)
-      : inverse_(inverse), canvas_(canvas), rect_(rect) {
-    constexpr int g = kMapKnotPx;
-    kc0_ = FloorDiv(rect.x, g);
-    kr0_ = FloorDiv(rect.y, g);
-    num_kc_ = FloorDiv(rect.x + rect.width - 1, g) + 2 - kc0_;
-    const int num_kr = FloorDiv(rect.y + rect.height - 1, g) + 2 - kr0_;
-    InverseMap::Columns knot_columns;
-    inverse.PrepareColumns(canvas, kc0_ * g, num_kc_, &knot_columns, g);
-    knot_x_.resize(static_cast<std::size_t>(num_kc_) * num_kr);
-    knot_y_.resize(knot_x_.size());
-    for (int kr = 0; kr < num_kr; ++kr) {
-      const std::size_t at = static_cast<std::size_t>(kr) * num_kc_;
-      inverse.MapRow(canvas, knot_columns, (kr0_ + kr) * g, num_kc_, &knot_x_[at], &knot_y_[at]);
-    }
-    for (int kr = 0; kr + 1 < num_kr; ++kr) {
-      for (int k = 0; k + 1 < num_kc_; ++k) {
-        const std::size_t a = static_cast<std::size_t>(kr) * num_kc_ + k;
-        const std::size_t b = a + static_cast<std::size_t>(num_kc_);
-        if (!CellOk(&knot_x_[a], &knot_y_[a], &knot_x_[b], &knot_y_[b])) continue;
-        for (const std::size_t i : {a, a + 1, b, b + 1}) {
-          min_x_ = std::min(min_x_, knot_x_[i]);
-          max_x_ = std::max(max_x_, knot_x_[i]);
-          min_y_ = std::min(min_y_, knot_y_[i]);
-          max_y_ = std::max(max_y_, knot_y_[i]);
-        }
-      }
-    }
-    cell_ok_.resize(static_cast<std::size_t>(num_kc_));
-    row_x_.resize(static_cast<std::size_t>(num_kc_));
-    row_y_.resize(static_cast<std::size_t>(num_kc_));
-  }
-
-  // Bounds of every knot of a cell that MapRow interpolates (rows that need exact values
-  // report it, and their values must be bounded separately): interpolated values are convex
-  // combinations of their cell's corners.
-  double min_x() const { return min_x_; }
-  double max_x() const { return max_x_; }
-  double min_y() const { return min_y_; }
-  double max_y() const { return max_y_; }
-
-  // x, y of canvas row v (rect's columns); NaN where there is no image point. Returns true
-  // if some of them were mapped exactly (not interpolated).
-  bool MapRow(int v, double* x, double* y) const {
-    constexpr int g = kMapKnotPx;
-    const int kr = FloorDiv(v, g) - kr0_;
-    const double fy = static_cast<double>(v - (kr + kr0_) * g) / g;
-    const double* x0 = &knot_x_[static_cast<std::size_t>(kr) * num_kc_];
-    const double* y0 = &knot_y_[static_cast<std::size_t>(kr) * num_kc_];
-    const double* x1 = x0 + num_kc_;
-    const double* y1 = y0 + num_kc_;
-    for (int k = 0; k < num_kc_; ++k) {
-      row_x_[static_cast<std::size_t>(k)] = (1.0 - fy) * x0[k] + fy * x1[k];
-      row_y_[static_cast<std::size_t>(k)] = (1.0 - fy) * y0[k] + fy * y1[k];
-    }
-    for (int k = 0; k + 1 < num_kc_; ++k) {
-      cell_ok_[static_cast<std::size_t>(k)] = CellOk(x0 + k, y0 + k, x1 + k, y1 + k);
-    }
-    bool exact_needed = false;
-    for (int c = 0; c < rect_.width; ++c) {
-      const int u = rect_.x + c;
-      const int k = FloorDiv(u, g) - kc0_;
-      if (!cell_ok_[static_cast<std::size_t>(k)]) {
-        exact_needed = true;
-        continue;
-      }
-      const double fx = static_cast<double>(u - (k + kc0_) * g) / g;
-      x[c] = (1.0 - fx) * row_x_[static_cast<std::size_t>(k)] +
-             fx * row_x_[static_cast<std::size_t>(k) + 1];
-      y[c] = (1.0 - fx) * row_y_[static_cast<std::size_t>(k)] +
-             fx * row_y_[static_cast<std::size_t>(k) + 1];
-    }
-    if (!exact_needed) return false;
-    InverseMap::Columns columns;
-    inverse_.PrepareColumns(canvas_, rect_.x, rect_.width, &columns);
-    std::vector<double> ex(static_cast<std::size_t>(rect_.width)), ey(ex.size());
-    inverse_.MapRow(canvas_, columns, v, rect_.width, ex.data(), ey.data());
-    for (int c = 0; c < rect_.width; ++c) {
-      const int k = FloorDiv(rect_.x + c, g) - kc0_;
-      if (cell_ok_[static_cast<std::size_t>(k)]) continue;
-      x[c] = ex[static_cast<std::size_t>(c)];
-      y[c] = ey[static_cast<std::size_t>(c)];
-    }
-    return true;
-  }
-
- private:
-  // Whether the cell with corners (x0, y0)[0..1] (upper knots) and (x1, y1)[0..1] is
-  // interpolated: all corners mapped, and knot steps within kMaxKnotStepPx (steeper means a
-  // near-singular map, a horizon: exact there).
-  static bool CellOk(const double* x0, const double* y0, const double* x1, const double* y1) {
-    const double step = std::abs(x0[1] - x0[0]) + std::abs(y0[1] - y0[0]) +
-                        std::abs(x1[0] - x0[0]) + std::abs(y1[0] - y0[0]) +
-                        std::abs(x1[1] - x1[0]) + std::abs(y1[1] - y1[0]);
-    return step <= kMaxKnotStepPx;  // False for NaN and infinities.
-  }
-
-  const InverseMap& inverse_;
-  const CanvasBounds& canvas_;
-  cv::Rect rect_;
-  int kc0_ = 0, kr0_ = 0, num_kc_ = 0;
-  std::vector<double> knot_x_, knot_y_;  // num_kr x num_kc knots, row-major.
-  double min_x_ = std::numeric_limits<double>::infinity(), max_x_ = -min_x_;
-  double min_y_ = min_x_, max_y_ = -min_x_;
-  // Per MapRow call (MapRow is const for callers; one mapper per thread).
-  mutable std::vector<char> cell_ok_;
-  mutable std::vector<double> row_x_, row_y_;
-};
 
 // Everything needed to warp one image.
 struct WarpSource {
