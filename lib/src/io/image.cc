@@ -22,6 +22,18 @@ std::string_view PixelFormatToString(PixelFormat format) {
   return "unknown";
 }
 
+std::size_t BytesPerSample(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kUInt8:
+      return 1;
+    case PixelFormat::kUInt16:
+      return 2;
+    case PixelFormat::kFloat32:
+      return 4;
+  }
+  return 4;
+}
+
 Image Image::Zeros(int width_px, int height_px, int channels, PixelFormat source_format) {
   CONVEXSTITCH_CHECK(width_px >= 0 && height_px >= 0 && channels >= 1,
                      "bad image shape " + std::to_string(width_px) + "x" +

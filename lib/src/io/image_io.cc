@@ -142,12 +142,22 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                                                        spec.format == OIIO::TypeDesc::UINT16);
   const OIIO::TypeDesc read_type = native ? spec.format : OIIO::TypeDesc::FLOAT;
   const int depth = !native ? CV_32F : spec.format == OIIO::TypeDesc::UINT8 ? CV_8U : CV_16U;
-  // Float data are decoded straight into the result when nothing else is to be done.
+  // The samples: the file's codes in `codes` (native), else floats straight in `image`. The
+  // cv::Mat headers below only view these buffers, which move (keeping their memory) into the
+  // results: no copy of the full-resolution image is ever made.
+  std::vector<unsigned char> codes;
   Image image;
-  if (!native) image = Image::Zeros(spec.width, spec.height, spec.nchannels, source_format);
-  cv::Mat decoded =
-      native ? cv::Mat(spec.height, spec.width, CV_MAKETYPE(depth, spec.nchannels))
-             : cv::Mat(spec.height, spec.width, CV_32FC(spec.nchannels), image.pixels.data());
+  const auto view = [&](int width, int height, std::vector<unsigned char>* code_buffer,
+                        Image* float_image) {
+    if (native) {
+      code_buffer->resize(static_cast<std::size_t>(width) * height * spec.nchannels *
+                          spec.format.size());
+      return cv::Mat(height, width, CV_MAKETYPE(depth, spec.nchannels), code_buffer->data());
+    }
+    *float_image = Image::Zeros(width, height, spec.nchannels, source_format);
+    return cv::Mat(height, width, CV_32FC(spec.nchannels), float_image->pixels.data());
+  };
+  cv::Mat decoded = view(spec.width, spec.height, &codes, &image);
   const bool read_ok = in->read_image(0, 0, 0, spec.nchannels, read_type, decoded.data);
   // Some readers (libjpeg, libpng) report truncation as an error but still return data;
   // treat any pending error as a failure rather than hand out a half-grey image.
@@ -174,7 +184,9 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     const bool swapped = internal::OrientationSwapsAxes(orientation);
     const int upright_w = swapped ? spec.height : spec.width;
     const int upright_h = swapped ? spec.width : spec.height;
-    cv::Mat rotated(upright_h, upright_w, decoded.type());
+    std::vector<unsigned char> rotated_codes;
+    Image rotated_image;
+    cv::Mat rotated = view(upright_w, upright_h, &rotated_codes, &rotated_image);
     const std::size_t pixel_bytes = decoded.elemSize();
     for (int v = 0; v < upright_h; ++v) {
       unsigned char* dst = rotated.ptr<unsigned char>(v);
@@ -185,35 +197,34 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
         std::copy(src, src + pixel_bytes, dst);
       }
     }
+    codes.swap(rotated_codes);
+    image = std::move(rotated_image);
     decoded = rotated;
   }
   result.full_size = ImageSize{decoded.cols, decoded.rows};
-  if (native && options.keep_full_resolution) {
-    CONVEXSTITCH_CHECK(decoded.isContinuous(), "decoded image is not continuous");
-    const auto* bytes = decoded.ptr<unsigned char>();
-    result.full_resolution = std::make_shared<CodedImageSource>(
-        decoded.cols, decoded.rows, spec.nchannels, source_format,
-        std::vector<unsigned char>(bytes, bytes + decoded.total() * decoded.elemSize()));
-  }
 
   ImageSize size = result.full_size;
   if (options.max_megapixels > 0.0) {
     size = SizeForMegapixels(decoded.cols, decoded.rows, options.max_megapixels);
   }
+  cv::Mat small = decoded;
   if (size.width_px != decoded.cols || size.height_px != decoded.rows) {
     CONVEXSTITCH_CHECK(spec.nchannels <= CV_CN_MAX, "too many channels for cv::resize");
-    cv::Mat small;
     cv::resize(decoded, small, cv::Size(size.width_px, size.height_px), 0.0, 0.0, cv::INTER_AREA);
-    decoded = small;
   }
-  if (decoded.data != reinterpret_cast<uchar*>(image.pixels.data())) {
-    std::vector<float>().swap(image.pixels);  // Not referenced by `decoded` any more.
+  if (small.data != reinterpret_cast<uchar*>(image.pixels.data())) {
+    std::vector<float>().swap(image.pixels);  // Not referenced by `small` any more.
     image = Image::Zeros(size.width_px, size.height_px, spec.nchannels, source_format);
     cv::Mat as_float(size.height_px, size.width_px, CV_32FC(spec.nchannels), image.pixels.data());
     const double scale = depth == CV_8U ? 1.0 / 255.0 : depth == CV_16U ? 1.0 / 65535.0 : 1.0;
-    decoded.convertTo(as_float, CV_32F, scale);
+    small.convertTo(as_float, CV_32F, scale);
     CONVEXSTITCH_CHECK(as_float.data == reinterpret_cast<uchar*>(image.pixels.data()),
                        "cv::Mat::convertTo reallocated its output");
+  }
+  if (native && options.keep_full_resolution) {
+    result.full_resolution =
+        std::make_shared<CodedImageSource>(result.full_size.width_px, result.full_size.height_px,
+                                           spec.nchannels, source_format, std::move(codes));
   }
 
   result.image = std::move(image);

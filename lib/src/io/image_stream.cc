@@ -46,18 +46,6 @@ std::size_t SampleCount(int w, int h, int channels) {
          static_cast<std::size_t>(channels);
 }
 
-std::size_t BytesPerSample(PixelFormat format) {
-  switch (format) {
-    case PixelFormat::kUInt8:
-      return 1;
-    case PixelFormat::kUInt16:
-      return 2;
-    case PixelFormat::kFloat32:
-      return 4;
-  }
-  return 4;
-}
-
 // TIFF NewSubfileType bit 0 (FILETYPE_REDUCEDIMAGE): "a reduced-resolution version of another
 // image in this file", the marker that pyramidal TIFF readers look for.
 constexpr int kTiffReducedImage = 1;
@@ -478,8 +466,7 @@ struct ImageWriter::Impl {
   bool finished = false;  // Renamed into place.
 
   // Tiled output: rows [tile_row_y0, tile_row_y0 + buffered_rows) of the current tile row, in
-  // the file's sample type (converted by OpenImageIO as write_tiles would: a quarter of the
-  // float buffer for 8-bit files, and no second, converted copy of the tile row).
+  // the file's sample type (ToFileType: a quarter of the float buffer for 8-bit files).
   std::vector<unsigned char> tile_rows;
   std::vector<unsigned char> tile_buffer;  // One zero-padded tile for write_tile.
   int tile_row_y0 = 0;
@@ -518,18 +505,20 @@ struct ImageWriter::Impl {
     return Fail(Status::kIoError, WithDetail(path + ": " + what, out->geterror()), message);
   }
 
-  // One row of tiles from `data` (rows x width_px pixels of the file type), tile by tile, each
-  // from a full tile buffer whose part beyond the image is zero: OpenImageIO 2.4's write_tiles
-  // pads partial edge tiles with whatever its scratch memory held, which made the bytes of
-  // equal files differ between runs.
-  Status WriteTileRow(int y0, int rows, const unsigned char* data, std::string* message) {
+  // One row of tiles of the current subimage (`width` px wide, data window origin (x, y0)) from
+  // `data` (rows x width pixels of the file type), tile by tile, each from a full tile buffer
+  // whose part beyond the image is zero: OpenImageIO 2.4's write_tiles pads partial edge tiles
+  // with whatever its scratch memory held, which made the bytes of equal files differ between
+  // runs.
+  Status WriteTileRow(
+      int x, int y0, int width, int rows, const unsigned char* data, std::string* message) {
     const std::size_t pixel_bytes = static_cast<std::size_t>(channels) * spec.format.size();
-    const std::size_t row_bytes = static_cast<std::size_t>(width_px) * pixel_bytes;
+    const std::size_t row_bytes = static_cast<std::size_t>(width) * pixel_bytes;
     const std::size_t tile_row_bytes = static_cast<std::size_t>(tile_px) * pixel_bytes;
     tile_buffer.resize(tile_row_bytes * static_cast<std::size_t>(tile_px));
-    for (int x0 = 0; x0 < width_px; x0 += tile_px) {
+    for (int x0 = 0; x0 < width; x0 += tile_px) {
       const std::size_t copy_bytes =
-          static_cast<std::size_t>(std::min(tile_px, width_px - x0)) * pixel_bytes;
+          static_cast<std::size_t>(std::min(tile_px, width - x0)) * pixel_bytes;
       std::fill(tile_buffer.begin(), tile_buffer.end(), static_cast<unsigned char>(0));
       for (int r = 0; r < rows; ++r) {
         const unsigned char* src = data + static_cast<std::size_t>(r) * row_bytes +
@@ -537,18 +526,25 @@ struct ImageWriter::Impl {
         std::copy(src, src + copy_bytes,
                   tile_buffer.begin() + static_cast<std::ptrdiff_t>(r * tile_row_bytes));
       }
-      if (!out->write_tile(spec.x + x0, spec.y + y0, 0, spec.format, tile_buffer.data())) {
+      if (!out->write_tile(x + x0, y0, 0, spec.format, tile_buffer.data())) {
         return OiioFail("cannot write image", message);
       }
     }
     return Status::kOk;
   }
-  Status WriteBand(int y0, int rows, const float* data, std::string* message) {
-    const bool ok = tiled ? out->write_tiles(spec.x, spec.x + width_px, spec.y + y0,
-                                             spec.y + y0 + rows, 0, 1, OIIO::TypeDesc::FLOAT, data)
-                          : out->write_scanlines(spec.y + y0, spec.y + y0 + rows, 0,
-                                                 OIIO::TypeDesc::FLOAT, data);
-    if (!ok) return OiioFail("cannot write image", message);
+  // Float samples in the file's type (OpenImageIO's conversion: clamped and rounded for
+  // integer types), count of them into `dst`.
+  Status ToFileType(const float* src, std::size_t count, unsigned char* dst, std::string* message) {
+    if (!OIIO::convert_pixel_values(OIIO::TypeDesc::FLOAT, src, spec.format, dst,
+                                    static_cast<int>(count))) {
+      return Fail(Status::kIoError, path + ": cannot convert samples to the file type", message);
+    }
+    return Status::kOk;
+  }
+  Status WriteScanlines(int y0, int rows, const float* data, std::string* message) {
+    if (!out->write_scanlines(spec.y + y0, spec.y + y0 + rows, 0, OIIO::TypeDesc::FLOAT, data)) {
+      return OiioFail("cannot write image", message);
+    }
     return Status::kOk;
   }
 
@@ -601,19 +597,27 @@ struct ImageWriter::Impl {
         return OiioFail("cannot append a pyramid level", message);
       }
       if (!level.rows.Rewind(&why)) return Fail(Status::kIoError, path + ": " + why, message);
-      // Bands of one tile row: bounded memory, and whole tile rows for write_tiles.
+      // Bands of one tile row: bounded memory, and whole tile rows for the tiles.
       std::vector<float> band;
+      std::vector<unsigned char> band_codes;
       for (int y0 = 0; y0 < level.height_px; y0 += tile_px) {
         const int rows = std::min(tile_px, level.height_px - y0);
         band.resize(SampleCount(level.width_px, rows, channels));
         if (!level.rows.Read(band.data(), band.size(), &why)) {
           return Fail(Status::kIoError, path + ": " + why, message);
         }
-        const bool ok =
-            tiled ? out->write_tiles(0, level.width_px, y0, y0 + rows, 0, 1, OIIO::TypeDesc::FLOAT,
-                                     band.data())
-                  : out->write_scanlines(y0, y0 + rows, 0, OIIO::TypeDesc::FLOAT, band.data());
-        if (!ok) return OiioFail("cannot write a pyramid level", message);
+        if (!tiled) {
+          if (!out->write_scanlines(y0, y0 + rows, 0, OIIO::TypeDesc::FLOAT, band.data())) {
+            return OiioFail("cannot write a pyramid level", message);
+          }
+          continue;
+        }
+        band_codes.resize(band.size() * spec.format.size());
+        Status status = ToFileType(band.data(), band.size(), band_codes.data(), message);
+        if (status == Status::kOk) {
+          status = WriteTileRow(0, y0, level.width_px, rows, band_codes.data(), message);
+        }
+        if (status != Status::kOk) return status;
       }
     }
     return Status::kOk;
@@ -799,29 +803,27 @@ Status ImageWriter::WriteRows(int y0, const Image& rows, std::string* message) {
 
   const std::size_t row_samples = SampleCount(impl.width_px, 1, impl.channels);
   if (!impl.tiled) {
-    const Status status = impl.WriteBand(y0, rows.height_px, rows.pixels.data(), message);
+    const Status status = impl.WriteScanlines(y0, rows.height_px, rows.pixels.data(), message);
     if (status != Status::kOk) return status;
   } else {
-    // Collect whole tile rows (or the image's last, shorter one) for write_tiles.
+    // Collect whole tile rows (or the image's last, shorter one), in the file's type.
     int done = 0;
     while (done < rows.height_px) {
       const int take = std::min(rows.height_px - done, impl.tile_px - impl.buffered_rows);
-      const std::size_t samples = static_cast<std::size_t>(take) * row_samples;
-      if (!OIIO::convert_pixel_values(
-              OIIO::TypeDesc::FLOAT,
-              rows.pixels.data() + static_cast<std::size_t>(done) * row_samples, impl.spec.format,
-              impl.tile_rows.data() + static_cast<std::size_t>(impl.buffered_rows) * row_samples *
-                                          impl.spec.format.size(),
-              static_cast<int>(samples))) {
-        return impl.Fail(Status::kIoError, impl.path + ": cannot convert samples to the file type",
-                         message);
-      }
+      const Status converted =
+          impl.ToFileType(rows.pixels.data() + static_cast<std::size_t>(done) * row_samples,
+                          static_cast<std::size_t>(take) * row_samples,
+                          impl.tile_rows.data() + static_cast<std::size_t>(impl.buffered_rows) *
+                                                      row_samples * impl.spec.format.size(),
+                          message);
+      if (converted != Status::kOk) return converted;
       impl.buffered_rows += take;
       done += take;
       const bool last = impl.tile_row_y0 + impl.buffered_rows == impl.height_px;
       if (impl.buffered_rows == impl.tile_px || last) {
         const Status status =
-            impl.WriteTileRow(impl.tile_row_y0, impl.buffered_rows, impl.tile_rows.data(), message);
+            impl.WriteTileRow(impl.spec.x, impl.spec.y + impl.tile_row_y0, impl.width_px,
+                              impl.buffered_rows, impl.tile_rows.data(), message);
         if (status != Status::kOk) return status;
         impl.tile_row_y0 += impl.buffered_rows;
         impl.buffered_rows = 0;

@@ -481,7 +481,7 @@ bool DownsampleSource(
                                 static_cast<std::size_t>(ws.src_channels);
     raw.resize(samples);
     if (native) {  // The file's codes, scaled here (cheaper than the cache's conversion).
-      codes.resize(samples * (eight_bit ? 1 : 2));
+      codes.resize(samples * BytesPerSample(format));
       if (ws.source->ReadRegionNative(0, r0 * fy, ws.size.width_px, src_rows, codes.data(), &why) !=
           Status::kOk) {
         *error = why;
@@ -1007,6 +1007,16 @@ std::vector<cv::Mat> BlendCoarse(const std::vector<ImagePlan>& plans,
     result[static_cast<std::size_t>(c)] = current;
   });
   return result;
+}
+
+// Values in [0, 1] rounded to integer codes 0 .. code_max, and back (code * scale).
+template <typename T>
+void ToCodes(const float* src, std::size_t count, float code_max, T* dst) {
+  for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<T>(src[k] * code_max + 0.5f);
+}
+template <typename T>
+void FromCodes(const T* src, std::size_t count, float scale, float* dst) {
+  for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<float>(src[k]) * scale;
 }
 
 // dst += (a - b) * w per channel: a, b, dst CV_32FC(channels) of one size, w CV_32F.
@@ -1617,8 +1627,9 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   const std::optional<PixelFormat> quantized =
       format == PixelFormat::kFloat32 ? std::nullopt : sink->quantized_format();
   const bool quantize = quantized && *quantized != PixelFormat::kFloat32;
-  const int band_sample_bytes = !quantize ? 4 : *quantized == PixelFormat::kUInt8 ? 1 : 2;
-  const float code_max = !quantize ? 1.0f : *quantized == PixelFormat::kUInt8 ? 255.0f : 65535.0f;
+  const bool eight_bit_codes = quantize && *quantized == PixelFormat::kUInt8;
+  const std::size_t band_sample_bytes = quantize ? BytesPerSample(*quantized) : sizeof(float);
+  const float code_max = !quantize ? 1.0f : eight_bit_codes ? 255.0f : 65535.0f;
   const auto band_mb = [&](int tile) {
     return static_cast<double>(band_sample_bytes) * (channels + 1) * output.width * tile / 1e6;
   };
@@ -1656,10 +1667,10 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
         chunk.pixels.resize(row_samples * rows);
         const float scale = 1.0f / code_max;
         const std::size_t first = row_samples * static_cast<std::size_t>(r0);
-        for (std::size_t k = 0; k < chunk.pixels.size(); ++k) {
-          chunk.pixels[k] = static_cast<float>(band_sample_bytes == 1 ? band->codes8[first + k]
-                                                                      : band->codes16[first + k]) *
-                            scale;
+        if (eight_bit_codes) {
+          FromCodes(&band->codes8[first], chunk.pixels.size(), scale, chunk.pixels.data());
+        } else {
+          FromCodes(&band->codes16[first], chunk.pixels.size(), scale, chunk.pixels.data());
         }
       } else {
         chunk.pixels = std::move(band->values);
@@ -1691,7 +1702,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     Band& band = bands[next_band];
     band.y = row.front().y - output.y;
     band.h = row.front().height;
-    if (quantize && band_sample_bytes == 1) {
+    if (eight_bit_codes) {
       band.codes8.assign(row_samples * band.h, 0);
     } else if (quantize) {
       band.codes16.assign(row_samples * band.h, 0);
@@ -1715,14 +1726,10 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
             static_cast<std::size_t>(r) * row_samples +
             static_cast<std::size_t>(core.x - output.x) * static_cast<std::size_t>(channels + 1);
         // Quantized: the values are in [0, 1] already (clamp).
-        if (quantize && band_sample_bytes == 1) {
-          for (std::size_t k = 0; k < count; ++k) {
-            band.codes8[at + k] = static_cast<std::uint8_t>(src[k] * code_max + 0.5f);
-          }
+        if (eight_bit_codes) {
+          ToCodes(src, count, code_max, &band.codes8[at]);
         } else if (quantize) {
-          for (std::size_t k = 0; k < count; ++k) {
-            band.codes16[at + k] = static_cast<std::uint16_t>(src[k] * code_max + 0.5f);
-          }
+          ToCodes(src, count, code_max, &band.codes16[at]);
         } else {
           std::copy(src, src + count, band.values.begin() + static_cast<std::ptrdiff_t>(at));
         }

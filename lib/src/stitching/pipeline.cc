@@ -66,10 +66,6 @@ constexpr double kMinMemoryBudgetMb = 64.0;
 constexpr double kCacheRowsPerImage = 1024.0;
 constexpr double kCacheSlack = 1.25;
 
-double BytesPerSample(PixelFormat format) {
-  return format == PixelFormat::kUInt8 ? 1.0 : format == PixelFormat::kUInt16 ? 2.0 : 4.0;
-}
-
 // The decoded-pixel cache: enough for the input rows of a row of tiles (so that no strip is
 // decoded twice while the compositor sweeps down the canvas), at most a quarter of the budget
 // (and 512 MB); the rest is the compositor's working set. Caching more gains nothing: each
@@ -199,7 +195,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     const ImageSource& source = *file_sources[i].source;
     const double pixels = double(source.width_px()) * source.height_px();
     const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
-    const double sample_bytes = BytesPerSample(source.format()) * source.channels();
+    const double sample_bytes =
+        static_cast<double>(BytesPerSample(source.format())) * source.channels();
     // In flight per image: its codes at full resolution (twice with an EXIF rotation), then
     // (after they are freed) SIFT's pyramids.
     largest_load_mb =

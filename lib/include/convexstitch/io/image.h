@@ -26,6 +26,8 @@ enum class PixelFormat {
 
 // Stable lower-case name: "uint8", "uint16", "float32".
 std::string_view PixelFormatToString(PixelFormat format);
+// Bytes of one sample of that type in a file or a code buffer: 1, 2 or 4.
+std::size_t BytesPerSample(PixelFormat format);
 
 // An image in memory: interleaved float samples, row-major, no padding. Sample (x, y, c) is
 // pixels[(y * width_px + x) * channels + c]. Integer file formats are scaled to [0, 1]
