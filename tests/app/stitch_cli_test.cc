@@ -438,23 +438,21 @@ TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
       test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 23);
   WriteViews(in_, truth.views);
   const std::string base = "stitch " + in_.string() + " --quiet -o ";
-  ASSERT_EQ(Run(base + Output("a.png") + " --threads 1").exit_code, 0);
-  ASSERT_EQ(Run(base + Output("b.png") + " --threads 1").exit_code, 0);
-  ASSERT_EQ(Run(base + Output("c.png") + " --threads 2").exit_code, 0);
-  const std::string a = ReadFile(Output("a.png"));
-  ASSERT_GT(a.size(), 1000u);
-  EXPECT_TRUE(a == ReadFile(Output("b.png"))) << "two runs differ";
-  EXPECT_TRUE(a == ReadFile(Output("c.png"))) << "--threads 1 and 2 differ";
+  // PNG, and tiled TIFF, whose last tile row and column are partial (padding included in the
+  // bytes): two runs with two threads and one with one thread give the same file.
+  for (const std::string& ext : {std::string(".png"), std::string(".tif")}) {
+    SCOPED_TRACE(ext);
+    const std::string flags = ext == ".tif" ? " --tiled" : "";
+    ASSERT_EQ(Run(base + Output("a" + ext) + flags + " --threads 2").exit_code, 0);
+    ASSERT_EQ(Run(base + Output("b" + ext) + flags + " --threads 2").exit_code, 0);
+    ASSERT_EQ(Run(base + Output("c" + ext) + flags + " --threads 1").exit_code, 0);
+    const std::string a = ReadFile(Output("a" + ext));
+    ASSERT_GT(a.size(), 1000u);
+    EXPECT_TRUE(a == ReadFile(Output("b" + ext))) << "two runs differ";
+    EXPECT_TRUE(a == ReadFile(Output("c" + ext))) << "--threads 1 and 2 differ";
+  }
   // And `compare` agrees at its strictest default.
   EXPECT_EQ(Run("compare " + Output("a.png") + " " + Output("c.png")).exit_code, 0);
-  // Tiled TIFF too, whose last tile row and column are partial (padding included in the bytes).
-  ASSERT_EQ(Run(base + Output("a.tif") + " --tiled --threads 2").exit_code, 0);
-  ASSERT_EQ(Run(base + Output("b.tif") + " --tiled --threads 2").exit_code, 0);
-  ASSERT_EQ(Run(base + Output("c.tif") + " --tiled --threads 1").exit_code, 0);
-  const std::string tiled = ReadFile(Output("a.tif"));
-  ASSERT_GT(tiled.size(), 1000u);
-  EXPECT_TRUE(tiled == ReadFile(Output("b.tif"))) << "two tiled runs differ";
-  EXPECT_TRUE(tiled == ReadFile(Output("c.tif"))) << "tiled --threads 1 and 2 differ";
 }
 
 // ---------------------------------------------------------------------------------------------

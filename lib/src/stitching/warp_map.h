@@ -220,15 +220,17 @@ class RowMapper {
              fx * row_y_[static_cast<std::size_t>(k) + 1];
     }
     if (!exact_needed) return false;
-    InverseMap::Columns columns;
-    inverse_.PrepareColumns(canvas_, rect_.x, rect_.width, &columns);
-    std::vector<double> ex(static_cast<std::size_t>(rect_.width)), ey(ex.size());
-    inverse_.MapRow(canvas_, columns, v, rect_.width, ex.data(), ey.data());
+    if (exact_x_.empty()) {  // The rect's own columns, prepared once for every exact row.
+      inverse_.PrepareColumns(canvas_, rect_.x, rect_.width, &exact_columns_);
+      exact_x_.resize(static_cast<std::size_t>(rect_.width));
+      exact_y_.resize(exact_x_.size());
+    }
+    inverse_.MapRow(canvas_, exact_columns_, v, rect_.width, exact_x_.data(), exact_y_.data());
     for (int c = 0; c < rect_.width; ++c) {
       const int k = FloorDiv(rect_.x + c, g) - kc0_;
       if (cell_ok[k]) continue;
-      x[c] = ex[static_cast<std::size_t>(c)];
-      y[c] = ey[static_cast<std::size_t>(c)];
+      x[c] = exact_x_[static_cast<std::size_t>(c)];
+      y[c] = exact_y_[static_cast<std::size_t>(c)];
     }
     return true;
   }
@@ -272,6 +274,8 @@ class RowMapper {
   std::vector<char> cell_ok_;  // Per knot cell (upper-left knot index): interpolated.
   // Per MapRow call (MapRow is const for callers; one mapper per thread).
   mutable std::vector<double> row_x_, row_y_;
+  mutable InverseMap::Columns exact_columns_;  // Rows with exact cells: prepared on first use.
+  mutable std::vector<double> exact_x_, exact_y_;
 };
 
 }  // namespace convexstitch::internal

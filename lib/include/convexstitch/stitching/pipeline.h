@@ -64,7 +64,8 @@ struct StitchOptions {
   // Memory for compositing, MB (>= 64). Up to a quarter (at most 512 MB) holds input pixels:
   // all inputs' decoded codes when they fit there (8/16-bit files; each file is then decoded
   // once), else a cache of the input rows one row of tiles needs (1.25 x 1024 rows per image);
-  // the rest bounds the tiles rendered at once (ComposeOptions::memory_budget_mb, which this
+  // a quarter bounds the registration images decoded and searched for features at once; the
+  // rest bounds the tiles rendered at once (ComposeOptions::memory_budget_mb, which this
   // overrides) and picks the fine/coarse multi-band split. The registration copies and
   // features are held in memory, and so is the output when no sink is given.
   double memory_budget_mb = 1024.0;
