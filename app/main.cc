@@ -1,4 +1,6 @@
 // convexstitch command-line application.
+#include <malloc.h>
+
 #include <exception>
 #include <iostream>
 #include <string>
@@ -24,10 +26,20 @@ Run 'convexstitch COMMAND --help' for the options of a command.
 exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.
 )";
 
+// glibc gives each thread that allocates its own heap (arena), and an arena keeps its freed
+// blocks for reuse. The compositor's tile buffers are megabytes each, so with two worker
+// threads every arena retains its own high-water mark: measured on the 20 MP benchmark set
+// (docs/benchmarks.md), peak RSS 527 -> 461 MB at the default budget and 438 -> 318 MB at
+// --memory-budget 256, at the same wall time (the hot loops do not allocate, so sharing one
+// arena costs no contention). The library does not touch allocator settings, which belong to
+// the process; embedding applications choose their own.
+void ConfigureAllocator() { mallopt(M_ARENA_MAX, 1); }
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace convexstitch::cli;
+  ConfigureAllocator();  // Before any thread starts.
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
     std::cout << kUsage;

@@ -139,6 +139,16 @@ class FileSink final : public PanoramaSink {
   Status WriteRows(int y0, const Image& rows, std::string* message) override {
     return writer_->WriteRows(y0, rows, message);
   }
+  // Codes of the file's type go to the file unchanged.
+  Status WriteCodeRows(int y0,
+                       int /*width_px*/,
+                       int rows,
+                       int /*channels*/,
+                       PixelFormat format,
+                       const void* codes,
+                       std::string* message) override {
+    return writer_->WriteCodeRows(y0, rows, format, codes, message);
+  }
   // The writer rounds to the file's integer type: the compositor may buffer rows in it.
   std::optional<PixelFormat> quantized_format() const override {
     if (!writer_ || writer_->written_format() == PixelFormat::kFloat32) return std::nullopt;

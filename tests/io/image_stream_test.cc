@@ -14,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -157,6 +159,11 @@ Status StreamImage(const std::string& path,
   return opened.writer->Finish(message);
 }
 
+std::string FileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 std::string FileHead(const std::string& path, std::size_t n) {
   std::ifstream in(path, std::ios::binary);
   std::string bytes(n, '\0');
@@ -291,7 +298,7 @@ TEST_F(ImageStreamTest, KeptFullResolutionCodesReadLikeTheFile) {
   LoadImageOptions options;
   options.max_megapixels = 0.001;
   options.keep_full_resolution = true;
-  for (const std::string& name : {"k8.tif", "k16.tif"}) {
+  for (const std::string name : {"k8.tif", "k16.tif"}) {
     SCOPED_TRACE(name);
     const LoadImageResult loaded = LoadImage(Path(name), options);
     ASSERT_TRUE(loaded.ok()) << loaded.message;
@@ -473,6 +480,80 @@ TEST_F(ImageStreamTest, StreamedScanlineFilesEqualSaveImage) {
     EXPECT_EQ(Load(Path("streamed." + c.ext)).pixels, Load(Path("saved." + c.ext)).pixels);
   }
   EXPECT_EQ(DirEntries().size(), 2 * cases.size());  // No temporaries left.
+}
+
+TEST_F(ImageStreamTest, CodeRowsWriteTheSameFileAsTheirValues) {
+  // WriteCodeRows(codes k) must give the bytes of WriteRows(values k / code_max): unchanged
+  // codes for the file's own type, converted ones otherwise, scanline and tiled, with pyramid
+  // levels (fed from the values).
+  struct Case {
+    std::string name, ext;
+    PixelFormat codes;
+    std::optional<PixelFormat> file;
+    bool tiled, pyramid;
+  };
+  const std::vector<Case> cases = {
+      {"png8", "png", PixelFormat::kUInt8, std::nullopt, false, false},
+      {"tif16", "tif", PixelFormat::kUInt16, std::nullopt, false, false},
+      {"tif8_tiled", "tif", PixelFormat::kUInt8, std::nullopt, true, false},
+      {"tif16_tiled_pyramid", "tif", PixelFormat::kUInt16, std::nullopt, true, true},
+      {"codes16_in_tif8", "tif", PixelFormat::kUInt16, PixelFormat::kUInt8, false, false},
+      {"codes8_in_tif16_tiled", "tif", PixelFormat::kUInt8, PixelFormat::kUInt16, true, false},
+      {"codes8_in_exr", "exr", PixelFormat::kUInt8, std::nullopt, false, false},
+  };
+  constexpr int kW = 131, kH = 77, kChannels = 4;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const bool eight = c.codes == PixelFormat::kUInt8;
+    const int code_max = eight ? 255 : 65535;
+    std::mt19937 rng(31);
+    std::vector<std::uint8_t> codes8;
+    std::vector<std::uint16_t> codes16;
+    Image values = Image::Zeros(kW, kH, kChannels, c.codes);
+    const float scale = 1.0f / static_cast<float>(code_max);
+    for (float& v : values.pixels) {
+      const auto k = static_cast<unsigned>(rng() % static_cast<unsigned>(code_max + 1));
+      if (eight) {
+        codes8.push_back(static_cast<std::uint8_t>(k));
+      } else {
+        codes16.push_back(static_cast<std::uint16_t>(k));
+      }
+      v = static_cast<float>(k) * scale;
+    }
+    ImageWriterOptions options;
+    options.format = c.file;
+    options.tiled = c.tiled;
+    options.pyramid = c.pyramid;
+    options.tile_px = 32;
+    const std::string from_values = Path(c.name + "_values." + c.ext);
+    const std::string from_codes = Path(c.name + "_codes." + c.ext);
+    std::string message;
+    ASSERT_EQ(StreamImage(from_values, values, options, 19, 5, &message), Status::kOk) << message;
+    ImageWriter::OpenResult opened =
+        ImageWriter::Open(from_codes, kW, kH, kChannels, c.codes, options);
+    ASSERT_TRUE(opened.ok()) << opened.message;
+    const std::size_t row_samples = static_cast<std::size_t>(kW) * kChannels;
+    for (int y0 = 0, band = 1; y0 < kH; band = band % 23 + 7) {
+      const int rows = std::min(band, kH - y0);
+      const void* at = eight ? static_cast<const void*>(&codes8[y0 * row_samples])
+                             : static_cast<const void*>(&codes16[y0 * row_samples]);
+      ASSERT_EQ(opened.writer->WriteCodeRows(y0, rows, c.codes, at, &message), Status::kOk)
+          << message;
+      y0 += rows;
+    }
+    ASSERT_EQ(opened.writer->Finish(&message), Status::kOk) << message;
+    EXPECT_EQ(FileBytes(from_codes), FileBytes(from_values));
+    EXPECT_EQ(Load(from_codes).pixels, Load(from_values).pixels);
+  }
+  EXPECT_THROW(
+      {
+        ImageWriter::OpenResult opened =
+            ImageWriter::Open(Path("f.tif"), 4, 4, 1, PixelFormat::kUInt8);
+        ASSERT_TRUE(opened.ok());
+        const float zeros[16] = {};
+        opened.writer->WriteCodeRows(0, 4, PixelFormat::kFloat32, zeros, nullptr);
+      },
+      PreconditionError);
 }
 
 TEST_F(ImageStreamTest, OutOfRangeFloatsAreClampedAndRoundedLikeSaveImage) {

@@ -668,11 +668,44 @@ TEST(ComposeSink, QuantizingSinkReceivesTheRoundedCodes) {
     const long code = std::lround(v * 255.0f);
     ASSERT_EQ(v, static_cast<float>(code) * (1.0f / 255.0f)) << k;
     // The nearest code, except where the float value sits on a rounding tie.
-    const double distance = std::abs(exact.panorama.pixels[k] * 255.0 - code);
+    const double distance = std::abs(exact.panorama.pixels[k] * 255.0 - static_cast<double>(code));
     ASSERT_LE(distance, 0.5 + kFloatSumTolerance * 255.0) << k;
     off_by_rounding += distance > 0.5 ? 1 : 0;
   }
   EXPECT_LE(off_by_rounding, 2);
+
+  // A sink that takes the codes themselves (as the file writer does) gets exactly the codes of
+  // those values, in order, in bands of whole rows.
+  struct CodeSink final : PanoramaSink {
+    Status Begin(const CanvasBounds&, int, PixelFormat, std::string*) override {
+      return Status::kOk;
+    }
+    Status WriteRows(int, const Image&, std::string*) override {
+      ADD_FAILURE() << "a code sink gets no float rows";
+      return Status::kOk;
+    }
+    std::optional<PixelFormat> quantized_format() const override { return PixelFormat::kUInt8; }
+    Status WriteCodeRows(int y0,
+                         int width_px,
+                         int rows,
+                         int channels,
+                         PixelFormat format,
+                         const void* data,
+                         std::string*) override {
+      EXPECT_EQ(format, PixelFormat::kUInt8);
+      EXPECT_EQ(y0 * width_px * channels, static_cast<int>(codes.size()));
+      const auto* begin = static_cast<const std::uint8_t*>(data);
+      codes.insert(codes.end(), begin,
+                   begin + static_cast<std::size_t>(width_px) * channels * rows);
+      return Status::kOk;
+    }
+    std::vector<std::uint8_t> codes;
+  } code_sink;
+  ASSERT_TRUE(Compose(pointers, scene.mapping, canvas.bounds, options, &code_sink).ok());
+  ASSERT_EQ(code_sink.codes.size(), sink.image.pixels.size());
+  for (std::size_t k = 0; k < code_sink.codes.size(); ++k) {
+    ASSERT_EQ(code_sink.codes[k], std::lround(sink.image.pixels[k] * 255.0f)) << k;
+  }
 }
 
 TEST(ComposeCrop, GivesAFullyCoveredRectangle) {

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <system_error>
@@ -501,6 +502,13 @@ struct ImageWriter::Impl {
     if (message != nullptr) *message = std::move(message_text);
     return status;
   }
+  bool BeginRows(int y0, int rows, std::string* message, Status* status);
+  Status BufferTileRows(int rows,
+                        const std::function<Status(int, int, unsigned char*)>& fill,
+                        std::string* message);
+  Status FeedPyramidRows(int rows,
+                         const std::function<void(int, float*)>& row_values,
+                         std::string* message);
   Status OiioFail(const std::string& what, std::string* message) {
     return Fail(Status::kIoError, WithDetail(path + ": " + what, out->geterror()), message);
   }
@@ -778,77 +786,177 @@ ImageWriter::OpenResult ImageWriter::Open(const std::string& path,
   return result;
 }
 
+// Checks a band of rows about to be written (WriteRows, WriteCodeRows); false (with the status
+// in *status) when nothing should be written.
+bool ImageWriter::Impl::BeginRows(int y0, int rows, std::string* message, Status* status) {
+  CONVEXSTITCH_CHECK(!finished, "rows written after Finish");
+  CONVEXSTITCH_CHECK(y0 == rows_written,
+                     "rows must come in order: expected y0 = " + std::to_string(rows_written) +
+                         ", got " + std::to_string(y0));
+  CONVEXSTITCH_CHECK(rows >= 0 && rows <= height_px - y0,
+                     "rows " + std::to_string(y0) + " + " + std::to_string(rows) +
+                         " exceed the image height " + std::to_string(height_px));
+  if (failed) {
+    if (message != nullptr) *message = path + ": an earlier write failed";
+    *status = Status::kIoError;
+    return false;
+  }
+  if (rows == 0) {
+    if (message != nullptr) *message = "ok";
+    *status = Status::kOk;
+    return false;
+  }
+  return true;
+}
+
+// Tiled output: rows [y0, y0 + rows) into whole tile rows (or the image's last, shorter one),
+// in the file's type; `fill(first, count, dst)` puts rows y0 + first .. + count there.
+Status ImageWriter::Impl::BufferTileRows(
+    int rows, const std::function<Status(int, int, unsigned char*)>& fill, std::string* message) {
+  const std::size_t row_bytes = SampleCount(width_px, 1, channels) * spec.format.size();
+  int done = 0;
+  while (done < rows) {
+    const int take = std::min(rows - done, tile_px - buffered_rows);
+    const Status filled =
+        fill(done, take, tile_rows.data() + static_cast<std::size_t>(buffered_rows) * row_bytes);
+    if (filled != Status::kOk) return filled;
+    buffered_rows += take;
+    done += take;
+    const bool last = tile_row_y0 + buffered_rows == height_px;
+    if (buffered_rows == tile_px || last) {
+      const Status status = WriteTileRow(spec.x, spec.y + tile_row_y0, width_px, buffered_rows,
+                                         tile_rows.data(), message);
+      if (status != Status::kOk) return status;
+      tile_row_y0 += buffered_rows;
+      buffered_rows = 0;
+    }
+  }
+  return Status::kOk;
+}
+
+// Reduced-resolution levels: rows of values, clamped to [0, 1] for integer formats as the
+// file stores them.
+Status ImageWriter::Impl::FeedPyramidRows(int rows,
+                                          const std::function<void(int, float*)>& row_values,
+                                          std::string* message) {
+  std::vector<float> row(SampleCount(width_px, 1, channels));
+  std::string why;
+  for (int r = 0; r < rows; ++r) {
+    row_values(r, row.data());
+    if (integer_samples) {
+      for (float& v : row) v = std::clamp(v, 0.0f, 1.0f);
+    }
+    if (!FeedPyramid(0, row.data(), &why))
+      return Fail(Status::kIoError, path + ": " + why, message);
+  }
+  return Status::kOk;
+}
+
 Status ImageWriter::WriteRows(int y0, const Image& rows, std::string* message) {
   Impl& impl = *impl_;
-  CONVEXSTITCH_CHECK(!impl.finished, "WriteRows after Finish");
   CONVEXSTITCH_CHECK(rows.IsConsistent(), "pixel buffer does not match the image shape");
   CONVEXSTITCH_CHECK(rows.width_px == impl.width_px && rows.channels == impl.channels,
                      "rows are " + std::to_string(rows.width_px) + " px x " +
                          std::to_string(rows.channels) + " channels, the image " +
                          std::to_string(impl.width_px) + " px x " + std::to_string(impl.channels));
-  CONVEXSTITCH_CHECK(y0 == impl.rows_written,
-                     "rows must come in order: expected y0 = " + std::to_string(impl.rows_written) +
-                         ", got " + std::to_string(y0));
-  CONVEXSTITCH_CHECK(rows.height_px <= impl.height_px - y0,
-                     "rows " + std::to_string(y0) + " + " + std::to_string(rows.height_px) +
-                         " exceed the image height " + std::to_string(impl.height_px));
-  if (impl.failed) {
-    if (message != nullptr) *message = impl.path + ": an earlier write failed";
-    return Status::kIoError;
-  }
-  if (rows.height_px == 0) {
-    if (message != nullptr) *message = "ok";
-    return Status::kOk;
-  }
+  Status early = Status::kOk;
+  if (!impl.BeginRows(y0, rows.height_px, message, &early)) return early;
 
   const std::size_t row_samples = SampleCount(impl.width_px, 1, impl.channels);
+  const float* values = rows.pixels.data();
   if (!impl.tiled) {
-    const Status status = impl.WriteScanlines(y0, rows.height_px, rows.pixels.data(), message);
+    const Status status = impl.WriteScanlines(y0, rows.height_px, values, message);
     if (status != Status::kOk) return status;
   } else {
-    // Collect whole tile rows (or the image's last, shorter one), in the file's type.
-    int done = 0;
-    while (done < rows.height_px) {
-      const int take = std::min(rows.height_px - done, impl.tile_px - impl.buffered_rows);
-      const Status converted =
-          impl.ToFileType(rows.pixels.data() + static_cast<std::size_t>(done) * row_samples,
-                          static_cast<std::size_t>(take) * row_samples,
-                          impl.tile_rows.data() + static_cast<std::size_t>(impl.buffered_rows) *
-                                                      row_samples * impl.spec.format.size(),
-                          message);
-      if (converted != Status::kOk) return converted;
-      impl.buffered_rows += take;
-      done += take;
-      const bool last = impl.tile_row_y0 + impl.buffered_rows == impl.height_px;
-      if (impl.buffered_rows == impl.tile_px || last) {
-        const Status status =
-            impl.WriteTileRow(impl.spec.x, impl.spec.y + impl.tile_row_y0, impl.width_px,
-                              impl.buffered_rows, impl.tile_rows.data(), message);
-        if (status != Status::kOk) return status;
-        impl.tile_row_y0 += impl.buffered_rows;
-        impl.buffered_rows = 0;
-      }
-    }
+    const Status status = impl.BufferTileRows(
+        rows.height_px,
+        [&](int first, int count, unsigned char* dst) {
+          return impl.ToFileType(values + static_cast<std::size_t>(first) * row_samples,
+                                 static_cast<std::size_t>(count) * row_samples, dst, message);
+        },
+        message);
+    if (status != Status::kOk) return status;
   }
-
   if (!impl.levels.empty()) {
-    // Reduce what the file will hold: integer formats store values clamped to [0, 1].
-    std::vector<float> row(row_samples);
-    std::string why;
-    for (int r = 0; r < rows.height_px; ++r) {
-      const float* src = rows.pixels.data() + static_cast<std::size_t>(r) * row_samples;
-      if (impl.integer_samples) {
-        std::transform(src, src + row_samples, row.begin(),
-                       [](float v) { return std::clamp(v, 0.0f, 1.0f); });
-      } else {
-        std::copy(src, src + row_samples, row.begin());
-      }
-      if (!impl.FeedPyramid(0, row.data(), &why)) {
-        return impl.Fail(Status::kIoError, impl.path + ": " + why, message);
-      }
-    }
+    const Status status = impl.FeedPyramidRows(
+        rows.height_px,
+        [&](int r, float* row) {
+          const float* src = values + static_cast<std::size_t>(r) * row_samples;
+          std::copy(src, src + row_samples, row);
+        },
+        message);
+    if (status != Status::kOk) return status;
   }
   impl.rows_written += rows.height_px;
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
+Status ImageWriter::WriteCodeRows(
+    int y0, int rows, PixelFormat format, const void* codes, std::string* message) {
+  Impl& impl = *impl_;
+  CONVEXSTITCH_CHECK(format == PixelFormat::kUInt8 || format == PixelFormat::kUInt16,
+                     "WriteCodeRows takes 8- or 16-bit codes");
+  CONVEXSTITCH_CHECK(codes != nullptr || rows == 0, "WriteCodeRows: null codes");
+  Status early = Status::kOk;
+  if (!impl.BeginRows(y0, rows, message, &early)) return early;
+
+  const OIIO::TypeDesc type = TypeDescFromPixelFormat(format);
+  const std::size_t row_samples = SampleCount(impl.width_px, 1, impl.channels);
+  const auto* bytes = static_cast<const unsigned char*>(codes);
+  const std::size_t row_bytes = row_samples * type.size();
+  // Codes as values k * (1 / code_max) (float, as the compositor's PanoramaSink::WriteCodeRows
+  // computes them, so that the pyramid levels get the same bits either way), count samples
+  // from `first`.
+  const float scale = 1.0f / (format == PixelFormat::kUInt8 ? 255.0f : 65535.0f);
+  const auto to_values = [&](std::size_t first, std::size_t count, float* dst) {
+    if (format == PixelFormat::kUInt8) {
+      const unsigned char* src = bytes + first;
+      for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<float>(src[k]) * scale;
+    } else {
+      const auto* src = reinterpret_cast<const std::uint16_t*>(bytes) + first;
+      for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<float>(src[k]) * scale;
+    }
+  };
+  if (!impl.tiled) {
+    if (type == impl.spec.format) {
+      if (!impl.out->write_scanlines(impl.spec.y + y0, impl.spec.y + y0 + rows, 0, type, codes)) {
+        return impl.OiioFail("cannot write image", message);
+      }
+    } else {  // Another file type: through the values, as WriteRows converts them.
+      std::vector<float> values(static_cast<std::size_t>(rows) * row_samples);
+      to_values(0, values.size(), values.data());
+      const Status status = impl.WriteScanlines(y0, rows, values.data(), message);
+      if (status != Status::kOk) return status;
+    }
+  } else {
+    const Status status = impl.BufferTileRows(
+        rows,
+        [&](int first, int count, unsigned char* dst) {
+          const unsigned char* src = bytes + static_cast<std::size_t>(first) * row_bytes;
+          const std::size_t samples = static_cast<std::size_t>(count) * row_samples;
+          if (type == impl.spec.format) {
+            std::copy(src, src + samples * type.size(), dst);
+            return Status::kOk;
+          }
+          // Another file type: through the values, as WriteRows converts them.
+          std::vector<float> values(samples);
+          to_values(static_cast<std::size_t>(first) * row_samples, samples, values.data());
+          return impl.ToFileType(values.data(), samples, dst, message);
+        },
+        message);
+    if (status != Status::kOk) return status;
+  }
+  if (!impl.levels.empty()) {
+    const Status status = impl.FeedPyramidRows(
+        rows,
+        [&](int r, float* row) {
+          to_values(static_cast<std::size_t>(r) * row_samples, row_samples, row);
+        },
+        message);
+    if (status != Status::kOk) return status;
+  }
+  impl.rows_written += rows;
   if (message != nullptr) *message = "ok";
   return Status::kOk;
 }

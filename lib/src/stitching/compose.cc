@@ -230,101 +230,91 @@ void ScaleRow(const T* src, std::size_t count, const float* scale, int channels,
   }
 }
 
-// Warps the canvas rectangle `rect` of one image into `pixels` (rect.size(),
-// CV_32FC(out_channels); skipped when empty) and `mask` (CV_8U, 255 where the source point lies
-// in the image's pixel area). Outside the mask the values are the nearest image edge samples
-// (BORDER_REPLICATE, via clamped source coordinates): a smooth extension that keeps the
-// Laplacian pyramids free of the step a zero fill would cause. Source regions beyond remap's
-// limits or kMaxWarpCropPixels are split. The pixels are multiplied by `gain` (one per
-// channel). Returns false with *error on a read failure.
-bool WarpInto(const WarpSource& ws,
-              const CanvasBounds& canvas,
-              const cv::Rect& rect,
-              int out_channels,
-              const std::vector<float>& gain,
-              cv::Mat pixels,
-              cv::Mat mask,
-              std::string* error) {
+// Canvas -> source coordinates of the canvas rectangle `rect` of one image into `map_x`,
+// `map_y` (CV_32F, rect.size(); skipped when null) and `mask` (CV_8U, 255 where the source
+// point lies in the image's pixel area). Outside the mask the coordinates are clamped to the
+// nearest image edge: remap's BORDER_REPLICATE then returns the edge samples there, a smooth
+// extension that keeps the Laplacian pyramids free of the step a zero fill would cause.
+void MapRegion(const WarpSource& ws,
+               const CanvasBounds& canvas,
+               const cv::Rect& rect,
+               cv::Mat* map_x,
+               cv::Mat* map_y,
+               cv::Mat mask) {
   const double max_x = ws.size.width_px - 0.5, max_y = ws.size.height_px - 0.5;
-  const bool need_pixels = !pixels.empty();
-  cv::Mat map_x, map_y;
-  if (need_pixels) {
-    map_x.create(rect.height, rect.width, CV_32F);
-    map_y.create(rect.height, rect.width, CV_32F);
+  const bool need_maps = map_x != nullptr;
+  if (need_maps) {
+    map_x->create(rect.height, rect.width, CV_32F);
+    map_y->create(rect.height, rect.width, CV_32F);
   }
   std::vector<double> xs(static_cast<std::size_t>(rect.width)), ys(xs.size());
   const RowMapper mapper(ws.inverse, canvas, rect);
-  int crop_x0 = 0, crop_y0 = 0, crop_x1 = 0, crop_y1 = 0;
-  // The source region: the interpolated coordinates lie within the knots' bounds; rows with
-  // exactly mapped pixels are bounded pixel by pixel below.
-  double min_x = std::clamp(mapper.min_x(), -1.0, max_x + 0.5);
-  double max_x_seen = std::clamp(mapper.max_x(), -1.0, max_x + 0.5);
-  double min_y = std::clamp(mapper.min_y(), -1.0, max_y + 0.5);
-  double max_y_seen = std::clamp(mapper.max_y(), -1.0, max_y + 0.5);
-  if (!(mapper.min_x() <= mapper.max_x())) {  // No interpolated cell.
-    min_x = min_y = std::numeric_limits<double>::infinity();
-    max_x_seen = max_y_seen = -min_x;
-  }
+  // Half-pixel margin: the pixel area, not just the span of pixel centres, is inside (with
+  // the rounding slack of ComputeCanvas, so that a canvas pixel centred exactly on an image's
+  // outer edge, which the canvas includes, is covered). NaN (no source point) and infinities
+  // fail the comparisons.
+  const double lo = -0.5 - kBoundsEpsPx, hi_x = max_x + kBoundsEpsPx, hi_y = max_y + kBoundsEpsPx;
   for (int r = 0; r < rect.height; ++r) {
-    const bool exact_row = mapper.MapRow(rect.y + r, xs.data(), ys.data());
+    mapper.MapRow(rect.y + r, xs.data(), ys.data());
     std::uint8_t* valid = mask.ptr<std::uint8_t>(r);
-    float* mx = need_pixels ? map_x.ptr<float>(r) : nullptr;
-    float* my = need_pixels ? map_y.ptr<float>(r) : nullptr;
+    for (int c = 0; c < rect.width; ++c) {
+      const double x = xs[static_cast<std::size_t>(c)], y = ys[static_cast<std::size_t>(c)];
+      valid[c] = (x >= lo && x <= hi_x && y >= lo && y <= hi_y) ? 255 : 0;
+    }
+    if (!need_maps) continue;
+    float* mx = map_x->ptr<float>(r);
+    float* my = map_y->ptr<float>(r);
     for (int c = 0; c < rect.width; ++c) {
       double x = xs[static_cast<std::size_t>(c)], y = ys[static_cast<std::size_t>(c)];
-      const bool mapped = std::isfinite(x) && std::isfinite(y);
-      // Half-pixel margin: the pixel area, not just the span of pixel centres, is inside (with
-      // the rounding slack of ComputeCanvas, so that a canvas pixel centred exactly on an
-      // image's outer edge, which the canvas includes, is covered).
-      valid[c] = (mapped && x >= -0.5 - kBoundsEpsPx && x <= max_x + kBoundsEpsPx &&
-                  y >= -0.5 - kBoundsEpsPx && y <= max_y + kBoundsEpsPx)
-                     ? 255
-                     : 0;
-      if (!need_pixels) continue;
-      if (!mapped) x = y = -1.0;  // No source point: any in-image value will do (masked).
-      // Points outside get the nearest edge sample, exactly what BORDER_REPLICATE returns for
-      // them, without feeding huge coordinates to remap's fixed-point conversion.
-      x = std::clamp(x, -1.0, max_x + 0.5);
-      y = std::clamp(y, -1.0, max_y + 0.5);
-      mx[c] = static_cast<float>(x);
-      my[c] = static_cast<float>(y);
-      if (!exact_row) continue;
-      min_x = std::min(min_x, x);
-      max_x_seen = std::max(max_x_seen, x);
-      min_y = std::min(min_y, y);
-      max_y_seen = std::max(max_y_seen, y);
+      // No source point: any in-image value will do (masked). Points outside get the nearest
+      // edge sample, exactly what BORDER_REPLICATE returns for them, without feeding huge
+      // coordinates to remap's fixed-point conversion.
+      if (!(std::isfinite(x) && std::isfinite(y))) x = y = -1.0;
+      mx[c] = static_cast<float>(std::clamp(x, -1.0, max_x + 0.5));
+      my[c] = static_cast<float>(std::clamp(y, -1.0, max_y + 0.5));
     }
   }
-  if (!need_pixels) return true;
-  // Bilinear taps floor(x) and floor(x) + 1, clamped to the image.
-  crop_x0 = static_cast<int>(std::floor(min_x));
-  crop_x1 = static_cast<int>(std::floor(max_x_seen)) + 1;
-  crop_y0 = static_cast<int>(std::floor(min_y));
-  crop_y1 = static_cast<int>(std::floor(max_y_seen)) + 1;
-  crop_x0 = std::clamp(crop_x0, 0, ws.size.width_px - 1);
-  crop_x1 = std::clamp(crop_x1, 0, ws.size.width_px - 1);
-  crop_y0 = std::clamp(crop_y0, 0, ws.size.height_px - 1);
-  crop_y1 = std::clamp(crop_y1, 0, ws.size.height_px - 1);
+}
+
+// Samples one image at the coordinates of MapRegion into `pixels` (the maps' size,
+// CV_32FC(out_channels)), multiplied by `gain` (one per channel). Source regions beyond
+// remap's limits or kMaxWarpCropPixels are split. Returns false with *error on a read failure.
+bool SampleRegion(const WarpSource& ws,
+                  const cv::Mat& map_x,
+                  const cv::Mat& map_y,
+                  int out_channels,
+                  const std::vector<float>& gain,
+                  cv::Mat pixels,
+                  std::string* error) {
+  // The source region: bilinear taps floor(x) and floor(x) + 1, clamped to the image.
+  double min_x = 0.0, max_x = 0.0, min_y = 0.0, max_y = 0.0;
+  cv::minMaxIdx(map_x, &min_x, &max_x);
+  cv::minMaxIdx(map_y, &min_y, &max_y);
+  const int crop_x0 = std::clamp(static_cast<int>(std::floor(min_x)), 0, ws.size.width_px - 1);
+  const int crop_x1 = std::clamp(static_cast<int>(std::floor(max_x)) + 1, 0, ws.size.width_px - 1);
+  const int crop_y0 = std::clamp(static_cast<int>(std::floor(min_y)), 0, ws.size.height_px - 1);
+  const int crop_y1 = std::clamp(static_cast<int>(std::floor(max_y)) + 1, 0, ws.size.height_px - 1);
   const cv::Rect crop(crop_x0, crop_y0, crop_x1 - crop_x0 + 1, crop_y1 - crop_y0 + 1);
   const bool too_big = crop.width > kMaxRemapSidePx || crop.height > kMaxRemapSidePx ||
                        static_cast<double>(crop.area()) > kMaxWarpCropPixels;
-  if (too_big && rect.area() > 1) {
+  if (too_big && map_x.total() > 1) {
     // A strongly minifying warp: split until the source footprint fits.
     cv::Rect a, b;
-    if (rect.width >= rect.height) {
-      const int half = rect.width / 2;
-      a = cv::Rect(0, 0, half, rect.height);
-      b = cv::Rect(half, 0, rect.width - half, rect.height);
+    if (map_x.cols >= map_x.rows) {
+      const int half = map_x.cols / 2;
+      a = cv::Rect(0, 0, half, map_x.rows);
+      b = cv::Rect(half, 0, map_x.cols - half, map_x.rows);
     } else {
-      const int half = rect.height / 2;
-      a = cv::Rect(0, 0, rect.width, half);
-      b = cv::Rect(0, half, rect.width, rect.height - half);
+      const int half = map_x.rows / 2;
+      a = cv::Rect(0, 0, map_x.cols, half);
+      b = cv::Rect(0, half, map_x.cols, map_x.rows - half);
     }
-    return WarpInto(ws, canvas, a + rect.tl(), out_channels, gain, pixels(a), mask(a), error) &&
-           WarpInto(ws, canvas, b + rect.tl(), out_channels, gain, pixels(b), mask(b), error);
+    return SampleRegion(ws, map_x(a), map_y(a), out_channels, gain, pixels(a), error) &&
+           SampleRegion(ws, map_x(b), map_y(b), out_channels, gain, pixels(b), error);
   }
-  map_x -= static_cast<double>(crop.x);
-  map_y -= static_cast<double>(crop.y);
+  cv::Mat local_x, local_y;  // Relative to the crop.
+  cv::subtract(map_x, cv::Scalar(crop.x), local_x);
+  cv::subtract(map_y, cv::Scalar(crop.y), local_y);
   std::string why;
   const PixelFormat format = ws.source->format();
   if (ws.source->has_native_samples() && format != PixelFormat::kFloat32) {
@@ -350,16 +340,16 @@ bool WarpInto(const WarpSource& ws,
       }
       cv::mixChannels(&raw, 1, &src, 1, from_to.data(), static_cast<std::size_t>(out_channels));
     }
-    cv::Mat warped(rect.height, rect.width, src.type());
-    RemapReplicate(src, map_x, map_y, warped);
+    cv::Mat warped(map_x.rows, map_x.cols, src.type());
+    RemapReplicate(src, local_x, local_y, warped);
     // Codes to [0, 1] and the gain in one pass.
     std::vector<float> scale(static_cast<std::size_t>(out_channels));
     for (int k = 0; k < out_channels; ++k) {
       scale[static_cast<std::size_t>(k)] =
           gain[static_cast<std::size_t>(k)] / (eight_bit ? 255.0f : 65535.0f);
     }
-    const std::size_t row_samples = static_cast<std::size_t>(rect.width) * out_channels;
-    for (int r = 0; r < rect.height; ++r) {
+    const std::size_t row_samples = static_cast<std::size_t>(map_x.cols) * out_channels;
+    for (int r = 0; r < map_x.rows; ++r) {
       float* dst = pixels.ptr<float>(r);
       if (eight_bit) {
         ScaleRow(warped.ptr<std::uint8_t>(r), row_samples, scale.data(), out_channels, dst);
@@ -383,9 +373,9 @@ bool WarpInto(const WarpSource& ws,
     ToOutputChannels(raw.data(), static_cast<std::size_t>(crop.area()), ws.src_channels,
                      ws.colour_channels, out_channels, src.ptr<float>());
   }
-  RemapReplicate(src, map_x, map_y, pixels);
-  const std::size_t row_samples = static_cast<std::size_t>(rect.width) * out_channels;
-  for (int r = 0; r < rect.height; ++r) {
+  RemapReplicate(src, local_x, local_y, pixels);
+  const std::size_t row_samples = static_cast<std::size_t>(map_x.cols) * out_channels;
+  for (int r = 0; r < map_x.rows; ++r) {
     float* px = pixels.ptr<float>(r);
     ScaleRow(px, row_samples, gain.data(), out_channels, px);
   }
@@ -806,6 +796,7 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
   // for the images that own some pixel of the context after the seams. An image without any
   // has a zero seam weight over the context, so it adds exactly nothing to the tile.
   const bool deferred = rendering && need_pixels && layout.blend != BlendMode::kFeather;
+  std::vector<std::pair<cv::Mat, cv::Mat>> maps;  // Deferred: per entry, kept for sampling.
   for (int i = 0; i < static_cast<int>(plans.size()); ++i) {
     const ImagePlan& plan = plans[static_cast<std::size_t>(i)];
     if (plan.ws.roi.empty()) continue;
@@ -817,10 +808,21 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     if (region.empty()) continue;
     if (domain == plan.ws.roi && (region & canvas_rect).empty()) continue;
     if (rendering && (plan.ws.roi & context).empty()) continue;
-    cv::Mat pixels;
-    if (need_pixels && !deferred) pixels.create(region.height, region.width, CV_32FC(channels));
+    cv::Mat pixels, map_x, map_y;
     cv::Mat mask(region.height, region.width, CV_8U);
-    if (!WarpInto(plan.ws, canvas, region, channels, plan.gain, pixels, mask, error)) return false;
+    if (need_pixels) {
+      MapRegion(plan.ws, canvas, region, &map_x, &map_y, mask);
+      if (!deferred) {
+        pixels.create(region.height, region.width, CV_32FC(channels));
+        if (!SampleRegion(plan.ws, map_x, map_y, channels, plan.gain, pixels, error)) {
+          return false;
+        }
+        map_x.release();
+        map_y.release();
+      }
+    } else {
+      MapRegion(plan.ws, canvas, region, nullptr, nullptr, mask);
+    }
     // Pixels outside the canvas (the padded domain) are never covered.
     const cv::Rect outside_check = region & canvas_rect;
     if (outside_check != region) {
@@ -832,6 +834,7 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     tile->regions.push_back(region);
     tile->pixels.push_back(std::move(pixels));
     tile->masks.push_back(std::move(mask));
+    maps.emplace_back(std::move(map_x), std::move(map_y));
   }
   tile->labels.create(context.height, context.width, CV_16U);
   tile->labels.setTo(kNoImage);
@@ -896,12 +899,12 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
       }
     }
     for (std::size_t e = 0; e < tile->images.size(); ++e) {
-      if (!owns[e]) continue;  // Left empty: RenderTile skips it.
+      auto [map_x, map_y] = std::move(maps[e]);  // Released at the end of the iteration.
+      if (!owns[e]) continue;                    // Left empty: RenderTile skips it.
       const ImagePlan& plan = plans[static_cast<std::size_t>(tile->images[e])];
       const cv::Rect& region = tile->regions[e];
       tile->pixels[e].create(region.height, region.width, CV_32FC(channels));
-      cv::Mat mask(region.height, region.width, CV_8U);  // Computed again; already known.
-      if (!WarpInto(plan.ws, canvas, region, channels, plan.gain, tile->pixels[e], mask, error)) {
+      if (!SampleRegion(plan.ws, map_x, map_y, channels, plan.gain, tile->pixels[e], error)) {
         return false;
       }
     }
@@ -1313,6 +1316,39 @@ Status MemoryPanoramaSink::Begin(const CanvasBounds& canvas,
   return Status::kOk;
 }
 
+Status PanoramaSink::WriteCodeRows(int y0,
+                                   int width_px,
+                                   int rows,
+                                   int channels,
+                                   PixelFormat format,
+                                   const void* codes,
+                                   std::string* message) {
+  CONVEXSTITCH_CHECK(format == PixelFormat::kUInt8 || format == PixelFormat::kUInt16,
+                     "WriteCodeRows takes 8- or 16-bit codes");
+  const std::size_t row_samples = static_cast<std::size_t>(width_px) * channels;
+  const float scale = 1.0f / (format == PixelFormat::kUInt8 ? 255.0f : 65535.0f);
+  // A few dozen rows of float at a time, not the whole band (4x the 8-bit codes).
+  for (int r0 = 0; r0 < rows; r0 += kSinkChunkRows) {
+    Image chunk;
+    chunk.width_px = width_px;
+    chunk.height_px = std::min(kSinkChunkRows, rows - r0);
+    chunk.channels = channels;
+    chunk.source_format = format;
+    chunk.pixels.resize(row_samples * chunk.height_px);
+    const std::size_t first = row_samples * static_cast<std::size_t>(r0);
+    if (format == PixelFormat::kUInt8) {
+      FromCodes(static_cast<const std::uint8_t*>(codes) + first, chunk.pixels.size(), scale,
+                chunk.pixels.data());
+    } else {
+      FromCodes(static_cast<const std::uint16_t*>(codes) + first, chunk.pixels.size(), scale,
+                chunk.pixels.data());
+    }
+    const Status status = WriteRows(y0 + r0, chunk, message);
+    if (status != Status::kOk) return status;
+  }
+  return Status::kOk;
+}
+
 Status MemoryPanoramaSink::WriteRows(int y0, const Image& rows, std::string* /*message*/) {
   CONVEXSTITCH_CHECK(rows.width_px == image.width_px && rows.channels == image.channels &&
                          y0 >= 0 && y0 + rows.height_px <= image.height_px,
@@ -1653,31 +1689,21 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     std::vector<std::uint8_t> codes8;    // Quantized rows, 8-bit codes.
     std::vector<std::uint16_t> codes16;  // Quantized rows, 16-bit codes.
   };
-  // Hands a band to the sink, in chunks of kSinkChunkRows rows when quantized.
+  // Hands a band to the sink.
   const auto deliver = [&](Band* band, std::string* message) {
-    const int chunk_rows = quantize ? kSinkChunkRows : band->h;
-    for (int r0 = 0; r0 < band->h; r0 += chunk_rows) {
-      const int rows = std::min(chunk_rows, band->h - r0);
-      Image chunk;
-      chunk.width_px = output.width;
-      chunk.height_px = rows;
-      chunk.channels = channels + 1;
-      chunk.source_format = format;
-      if (quantize) {
-        chunk.pixels.resize(row_samples * rows);
-        const float scale = 1.0f / code_max;
-        const std::size_t first = row_samples * static_cast<std::size_t>(r0);
-        if (eight_bit_codes) {
-          FromCodes(&band->codes8[first], chunk.pixels.size(), scale, chunk.pixels.data());
-        } else {
-          FromCodes(&band->codes16[first], chunk.pixels.size(), scale, chunk.pixels.data());
-        }
-      } else {
-        chunk.pixels = std::move(band->values);
-      }
-      if (sink->WriteRows(band->y + r0, chunk, message) != Status::kOk) return false;
+    if (quantize) {
+      const void* codes = eight_bit_codes ? static_cast<const void*>(band->codes8.data())
+                                          : static_cast<const void*>(band->codes16.data());
+      return sink->WriteCodeRows(band->y, output.width, band->h, channels + 1, *quantized, codes,
+                                 message) == Status::kOk;
     }
-    return true;
+    Image rows;
+    rows.width_px = output.width;
+    rows.height_px = band->h;
+    rows.channels = channels + 1;
+    rows.source_format = format;
+    rows.pixels = std::move(band->values);
+    return sink->WriteRows(band->y, rows, message) == Status::kOk;
   };
   Band bands[2];
   int next_band = 0;

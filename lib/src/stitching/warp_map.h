@@ -206,18 +206,25 @@ class RowMapper {
     }
     const char* cell_ok = &cell_ok_[static_cast<std::size_t>(kr) * num_kc_];
     bool exact_needed = false;
-    for (int c = 0; c < rect_.width; ++c) {
-      const int u = rect_.x + c;
-      const int k = FloorDiv(u, g) - kc0_;
+    // Cell by cell: the knot values and the cell's columns once per cell, not per pixel.
+    for (int c = 0; c < rect_.width;) {
+      const int k = FloorDiv(rect_.x + c, g) - kc0_;
+      const int cell_u0 = (k + kc0_) * g;
+      const int end = std::min(rect_.width, cell_u0 + g - rect_.x);  // Past the cell's columns.
       if (!cell_ok[k]) {
         exact_needed = true;
+        c = end;
         continue;
       }
-      const double fx = static_cast<double>(u - (k + kc0_) * g) / g;
-      x[c] = (1.0 - fx) * row_x_[static_cast<std::size_t>(k)] +
-             fx * row_x_[static_cast<std::size_t>(k) + 1];
-      y[c] = (1.0 - fx) * row_y_[static_cast<std::size_t>(k)] +
-             fx * row_y_[static_cast<std::size_t>(k) + 1];
+      const double ax = row_x_[static_cast<std::size_t>(k)];
+      const double bx = row_x_[static_cast<std::size_t>(k) + 1];
+      const double ay = row_y_[static_cast<std::size_t>(k)];
+      const double by = row_y_[static_cast<std::size_t>(k) + 1];
+      for (; c < end; ++c) {
+        const double fx = static_cast<double>(rect_.x + c - cell_u0) / g;
+        x[c] = (1.0 - fx) * ax + fx * bx;
+        y[c] = (1.0 - fx) * ay + fx * by;
+      }
     }
     if (!exact_needed) return false;
     if (exact_x_.empty()) {  // The rect's own columns, prepared once for every exact row.

@@ -178,6 +178,14 @@ class ImageWriter {
   // Any band height is accepted (tiled output is buffered internally up to one tile row).
   // Violations throw PreconditionError; I/O errors give kIoError.
   Status WriteRows(int y0, const Image& rows, std::string* message);
+  // The same for rows given as integer codes of `format` (kUInt8 or kUInt16; code k stands for
+  // k / 255 or k / 65535): `rows` rows of width x channels interleaved samples at `codes`, in
+  // native byte order. Codes of the written format go to the file unchanged, which skips the
+  // float conversion both ways (a compositor that buffers its output as codes); the file holds
+  // the same bytes as WriteRows of the values k / 255 or k / 65535 gives. Other formats are
+  // converted. kFloat32, a null `codes` with rows > 0 and WriteRows' violations throw.
+  Status WriteCodeRows(
+      int y0, int rows, PixelFormat format, const void* codes, std::string* message);
   // After all rows: flushes, closes and renames into place.
   Status Finish(std::string* message);
   PixelFormat written_format() const;

@@ -135,6 +135,18 @@ class PanoramaSink {
   // [0, 1]), which lets it buffer a row of finished tiles in 1 or 2 bytes per sample instead
   // of 4; the sink's own rounding then reproduces the same codes.
   virtual std::optional<PixelFormat> quantized_format() const { return std::nullopt; }
+  // With quantized_format() set, Compose delivers its rows through this instead of WriteRows:
+  // rows [y0, y0 + rows) as codes of `format` (that format; width_px x channels interleaved
+  // samples per row, native byte order; code k stands for k / 255 or k / 65535). The default
+  // converts them to those values and calls WriteRows, a few dozen rows at a time; a sink that
+  // stores the codes (ImageWriter::WriteCodeRows) overrides it and skips both conversions.
+  virtual Status WriteCodeRows(int y0,
+                               int width_px,
+                               int rows,
+                               int channels,
+                               PixelFormat format,
+                               const void* codes,
+                               std::string* message);
 };
 
 // A sink that keeps the panorama in memory.
