@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <opencv2/core.hpp>
@@ -770,16 +771,23 @@ struct TileInputs {
   std::vector<int> images;        // Indices of the images touching the context.
   std::vector<cv::Rect> regions;  // Per entry: warped region (canvas pixels).
   std::vector<cv::Mat> pixels;    // Per entry: CV_32FC(C), gain-corrected; empty when not needed
-                                  // (rendering: the image owns no pixel of the context).
+                                  // (rendering: the image owns no pixel of the context) or
+                                  // handed to a consumer instead (multiband).
   std::vector<cv::Mat> masks;     // Per entry: CV_8U.
   cv::Mat labels;                 // context.size(), CV_16U: entry index, kNoImage = none.
 };
+
+// Takes the warped pixels of tile entry `entry` (CV_32FC(C) over its region) as soon as they
+// exist, so that a tile holds one image's pixels at a time instead of all of them.
+using ConsumePixels = std::function<void(std::size_t entry, const cv::Mat& pixels)>;
 
 // Warps every image that touches `context` (pixels over its fine domain or ROI, masks) and
 // labels each pixel with the valid image of highest seam score (ties: lower index). With
 // `rendering` (pass 2), images whose ROI misses the context are left out: their seam weight
 // is 0 over the whole context, so they add nothing to its fine levels (pass 1 needs them for
-// their stored coarse Gaussian).
+// their stored coarse Gaussian). With `consume`, each entry's pixels go to it (in entry
+// order; when rendering, after the labels exist) and are dropped, instead of being kept in
+// tile->pixels.
 bool GatherTile(const std::vector<ImagePlan>& plans,
                 const Layout& layout,
                 const CanvasBounds& canvas,
@@ -788,6 +796,7 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
                 int channels,
                 bool need_pixels,
                 bool rendering,
+                const ConsumePixels& consume,
                 TileInputs* tile,
                 std::string* error) {
   tile->context = context;
@@ -835,6 +844,10 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
     tile->pixels.push_back(std::move(pixels));
     tile->masks.push_back(std::move(mask));
     maps.emplace_back(std::move(map_x), std::move(map_y));
+    if (consume && !tile->pixels.back().empty()) {
+      consume(tile->images.size() - 1, tile->pixels.back());
+      tile->pixels.back().release();
+    }
   }
   tile->labels.create(context.height, context.width, CV_16U);
   tile->labels.setTo(kNoImage);
@@ -903,26 +916,50 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
       if (!owns[e]) continue;                    // Left empty: RenderTile skips it.
       const ImagePlan& plan = plans[static_cast<std::size_t>(tile->images[e])];
       const cv::Rect& region = tile->regions[e];
-      tile->pixels[e].create(region.height, region.width, CV_32FC(channels));
-      if (!SampleRegion(plan.ws, map_x, map_y, channels, plan.gain, tile->pixels[e], error)) {
+      cv::Mat pixels(region.height, region.width, CV_32FC(channels));
+      if (!SampleRegion(plan.ws, map_x, map_y, channels, plan.gain, pixels, error)) {
         return false;
+      }
+      if (consume) {
+        consume(e, pixels);
+      } else {
+        tile->pixels[e] = std::move(pixels);
       }
     }
   }
   return true;
 }
 
-// Pass 1 of multiband for one tile core: level `fine` of every image's Gaussian pyramids
-// (pixels and seam weight) over the core, into the plans.
-void CoarseLevelsOfTile(const TileInputs& tile,
+// Pass 1 of multiband for one tile core: level `fine` of one image's Gaussian pyramid (its
+// warped pixels over `region`) over the core, into its plan.
+void CoarsePixelsOfTile(const cv::Rect& region,
+                        const cv::Mat& pixels,
                         const cv::Rect& core,
                         const Layout& layout,
                         int channels,
-                        std::vector<ImagePlan>* plans) {
+                        ImagePlan* plan) {
+  const cv::Rect part = region & core;  // Aligned to 2^fine: both are.
+  if (part.empty()) return;
+  const cv::Rect src = Shift(part - region.tl(), layout.fine);
+  const cv::Rect dst = Shift(part - plan->fine_domain.tl(), layout.fine);
+  std::vector<cv::Mat> planes;
+  cv::split(pixels, planes);
+  for (int c = 0; c < channels; ++c) {
+    cv::Mat g = planes[static_cast<std::size_t>(c)];
+    for (int k = 0; k < layout.fine; ++k) cv::pyrDown(g, g);
+    g(src).copyTo(plan->coarse_pixels[static_cast<std::size_t>(c)](dst));
+  }
+}
+
+// The same for the binary seam weights of every image of the tile (from its labels).
+void CoarseWeightsOfTile(const TileInputs& tile,
+                         const cv::Rect& core,
+                         const Layout& layout,
+                         std::vector<ImagePlan>* plans) {
   for (std::size_t e = 0; e < tile.images.size(); ++e) {
     ImagePlan& plan = (*plans)[static_cast<std::size_t>(tile.images[e])];
     const cv::Rect& region = tile.regions[e];
-    const cv::Rect part = region & core;  // Aligned to 2^fine: both are.
+    const cv::Rect part = region & core;
     if (part.empty()) continue;
     cv::Mat weight = cv::Mat::zeros(region.height, region.width, CV_32F);
     const Label entry = static_cast<Label>(e);
@@ -936,13 +973,6 @@ void CoarseLevelsOfTile(const TileInputs& tile,
     const cv::Rect src = Shift(part - region.tl(), layout.fine);
     const cv::Rect dst = Shift(part - plan.fine_domain.tl(), layout.fine);
     weight(src).copyTo(plan.coarse_weight(dst));
-    std::vector<cv::Mat> planes;
-    cv::split(tile.pixels[e], planes);
-    for (int c = 0; c < channels; ++c) {
-      cv::Mat g = planes[static_cast<std::size_t>(c)];
-      for (int k = 0; k < layout.fine; ++k) cv::pyrDown(g, g);
-      g(src).copyTo(plan.coarse_pixels[static_cast<std::size_t>(c)](dst));
-    }
   }
 }
 
@@ -1059,14 +1089,85 @@ void AddNormalized(const cv::Mat& sum, const cv::Mat& weight, int channels, cv::
   }
 }
 
+// Pass 2 of multiband for one tile: the fine Laplacian levels 0 .. fine - 1 of the images that
+// own pixels of the context, weighted by the Gaussian pyramids of their seam weights (Burt &
+// Adelson), accumulated one image at a time (Add, in entry order), then normalized and
+// collapsed onto the coarse blend (Collapse).
+class FineBlend {
+ public:
+  FineBlend(const cv::Rect& context, const Layout& layout, int channels)
+      : context_(context), fine_(layout.fine), channels_(channels) {
+    for (int k = 0; k < fine_; ++k) {
+      const cv::Size size(context.width >> k, context.height >> k);
+      sum_.push_back(cv::Mat::zeros(size, CV_32FC(channels)));
+      weight_.push_back(cv::Mat::zeros(size, CV_32F));
+    }
+    w_.resize(static_cast<std::size_t>(fine_));
+  }
+  // Tile entry `entry`'s warped pixels over its region (labels of `tile` known).
+  void Add(const TileInputs& tile, std::size_t entry, const cv::Mat& pixels) {
+    const cv::Rect& region = tile.regions[entry];
+    w_[0].create(region.height, region.width, CV_32F);
+    const Label label = static_cast<Label>(entry);
+    for (int r = 0; r < region.height; ++r) {
+      const Label* l = tile.labels.ptr<Label>(region.y - context_.y + r) + (region.x - context_.x);
+      float* d = w_[0].ptr<float>(r);
+      for (int c = 0; c < region.width; ++c) d[c] = l[c] == label ? 1.0f : 0.0f;
+    }
+    for (int k = 0; k + 1 < fine_; ++k) cv::pyrDown(w_[k], w_[k + 1]);
+    const cv::Rect local = region - context_.tl();
+    for (int k = 0; k < fine_; ++k) weight_[k](Shift(local, k)) += w_[k];
+    // Laplacian level k = G_k - expand(G_k+1), accumulated with weight w_k, all channels at once.
+    current_ = pixels;
+    for (int k = 0; k < fine_; ++k) {
+      cv::pyrDown(current_, next_);
+      cv::pyrUp(next_, up_, current_.size());
+      cv::Mat dst = sum_[static_cast<std::size_t>(k)](Shift(local, k));
+      AccumulateWeightedDifference(current_, up_, w_[static_cast<std::size_t>(k)], channels_, dst);
+      std::swap(current_, next_);
+    }
+    current_.release();
+  }
+  // The blended colour over the context (CV_32FC(channels)), from the coarse blend `coarse`
+  // (per channel, whole canvas at level `fine`).
+  cv::Mat Collapse(const std::vector<cv::Mat>& coarse) {
+    for (cv::Mat& wk : weight_) cv::max(wk, kWeightEps, wk);
+    const cv::Rect coarse_rect = Shift(context_, fine_);
+    std::vector<cv::Mat> coarse_planes(static_cast<std::size_t>(channels_));
+    for (int c = 0; c < channels_; ++c) {
+      coarse_planes[static_cast<std::size_t>(c)] = coarse[static_cast<std::size_t>(c)](coarse_rect);
+    }
+    cv::Mat current, up;
+    cv::merge(coarse_planes, current);
+    for (int k = fine_ - 1; k >= 0; --k) {
+      cv::pyrUp(current, up, sum_[static_cast<std::size_t>(k)].size());
+      AddNormalized(sum_[static_cast<std::size_t>(k)], weight_[static_cast<std::size_t>(k)],
+                    channels_, up);
+      current = up;
+      up = cv::Mat();
+    }
+    return current;
+  }
+
+ private:
+  cv::Rect context_;
+  int fine_;
+  int channels_;
+  std::vector<cv::Mat> sum_;     // CV_32FC(channels) per level.
+  std::vector<cv::Mat> weight_;  // CV_32F per level.
+  std::vector<cv::Mat> w_;       // One image's weight pyramid.
+  cv::Mat current_, next_, up_;  // One image's Gaussian / expanded levels.
+};
+
 // Pass 2 for one tile: renders the core (canvas pixels) into `out` (core.size(),
-// CV_32FC(channels + 1), alpha last).
+// CV_32FC(channels + 1), alpha last). Multiband takes its colour from `colour` (FineBlend
+// over the context); the other modes from the tile's pixels.
 void RenderTile(const TileInputs& tile,
                 const cv::Rect& core,
                 const std::vector<ImagePlan>& plans,
                 const Layout& layout,
                 const SeamGrid& grid,
-                const std::vector<cv::Mat>& coarse,
+                const cv::Mat& colour,
                 int channels,
                 bool clamp,
                 cv::Mat* out) {
@@ -1074,60 +1175,7 @@ void RenderTile(const TileInputs& tile,
   const int out_channels = channels + 1;
   out->create(core.height, core.width, CV_32FC(out_channels));
   out->setTo(0);
-  // Colour without coverage handling first, into `colour` (context-sized, interleaved).
-  cv::Mat colour;
   const bool multiband = layout.blend == BlendMode::kMultiband && layout.bands > 0;
-  if (multiband) {
-    const int fine = layout.fine;
-    std::vector<cv::Mat> sum(static_cast<std::size_t>(fine));  // CV_32FC(channels).
-    std::vector<cv::Mat> weight(static_cast<std::size_t>(fine));
-    for (int k = 0; k < fine; ++k) {
-      const cv::Size size(context.width >> k, context.height >> k);
-      sum[static_cast<std::size_t>(k)] = cv::Mat::zeros(size, CV_32FC(channels));
-      weight[static_cast<std::size_t>(k)] = cv::Mat::zeros(size, CV_32F);
-    }
-    std::vector<cv::Mat> w(static_cast<std::size_t>(fine));
-    cv::Mat current, next, up;
-    for (std::size_t e = 0; e < tile.images.size(); ++e) {
-      if (tile.pixels[e].empty()) continue;  // Owns no pixel of the context: weight 0.
-      const cv::Rect& region = tile.regions[e];
-      w[0].create(region.height, region.width, CV_32F);
-      const Label entry = static_cast<Label>(e);
-      for (int r = 0; r < region.height; ++r) {
-        const Label* l = tile.labels.ptr<Label>(region.y - context.y + r) + (region.x - context.x);
-        float* d = w[0].ptr<float>(r);
-        for (int c = 0; c < region.width; ++c) d[c] = l[c] == entry ? 1.0f : 0.0f;
-      }
-      for (int k = 0; k + 1 < fine; ++k) cv::pyrDown(w[k], w[k + 1]);
-      const cv::Rect local = region - context.tl();
-      for (int k = 0; k < fine; ++k) weight[k](Shift(local, k)) += w[k];
-      // Laplacian level k = G_k - expand(G_k+1), accumulated with weight w_k (Burt & Adelson),
-      // all channels at once.
-      current = tile.pixels[e];
-      for (int k = 0; k < fine; ++k) {
-        cv::pyrDown(current, next);
-        cv::pyrUp(next, up, current.size());
-        cv::Mat dst = sum[static_cast<std::size_t>(k)](Shift(local, k));
-        AccumulateWeightedDifference(current, up, w[static_cast<std::size_t>(k)], channels, dst);
-        std::swap(current, next);
-      }
-    }
-    for (cv::Mat& wk : weight) cv::max(wk, kWeightEps, wk);
-    const cv::Rect coarse_rect = Shift(context, fine);
-    std::vector<cv::Mat> coarse_planes(static_cast<std::size_t>(channels));
-    for (int c = 0; c < channels; ++c) {
-      coarse_planes[static_cast<std::size_t>(c)] = coarse[static_cast<std::size_t>(c)](coarse_rect);
-    }
-    cv::merge(coarse_planes, current);
-    for (int k = fine - 1; k >= 0; --k) {
-      cv::pyrUp(current, up, sum[static_cast<std::size_t>(k)].size());
-      AddNormalized(sum[static_cast<std::size_t>(k)], weight[static_cast<std::size_t>(k)], channels,
-                    up);
-      current = up;
-      up = cv::Mat();
-    }
-    colour = current;
-  }
   for (int r = 0; r < core.height; ++r) {
     const int cr = core.y - context.y + r;
     const Label* label = tile.labels.ptr<Label>(cr) + (core.x - context.x);
@@ -1360,13 +1408,17 @@ Status MemoryPanoramaSink::WriteRows(int y0, const Image& rows, std::string* /*m
 
 namespace {
 
-// Rough working-set model of one tile in flight, bytes: per overlapping image its warped
-// pixels, mask, planes and pyramid temporaries; the tile's level sums, weights and labels.
+// Rough working-set model of one tile in flight, bytes per context pixel: per overlapping
+// image its mask and, multiband, its source coordinates (kept for the deferred warps of pass
+// 2); multiband warps and consumes one image at a time (its pixels, their pyramid
+// temporaries and its coordinates); feathering and seams-only keep every image's pixels. Then
+// the tile's level sums, weights and labels.
 double TileBytes(const cv::Rect& context, int overlapping, int channels, bool multiband) {
   const double area = static_cast<double>(context.area());
-  const double per_image = 4.0 * channels * (multiband ? 3.0 : 1.0) + 5.0;
+  const double per_image = multiband ? 1.0 + 8.0 : 4.0 * channels + 5.0;
+  const double one_image = multiband ? 4.0 * channels * 3.0 + 8.0 : 0.0;
   const double shared = multiband ? 4.0 * (channels + 1) * 4.0 / 3.0 + 4.0 * channels : 0.0;
-  return area * (overlapping * per_image + shared + 2.0);
+  return area * (overlapping * per_image + one_image + shared + 2.0);
 }
 
 }  // namespace
@@ -1591,8 +1643,14 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     ParallelFor(pass1.workers, 0, static_cast<int>(cores.size()), [&](int t) {
       const cv::Rect& core = cores[static_cast<std::size_t>(t)];
       TileInputs tile;
+      // Each image's level-`fine` Gaussian as soon as it is warped (its pixels dropped then).
+      const ConsumePixels coarse_pixels = [&](std::size_t e, const cv::Mat& pixels) {
+        CoarsePixelsOfTile(tile.regions[e], pixels, core, layout, channels,
+                           &plans[static_cast<std::size_t>(tile.images[e])]);
+      };
       if (!GatherTile(plans, layout, canvas, grid, multiband ? pass1_context_of(core) : core,
-                      channels, multiband, /*rendering=*/false, &tile,
+                      channels, multiband, /*rendering=*/false,
+                      multiband ? coarse_pixels : ConsumePixels(), &tile,
                       &errors[static_cast<std::size_t>(t)])) {
         return;
       }
@@ -1608,7 +1666,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
           }
         }
       }
-      if (multiband) CoarseLevelsOfTile(tile, core, layout, channels, &plans);
+      if (multiband) CoarseWeightsOfTile(tile, core, layout, &plans);
     });
     for (const std::string& error : errors) {
       if (!error.empty()) return fail(Status::kIoError, error);
@@ -1739,12 +1797,23 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     ParallelFor(pass2.workers, 0, static_cast<int>(row.size()), [&](int t) {
       const cv::Rect& core = row[static_cast<std::size_t>(t)];
       TileInputs tile;
-      if (!GatherTile(plans, layout, canvas, grid, context_of(core), channels, true,
-                      /*rendering=*/true, &tile, &errors[static_cast<std::size_t>(t)])) {
+      const cv::Rect context = context_of(core);
+      const bool fine_blend = multiband && layout.bands > 0;
+      std::optional<FineBlend> blend;
+      if (fine_blend) blend.emplace(context, layout, channels);
+      const ConsumePixels add = [&](std::size_t e, const cv::Mat& pixels) {
+        blend->Add(tile, e, pixels);
+      };
+      if (!GatherTile(plans, layout, canvas, grid, context, channels, true,
+                      /*rendering=*/true, fine_blend ? add : ConsumePixels(), &tile,
+                      &errors[static_cast<std::size_t>(t)])) {
         return;
       }
+      cv::Mat colour;
+      if (fine_blend) colour = blend->Collapse(coarse);
+      blend.reset();
       cv::Mat rendered;
-      RenderTile(tile, core, plans, layout, grid, coarse, channels, clamp, &rendered);
+      RenderTile(tile, core, plans, layout, grid, colour, channels, clamp, &rendered);
       const std::size_t count = static_cast<std::size_t>(core.width) * (channels + 1);
       for (int r = 0; r < core.height; ++r) {
         const float* src = rendered.ptr<float>(r);
