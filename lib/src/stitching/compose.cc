@@ -878,16 +878,26 @@ bool GatherTile(const std::vector<ImagePlan>& plans,
       const int iy = static_cast<int>(std::floor(ly));
       const float fy = ly - static_cast<float>(iy);
       const int cw = seam.cells.width;
+      const int offset = region.x - context.x;
+      // Only the cell columns under the region (cell_col grows with the column).
+      const int j_lo = std::max(
+          0, std::clamp(cell_col[static_cast<std::size_t>(offset)] - seam.cells.x, -1, cw));
+      const int j_hi = std::min(
+          cw - 1,
+          std::clamp(cell_col[static_cast<std::size_t>(offset + region.width - 1)] - seam.cells.x,
+                     -1, cw) +
+              1);
       blended.assign(static_cast<std::size_t>(cw) + 2, 0.0f);
       for (int k = 0; k < 2; ++k) {
         const int row = iy + k;
         if (row < 0 || row >= seam.cells.height) continue;
         const float weight = k == 0 ? 1.0f - fy : fy;
         const float* src = seam.score.ptr<float>(row);
-        for (int j = 0; j < cw; ++j) blended[static_cast<std::size_t>(j) + 1] += weight * src[j];
+        for (int j = j_lo; j <= j_hi; ++j) {
+          blended[static_cast<std::size_t>(j) + 1] += weight * src[j];
+        }
       }
       const std::uint8_t* valid = tile->masks[e].ptr<std::uint8_t>(v - region.y);
-      const int offset = region.x - context.x;
       for (int c = 0; c < region.width; ++c) {
         if (!valid[c]) continue;
         const std::size_t k = static_cast<std::size_t>(offset + c);
