@@ -46,6 +46,10 @@ constexpr int kSinkChunkRows = 64;
 constexpr float kMinFeatherWeight = 1e-3f;
 // Seam score of a cell the graph cut assigns to an image: above any distance in cells.
 constexpr float kOwnedCellBonus = 1e6f;
+// Tile sides of ComposeOptions::tile_px = 0, smallest first: the first whose margins at most
+// kMaxAutoTileWork times its area's work (context area / core area).
+constexpr int kAutoTileSizesPx[] = {256, 512};
+constexpr double kMaxAutoTileWork = 1.75;
 // Smallest tile the memory budget may shrink tiles to (the margins then dominate the work).
 constexpr int kMinAutoTilePx = 128;
 // Canvas sides beyond this are not a panorama but a degenerate warp (and would overflow int
@@ -1305,8 +1309,9 @@ bool ComposeOptions::Validate(std::string* why) const {
     return fail("gain_sigma_gain must be positive and finite");
   }
   if (num_threads < 1) return fail("num_threads must be >= 1");
-  if (tile_px < 64 || tile_px > 8192 || tile_px % 64 != 0) {
-    return fail("tile_px must be a multiple of 64 in [64, 8192], got " + std::to_string(tile_px));
+  if (tile_px != 0 && (tile_px < 64 || tile_px > 8192 || tile_px % 64 != 0)) {
+    return fail("tile_px must be 0 (auto) or a multiple of 64 in [64, 8192], got " +
+                std::to_string(tile_px));
   }
   if (!(std::isfinite(memory_budget_mb) && memory_budget_mb > 0.0)) {
     return fail("memory_budget_mb must be positive and finite");
@@ -1543,7 +1548,6 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   // 2. Layout: multiband levels, the per-tile reach of the fine levels, the padded domain.
   Layout layout;
   layout.blend = options.blend;
-  layout.tile = options.tile_px;
   if (layout.blend == BlendMode::kMultiband) {
     layout.bands = DeriveNumBands(canvas, options.num_bands);
     if (layout.bands == 0) layout.blend = BlendMode::kNone;  // Too small for any level.
@@ -1568,6 +1572,22 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   }
   layout.align = 1 << layout.fine;
   layout.margin = multiband ? kFineReachFactor * layout.align : 0;
+  layout.tile = options.tile_px;
+  if (layout.tile == 0) {
+    // Auto: the smaller tile unless its margins cost too much work. Measured on the 20 MP
+    // benchmark set (docs/benchmarks.md), 256 px tiles render as fast as 512 px ones at
+    // K = 2 and 3 (the smaller working set stays in cache; the margins add 34 % / 72 % of
+    // work against 16 % / 34 %) with a third of the tile memory and half the row of finished
+    // tiles; at K = 4 (80 px margins, 164 % more work) they do not.
+    layout.tile = kAutoTileSizesPx[std::size(kAutoTileSizesPx) - 1];
+    for (const int t : kAutoTileSizesPx) {
+      const double side = static_cast<double>(t + 2 * layout.margin) / t;
+      if (side * side <= kMaxAutoTileWork) {
+        layout.tile = t;
+        break;
+      }
+    }
+  }
   if (multiband) {
     for (ImagePlan& plan : plans) {
       if (plan.ws.roi.empty()) continue;

@@ -26,10 +26,10 @@ enum class SeamMode {
               // owns its seam cell, falling back to the distance rule where none does.
 };
 
-// Compositing of already aligned images, tile by tile. The canvas is cut into tile_px x
-// tile_px tiles, each rendered with a margin of the pixels its pyramid levels depend on, so
-// that memory is bounded by the tiles in flight, one row of finished tiles (4 (C + 1) bytes per
-// canvas column per row, 1 or 2 for a sink that quantizes) and small seam-resolution and
+// Compositing of already aligned images, tile by tile. The canvas is cut into square tiles
+// (ComposeOptions::tile_px), each rendered with a margin of the pixels its pyramid levels depend
+// on, so that memory is bounded by the tiles in flight, one row of finished tiles (4 (C + 1) bytes
+// per canvas column per row, 1 or 2 for a sink that quantizes) and small seam-resolution and
 // low-resolution buffers -- never by the canvas. Multi-band blending is split exactly: the K
 // fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit an eighth of the
 // budget: fewer levels per tile mean narrower tile margins) are computed in each tile, the
@@ -62,8 +62,10 @@ struct ComposeOptions {
   // Crop the output to the largest axis-aligned rectangle fully covered by images.
   bool crop = false;
   int num_threads = 1;  // >= 1. Results are bit-identical for every value.
-  // Side of the square render tiles, in canvas pixels: a multiple of 64 in [64, 8192].
-  int tile_px = 512;
+  // Side of the square render tiles, in canvas pixels: a multiple of 64 in [64, 8192], or 0
+  // (auto): 256 px when the multiband margins of the chosen split (5 * 2^K px) add at most 75 %
+  // work (K = 2, 3, and the other blend modes), else 512 px.
+  int tile_px = 0;
   // Working-memory budget of compositing in MB (the inputs' pixel cache is the caller's):
   // limits how many tiles are rendered at once, and shrinks the tiles (to >= 128 px) when a
   // row of finished tiles would take more than half of it. When even that exceeds it,
