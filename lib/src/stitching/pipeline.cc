@@ -60,9 +60,10 @@ constexpr double kSiftBytesPerWorkPixel = 250.0;
 // Below this the decoded-pixel cache and one render tile do not fit.
 constexpr double kMinMemoryBudgetMb = 64.0;
 
-// Input rows the compositor reads per image for one row of tiles: a 512 px tile row, its
-// pyramid margins (2 x 80 px at most), the cache's 64-row strips at both ends, and slack for
-// the row of tiles before (its margin rows are read again) and rotated views.
+// Input rows the compositor reads per image for one row of tiles: a 512 px tile row (its
+// largest automatic tile, at K = 4; 256 px at K = 2, 3), its pyramid margins (2 x 80 px at
+// most), the cache's 64-row strips at both ends, and slack for the row of tiles before (its
+// margin rows are read again) and rotated views.
 constexpr double kCacheRowsPerImage = 1024.0;
 constexpr double kCacheSlack = 1.25;
 

@@ -107,9 +107,9 @@ struct ComposeResult {
   int fine_levels = 0;                     // Of those, rendered per tile (the rest canvas-wide).
   double seam_scale = 0.0;                 // Seam-resolution pixels per canvas pixel (<= 1).
   int num_tiles = 0;                       // Render tiles (per pass).
-  int tile_px = 0;                         // Tile side used (tile_px, or smaller for the budget).
-  int concurrent_tiles = 0;                // Tiles rendered at once (budget and threads).
-  double estimated_peak_mb = 0.0;          // Working set estimate of the chosen schedule.
+  int tile_px = 0;                 // Tile side used (tile_px or auto; smaller for the budget).
+  int concurrent_tiles = 0;        // Tiles rendered at once (budget and threads).
+  double estimated_peak_mb = 0.0;  // Working set estimate of the chosen schedule.
   // Wall time of the stages, seconds: seam grid, gains and seams; pass 1 (coverage, coarse
   // Gaussians); the canvas-wide coarse blend; pass 2 (rendering, including the sink's writes).
   double seams_s = 0.0, pass1_s = 0.0, coarse_s = 0.0, pass2_s = 0.0;
