@@ -1665,12 +1665,19 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   std::vector<std::uint8_t> coverage(row_bytes * static_cast<std::size_t>(canvas.height_px), 0);
   const cv::Rect canvas_rect(0, 0, canvas.width_px, canvas.height_px);
   {
+    // One row of tiles at a time, its tiles in parallel (as pass 2): the threads then read the
+    // same input rows, which a row-band cache holds once, instead of two distant parts of the
+    // canvas each (at small budgets the cache then re-decoded sequential files from the top).
     std::vector<cv::Rect> cores;
-    for (const auto& row : tiles_over(layout.domain))
+    std::vector<int> row_starts;
+    for (const auto& row : tiles_over(layout.domain)) {
+      row_starts.push_back(static_cast<int>(cores.size()));
       cores.insert(cores.end(), row.begin(), row.end());
+    }
+    row_starts.push_back(static_cast<int>(cores.size()));
     result.num_tiles = static_cast<int>(cores.size());
     std::vector<std::string> errors(cores.size());
-    ParallelFor(pass1.workers, 0, static_cast<int>(cores.size()), [&](int t) {
+    const auto render_core = [&](int t) {
       const cv::Rect& core = cores[static_cast<std::size_t>(t)];
       TileInputs tile;
       // Each image's level-`fine` Gaussian as soon as it is warped (its pixels dropped then).
@@ -1697,9 +1704,13 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
         }
       }
       if (multiband) CoarseWeightsOfTile(tile, core, layout, &plans);
-    });
-    for (const std::string& error : errors) {
-      if (!error.empty()) return fail(Status::kIoError, error);
+    };
+    for (std::size_t r = 0; r + 1 < row_starts.size(); ++r) {
+      ParallelFor(pass1.workers, row_starts[r], row_starts[r + 1], render_core);
+      for (int t = row_starts[r]; t < row_starts[r + 1]; ++t) {
+        const std::string& error = errors[static_cast<std::size_t>(t)];
+        if (!error.empty()) return fail(Status::kIoError, error);
+      }
     }
   }
   // 4. The output rectangle: the canvas, or the largest fully covered rectangle.
