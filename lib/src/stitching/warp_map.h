@@ -166,33 +166,15 @@ class RowMapper {
     cell_ok_.assign(knot_x_.size(), 0);
     for (int kr = 1; kr + 2 < num_kr; ++kr) {
       for (int k = 1; k + 2 < num_kc_; ++k) {
-        const std::size_t a = static_cast<std::size_t>(kr) * num_kc_ + k;
-        const std::size_t b = a + static_cast<std::size_t>(num_kc_);
-        if (!CellOk(kr, k)) continue;
-        cell_ok_[a] = 1;
-        for (const std::size_t i : {a, a + 1, b, b + 1}) {
-          min_x_ = std::min(min_x_, knot_x_[i]);
-          max_x_ = std::max(max_x_, knot_x_[i]);
-          min_y_ = std::min(min_y_, knot_y_[i]);
-          max_y_ = std::max(max_y_, knot_y_[i]);
-        }
+        cell_ok_[static_cast<std::size_t>(kr) * num_kc_ + k] = CellOk(kr, k) ? 1 : 0;
       }
     }
     row_x_.resize(static_cast<std::size_t>(num_kc_));
     row_y_.resize(static_cast<std::size_t>(num_kc_));
   }
 
-  // Bounds of every knot of a cell that MapRow interpolates (rows that need exact values
-  // report it, and their values must be bounded separately): interpolated values are convex
-  // combinations of their cell's corners.
-  double min_x() const { return min_x_; }
-  double max_x() const { return max_x_; }
-  double min_y() const { return min_y_; }
-  double max_y() const { return max_y_; }
-
-  // x, y of canvas row v (rect's columns); NaN where there is no image point. Returns true
-  // if some of them were mapped exactly (not interpolated).
-  bool MapRow(int v, double* x, double* y) const {
+  // x, y of canvas row v (rect's columns); NaN where there is no image point.
+  void MapRow(int v, double* x, double* y) const {
     constexpr int g = kMapKnotPx;
     const int kr = FloorDiv(v, g) - kr0_;
     const double fy = static_cast<double>(v - (kr + kr0_) * g) / g;
@@ -226,7 +208,7 @@ class RowMapper {
         y[c] = (1.0 - fx) * ay + fx * by;
       }
     }
-    if (!exact_needed) return false;
+    if (!exact_needed) return;
     if (exact_x_.empty()) {  // The rect's own columns, prepared once for every exact row.
       inverse_.PrepareColumns(canvas_, rect_.x, rect_.width, &exact_columns_);
       exact_x_.resize(static_cast<std::size_t>(rect_.width));
@@ -239,7 +221,6 @@ class RowMapper {
       x[c] = exact_x_[static_cast<std::size_t>(c)];
       y[c] = exact_y_[static_cast<std::size_t>(c)];
     }
-    return true;
   }
 
  private:
@@ -276,9 +257,7 @@ class RowMapper {
   cv::Rect rect_;
   int kc0_ = 0, kr0_ = 0, num_kc_ = 0;
   std::vector<double> knot_x_, knot_y_;  // num_kr x num_kc knots, row-major.
-  double min_x_ = std::numeric_limits<double>::infinity(), max_x_ = -min_x_;
-  double min_y_ = min_x_, max_y_ = -min_x_;
-  std::vector<char> cell_ok_;  // Per knot cell (upper-left knot index): interpolated.
+  std::vector<char> cell_ok_;            // Per knot cell (upper-left knot index): interpolated.
   // Per MapRow call (MapRow is const for callers; one mapper per thread).
   mutable std::vector<double> row_x_, row_y_;
   mutable InverseMap::Columns exact_columns_;  // Rows with exact cells: prepared on first use.
