@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -32,6 +33,20 @@ std::size_t BytesPerSample(PixelFormat format) {
       return 4;
   }
   return 4;
+}
+
+void CodesToValues(PixelFormat format, const void* codes, std::size_t count, float* values) {
+  CONVEXSTITCH_CHECK(format == PixelFormat::kUInt8 || format == PixelFormat::kUInt16,
+                     "codes are 8- or 16-bit");
+  if (format == PixelFormat::kUInt8) {
+    const auto* src = static_cast<const std::uint8_t*>(codes);
+    constexpr float kScale = 1.0f / 255.0f;
+    for (std::size_t k = 0; k < count; ++k) values[k] = static_cast<float>(src[k]) * kScale;
+  } else {
+    const auto* src = static_cast<const std::uint16_t*>(codes);
+    constexpr float kScale = 1.0f / 65535.0f;
+    for (std::size_t k = 0; k < count; ++k) values[k] = static_cast<float>(src[k]) * kScale;
+  }
 }
 
 Image Image::Zeros(int width_px, int height_px, int channels, PixelFormat source_format) {

@@ -905,18 +905,10 @@ Status ImageWriter::WriteCodeRows(
   const std::size_t row_samples = SampleCount(impl.width_px, 1, impl.channels);
   const auto* bytes = static_cast<const unsigned char*>(codes);
   const std::size_t row_bytes = row_samples * type.size();
-  // Codes as values k * (1 / code_max) (float, as the compositor's PanoramaSink::WriteCodeRows
-  // computes them, so that the pyramid levels get the same bits either way), count samples
-  // from `first`.
-  const float scale = 1.0f / (format == PixelFormat::kUInt8 ? 255.0f : 65535.0f);
+  // Codes as values (CodesToValues, as PanoramaSink::WriteCodeRows converts them, so that the
+  // pyramid levels get the same bits either way), count samples from `first`.
   const auto to_values = [&](std::size_t first, std::size_t count, float* dst) {
-    if (format == PixelFormat::kUInt8) {
-      const unsigned char* src = bytes + first;
-      for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<float>(src[k]) * scale;
-    } else {
-      const auto* src = reinterpret_cast<const std::uint16_t*>(bytes) + first;
-      for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<float>(src[k]) * scale;
-    }
+    CodesToValues(format, bytes + first * type.size(), count, dst);
   };
   if (!impl.tiled) {
     if (type == impl.spec.format) {

@@ -1056,14 +1056,10 @@ std::vector<cv::Mat> BlendCoarse(const std::vector<ImagePlan>& plans,
   return result;
 }
 
-// Values in [0, 1] rounded to integer codes 0 .. code_max, and back (code * scale).
+// Values in [0, 1] rounded to integer codes 0 .. code_max (back: io CodesToValues).
 template <typename T>
 void ToCodes(const float* src, std::size_t count, float code_max, T* dst) {
   for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<T>(src[k] * code_max + 0.5f);
-}
-template <typename T>
-void FromCodes(const T* src, std::size_t count, float scale, float* dst) {
-  for (std::size_t k = 0; k < count; ++k) dst[k] = static_cast<float>(src[k]) * scale;
 }
 
 // dst += (a - b) * w per channel: a, b, dst CV_32FC(channels) of one size, w CV_32F.
@@ -1389,7 +1385,7 @@ Status PanoramaSink::WriteCodeRows(int y0,
   CONVEXSTITCH_CHECK(format == PixelFormat::kUInt8 || format == PixelFormat::kUInt16,
                      "WriteCodeRows takes 8- or 16-bit codes");
   const std::size_t row_samples = static_cast<std::size_t>(width_px) * channels;
-  const float scale = 1.0f / (format == PixelFormat::kUInt8 ? 255.0f : 65535.0f);
+  const auto* bytes = static_cast<const unsigned char*>(codes);
   // A few dozen rows of float at a time, not the whole band (4x the 8-bit codes).
   for (int r0 = 0; r0 < rows; r0 += kSinkChunkRows) {
     Image chunk;
@@ -1399,13 +1395,8 @@ Status PanoramaSink::WriteCodeRows(int y0,
     chunk.source_format = format;
     chunk.pixels.resize(row_samples * chunk.height_px);
     const std::size_t first = row_samples * static_cast<std::size_t>(r0);
-    if (format == PixelFormat::kUInt8) {
-      FromCodes(static_cast<const std::uint8_t*>(codes) + first, chunk.pixels.size(), scale,
-                chunk.pixels.data());
-    } else {
-      FromCodes(static_cast<const std::uint16_t*>(codes) + first, chunk.pixels.size(), scale,
-                chunk.pixels.data());
-    }
+    CodesToValues(format, bytes + first * BytesPerSample(format), chunk.pixels.size(),
+                  chunk.pixels.data());
     const Status status = WriteRows(y0 + r0, chunk, message);
     if (status != Status::kOk) return status;
   }

@@ -28,6 +28,10 @@ enum class PixelFormat {
 std::string_view PixelFormatToString(PixelFormat format);
 // Bytes of one sample of that type in a file or a code buffer: 1, 2 or 4.
 std::size_t BytesPerSample(PixelFormat format);
+// `count` integer codes of `format` (kUInt8 or kUInt16, native byte order) as the values
+// k * (1 / 255) or k * (1 / 65535) in float: the one conversion of codes back to values, so
+// that every path from the same codes gets the same bits. Other formats throw.
+void CodesToValues(PixelFormat format, const void* codes, std::size_t count, float* values);
 
 // An image in memory: interleaved float samples, row-major, no padding. Sample (x, y, c) is
 // pixels[(y * width_px + x) * channels + c]. Integer file formats are scaled to [0, 1]
