@@ -1830,19 +1830,18 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       const cv::Rect& core = row[static_cast<std::size_t>(t)];
       TileInputs tile;
       const cv::Rect context = context_of(core);
-      const bool fine_blend = multiband && layout.bands > 0;
-      std::optional<FineBlend> blend;
-      if (fine_blend) blend.emplace(context, layout, channels);
+      std::optional<FineBlend> blend;  // Multiband: layout.bands > 0 (else blend is kNone).
+      if (multiband) blend.emplace(context, layout, channels);
       const ConsumePixels add = [&](std::size_t e, const cv::Mat& pixels) {
         blend->Add(tile, e, pixels);
       };
       if (!GatherTile(plans, layout, canvas, grid, context, channels, true,
-                      /*rendering=*/true, fine_blend ? add : ConsumePixels(), &tile,
+                      /*rendering=*/true, multiband ? add : ConsumePixels(), &tile,
                       &errors[static_cast<std::size_t>(t)])) {
         return;
       }
       cv::Mat colour;
-      if (fine_blend) colour = blend->Collapse(coarse);
+      if (multiband) colour = blend->Collapse(coarse);
       blend.reset();
       cv::Mat rendered;
       RenderTile(tile, core, plans, layout, grid, colour, channels, clamp, &rendered);
