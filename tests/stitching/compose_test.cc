@@ -18,8 +18,10 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
 #include "convexstitch/stitching/camera.h"
+#include "io/io_test_util.h"
 
 namespace convexstitch {
 namespace {
@@ -51,6 +53,11 @@ constexpr float kFloatSumTolerance = 1e-5f;
 constexpr float kTiledTolerance = 1e-5f;
 // Different fine/coarse splits (K levels per tile): the same sums in another order.
 constexpr float kFineSplitTolerance = 1e-5f;
+// The decoded-pixel cache's eviction is not exactly least-recently-used: the pipeline's slack
+// over ComposeRowBandMegabytes (kCacheSlack in pipeline.cc).
+constexpr double kRowBandCacheSlack = 1.25;
+// Passes that read every input: seam images, pass 1 (coarse Gaussians), pass 2 (rendering).
+constexpr double kInputReadingPasses = 3.0;
 // The ghost disc is 1.0, the world at most 0.8 (+ bilinear blur at the disc's edge).
 constexpr float kGhostBrightThreshold = 0.9f;
 // A seam "keeps the disc whole" when at most this fraction of it is on the other side.
@@ -610,7 +617,7 @@ TEST(ComposeTiles, FineLevelSplitFollowsTheBudgetNotTheResult) {
   ComposeOptions options;
   options.num_bands = 7;
   const ComposeResult roomy = ComposeScene(scene, options);
-  options.memory_budget_mb = 1.0;  // The coarse buffers at 1/4 scale no longer fit 1/8 of it.
+  options.memory_budget_mb = 1.0;  // The coarse buffers at 1/4 scale no longer fit 1/16 of it.
   const ComposeResult tight = ComposeScene(scene, options);
   ASSERT_TRUE(roomy.ok() && tight.ok()) << tight.message;
   EXPECT_EQ(roomy.fine_levels, 2);
@@ -746,6 +753,110 @@ TEST(ComposeCrop, GivesAFullyCoveredRectangle) {
     bottom = bottom || uncovered(u, dy + pano.height_px);
   }
   EXPECT_TRUE(left && right && top && bottom);
+}
+
+// ComposeRowBandMegabytes on a geometry known exactly: one 320 x 1024 RGB 8-bit image mapped
+// by the identity onto a canvas of its own size, 256 px tiles.
+//  - Hard seams have no margins: the row of tiles over canvas rows [256 r, 256 r + 256) samples
+//    source rows 256 r .. 256 r + 255 plus the bilinear row below, i.e. 64-row strips
+//    4 r .. 4 r + 4: five full-width strips.
+//  - Multiband derives 4 bands (5 % of sqrt(320 * 1024) = 28.6 px: ceil(log2) - 1) and renders
+//    K = 2 of them per tile with 5 * 2^2 = 20 px margins: rows 236 .. 531 for r = 1, plus the
+//    row below: strips 3 .. 8, six (pass 1's 8 px margins need no more).
+TEST(ComposeRowBand, IdentityMappingReadsTheStripsUnderARowOfTiles) {
+  constexpr int kW = 320, kH = 1024, kStrip = ImageSourceCache::kStripRows;
+  const Image image = Image::Zeros(kW, kH, 3, PixelFormat::kUInt8);
+  const MemoryImageSource source(image);
+  PanoramaMapping mapping;
+  mapping.cameras.push_back(ImageCamera{});
+  mapping.image_sizes.push_back({kW, kH});
+  mapping.model = MotionModel::kPlanar;
+  mapping.projection = ProjectionKind::kPlane;
+  mapping.scale = 1.0;
+  const CanvasResult canvas = ComputeCanvas(mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  ASSERT_EQ(canvas.bounds.width_px, kW);
+  ASSERT_EQ(canvas.bounds.height_px, kH);
+  const double strip_mb = 3.0 * kW * kStrip / 1e6;
+  ComposeOptions options;
+  options.tile_px = 256;
+  options.blend = BlendMode::kNone;
+  EXPECT_DOUBLE_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kStrip),
+                   5 * strip_mb);
+  options.blend = BlendMode::kMultiband;
+  EXPECT_DOUBLE_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kStrip),
+                   6 * strip_mb);
+  // The sizes and sample types are all it reads: 16-bit samples take twice the bytes.
+  const Image image16 = Image::Zeros(kW, kH, 3, PixelFormat::kUInt16);
+  const MemoryImageSource source16(image16);
+  EXPECT_DOUBLE_EQ(ComposeRowBandMegabytes({&source16}, mapping, canvas.bounds, options, kStrip),
+                   12 * strip_mb);
+  // Arguments Compose rejects give 0.
+  options.tile_px = 100;
+  EXPECT_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kStrip), 0.0);
+}
+
+class ComposeCacheTest : public test::ScratchDirTest {
+ protected:
+  ComposeCacheTest() : ScratchDirTest("convexstitch_compose_cache_") {}
+};
+
+// Compositing files through a cache of the size ComposeRowBandMegabytes gives (with the
+// pipeline's slack) decodes every input strip at most once per pass over the canvas; a cache
+// of a quarter of it decodes strips again, and the panorama is the same either way.
+TEST_F(ComposeCacheTest, RowBandCacheDecodesEachStripOncePerPass) {
+  Scene scene = MakeScene(4.0);
+  std::vector<std::string> paths;
+  double all_inputs_mb = 0.0;
+  for (std::size_t i = 0; i < scene.views.size(); ++i) {
+    paths.push_back(Path("view" + std::to_string(i) + ".png"));
+    Image& view = scene.views[i];
+    view.source_format = PixelFormat::kUInt8;  // As the files store them.
+    ASSERT_TRUE(SaveImage(paths.back(), view).ok());
+    all_inputs_mb += 3.0 * view.width_px * view.height_px / 1e6;
+  }
+  const CanvasResult canvas = ComputeCanvas(scene.mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  ComposeOptions options;
+  // One thread: the cache's eviction order, and so the bytes decoded, then do not depend on
+  // thread timing.
+  options.tile_px = 64;  // Rows of tiles much shorter than the 480-row views.
+  const auto compose_through = [&](double cache_mb, double* decoded_mb) {
+    ImageSourceCache cache(cache_mb);
+    std::vector<ImageSourceCache::OpenResult> opened;
+    std::vector<const ImageSource*> sources;
+    for (const std::string& path : paths) {
+      opened.push_back(cache.Open(path));
+      EXPECT_TRUE(opened.back().ok()) << opened.back().message;
+      sources.push_back(opened.back().source.get());
+    }
+    MemoryPanoramaSink sink;
+    const ComposeResult composed = Compose(sources, scene.mapping, canvas.bounds, options, &sink);
+    EXPECT_TRUE(composed.ok()) << composed.message;
+    *decoded_mb = cache.DecodedMegabytes();
+    return std::move(sink.image);
+  };
+  std::vector<const ImageSource*> sizes;
+  std::vector<MemoryImageSource> memory;
+  for (const Image& view : scene.views) memory.emplace_back(view);
+  for (const MemoryImageSource& source : memory) sizes.push_back(&source);
+  const double row_band_mb = ComposeRowBandMegabytes(sizes, scene.mapping, canvas.bounds, options,
+                                                     ImageSourceCache::kStripRows);
+  // A row of tiles needs a few of each view's 8 strips.
+  ASSERT_GT(row_band_mb, 0.0);
+  ASSERT_LT(row_band_mb, all_inputs_mb);
+  double decoded_mb = 0.0, decoded_small_mb = 0.0;
+  const Image pano = compose_through(kRowBandCacheSlack * row_band_mb, &decoded_mb);
+  const Image pano_small = compose_through(row_band_mb / 4.0, &decoded_small_mb);
+  std::printf(
+      "inputs %.2f MB, row band %.2f MB: decoded %.2f MB (cache %.2f MB), %.2f MB "
+      "(cache %.2f MB)\n",
+      all_inputs_mb, row_band_mb, decoded_mb, kRowBandCacheSlack * row_band_mb, decoded_small_mb,
+      row_band_mb / 4.0);
+  EXPECT_LE(decoded_mb, kInputReadingPasses * all_inputs_mb);
+  EXPECT_GT(decoded_small_mb, kInputReadingPasses * all_inputs_mb);
+  ASSERT_EQ(pano.pixels.size(), pano_small.pixels.size());
+  EXPECT_EQ(MaxAbsDifference(pano, pano_small), 0.0f);
 }
 
 }  // namespace

@@ -34,7 +34,7 @@ using internal::WithDetail;
 // strips it touches instead of the whole file. 64 rows rather than 256 keeps one strip of a
 // wide panorama (30000 px x 4 channels x float = 30 MB at 64 rows) well below the default
 // cache size.
-constexpr int kAutoTileRows = 64;
+constexpr int kAutoTileRows = ImageSourceCache::kStripRows;
 
 // BigTIFF is chosen automatically above this much uncompressed pixel data: classic TIFF has
 // 32-bit offsets (4 GiB), and the margin leaves room for directories, tags and compression
@@ -273,6 +273,12 @@ void ImageSourceCache::SetMaxMegabytes(double max_megabytes) {
   CONVEXSTITCH_CHECK(max_megabytes > 0.0,
                      "max_megabytes must be positive, got " + std::to_string(max_megabytes));
   impl_->cache->attribute("max_memory_MB", static_cast<float>(max_megabytes));
+}
+
+double ImageSourceCache::DecodedMegabytes() const {
+  long long bytes = 0;
+  impl_->cache->getattribute("stat:bytes_read", OIIO::TypeDesc::INT64, &bytes);
+  return static_cast<double>(bytes) / 1e6;
 }
 
 ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {

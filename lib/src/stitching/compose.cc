@@ -35,11 +35,14 @@ constexpr int kDownsampleStripPx = 256;
 // those levels: 2^(K+1) for the Gaussian chain, 2^K for the Laplacian's expand and 2^(K+1) for
 // the collapse (4 * 2^K), plus one level of slack. K is the fewest levels in [min, max] whose
 // whole-canvas coarse buffers fit kCoarseBudgetFraction of the budget: a smaller K means a
-// narrower margin (K = 2: 20 px, 1.16x the work of a 512 px core; K = 4: 80 px, 1.72x).
+// narrower margin (K = 2: 20 px, 1.16x the work of a 512 px core; K = 4: 80 px, 1.72x). A
+// sixteenth rather than an eighth: at the default 1 GB a 20 MP canvas then takes K = 3 (17 MB
+// of coarse buffers instead of 68 MB at K = 2), which keeps its stitch under 300 MB at about
+// the same speed (docs/benchmarks.md); canvases up to ~18 MP keep K = 2.
 constexpr int kMinFineLevels = 2;
 constexpr int kMaxFineLevels = 4;
 constexpr int kFineReachFactor = 5;
-constexpr double kCoarseBudgetFraction = 1.0 / 8.0;
+constexpr double kCoarseBudgetFraction = 1.0 / 16.0;
 // Rows handed to the sink at once from a quantized row of tiles (converted back to float).
 constexpr int kSinkChunkRows = 64;
 // Floor of the feathering weight (seam cells) of a covering image.
@@ -769,6 +772,122 @@ cv::Rect Shift(const cv::Rect& r, int levels) {  // r >> levels (r aligned to 2^
   return cv::Rect(r.x >> levels, r.y >> levels, r.width >> levels, r.height >> levels);
 }
 
+// Whole-canvas buffers at level `fine` (multiband): BlendCoarse's sums and weights over the
+// levels above (4/3) plus the images' stored Gaussians (about 2 canvases' worth with the
+// overlaps).
+double CoarseLevelMegabytes(const Layout& layout, int channels, int fine) {
+  if (layout.blend != BlendMode::kMultiband) return 0.0;
+  const double align = static_cast<double>(1 << fine);
+  return 4.0 * (channels + 1) * (static_cast<double>(layout.domain.area()) / (align * align)) *
+         (4.0 / 3.0 + 2.0) / 1e6;
+}
+
+// The layout of a canvas before any pixel is read: multiband levels, the per-tile reach of the
+// fine levels, the padded domain and the tile side (before the budget may shrink it in pass 2).
+Layout PlanLayout(const CanvasBounds& canvas, int channels, const ComposeOptions& options) {
+  Layout layout;
+  layout.blend = options.blend;
+  if (layout.blend == BlendMode::kMultiband) {
+    layout.bands = DeriveNumBands(canvas, options.num_bands);
+    if (layout.bands == 0) layout.blend = BlendMode::kNone;  // Too small for any level.
+  }
+  const bool multiband = layout.blend == BlendMode::kMultiband;
+  const int step = 1 << layout.bands;
+  layout.domain = multiband ? cv::Rect(0, 0, CeilDiv(canvas.width_px, step) * step,
+                                       CeilDiv(canvas.height_px, step) * step)
+                            : cv::Rect(0, 0, canvas.width_px, canvas.height_px);
+  layout.fine = std::min(layout.bands, kMinFineLevels);
+  while (layout.fine < std::min(layout.bands, kMaxFineLevels) &&
+         CoarseLevelMegabytes(layout, channels, layout.fine) >
+             kCoarseBudgetFraction * options.memory_budget_mb) {
+    ++layout.fine;
+  }
+  layout.align = 1 << layout.fine;
+  layout.margin = multiband ? kFineReachFactor * layout.align : 0;
+  layout.tile = options.tile_px;
+  if (layout.tile == 0) {
+    // Auto: the smaller tile unless its margins cost too much work. Measured on the 20 MP
+    // benchmark set (docs/benchmarks.md), 256 px tiles render as fast as 512 px ones at
+    // K = 2 and 3 (the smaller working set stays in cache; the margins add 34 % / 72 % of
+    // work against 16 % / 34 %) with a third of the tile memory and half the row of finished
+    // tiles; at K = 4 (80 px margins, 164 % more work) they do not.
+    layout.tile = kAutoTileSizesPx[std::size(kAutoTileSizesPx) - 1];
+    for (const int t : kAutoTileSizesPx) {
+      const double side = static_cast<double>(t + 2 * layout.margin) / t;
+      if (side * side <= kMaxAutoTileWork) {
+        layout.tile = t;
+        break;
+      }
+    }
+  }
+  return layout;
+}
+
+// kMultiband: an image's fine domain. The reach of the most fine levels whatever K is: the
+// coarse levels then see the same extension of each image (and reflection beyond it) for every
+// K the budget may pick.
+cv::Rect FineDomain(const cv::Rect& roi, const Layout& layout) {
+  return AlignOut(Grow(roi, kFineReachFactor << kMaxFineLevels), 1 << kMaxFineLevels) &
+         layout.domain;
+}
+
+// The context of a tile core in pass 1 (multiband): only the Gaussian chain to level `fine`,
+// whose reach is 2 (2^fine - 1) px.
+cv::Rect Pass1Context(const cv::Rect& core, const Layout& layout) {
+  return AlignOut(Grow(core, 2 * layout.align), layout.align) & layout.domain;
+}
+// The context of a tile core in pass 2: the reach of the fine levels.
+cv::Rect RenderContext(const cv::Rect& core, const Layout& layout) {
+  return AlignOut(Grow(core, layout.margin), layout.align) & layout.domain;
+}
+// The tile cores over `area`, row by row.
+std::vector<std::vector<cv::Rect>> TilesOver(const cv::Rect& area, int tile) {
+  std::vector<std::vector<cv::Rect>> rows;
+  for (int ty = FloorDiv(area.y, tile); ty * tile < area.y + area.height; ++ty) {
+    std::vector<cv::Rect> row;
+    for (int tx = FloorDiv(area.x, tile); tx * tile < area.x + area.width; ++tx) {
+      const cv::Rect core = cv::Rect(tx * tile, ty * tile, tile, tile) & area;
+      if (!core.empty()) row.push_back(core);
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+// Source rows [first, last] that warping `region` of an image reads (bilinear: the row below
+// each coordinate too), with MapRegion's coordinates (no source point: -1; clamped to the
+// image). From the region's border only: the interior of the injective maps of camera.h lies
+// inside the image of its border.
+std::pair<int, int> SourceRowsOf(const WarpSource& ws,
+                                 const CanvasBounds& canvas,
+                                 const cv::Rect& region) {
+  const double max_y = ws.size.height_px - 0.5;
+  double y_min = std::numeric_limits<double>::infinity(), y_max = -y_min;
+  const cv::Rect edges[] = {cv::Rect(region.x, region.y, region.width, 1),
+                            cv::Rect(region.x, region.y + region.height - 1, region.width, 1),
+                            cv::Rect(region.x, region.y, 1, region.height),
+                            cv::Rect(region.x + region.width - 1, region.y, 1, region.height)};
+  std::vector<double> xs, ys;
+  for (const cv::Rect& edge : edges) {
+    const RowMapper mapper(ws.inverse, canvas, edge);
+    xs.resize(static_cast<std::size_t>(edge.width));
+    ys.resize(xs.size());
+    for (int v = edge.y; v < edge.y + edge.height; ++v) {
+      mapper.MapRow(v, xs.data(), ys.data());
+      for (std::size_t c = 0; c < ys.size(); ++c) {
+        const double y = std::isfinite(xs[c]) && std::isfinite(ys[c])
+                             ? std::clamp(ys[c], -1.0, max_y + 0.5)
+                             : -1.0;
+        y_min = std::min(y_min, y);
+        y_max = std::max(y_max, y);
+      }
+    }
+  }
+  const int last_row = ws.size.height_px - 1;
+  return {std::clamp(static_cast<int>(std::floor(y_min)), 0, last_row),
+          std::clamp(static_cast<int>(std::floor(y_max)) + 1, 0, last_row)};
+}
+
 // What one tile sees: the warped images that touch its context rectangle and the seam labels.
 struct TileInputs {
   cv::Rect context;               // Canvas pixels.
@@ -1429,6 +1548,68 @@ double TileBytes(const cv::Rect& context, int overlapping, int channels, bool mu
 
 }  // namespace
 
+double ComposeRowBandMegabytes(const std::vector<const ImageSource*>& sources,
+                               const PanoramaMapping& mapping,
+                               const CanvasBounds& canvas,
+                               const ComposeOptions& options,
+                               int strip_rows) {
+  CONVEXSTITCH_CHECK(strip_rows >= 1, "strip_rows must be >= 1");
+  std::string why;
+  const std::size_t n = sources.size();
+  if (!options.Validate(&why) || n == 0 || mapping.cameras.size() != n ||
+      mapping.image_sizes.size() != n || canvas.width_px < 1 || canvas.height_px < 1 ||
+      canvas.width_px > kMaxCanvasSidePx || canvas.height_px > kMaxCanvasSidePx) {
+    return 0.0;
+  }
+  int channels = 0;
+  for (const ImageSource* source : sources) {
+    if (source == nullptr) return 0.0;
+    channels = std::max(channels, ColourChannels(source->channels()));
+  }
+  const Layout layout = PlanLayout(canvas, channels, options);
+  const bool multiband = layout.blend == BlendMode::kMultiband;
+  struct Footprint {
+    WarpSource ws;
+    cv::Rect domain;  // Canvas pixels warped (multiband: the fine domain).
+    double strip_bytes = 0.0;
+  };
+  std::vector<Footprint> footprints;
+  for (std::size_t i = 0; i < n; ++i) {
+    const ImageSize size = mapping.image_sizes[i];
+    const cv::Rect roi = ImageRoi(mapping, canvas, static_cast<int>(i));
+    if (roi.empty()) continue;
+    const ImageSource& source = *sources[i];
+    footprints.push_back(
+        Footprint{WarpSource{&source, size, InverseMap(mapping, static_cast<int>(i)),
+                             source.channels(), ColourChannels(source.channels()), roi},
+                  multiband ? FineDomain(roi, layout) : roi,
+                  static_cast<double>(BytesPerSample(source.format())) * source.channels() *
+                      size.width_px * strip_rows});
+  }
+  // Bytes of the strips a row band of the canvas reads; `rendering`: pass 2, which warps only
+  // the images whose ROI meets the band.
+  const auto band_bytes = [&](const cv::Rect& band, bool rendering) {
+    double bytes = 0.0;
+    for (const Footprint& f : footprints) {
+      const cv::Rect region = f.domain & band;
+      if (region.empty() || (rendering && (f.ws.roi & band).empty())) continue;
+      const auto [first, last] = SourceRowsOf(f.ws, canvas, region);
+      bytes += f.strip_bytes * (last / strip_rows - first / strip_rows + 1);
+    }
+    return bytes;
+  };
+  double peak_bytes = 0.0;
+  for (const std::vector<cv::Rect>& row : TilesOver(layout.domain, layout.tile)) {
+    cv::Rect cores;
+    for (const cv::Rect& core : row) cores |= core;
+    // Pass 1 reads pixels only for multiband (its Gaussians); pass 2 always.
+    if (multiband)
+      peak_bytes = std::max(peak_bytes, band_bytes(Pass1Context(cores, layout), false));
+    peak_bytes = std::max(peak_bytes, band_bytes(RenderContext(cores, layout), true));
+  }
+  return peak_bytes / 1e6;
+}
+
 ComposeResult Compose(const std::vector<const ImageSource*>& sources,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,
@@ -1537,56 +1718,12 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   }
 
   // 2. Layout: multiband levels, the per-tile reach of the fine levels, the padded domain.
-  Layout layout;
-  layout.blend = options.blend;
-  if (layout.blend == BlendMode::kMultiband) {
-    layout.bands = DeriveNumBands(canvas, options.num_bands);
-    if (layout.bands == 0) layout.blend = BlendMode::kNone;  // Too small for any level.
-  }
+  Layout layout = PlanLayout(canvas, channels, options);
   const bool multiband = layout.blend == BlendMode::kMultiband;
-  const int step = 1 << layout.bands;
-  layout.domain = multiband ? cv::Rect(0, 0, CeilDiv(canvas.width_px, step) * step,
-                                       CeilDiv(canvas.height_px, step) * step)
-                            : cv::Rect(0, 0, canvas.width_px, canvas.height_px);
-  // Whole-canvas buffers at level `fine`: BlendCoarse's sums and weights over the levels above
-  // (4/3) plus the images' stored Gaussians (about 2 canvases' worth with the overlaps).
-  const auto level_mb_at = [&](int fine) {
-    if (!multiband) return 0.0;
-    const double align = static_cast<double>(1 << fine);
-    return 4.0 * (channels + 1) * (static_cast<double>(layout.domain.area()) / (align * align)) *
-           (4.0 / 3.0 + 2.0) / 1e6;
-  };
-  layout.fine = std::min(layout.bands, kMinFineLevels);
-  while (layout.fine < std::min(layout.bands, kMaxFineLevels) &&
-         level_mb_at(layout.fine) > kCoarseBudgetFraction * options.memory_budget_mb) {
-    ++layout.fine;
-  }
-  layout.align = 1 << layout.fine;
-  layout.margin = multiband ? kFineReachFactor * layout.align : 0;
-  layout.tile = options.tile_px;
-  if (layout.tile == 0) {
-    // Auto: the smaller tile unless its margins cost too much work. Measured on the 20 MP
-    // benchmark set (docs/benchmarks.md), 256 px tiles render as fast as 512 px ones at
-    // K = 2 and 3 (the smaller working set stays in cache; the margins add 34 % / 72 % of
-    // work against 16 % / 34 %) with a third of the tile memory and half the row of finished
-    // tiles; at K = 4 (80 px margins, 164 % more work) they do not.
-    layout.tile = kAutoTileSizesPx[std::size(kAutoTileSizesPx) - 1];
-    for (const int t : kAutoTileSizesPx) {
-      const double side = static_cast<double>(t + 2 * layout.margin) / t;
-      if (side * side <= kMaxAutoTileWork) {
-        layout.tile = t;
-        break;
-      }
-    }
-  }
   if (multiband) {
     for (ImagePlan& plan : plans) {
       if (plan.ws.roi.empty()) continue;
-      // The reach of the most fine levels whatever K is: the coarse levels then see the same
-      // extension of each image (and reflection beyond it) for every K the budget may pick.
-      plan.fine_domain =
-          AlignOut(Grow(plan.ws.roi, kFineReachFactor << kMaxFineLevels), 1 << kMaxFineLevels) &
-          layout.domain;
+      plan.fine_domain = FineDomain(plan.ws.roi, layout);
       const cv::Rect level = Shift(plan.fine_domain, layout.fine);
       for (int c = 0; c < channels; ++c) {
         plan.coarse_pixels.push_back(cv::Mat::zeros(level.size(), CV_32F));
@@ -1594,37 +1731,16 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       plan.coarse_weight = cv::Mat::zeros(level.size(), CV_32F);
     }
   }
-  // Pass 1 needs only the Gaussian chain to level `fine`, whose reach is 2 (2^fine - 1) px.
-  const auto pass1_context_of = [&layout](const cv::Rect& core) {
-    return AlignOut(Grow(core, 2 * layout.align), layout.align) & layout.domain;
-  };
-  const auto context_of = [&layout](const cv::Rect& core) {
-    return AlignOut(Grow(core, layout.margin), layout.align) & layout.domain;
-  };
-  const auto tiles_over = [&layout](const cv::Rect& area) {
-    std::vector<std::vector<cv::Rect>> rows;
-    const int t = layout.tile;
-    for (int ty = FloorDiv(area.y, t); ty * t < area.y + area.height; ++ty) {
-      std::vector<cv::Rect> row;
-      for (int tx = FloorDiv(area.x, t); tx * t < area.x + area.width; ++tx) {
-        const cv::Rect core = cv::Rect(tx * t, ty * t, t, t) & area;
-        if (!core.empty()) row.push_back(core);
-      }
-      rows.push_back(std::move(row));
-    }
-    return rows;
-  };
-
   // Scheduling: how many tiles fit the budget at once (never more than the threads). Pass 2
   // also buffers a row of finished tiles for the sink: when that alone would take more than
   // half the budget, its tiles shrink (down to kMinAutoTilePx), which changes the result only
   // by float rounding (see ComposeOptions).
-  const double level_mb = level_mb_at(layout.fine);
+  const double level_mb = CoarseLevelMegabytes(layout, channels, layout.fine);
   const double coverage_mb = canvas.width_px / 8.0 * canvas.height_px / 1e6;
   int max_overlap = 1;
-  for (const auto& row : tiles_over(layout.domain)) {
+  for (const auto& row : TilesOver(layout.domain, layout.tile)) {
     for (const cv::Rect& core : row) {
-      const cv::Rect context = context_of(core);
+      const cv::Rect context = RenderContext(core, layout);
       int count = 0;
       for (const ImagePlan& plan : plans) {
         const cv::Rect d = multiband ? plan.fine_domain : plan.ws.roi;
@@ -1638,7 +1754,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     double peak_mb = 0.0;
   };
   const auto schedule = [&](int tile, double fixed_mb) {
-    const cv::Rect probe = context_of(cv::Rect(0, 0, tile, tile));
+    const cv::Rect probe = RenderContext(cv::Rect(0, 0, tile, tile), layout);
     const double tile_mb = TileBytes(probe, max_overlap, channels, multiband) / 1e6;
     const int fit = static_cast<int>(std::floor((options.memory_budget_mb - fixed_mb) / tile_mb));
     Schedule sched;
@@ -1661,7 +1777,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     // canvas each (at small budgets the cache then re-decoded sequential files from the top).
     std::vector<cv::Rect> cores;
     std::vector<int> row_starts;
-    for (const auto& row : tiles_over(layout.domain)) {
+    for (const auto& row : TilesOver(layout.domain, layout.tile)) {
       row_starts.push_back(static_cast<int>(cores.size()));
       cores.insert(cores.end(), row.begin(), row.end());
     }
@@ -1676,7 +1792,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
         CoarsePixelsOfTile(tile.regions[e], pixels, core, layout, channels,
                            &plans[static_cast<std::size_t>(tile.images[e])]);
       };
-      if (!GatherTile(plans, layout, canvas, grid, multiband ? pass1_context_of(core) : core,
+      if (!GatherTile(plans, layout, canvas, grid, multiband ? Pass1Context(core, layout) : core,
                       channels, multiband, /*rendering=*/false,
                       multiband ? coarse_pixels : ConsumePixels(), &tile,
                       &errors[static_cast<std::size_t>(t)])) {
@@ -1813,7 +1929,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     if (write_exception) std::rethrow_exception(write_exception);
     return write_ok;
   };
-  for (const std::vector<cv::Rect>& row : tiles_over(output)) {
+  for (const std::vector<cv::Rect>& row : TilesOver(output, layout.tile)) {
     if (row.empty()) continue;
     Band& band = bands[next_band];
     band.y = row.front().y - output.y;
@@ -1829,7 +1945,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     ParallelFor(pass2.workers, 0, static_cast<int>(row.size()), [&](int t) {
       const cv::Rect& core = row[static_cast<std::size_t>(t)];
       TileInputs tile;
-      const cv::Rect context = context_of(core);
+      const cv::Rect context = RenderContext(core, layout);
       std::optional<FineBlend> blend;  // Multiband: layout.bands > 0 (else blend is kNone).
       if (multiband) blend.emplace(context, layout, channels);
       const ConsumePixels add = [&](std::size_t e, const cv::Mat& pixels) {

@@ -60,24 +60,22 @@ constexpr double kSiftBytesPerWorkPixel = 250.0;
 // Below this the decoded-pixel cache and one render tile do not fit.
 constexpr double kMinMemoryBudgetMb = 64.0;
 
-// Input rows the compositor reads per image for one row of tiles: a 512 px tile row (its
-// largest automatic tile, at K = 4; 256 px at K = 2, 3), its pyramid margins (2 x 80 px at
-// most), the cache's 64-row strips at both ends, and slack for the row of tiles before (its
-// margin rows are read again) and rotated views.
-constexpr double kCacheRowsPerImage = 1024.0;
+// The decoded-pixel cache: the input strips of the busiest row of tiles
+// (ComposeRowBandMegabytes) with slack for the cache's eviction order, so that no strip is
+// decoded twice while the compositor sweeps down the canvas; at most a quarter of the budget,
+// the rest is the compositor's working set. Caching more gains nothing: each input strip is
+// needed by two consecutive rows of tiles at most.
 constexpr double kCacheSlack = 1.25;
-
-// The decoded-pixel cache: enough for the input rows of a row of tiles (so that no strip is
-// decoded twice while the compositor sweeps down the canvas), at most a quarter of the budget
-// (and 512 MB); the rest is the compositor's working set. Caching more gains nothing: each
-// input strip is needed by two consecutive rows of tiles at most.
 constexpr double kMinCacheMb = 16.0;
+constexpr double kMaxCacheBudgetFraction = 0.25;
+// The full-resolution codes decoded for registration are kept for compositing (no second
+// decode, no cache look-ups: ~14 % of the time at 20 MP) only while all of them take at most
+// this share of the budget: they are held through registration and compositing, on top of
+// both stages' peaks (at the default 1 GB: up to 128 MB, e.g. 7 x 3.8 MP RGB; not
+// 7 x 8.6 MP, whose 181 MB would take the 20 MP stitch from ~290 MB to ~460 MB).
+constexpr double kKeepCodesBudgetFraction = 1.0 / 8.0;
 // Share of the budget for the registration stage's images in flight.
 constexpr double kLoadBudgetFraction = 0.25;
-double CacheMegabytes(double budget_mb, double row_band_mb) {
-  return std::clamp(kCacheSlack * row_band_mb, kMinCacheMb,
-                    std::clamp(budget_mb / 4.0, kMinCacheMb, 512.0));
-}
 
 // The output's metadata: the first image's copied attributes (LoadImageResult::metadata), and
 // who made the file (replacing the input's Software). No timestamp of our own, so that outputs
@@ -182,13 +180,12 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   // The decoded-pixel cache (compositing reads the inputs through it) also gives the sizes
   // that bound the registration stage's memory: per image in flight its full-resolution file
   // codes, then (after they are freed) SIFT's pyramids; as many images at once as fit the
-  // budget.
-  // The cache starts at its largest size and is set to what compositing needs once the
-  // sources' sizes are known (ImageSourceCache::SetMaxMegabytes).
-  ImageSourceCache cache(CacheMegabytes(options.memory_budget_mb, 1e9));
+  // budget. Loading reads no pixels through the cache; it is sized for each panorama's
+  // compositing once its canvas is known (ImageSourceCache::SetMaxMegabytes).
+  ImageSourceCache cache(kMinCacheMb);
   // The sources opened here are the ones compositing reads later.
   std::vector<ImageSourceCache::OpenResult> file_sources(n);
-  double largest_load_mb = 0.0, row_band_mb = 0.0, all_codes_mb = 0.0;
+  double largest_load_mb = 0.0, all_codes_mb = 0.0;
   bool all_integer = true;
   for (int i = 0; i < n; ++i) {
     file_sources[i] = cache.Open(image_paths[i]);
@@ -203,19 +200,14 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     largest_load_mb =
         std::max(largest_load_mb,
                  std::max(2.0 * sample_bytes * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
-    row_band_mb += sample_bytes * source.width_px() *
-                   std::min<double>(source.height_px(), kCacheRowsPerImage) / 1e6;
     all_codes_mb += sample_bytes * pixels / 1e6;
     all_integer = all_integer && source.format() != PixelFormat::kFloat32;
   }
-  // When every input's codes fit the cache's share of the budget, the load stage keeps them
-  // (as decoded for registration) and compositing reads them from memory: no second decode of
-  // every file and no cache look-ups. Otherwise a cache of a row of tiles' input rows.
-  const double cache_cap_mb = CacheMegabytes(options.memory_budget_mb, 1e9);
-  const bool keep_codes = all_integer && all_codes_mb <= cache_cap_mb;
-  const double cache_mb =
-      keep_codes ? all_codes_mb : CacheMegabytes(options.memory_budget_mb, row_band_mb);
-  cache.SetMaxMegabytes(keep_codes ? kMinCacheMb : cache_mb);
+  // When every input's codes fit their share of the budget, the load stage keeps them (as
+  // decoded for registration) and compositing reads them from memory: no second decode of
+  // every file and no cache look-ups. Otherwise compositing reads through the cache.
+  const bool keep_codes =
+      all_integer && all_codes_mb <= kKeepCodesBudgetFraction * options.memory_budget_mb;
   // Images in flight: as many as fit a quarter of the budget (SIFT's pyramids are ~150 MB per
   // 0.6 MP registration image; OpenCV parallelizes inside each detection). At the default
   // budget that is one: measured on 7 x 3.8 MP, 0.15 s slower than two and 120 MB less peak.
@@ -549,7 +541,22 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     }
     ComposeOptions compose = options.compose;
     compose.num_threads = options.num_threads;
-    compose.memory_budget_mb = options.memory_budget_mb - cache_mb;
+    // The compositor's budget is what the kept codes or the cache leave. The cache's size
+    // comes from the layout of the smallest compositor budget it may leave (a smaller budget
+    // never means fewer input rows per row of tiles: more levels per tile, wider margins).
+    double inputs_mb = keep_codes ? all_codes_mb : kMinCacheMb;
+    if (!keep_codes) {
+      const double max_cache_mb = kMaxCacheBudgetFraction * options.memory_budget_mb;
+      compose.memory_budget_mb = options.memory_budget_mb - max_cache_mb;
+      inputs_mb =
+          std::clamp(kCacheSlack * ComposeRowBandMegabytes(inputs, mapping, canvas.bounds, compose,
+                                                           ImageSourceCache::kStripRows),
+                     kMinCacheMb, std::max(kMinCacheMb, max_cache_mb));
+    }
+    cache.SetMaxMegabytes(inputs_mb);
+    pano.inputs_mb = inputs_mb;
+    pano.inputs_kept = keep_codes;
+    compose.memory_budget_mb = options.memory_budget_mb - inputs_mb;
     report("compose", static_cast<int>(c), static_cast<int>(components.size()));
     PanoramaSink* sink = sinks ? sinks(pano) : nullptr;
     MemoryPanoramaSink memory;

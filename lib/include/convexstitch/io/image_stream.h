@@ -112,6 +112,13 @@ class ImageSourceCache {
   OpenResult Open(const std::string& path);
   // Changes the bound of the decoded pixels (> 0); tiles beyond it are evicted as needed.
   void SetMaxMegabytes(double max_megabytes);
+  // Megabytes of pixels decoded from files so far (a strip evicted and read again counts
+  // twice).
+  double DecodedMegabytes() const;
+
+  // Files without tiles (JPEG, PNG, strip TIFF) are cached as full-width strips of this many
+  // rows.
+  static constexpr int kStripRows = 64;
 
   struct Impl;
 

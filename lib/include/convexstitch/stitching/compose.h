@@ -31,8 +31,8 @@ enum class SeamMode {
 // on, so that memory is bounded by the tiles in flight, one row of finished tiles (4 (C + 1) bytes
 // per canvas column per row, 1 or 2 for a sink that quantizes) and small seam-resolution and
 // low-resolution buffers -- never by the canvas. Multi-band blending is split exactly: the K
-// fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit an eighth of the
-// budget: fewer levels per tile mean narrower tile margins) are computed in each tile, the
+// fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit a sixteenth of
+// the budget: fewer levels per tile mean narrower tile margins) are computed in each tile, the
 // coarse ones once for the whole canvas on the 1 / 2^K-scale Gaussian level that a first pass
 // over the tiles produces. Results do not depend on num_threads, and depend on tile_px and
 // memory_budget_mb only through float rounding at tile margins (tested).
@@ -115,6 +115,19 @@ struct ComposeResult {
   double seams_s = 0.0, pass1_s = 0.0, coarse_s = 0.0, pass2_s = 0.0;
   bool ok() const { return status == Status::kOk; }
 };
+
+// Megabytes of decoded input that the busiest row of Compose's tiles reads with these arguments:
+// per image the full-width strips of `strip_rows` rows (ImageSourceCache::kStripRows) under the
+// row's contexts, pass 2's margins included, for the tile side and multiband split that Compose
+// will choose. A decoded-pixel cache of at least this size decodes each input strip once per
+// pass over the canvas; a smaller one decodes sequential files (JPEG, PNG) again from the top.
+// Only the sources' sizes and sample types are used (no pixel is read). 0 when Compose would
+// reject the arguments.
+double ComposeRowBandMegabytes(const std::vector<const ImageSource*>& sources,
+                               const PanoramaMapping& mapping,
+                               const CanvasBounds& canvas,
+                               const ComposeOptions& options,
+                               int strip_rows);
 
 // Receives a composed panorama row band by row band, top to bottom. With num_threads > 1,
 // Compose may call WriteRows from a thread of its own (never two calls at once, always in row

@@ -94,6 +94,10 @@ struct StitchPanorama {
   AlignmentResult alignment;
   PanoramaMapping mapping;  // Cameras in the order of `images`.
   ComposeResult composed;   // The rendered panorama (with alpha).
+  // Memory of the full-resolution inputs while compositing, MB: the codes kept from loading
+  // (inputs_kept) or the bound of the decoded-pixel cache that compositing reads them through.
+  double inputs_mb = 0.0;
+  bool inputs_kept = false;
   // Basic metadata for the output file (string attributes, e.g. {"Make", "..."}): those of the
   // panorama's first image plus {"Software", "convexstitch"}.
   std::vector<std::pair<std::string, std::string>> metadata;
