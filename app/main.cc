@@ -31,9 +31,20 @@ exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.
 // threads every arena retains its own high-water mark: measured on the 20 MP benchmark set
 // (docs/benchmarks.md), peak RSS 527 -> 461 MB at the default budget and 438 -> 318 MB at
 // --memory-budget 256, at the same wall time (the hot loops do not allocate, so sharing one
-// arena costs no contention). The library does not touch allocator settings, which belong to
-// the process; embedding applications choose their own.
-void ConfigureAllocator() { mallopt(M_ARENA_MAX, 1); }
+// arena costs no contention).
+// glibc also raises its mmap threshold to the size of each mmapped block freed (up to 32 MB):
+// once a full-resolution input (26 MB of codes for 8.6 MP) is freed, SIFT's ~10 MB pyramid
+// levels come from the heap instead, whose freed top it keeps, and the load stage's peak then
+// varied from run to run (20 MP set: 289 or 315 MB). A fixed 16 MB threshold (which also
+// stops the adjustment) keeps input images mmapped and returned when freed, while tiles and
+// pyramid levels still reuse heap blocks: 287 MB in every run, same wall and system time.
+// The library does not touch allocator settings, which belong to the process; embedding
+// applications choose their own.
+constexpr int kMmapThresholdBytes = 16 << 20;
+void ConfigureAllocator() {
+  mallopt(M_ARENA_MAX, 1);
+  mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
+}
 
 }  // namespace
 
