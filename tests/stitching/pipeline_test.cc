@@ -28,6 +28,9 @@ constexpr double kMaxFrameRmsPx = 1.0;
 // resampling twice (views from the world, panorama from the views) and blending limit the
 // PSNR; 25 dB still fails on any misalignment of more than ~1 px on this texture.
 constexpr double kMinPanoramaPsnrDb = 25.0;
+// Compositing the same inputs with a different multiband split (levels per tile): float
+// rounding of the same pyramid sums in another order.
+constexpr float kFineSplitTolerance = 1e-5f;
 
 class PipelineTest : public ::testing::Test {
  protected:
@@ -210,6 +213,40 @@ TEST_F(PipelineTest, OutputIsBitIdenticalAcrossRunsAndThreadCounts) {
   ASSERT_TRUE(a.panoramas[0].rendered);
   EXPECT_EQ(a.panoramas[0].composed.panorama.pixels, b.panoramas[0].composed.panorama.pixels);
   EXPECT_EQ(a.panoramas[0].composed.panorama.pixels, c.panoramas[0].composed.panorama.pixels);
+}
+
+// The full-resolution inputs are kept from loading when their codes fit an eighth of the
+// budget, else read again through a cache of the busiest row of tiles (at least 16 MB, at most
+// a quarter of the budget); the panorama does not depend on which.
+TEST_F(PipelineTest, KeptAndCachedInputsGiveTheSamePanorama) {
+  constexpr int kW = 1024, kH = 960;  // 3 x 2.95 MB of 8-bit RGB codes: 8.85 MB.
+  const test::PlanarViews truth = test::MakePlanarViews(3, kW, kH, 0.5, 31);
+  const std::vector<std::string> paths = WriteViews(truth.views);
+  const double codes_mb = 3.0 * kW * kH * 3 / 1e6;
+  StitchOptions roomy;
+  roomy.memory_budget_mb = 1024.0;  // An eighth: 128 MB.
+  StitchOptions tight = roomy;
+  tight.memory_budget_mb = 64.0;  // An eighth: 8 MB; a quarter: 16 MB.
+  const StitchResult kept = Stitch(paths, roomy);
+  const StitchResult cached = Stitch(paths, tight);
+  ASSERT_TRUE(kept.ok() && cached.ok()) << kept.message << " / " << cached.message;
+  const StitchPanorama& a = kept.panoramas[0];
+  const StitchPanorama& b = cached.panoramas[0];
+  ASSERT_TRUE(a.rendered && b.rendered) << a.status_message << " / " << b.status_message;
+  EXPECT_TRUE(a.inputs_kept);
+  EXPECT_DOUBLE_EQ(a.inputs_mb, codes_mb);
+  EXPECT_FALSE(b.inputs_kept);
+  EXPECT_DOUBLE_EQ(b.inputs_mb, 16.0);
+  // The smaller budget also moves the multiband split (K = 3 instead of 2 levels per tile):
+  // the same sums in another order (compose_test: FineLevelSplitFollowsTheBudgetNotTheResult).
+  EXPECT_NE(a.composed.fine_levels, b.composed.fine_levels);
+  const std::vector<float>& pa = a.composed.panorama.pixels;
+  const std::vector<float>& pb = b.composed.panorama.pixels;
+  ASSERT_EQ(pa.size(), pb.size());
+  float max_error = 0.0f;
+  for (std::size_t k = 0; k < pa.size(); ++k)
+    max_error = std::max(max_error, std::abs(pa[k] - pb[k]));
+  EXPECT_LE(max_error, kFineSplitTolerance);
 }
 
 TEST_F(PipelineTest, DisjointGroupsBecomeSeparatePanoramas) {

@@ -34,15 +34,19 @@ constexpr int kDownsampleStripPx = 256;
 // canvas at 1 / 2^K scale. The tile margin, kFineReachFactor * 2^K px, covers the reach of
 // those levels: 2^(K+1) for the Gaussian chain, 2^K for the Laplacian's expand and 2^(K+1) for
 // the collapse (4 * 2^K), plus one level of slack. K is the fewest levels in [min, max] whose
-// whole-canvas coarse buffers fit kCoarseBudgetFraction of the budget: a smaller K means a
-// narrower margin (K = 2: 20 px, 1.16x the work of a 512 px core; K = 4: 80 px, 1.72x). A
-// sixteenth rather than an eighth: at the default 1 GB a 20 MP canvas then takes K = 3 (17 MB
-// of coarse buffers instead of 68 MB at K = 2), which keeps its stitch under 300 MB at about
-// the same speed (docs/benchmarks.md); canvases up to ~18 MP keep K = 2.
+// whole-canvas coarse buffers fit kCoarseBudgetFraction of the budget and kMaxCoarseMb: a
+// smaller K means a narrower margin (K = 2: 20 px, 1.16x the work of a 512 px core; K = 4:
+// 80 px, 1.72x). The cap: beyond it the cheaper split gains little speed for the memory it
+// takes; at 20 MP K = 2 would take 68 MB of coarse buffers (K = 3: 17 MB), a stitch at the
+// default budget measured 334 MB instead of 287 MB at about the same speed
+// (docs/benchmarks.md). Canvases up to ~14 MP keep K = 2. A fraction of the budget alone
+// (e.g. a sixteenth) would instead push small budgets to K = 4, whose 512 px tiles and
+// 80 px margins take more memory than the buffers they save.
 constexpr int kMinFineLevels = 2;
 constexpr int kMaxFineLevels = 4;
 constexpr int kFineReachFactor = 5;
-constexpr double kCoarseBudgetFraction = 1.0 / 16.0;
+constexpr double kCoarseBudgetFraction = 1.0 / 8.0;
+constexpr double kMaxCoarseMb = 48.0;
 // Rows handed to the sink at once from a quantized row of tiles (converted back to float).
 constexpr int kSinkChunkRows = 64;
 // Floor of the feathering weight (seam cells) of a covering image.
@@ -799,7 +803,7 @@ Layout PlanLayout(const CanvasBounds& canvas, int channels, const ComposeOptions
   layout.fine = std::min(layout.bands, kMinFineLevels);
   while (layout.fine < std::min(layout.bands, kMaxFineLevels) &&
          CoarseLevelMegabytes(layout, channels, layout.fine) >
-             kCoarseBudgetFraction * options.memory_budget_mb) {
+             std::min(kCoarseBudgetFraction * options.memory_budget_mb, kMaxCoarseMb)) {
     ++layout.fine;
   }
   layout.align = 1 << layout.fine;

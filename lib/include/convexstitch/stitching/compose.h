@@ -31,11 +31,11 @@ enum class SeamMode {
 // on, so that memory is bounded by the tiles in flight, one row of finished tiles (4 (C + 1) bytes
 // per canvas column per row, 1 or 2 for a sink that quantizes) and small seam-resolution and
 // low-resolution buffers -- never by the canvas. Multi-band blending is split exactly: the K
-// fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit a sixteenth of
-// the budget: fewer levels per tile mean narrower tile margins) are computed in each tile, the
-// coarse ones once for the whole canvas on the 1 / 2^K-scale Gaussian level that a first pass
-// over the tiles produces. Results do not depend on num_threads, and depend on tile_px and
-// memory_budget_mb only through float rounding at tile margins (tested).
+// fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit an eighth of the
+// budget and 48 MB: fewer levels per tile mean narrower tile margins) are computed in each
+// tile, the coarse ones once for the whole canvas on the 1 / 2^K-scale Gaussian level that a
+// first pass over the tiles produces. Results do not depend on num_threads, and depend on tile_px
+// and memory_budget_mb only through float rounding at tile margins (tested).
 struct ComposeOptions {
   BlendMode blend = BlendMode::kMultiband;
   SeamMode seam = SeamMode::kDistance;
