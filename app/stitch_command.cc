@@ -446,6 +446,7 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
       pj["estimated_compose_mb"] = pano.composed.estimated_peak_mb;
       pj["inputs_mb"] = pano.inputs_mb;
       pj["inputs_kept"] = pano.inputs_kept;
+      pj["inputs_decoded_mb"] = pano.inputs_decoded_mb;
       pj["num_bands"] = pano.composed.num_bands;
       pj["fine_levels"] = pano.composed.fine_levels;
       pj["tile_px"] = pano.composed.tile_px;

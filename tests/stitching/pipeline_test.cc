@@ -237,6 +237,10 @@ TEST_F(PipelineTest, KeptAndCachedInputsGiveTheSamePanorama) {
   EXPECT_DOUBLE_EQ(a.inputs_mb, codes_mb);
   EXPECT_FALSE(b.inputs_kept);
   EXPECT_DOUBLE_EQ(b.inputs_mb, 16.0);
+  // Kept inputs are not decoded again. The 16 MB cache holds all three views (8.85 MB): each
+  // strip is decoded exactly once, by the first pass that reads it.
+  EXPECT_EQ(a.inputs_decoded_mb, 0.0);
+  EXPECT_DOUBLE_EQ(b.inputs_decoded_mb, codes_mb);
   // The smaller budget also moves the multiband split (K = 3 instead of 2 levels per tile):
   // the same sums in another order (compose_test: FineLevelSplitFollowsTheBudgetNotTheResult).
   EXPECT_NE(a.composed.fine_levels, b.composed.fine_levels);

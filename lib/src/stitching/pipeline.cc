@@ -560,7 +560,9 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     report("compose", static_cast<int>(c), static_cast<int>(components.size()));
     PanoramaSink* sink = sinks ? sinks(pano) : nullptr;
     MemoryPanoramaSink memory;
+    const double decoded_before_mb = cache.DecodedMegabytes();
     pano.composed = Compose(inputs, mapping, canvas.bounds, compose, sink ? sink : &memory);
+    pano.inputs_decoded_mb = cache.DecodedMegabytes() - decoded_before_mb;
     if (sink == nullptr && pano.composed.ok()) pano.composed.panorama = std::move(memory.image);
     result.timings.push_back({"compose", SecondsSince(start)});
     if (!pano.composed.ok()) {

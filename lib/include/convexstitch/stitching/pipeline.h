@@ -98,6 +98,10 @@ struct StitchPanorama {
   // (inputs_kept) or the bound of the decoded-pixel cache that compositing reads them through.
   double inputs_mb = 0.0;
   bool inputs_kept = false;
+  // MB of input pixels decoded from the files while compositing (0 with kept inputs): about
+  // three passes' worth (seams, pass 1, pass 2) when the cache holds a row of tiles' strips;
+  // more means strips were evicted and decoded again (a budget too small for the canvas).
+  double inputs_decoded_mb = 0.0;
   // Basic metadata for the output file (string attributes, e.g. {"Make", "..."}): those of the
   // panorama's first image plus {"Software", "convexstitch"}.
   std::vector<std::pair<std::string, std::string>> metadata;
