@@ -35,9 +35,9 @@ exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.
 // glibc also raises its mmap threshold to the size of each mmapped block freed (up to 32 MB):
 // once a full-resolution input (26 MB of codes for 8.6 MP) is freed, SIFT's ~10 MB pyramid
 // levels come from the heap instead, whose freed top it keeps, and the load stage's peak then
-// varied from run to run (20 MP set: 289 or 315 MB). A fixed 16 MB threshold (which also
+// varied from run to run (20 MP set: 289 000 or 315 000 KiB). A fixed 16 MB threshold (which also
 // stops the adjustment) keeps input images mmapped and returned when freed, while tiles and
-// pyramid levels still reuse heap blocks: 287 MB in every run, same wall and system time.
+// pyramid levels still reuse heap blocks: 287 000 KiB in every run, same wall and system time.
 // The library does not touch allocator settings, which belong to the process; embedding
 // applications choose their own.
 constexpr int kMmapThresholdBytes = 16 << 20;

@@ -38,7 +38,7 @@ constexpr int kDownsampleStripPx = 256;
 // smaller K means a narrower margin (K = 2: 20 px, 1.16x the work of a 512 px core; K = 4:
 // 80 px, 1.72x). The cap: beyond it the cheaper split gains little speed for the memory it
 // takes; at 20 MP K = 2 would take 68 MB of coarse buffers (K = 3: 17 MB), a stitch at the
-// default budget measured 334 MB instead of 287 MB at about the same speed
+// default budget peaked at 334 000 KiB instead of 287 000 KiB at about the same speed
 // (docs/benchmarks.md). Canvases up to ~14 MP keep K = 2. A fraction of the budget alone
 // (e.g. a sixteenth) would instead push small budgets to K = 4, whose 512 px tiles and
 // 80 px margins take more memory than the buffers they save.

@@ -72,7 +72,7 @@ constexpr double kMaxCacheBudgetFraction = 0.25;
 // decode, no cache look-ups: ~14 % of the time at 20 MP) only while all of them take at most
 // this share of the budget: they are held through registration and compositing, on top of
 // both stages' peaks (at the default 1 GB: up to 128 MB, e.g. 7 x 3.8 MP RGB; not
-// 7 x 8.6 MP, whose 181 MB would take the 20 MP stitch from ~290 MB to ~460 MB).
+// 7 x 8.6 MP, whose 181 MB would take the 20 MP stitch from ~287 000 to ~460 000 KiB of peak RSS).
 constexpr double kKeepCodesBudgetFraction = 1.0 / 8.0;
 // Share of the budget for the registration stage's images in flight.
 constexpr double kLoadBudgetFraction = 0.25;
