@@ -485,6 +485,17 @@ TEST_F(StitchCliTest, MemoryBudgetBoundsThePeakRss) {
               canvas_mp, peak_mb, base_mb, kBudgetMb);
   ASSERT_GT(canvas_mp * 16.0, 1.2 * kBudgetMb);  // The float canvas alone would not fit.
   EXPECT_LE(peak_mb, base_mb + kBudgetMb + kRssMarginMb);
+  // The inputs' 23 MB of codes exceed an eighth of the budget: compositing reads them through
+  // a cache within a quarter of it, which holds a row of tiles' strips, so each pass (seams,
+  // pass 1, pass 2) decodes every strip at most once.
+  const nlohmann::json& pano = report["panoramas"][0];
+  const double codes_mb = 4.0 * 1600 * 1200 * 3 / 1e6;
+  EXPECT_FALSE(pano["inputs_kept"].get<bool>());
+  EXPECT_LE(pano["inputs_mb"].get<double>(), kBudgetMb / 4.0);
+  EXPECT_GE(pano["inputs_decoded_mb"].get<double>(), codes_mb);
+  constexpr double kInputReadingPasses = 3.0;
+  EXPECT_LE(pano["inputs_decoded_mb"].get<double>(), kInputReadingPasses * codes_mb)
+      << "cache " << pano["inputs_mb"] << " MB";
 }
 
 TEST_F(StitchCliTest, SixteenBitInputsGiveSixteenBitOutput) {
