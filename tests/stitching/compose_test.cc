@@ -58,6 +58,9 @@ constexpr float kFineSplitTolerance = 1e-5f;
 constexpr double kRowBandCacheSlack = 1.25;
 // Passes that read every input: seam images, pass 1 (coarse Gaussians), pass 2 (rendering).
 constexpr double kInputReadingPasses = 3.0;
+// Seam images from a half-resolution preview instead of the source: both are area means per
+// cell, over slightly different areas; the gains move by this much at most.
+constexpr double kPreviewGainTolerance = 0.01;
 // The ghost disc is 1.0, the world at most 0.8 (+ bilinear blur at the disc's edge).
 constexpr float kGhostBrightThreshold = 0.9f;
 // A seam "keeps the disc whole" when at most this fraction of it is on the other side.
@@ -857,6 +860,72 @@ TEST_F(ComposeCacheTest, RowBandCacheDecodesEachStripOncePerPass) {
   EXPECT_GT(decoded_small_mb, kInputReadingPasses * all_inputs_mb);
   ASSERT_EQ(pano.pixels.size(), pano_small.pixels.size());
   EXPECT_EQ(MaxAbsDifference(pano, pano_small), 0.0f);
+}
+
+// A copy of `image` averaged over factor x factor blocks (floor of the size).
+Image BoxReduced(const Image& image, int factor) {
+  Image reduced = Image::Zeros(image.width_px / factor, image.height_px / factor, image.channels,
+                               image.source_format);
+  for (int y = 0; y < reduced.height_px; ++y) {
+    for (int x = 0; x < reduced.width_px; ++x) {
+      for (int c = 0; c < image.channels; ++c) {
+        double sum = 0.0;
+        for (int dy = 0; dy < factor; ++dy) {
+          for (int dx = 0; dx < factor; ++dx) sum += image.at(factor * x + dx, factor * y + dy, c);
+        }
+        reduced.at(x, y, c) = static_cast<float>(sum / (factor * factor));
+      }
+    }
+  }
+  return reduced;
+}
+
+// Compose's previews: the seam images come from a reduced copy when it has a pixel per seam
+// cell (here ~3.7 source px per cell, so a half-size preview qualifies and an eighth does
+// not). The gains and the panorama's fidelity to the world stay those of the source; a preview
+// too coarse for the cells is not used at all.
+TEST(ComposeSeams, PreviewsGiveTheSeamImagesOfTheSource) {
+  const Scene scene = MakeScene(4.0, {0.9, 1.0, 1.1});
+  const CanvasResult canvas = ComputeCanvas(scene.mapping);
+  ASSERT_TRUE(canvas.ok()) << canvas.message;
+  std::vector<MemoryImageSource> sources;
+  std::vector<Image> halves, eighths;
+  for (const Image& view : scene.views) {
+    sources.emplace_back(view);
+    halves.push_back(BoxReduced(view, 2));
+    eighths.push_back(BoxReduced(view, 8));
+  }
+  std::vector<MemoryImageSource> half_sources, eighth_sources;
+  for (const Image& image : halves) half_sources.emplace_back(image);
+  for (const Image& image : eighths) eighth_sources.emplace_back(image);
+  const auto pointers = [](const std::vector<MemoryImageSource>& v) {
+    std::vector<const ImageSource*> p;
+    for (const MemoryImageSource& s : v) p.push_back(&s);
+    return p;
+  };
+  ComposeOptions options;
+  options.gain_sigma_gain = 1.0;  // Trust the data: the gains then show the seam images.
+  const auto compose = [&](const std::vector<const ImageSource*>& previews) {
+    MemoryPanoramaSink sink;
+    ComposeResult result =
+        Compose(pointers(sources), scene.mapping, canvas.bounds, options, &sink, previews);
+    EXPECT_TRUE(result.ok()) << result.message;
+    result.panorama = std::move(sink.image);
+    return result;
+  };
+  const ComposeResult plain = compose({});
+  const ComposeResult half = compose(pointers(half_sources));
+  const ComposeResult eighth = compose(pointers(eighth_sources));
+  ASSERT_TRUE(plain.ok() && half.ok() && eighth.ok());
+  ASSERT_EQ(plain.gains.size(), half.gains.size());
+  for (std::size_t i = 0; i < plain.gains.size(); ++i) {
+    for (std::size_t c = 0; c < plain.gains[i].size(); ++c) {
+      EXPECT_NEAR(half.gains[i][c], plain.gains[i][c], kPreviewGainTolerance) << i << " " << c;
+    }
+  }
+  EXPECT_NE(half.panorama.pixels, plain.panorama.pixels);  // The preview was used.
+  EXPECT_GE(PsnrAgainstWorld(scene, half), kMinPsnrDb);
+  EXPECT_EQ(eighth.panorama.pixels, plain.panorama.pixels);  // Too coarse: not used.
 }
 
 }  // namespace

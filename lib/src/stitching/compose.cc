@@ -527,6 +527,7 @@ double SourcePixelsPerCanvasPixel(const PanoramaMapping& mapping, int index) {
 // (bilinear, on a copy box-downsampled to about the cell size, so the sample is an area mean).
 // A cell is in the mask when its centre is in the image and "full" when its four corners are.
 bool MakeSeamImage(const WarpSource& ws,
+                   const ImageSource* preview,
                    const PanoramaMapping& mapping,
                    int index,
                    const CanvasBounds& canvas,
@@ -544,10 +545,23 @@ bool MakeSeamImage(const WarpSource& ws,
   const double cell_h = static_cast<double>(canvas.height_px) / grid.height;
   const double source_per_cell =
       SourcePixelsPerCanvasPixel(mapping, index) * std::sqrt(cell_w * cell_h);
-  const int factor = std::clamp(static_cast<int>(std::floor(source_per_cell)), 1,
-                                std::min(ws.size.width_px, ws.size.height_px));
+  // From the preview when it has a pixel per cell or more (its pixels are area means too),
+  // else from the source itself.
+  const double preview_scale =
+      preview == nullptr ? 0.0
+                         : std::min(static_cast<double>(preview->width_px()) / ws.size.width_px,
+                                    static_cast<double>(preview->height_px()) / ws.size.height_px);
+  const bool from_preview = preview_scale * source_per_cell >= 1.0;
+  WarpSource read = ws;
+  if (from_preview) {
+    read.source = preview;
+    read.size = ImageSize{preview->width_px(), preview->height_px()};
+  }
+  const int factor = std::clamp(
+      static_cast<int>(std::floor(source_per_cell * (from_preview ? preview_scale : 1.0))), 1,
+      std::min(read.size.width_px, read.size.height_px));
   cv::Mat small;
-  if (!DownsampleSource(ws, factor, channels, &small, error)) return false;
+  if (!DownsampleSource(read, factor, channels, &small, error)) return false;
   const double sx = static_cast<double>(small.cols) / ws.size.width_px;
   const double sy = static_cast<double>(small.rows) / ws.size.height_px;
   // Canvas coordinates of the cell corners (pixel-centre convention: cell k spans canvas
@@ -1618,7 +1632,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,
                       const ComposeOptions& options,
-                      PanoramaSink* sink) {
+                      PanoramaSink* sink,
+                      const std::vector<const ImageSource*>& previews) {
   ComposeResult result;
   std::string why;
   if (!options.Validate(&why)) {
@@ -1632,6 +1647,8 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
       mapping.cameras.size() == sources.size() && mapping.image_sizes.size() == sources.size(),
       "Compose needs one camera and one image size per image");
   CONVEXSTITCH_CHECK(n <= kMaxImages, "too many images");
+  CONVEXSTITCH_CHECK(previews.empty() || previews.size() == sources.size(),
+                     "Compose needs no previews or one (or null) per image");
   for (int i = 0; i < n; ++i) {
     const ImageSource* source = sources[static_cast<std::size_t>(i)];
     CONVEXSTITCH_CHECK(source != nullptr, "image " + std::to_string(i) + " is null");
@@ -1639,6 +1656,12 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     CONVEXSTITCH_CHECK(source->width_px() == size.width_px &&
                            source->height_px() == size.height_px && source->channels() > 0,
                        "image " + std::to_string(i) + " does not match mapping.image_sizes");
+    const ImageSource* preview = previews.empty() ? nullptr : previews[static_cast<std::size_t>(i)];
+    CONVEXSTITCH_CHECK(
+        preview == nullptr || (preview->channels() == source->channels() &&
+                               preview->width_px() >= 1 && preview->width_px() <= size.width_px &&
+                               preview->height_px() >= 1 && preview->height_px() <= size.height_px),
+        "the preview of image " + std::to_string(i) + " is not a reduced copy (channels, size)");
   }
   if (n == 0) {
     result.message = "no images";
@@ -1698,8 +1721,10 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
     std::vector<SeamImage> seams(static_cast<std::size_t>(n));
     std::vector<std::string> errors(static_cast<std::size_t>(n));
     ParallelFor(options.num_threads, 0, n, [&](int i) {
-      MakeSeamImage(plans[static_cast<std::size_t>(i)].ws, mapping, i, canvas, grid, channels,
-                    &seams[static_cast<std::size_t>(i)], &errors[static_cast<std::size_t>(i)]);
+      MakeSeamImage(plans[static_cast<std::size_t>(i)].ws,
+                    previews.empty() ? nullptr : previews[static_cast<std::size_t>(i)], mapping, i,
+                    canvas, grid, channels, &seams[static_cast<std::size_t>(i)],
+                    &errors[static_cast<std::size_t>(i)]);
     });
     for (int i = 0; i < n; ++i) {
       if (!errors[static_cast<std::size_t>(i)].empty()) {

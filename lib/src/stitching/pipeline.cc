@@ -7,6 +7,8 @@
 #endif
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -35,10 +37,46 @@ Point2 ToFullResolution(const Point2& p, double sx, double sy) {
 // Full-resolution pixels are kept as file codes only when all inputs' codes fit the cache's
 // share of the budget; otherwise compositing reads them again through the bounded cache.
 struct LoadedImage {
-  ImageSize size;                                 // Full resolution, upright.
-  ImageFeatures features;                         // Keypoints already in full-resolution pixels.
-  std::shared_ptr<const CodedImageSource> codes;  // Or null: read through the cache.
+  ImageSize size;                                   // Full resolution, upright.
+  ImageFeatures features;                           // Keypoints already in full-resolution pixels.
+  std::shared_ptr<const CodedImageSource> codes;    // Or null: read through the cache.
+  std::shared_ptr<const CodedImageSource> preview;  // For the seam stage (MakePreview).
 };
+
+// The seam stage's preview of an input (Compose's `previews`): its registration image averaged
+// over 2 x 2 blocks, in the file's sample type. For an 8-bit RGB input at the default 0.6 MP
+// registration size that is 0.45 MB; without it the seam stage would decode every input file
+// once more (20 MP benchmark set: ~0.3 s of 0.6 s). Null when the image is too small to halve.
+std::shared_ptr<const CodedImageSource> MakePreview(const Image& work) {
+  const int w = work.width_px / 2, h = work.height_px / 2, c = work.channels;
+  if (w < 1 || h < 1) return nullptr;
+  const PixelFormat format = work.source_format;
+  const std::size_t count = static_cast<std::size_t>(w) * h * c;
+  std::vector<unsigned char> codes(count * BytesPerSample(format));
+  const float code_max = format == PixelFormat::kUInt8 ? 255.0f : 65535.0f;
+  std::size_t k = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int ch = 0; ch < c; ++ch, ++k) {
+        const float mean =
+            0.25f * (work.at(2 * x, 2 * y, ch) + work.at(2 * x + 1, 2 * y, ch) +
+                     work.at(2 * x, 2 * y + 1, ch) + work.at(2 * x + 1, 2 * y + 1, ch));
+        if (format == PixelFormat::kFloat32) {
+          std::memcpy(codes.data() + k * sizeof(float), &mean, sizeof(float));
+          continue;
+        }
+        const float code = std::nearbyint(std::clamp(mean, 0.0f, 1.0f) * code_max);
+        if (format == PixelFormat::kUInt8) {
+          codes[k] = static_cast<std::uint8_t>(code);
+        } else {
+          const auto code16 = static_cast<std::uint16_t>(code);
+          std::memcpy(codes.data() + k * sizeof(std::uint16_t), &code16, sizeof(code16));
+        }
+      }
+    }
+  }
+  return std::make_shared<const CodedImageSource>(w, h, c, format, std::move(codes));
+}
 
 // Returns the heap memory freed by a stage (decoded images, SIFT pyramids) to the system: the
 // worker threads' malloc arenas keep it otherwise, and the next stage's peak adds to it.
@@ -230,6 +268,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     images[i].codes = std::move(loaded.full_resolution);
     input_metadata[i] = std::move(loaded.metadata);
     Image work = std::move(loaded.image);
+    images[i].preview = MakePreview(work);
     if (work.source_format == PixelFormat::kFloat32) ExposeForFeatures(&work);
     const ImageSize full_size = loaded.full_size;
     Image work_mask;  // Empty: no mask.
@@ -518,7 +557,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     start = Clock::now();
     // The inputs again, at full resolution: kept codes, or through a cache bounded by the
     // memory budget.
-    std::vector<const ImageSource*> inputs;
+    std::vector<const ImageSource*> inputs, previews;
     std::string open_error;
     for (int i : members) {
       const ImageSourceCache::OpenResult& opened = file_sources[i];
@@ -529,6 +568,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
         open_error = image_paths[i] + ": the file changed while stitching";
       }
       if (!open_error.empty()) break;
+      previews.push_back(images[i].preview.get());
       inputs.push_back(images[i].codes ? static_cast<const ImageSource*>(images[i].codes.get())
                                        : opened.source.get());
     }
@@ -561,7 +601,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     PanoramaSink* sink = sinks ? sinks(pano) : nullptr;
     MemoryPanoramaSink memory;
     const double decoded_before_mb = cache.DecodedMegabytes();
-    pano.composed = Compose(inputs, mapping, canvas.bounds, compose, sink ? sink : &memory);
+    pano.composed =
+        Compose(inputs, mapping, canvas.bounds, compose, sink ? sink : &memory, previews);
     pano.inputs_decoded_mb = cache.DecodedMegabytes() - decoded_before_mb;
     if (sink == nullptr && pano.composed.ok()) pano.composed.panorama = std::move(memory.image);
     result.timings.push_back({"compose", SecondsSince(start)});

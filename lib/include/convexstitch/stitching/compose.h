@@ -182,11 +182,17 @@ class MemoryPanoramaSink final : public PanoramaSink {
 // match the mapping (count, size, null); kInvalidOptions, kInvalidInput for an invalid canvas,
 // incompatible channel counts or no coverage at all, kIoError when a source cannot be read,
 // and the sink's status when it fails. ComposeResult::panorama stays empty.
+// `previews` (empty, or one per source, null for none): reduced copies of the sources (any
+// size below theirs; the same frame, e.g. the registration images), from which the
+// seam-resolution images are made when a preview has at least one pixel per seam cell, instead
+// of reading the whole source once more. Both give area means per cell; which one is used
+// changes the seams and gains only within that averaging.
 ComposeResult Compose(const std::vector<const ImageSource*>& sources,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,
                       const ComposeOptions& options,
-                      PanoramaSink* sink);
+                      PanoramaSink* sink,
+                      const std::vector<const ImageSource*>& previews = {});
 
 // The same for images in memory, returning the panorama in ComposeResult::panorama.
 ComposeResult Compose(const std::vector<const Image*>& images,
