@@ -268,8 +268,14 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     images[i].codes = std::move(loaded.full_resolution);
     input_metadata[i] = std::move(loaded.metadata);
     Image work = std::move(loaded.image);
-    images[i].preview = MakePreview(work);
-    if (work.source_format == PixelFormat::kFloat32) ExposeForFeatures(&work);
+    // The preview holds the image's own values: for float images, before the exposure that
+    // detection sees; otherwise after detection (below), so that it is not allocated among
+    // SIFT's transient buffers, where it kept the heap from shrinking back (peak RSS on the
+    // 20 MP set: 287 000 or 304 000 KiB from run to run, against 287 000 after).
+    if (work.source_format == PixelFormat::kFloat32) {
+      images[i].preview = MakePreview(work);
+      ExposeForFeatures(&work);
+    }
     const ImageSize full_size = loaded.full_size;
     Image work_mask;  // Empty: no mask.
     const std::string mask_path = options.mask_paths.empty() ? "" : options.mask_paths[i];
@@ -305,6 +311,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     for (Point2& p : detected.features.keypoints_px) p = ToFullResolution(p, sx, sy);
     images[i].features = std::move(detected.features);
     images[i].size = full_size;
+    if (!images[i].preview) images[i].preview = MakePreview(work);
   });
   for (int i = 0; i < n; ++i) {
     StitchInputReport& in = result.inputs[i];
