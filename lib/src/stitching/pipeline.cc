@@ -112,6 +112,9 @@ constexpr double kMaxCacheBudgetFraction = 0.25;
 // both stages' peaks (at the default 1 GB: up to 128 MB, e.g. 7 x 3.8 MP RGB; not
 // 7 x 8.6 MP, whose 181 MB would take the 20 MP stitch from ~287 000 to ~460 000 KiB of peak RSS).
 constexpr double kKeepCodesBudgetFraction = 1.0 / 8.0;
+// Share of the budget for the seam stage's previews (MakePreview), held from loading to
+// compositing.
+constexpr double kPreviewBudgetFraction = 1.0 / 16.0;
 // Share of the budget for the registration stage's images in flight.
 constexpr double kLoadBudgetFraction = 0.25;
 
@@ -223,7 +226,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   ImageSourceCache cache(kMinCacheMb);
   // The sources opened here are the ones compositing reads later.
   std::vector<ImageSourceCache::OpenResult> file_sources(n);
-  double largest_load_mb = 0.0, all_codes_mb = 0.0;
+  double largest_load_mb = 0.0, all_codes_mb = 0.0, all_previews_mb = 0.0;
   bool all_integer = true;
   for (int i = 0; i < n; ++i) {
     file_sources[i] = cache.Open(image_paths[i]);
@@ -239,6 +242,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
         std::max(largest_load_mb,
                  std::max(2.0 * sample_bytes * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
     all_codes_mb += sample_bytes * pixels / 1e6;
+    all_previews_mb += sample_bytes * work_pixels / 4.0 / 1e6;
     all_integer = all_integer && source.format() != PixelFormat::kFloat32;
   }
   // When every input's codes fit their share of the budget, the load stage keeps them (as
@@ -246,6 +250,9 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   // every file and no cache look-ups. Otherwise compositing reads through the cache.
   const bool keep_codes =
       all_integer && all_codes_mb <= kKeepCodesBudgetFraction * options.memory_budget_mb;
+  // The seam stage's previews are kept while they fit their share (at the default: ~140
+  // previews of 8-bit RGB at 0.45 MB); beyond, the seam images come from the inputs again.
+  const bool keep_previews = all_previews_mb <= kPreviewBudgetFraction * options.memory_budget_mb;
   // Images in flight: as many as fit a quarter of the budget (SIFT's pyramids are ~150 MB per
   // 0.6 MP registration image; OpenCV parallelizes inside each detection). At the default
   // budget that is one: measured on 7 x 3.8 MP, 0.15 s slower than two and 120 MB less peak.
@@ -273,7 +280,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     // SIFT's transient buffers, where it kept the heap from shrinking back (peak RSS on the
     // 20 MP set: 287 000 or 304 000 KiB from run to run, against 287 000 after).
     if (work.source_format == PixelFormat::kFloat32) {
-      images[i].preview = MakePreview(work);
+      if (keep_previews) images[i].preview = MakePreview(work);
       ExposeForFeatures(&work);
     }
     const ImageSize full_size = loaded.full_size;
@@ -311,7 +318,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     for (Point2& p : detected.features.keypoints_px) p = ToFullResolution(p, sx, sy);
     images[i].features = std::move(detected.features);
     images[i].size = full_size;
-    if (!images[i].preview) images[i].preview = MakePreview(work);
+    if (keep_previews && !images[i].preview) images[i].preview = MakePreview(work);
   });
   for (int i = 0; i < n; ++i) {
     StitchInputReport& in = result.inputs[i];
