@@ -34,8 +34,9 @@ Point2 ToFullResolution(const Point2& p, double sx, double sy) {
   return Point2((p.x() + 0.5) * sx - 0.5, (p.y() + 0.5) * sy - 0.5);
 }
 
-// Full-resolution pixels are kept as file codes only when all inputs' codes fit the cache's
-// share of the budget; otherwise compositing reads them again through the bounded cache.
+// Full-resolution pixels are kept as file codes only when all inputs' codes fit their share of
+// the budget (kKeepCodesBudgetFraction); otherwise compositing reads them again through the
+// bounded cache.
 struct LoadedImage {
   ImageSize size;                                   // Full resolution, upright.
   ImageFeatures features;                           // Keypoints already in full-resolution pixels.
