@@ -49,6 +49,8 @@ options:
   --seed N                 seed of the randomized parts (default 1592639710)
   --max-megapixels M       canvas budget: larger panoramas are not rendered (default 250)
   --work-megapixels W      registration resolution for features (default 0.6)
+  --max-input-megapixels M inputs whose header declares more pixels are left out before
+                           decoding (decompression bombs; default 1000; 0 = no limit)
   --match-neighbors K      match only images at most K apart in name order (default 0 = all)
   --match-candidates M     past 2M+1 images, match each image only with its M best candidates
                            by feature votes (Brown & Lowe; default 6; 0 = all pairs)
@@ -204,6 +206,9 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
   } else if (token == "--max-megapixels") {
     s.max_megapixels = args->DoubleValue(token);
     if (!(s.max_megapixels > 0)) throw UsageError("--max-megapixels must be > 0");
+  } else if (token == "--max-input-megapixels") {
+    s.max_input_megapixels = args->DoubleValue(token);
+    if (!(s.max_input_megapixels >= 0)) throw UsageError("--max-input-megapixels must be >= 0");
   } else if (token == "--work-megapixels") {
     s.work_megapixels = args->DoubleValue(token);
     if (!(s.work_megapixels > 0)) throw UsageError("--work-megapixels must be > 0");
@@ -408,7 +413,8 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
                            {"height", in.size.height_px},
                            {"used", in.used},
                            {"features", in.num_features},
-                           {"reason", in.reason}});
+                           {"reason", in.reason},
+                           {"warnings", in.warnings}});
   }
   j["pair_selection"] = PairSelectionToString(result.pair_selection);
   j["num_candidate_pairs"] = result.pairs.size();
@@ -575,8 +581,10 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
   }
   sinks.clear();  // Removes the temporaries of panoramas that failed.
   for (const StitchInputReport& in : result.inputs) {
-    if (!in.used && !o.quiet)
-      log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';
+    if (o.quiet) continue;
+    for (const std::string& warning : in.warnings)
+      log << "convexstitch: warning: " << warning << '\n';
+    if (!in.used) log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';
   }
   if (!result.ok()) log << "convexstitch: " << result.message << '\n';
   if (!o.report.empty()) {

@@ -62,8 +62,14 @@ SaveImageResult SaveFailure(Status status, std::string message) {
 }  // namespace
 
 bool LoadImageOptions::Validate(std::string* why) const {
-  if (!(std::isfinite(max_megapixels) && max_megapixels >= 0.0)) {
-    if (why != nullptr) *why = "max_megapixels must be finite and >= 0";
+  const auto check = [why](double value, const char* name) {
+    if (std::isfinite(value) && value >= 0.0) return true;
+    if (why != nullptr) *why = std::string(name) + " must be finite and >= 0";
+    return false;
+  };
+  if (!check(max_megapixels, "max_megapixels") ||
+      !check(max_input_megapixels, "max_input_megapixels") ||
+      !check(max_decode_megabytes, "max_decode_megabytes")) {
     return false;
   }
   if (why != nullptr) why->clear();
@@ -119,7 +125,7 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   result.format_name = in->format_name();
   result.file_width_px = spec.width;
   result.file_height_px = spec.height;
-  result.file_orientation = spec.get_int_attribute("Orientation", 1);
+  result.file_orientation = internal::UsableOrientation(spec, path, &result.warnings);
   for (const char* name : kCopiedMetadataNames) {
     const OIIO::ParamValue* p = spec.find_attribute(name);
     if (p != nullptr) result.metadata.emplace_back(name, AttributeText(*p));
@@ -133,6 +139,12 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                                              std::to_string(spec.width) + "x" +
                                              std::to_string(spec.height) + "x" +
                                              std::to_string(spec.nchannels) + ")");
+  }
+  // The header is all that has been read so far: refuse what would be unreasonable to decode
+  // before allocating for it (decompression bombs declare gigapixels in a few kilobytes).
+  if (std::string limit = internal::InputLimitViolation(spec, path, options.max_input_megapixels);
+      !limit.empty()) {
+    return LoadFailure(Status::kInvalidInput, std::move(limit));
   }
 
   const PixelFormat source_format = PixelFormatFromTypeDesc(spec.format);
@@ -173,11 +185,6 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   }
 
   if (options.apply_orientation && result.file_orientation != 1) {
-    if (result.file_orientation < 1 || result.file_orientation > 8) {
-      return LoadFailure(Status::kIoError, path + ": invalid EXIF orientation " +
-                                               std::to_string(result.file_orientation) +
-                                               " (expected 1..8)");
-    }
     // Explicit index map (the one ReadRegion uses), not OIIO::ImageBufAlgo::reorient, which in
     // OpenImageIO 2.4 swaps orientations 5 and 7 with respect to the EXIF standard.
     const int orientation = result.file_orientation;

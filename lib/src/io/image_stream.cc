@@ -313,11 +313,8 @@ ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
                        "x" + std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
                        ")");
   }
-  const int orientation = spec.get_int_attribute("Orientation", 1);
-  if (orientation < 1 || orientation > 8) {
-    return OpenFailure(path + ": invalid EXIF orientation " + std::to_string(orientation) +
-                       " (expected 1..8)");
-  }
+  // As LoadImage: an orientation outside 1..8 is used as 1 (LoadImage reports the warning).
+  const int orientation = internal::UsableOrientation(spec, path, nullptr);
   OpenResult result;
   result.source = std::make_unique<FileImageSource>(cache, path, spec, orientation);
   result.status = Status::kOk;

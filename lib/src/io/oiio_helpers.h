@@ -6,10 +6,13 @@
 
 #include <OpenImageIO/imageio.h>
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
 
 namespace convexstitch::internal {
 
@@ -95,6 +98,48 @@ inline FilePixel FilePixelOfUpright(int orientation, int file_w, int file_h, int
 
 // True if the orientation exchanges width and height (5..8).
 inline bool OrientationSwapsAxes(int orientation) { return orientation >= 5 && orientation <= 8; }
+
+// The EXIF orientation to apply: the file's "Orientation" in 1..8, else 1 (upright). Common
+// photo software writes 0, and viewers (and cv::Stitcher) show such files as stored; refusing
+// them would lose a photo over a tag. A value other than 1..8 (or absent) adds a warning when
+// it is present.
+inline int UsableOrientation(const OIIO::ImageSpec& spec,
+                             const std::string& path,
+                             std::vector<std::string>* warnings) {
+  const OIIO::ParamValue* p = spec.find_attribute("Orientation");
+  if (p == nullptr) return 1;
+  const int orientation = spec.get_int_attribute("Orientation", 1);
+  if (orientation >= 1 && orientation <= 8) return orientation;
+  if (warnings != nullptr) {
+    warnings->push_back(path + ": EXIF orientation " + std::to_string(orientation) +
+                        " is not in 1..8; the image is used as stored (orientation 1)");
+  }
+  return 1;
+}
+
+// Why a file with this header must not be decoded ("" if it may): more pixels than
+// max_input_megapixels (0 = no limit) or more channels than kMaxChannels. Checked on the header
+// alone, before any pixel is decoded.
+inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
+                                       const std::string& path,
+                                       double max_input_megapixels) {
+  const double megapixels =
+      static_cast<double>(spec.width) * static_cast<double>(spec.height) / 1e6;
+  if (max_input_megapixels > 0.0 && megapixels > max_input_megapixels) {
+    char mp[32];
+    std::snprintf(mp, sizeof(mp), "%.0f", megapixels);
+    char limit[32];
+    std::snprintf(limit, sizeof(limit), "%g", max_input_megapixels);
+    return path + ": the file declares " + std::to_string(spec.width) + " x " +
+           std::to_string(spec.height) + " px (" + mp + " MP), more than the input limit of " +
+           limit + " MP (max_input_megapixels, --max-input-megapixels); not decoded";
+  }
+  if (spec.nchannels > kMaxChannels) {
+    return path + ": the file declares " + std::to_string(spec.nchannels) +
+           " channels, more than " + std::to_string(kMaxChannels) + "; not decoded";
+  }
+  return "";
+}
 
 // A temporary name next to `path` (same directory, hence same file system, so the final rename
 // is atomic). Unique per process and call: the pid separates concurrent processes, the counter

@@ -170,6 +170,9 @@ bool StitchOptions::Validate(std::string* why) const {
     return false;
   };
   if (!(work_megapixels > 0.0)) return fail("StitchOptions::work_megapixels must be > 0");
+  if (!(max_input_megapixels >= 0.0 && std::isfinite(max_input_megapixels))) {
+    return fail("StitchOptions::max_input_megapixels must be finite and >= 0");
+  }
   if (match_neighbors < 0) return fail("StitchOptions::match_neighbors must be >= 0");
   if (match_candidates < 0) return fail("StitchOptions::match_candidates must be >= 0");
   if (match_candidates > 0) {
@@ -215,6 +218,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   auto start = Clock::now();
   std::vector<LoadedImage> images(n);
   std::vector<std::string> load_errors(n);
+  std::vector<std::vector<std::string>> load_warnings(n);
   // Per input, the metadata that its panorama's output inherits if it is the first image.
   std::vector<std::vector<std::pair<std::string, std::string>>> input_metadata(n);
   int loaded_count = 0;
@@ -234,6 +238,12 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     if (!file_sources[i].ok()) continue;  // LoadImage reports it below.
     const ImageSource& source = *file_sources[i].source;
     const double pixels = double(source.width_px()) * source.height_px();
+    // Over the input limits: LoadImage refuses it from its header below; it must not shape the
+    // memory plan of the images that are used.
+    if ((options.max_input_megapixels > 0.0 && pixels / 1e6 > options.max_input_megapixels) ||
+        source.channels() > kMaxChannels) {
+      continue;
+    }
     const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
     const double sample_bytes =
         static_cast<double>(BytesPerSample(source.format())) * source.channels();
@@ -268,12 +278,14 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     LoadImageOptions load;
     load.max_megapixels = options.work_megapixels;
     load.keep_full_resolution = keep_codes;
+    load.max_input_megapixels = options.max_input_megapixels;
     LoadImageResult loaded = LoadImage(image_paths[i], load);
     if (!loaded.ok()) {
       load_errors[i] = loaded.message;
       return;
     }
     images[i].codes = std::move(loaded.full_resolution);
+    load_warnings[i] = std::move(loaded.warnings);
     input_metadata[i] = std::move(loaded.metadata);
     Image work = std::move(loaded.image);
     // The preview holds the image's own values: for float images, before the exposure that
@@ -323,6 +335,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   });
   for (int i = 0; i < n; ++i) {
     StitchInputReport& in = result.inputs[i];
+    in.warnings = std::move(load_warnings[i]);
     if (!load_errors[i].empty()) {
       in.reason = load_errors[i];
       continue;

@@ -20,6 +20,13 @@
 
 namespace convexstitch {
 
+// Default of LoadImageOptions::max_input_megapixels: a gigapixel. Far above any camera (a 400 MP
+// scan passes) but below what decompression bombs declare: a 7 KB PNG or a 5 KB JPEG can declare
+// 60000 x 60000 px (3600 MP), which would take ~10 GB and ~30-50 s to decode. Pillow's anchor is
+// ~179 MP; ours may be higher because registration decodes in bounded strips
+// (max_decode_megabytes).
+inline constexpr double kDefaultMaxInputMegapixels = 1000.0;
+
 struct LoadImageOptions {
   // Rotate/flip the pixels so that the image appears upright, according to the EXIF
   // orientation tag (OpenImageIO attribute "Orientation", 1..8, with the EXIF / TIFF 6
@@ -38,8 +45,19 @@ struct LoadImageOptions {
   // (upright) in LoadImageResult::full_resolution, e.g. to compose from them without decoding
   // the file again (3 bytes per pixel for 8-bit RGB).
   bool keep_full_resolution = false;
+  // Files whose header declares more than this many pixels (width x height / 1e6) are refused
+  // before any pixel is decoded (kInvalidInput; the message names the declared size and this
+  // option). 0 = no limit.
+  double max_input_megapixels = kDefaultMaxInputMegapixels;
+  // > 0 with max_megapixels > 0: when decoding the whole file at once would take more than
+  // this many megabytes (its codes, twice with an EXIF rotation), the file is decoded in strips
+  // of rows (or rows of tiles) that are area-averaged into the result as they arrive, so memory
+  // stays within about this bound plus the result whatever the file's size, and truncated data
+  // fail at the first missing strip. keep_full_resolution takes precedence (the caller asked
+  // for the whole image). 0 = always decode the whole file at once.
+  double max_decode_megabytes = 0.0;
 
-  // max_megapixels must be finite and >= 0.
+  // max_megapixels, max_input_megapixels and max_decode_megabytes must be finite and >= 0.
   bool Validate(std::string* why) const;
 };
 
@@ -59,6 +77,9 @@ struct LoadImageResult {
   std::shared_ptr<const CodedImageSource> full_resolution;
   // OpenImageIO format name of the reader, e.g. "png", "jpeg", "tiff", "openexr".
   std::string format_name;
+  // Problems that did not stop the load, one sentence each (e.g. an out-of-range EXIF
+  // orientation treated as 1).
+  std::vector<std::string> warnings;
   // Basic descriptive metadata found in the file, as {OpenImageIO attribute name, value as
   // text}, in the order of kCopiedMetadataNames (absent attributes are left out; numbers are
   // written in their shortest round-trip form, e.g. "2.8" for FNumber).
@@ -77,9 +98,16 @@ inline constexpr const char* kCopiedMetadataNames[] = {
     "Exif:PhotographicSensitivity", "Exif:ISOSpeedRatings", "Exif:DateTimeOriginal",
     "Exif:LensModel"};
 
+// Images with more channels than this are refused (kInvalidInput): nothing that stitches has
+// more, and the resampling (OpenCV) takes at most 512.
+inline constexpr int kMaxChannels = 64;
+
 // Reads the first subimage of `path` with all its channels (see Image for the value range).
 // Missing files, directories, files that are not images, unsupported formats and truncated or
-// corrupt files give kIoError; invalid options give kInvalidOptions.
+// corrupt files, deep and volume images give kIoError; files over max_input_megapixels or with
+// more than kMaxChannels channels give kInvalidInput; invalid options give kInvalidOptions.
+// An EXIF orientation outside 1..8 (0 is written by common photo software) is treated as 1
+// (upright), as viewers do, with a warning.
 LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& options = {});
 
 struct SaveImageOptions {

@@ -13,6 +13,7 @@
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/features/features.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_io.h"
 #include "convexstitch/stitching/alignment.h"
 #include "convexstitch/stitching/camera.h"
 #include "convexstitch/stitching/compose.h"
@@ -22,6 +23,10 @@ namespace convexstitch {
 struct StitchOptions {
   // Features are detected on a copy of about this many megapixels (registration resolution).
   double work_megapixels = 0.6;
+  // Inputs whose header declares more pixels than this are left out before any pixel is
+  // decoded, with the declared size in the reason (LoadImageOptions::max_input_megapixels);
+  // 0 = no limit. Larger inputs below it are decoded for registration in bounded strips.
+  double max_input_megapixels = kDefaultMaxInputMegapixels;
   // At most 2000 SIFT features per image: brute-force matching of all pairs costs
   // O(features^2) per pair, and 8000 features made matching 90% of the run time on a
   // 6-image set (docs/benchmarks.md) without improving the alignment.
@@ -78,6 +83,8 @@ struct StitchInputReport {
   bool used = false;
   std::string reason;  // Why not used (unreadable, no accepted pair, dropped by the guard...).
   int num_features = 0;
+  // Problems that did not stop its use (LoadImageResult::warnings).
+  std::vector<std::string> warnings;
 };
 
 struct StitchPairReport {
