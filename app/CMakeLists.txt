@@ -6,7 +6,8 @@ add_executable(convexstitch_cli
   correspondences.cc
   homography_command.cc
   match_command.cc
-  stitch_command.cc)
+  stitch_command.cc
+  run_outputs.cc)
 set_target_properties(convexstitch_cli PROPERTIES OUTPUT_NAME convexstitch)
 target_link_libraries(convexstitch_cli PRIVATE convexstitch::convexstitch nlohmann_json::nlohmann_json)
 convexstitch_set_warnings(convexstitch_cli)

@@ -19,10 +19,12 @@
 
 #include "cli_util.h"
 #include "convexstitch/io/compare.h"
+#include "convexstitch/io/files.h"
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
 #include "convexstitch/stitching/pipeline.h"
+#include "run_outputs.h"
 
 namespace convexstitch::cli {
 namespace {
@@ -293,10 +295,15 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
   return true;
 }
 
-// Expands folders into their image files (sorted by name); warns about skipped files.
+// Expands folders into their image files (sorted by name); warns about skipped files. A
+// folder's files that this run writes (the panoramas, the report, their temporaries) are never
+// inputs, so a second run into the same folder sees the same inputs; an explicit input that the
+// run would overwrite is a usage error (*usage set).
 bool CollectInputs(const std::vector<std::string>& inputs,
+                   const RunOutputs& outputs,
                    std::vector<std::string>* images,
                    std::string* error,
+                   bool* usage,
                    bool quiet) {
   for (const std::string& input : inputs) {
     std::error_code ec;
@@ -305,7 +312,21 @@ bool CollectInputs(const std::vector<std::string>& inputs,
       for (const auto& entry : fs::directory_iterator(input, ec)) {
         if (!entry.is_regular_file()) continue;
         const std::string path = entry.path().string();
-        if (HasImageFileExtension(path)) {
+        if (ParseTemporaryFileName(entry.path().filename().string())) continue;
+        if (outputs.Contains(path)) {
+          // A panorama of an earlier run into this folder is skipped; any other image there
+          // would be overwritten by the run: a source photo given as the output path.
+          if (HasImageFileExtension(path) &&
+              ImageFileSoftware(path).rfind("convexstitch", 0) != 0) {
+            *error = path +
+                     " is an input and an output of this run (-o, --report, or a panorama "
+                     "OUTPUT.N): it would be overwritten; choose another output path";
+            *usage = true;
+            return false;
+          }
+          if (!quiet)
+            std::cerr << "convexstitch: skipping " << path << " (an output of this run)\n";
+        } else if (HasImageFileExtension(path)) {
           files.push_back(path);
         } else if (!quiet) {
           std::cerr << "convexstitch: skipping " << path << " (not an image file)\n";
@@ -318,6 +339,13 @@ bool CollectInputs(const std::vector<std::string>& inputs,
       std::sort(files.begin(), files.end());
       images->insert(images->end(), files.begin(), files.end());
     } else if (fs::exists(input, ec)) {
+      if (outputs.Contains(input)) {
+        *error = input +
+                 " is an input and an output of this run (-o, --report, or a panorama "
+                 "OUTPUT.N): it would be overwritten; choose another output path";
+        *usage = true;
+        return false;
+      }
       images->push_back(input);
     } else {
       *error = input + ": no such file or folder";
@@ -369,25 +397,7 @@ std::string ComponentPath(const std::string& output, const std::string& suffix) 
 }
 
 bool WriteTextAtomically(const std::string& path, const std::string& text, std::string* error) {
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out.good()) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      *error = path + ": cannot write";
-      return false;
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    *error = path + ": cannot write (" + ec.message() + ")";
-    return false;
-  }
-  return true;
+  return WriteFileAtomically(path, text, error) == Status::kOk;
 }
 
 double PeakRssMegabytes() {
@@ -497,10 +507,20 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
 int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary) {
   std::vector<std::string> images;
   std::string error;
-  if (!CollectInputs(o.inputs, &images, &error, o.quiet)) {
-    *summary = error;
-    log << "convexstitch: " << error << '\n';
-    return kExitIo;
+  const auto fail = [&](int code, const std::string& why) {
+    *summary = why;
+    log << "convexstitch: " << why << '\n';
+    return code;
+  };
+  if (!o.report.empty() && RunOutputs(o.output, "").Contains(o.report)) {
+    return fail(kExitUsage, "--report " + o.report +
+                                " is the panorama path (or one of its .N "
+                                "components); choose another report path");
+  }
+  const RunOutputs outputs(o.output, o.report);
+  bool usage = false;
+  if (!CollectInputs(o.inputs, outputs, &images, &error, &usage, o.quiet)) {
+    return fail(usage ? kExitUsage : kExitIo, error);
   }
   if (images.size() < 2) {
     *summary = images.empty() ? "no image files found" : "a single image: nothing to stitch";
@@ -525,17 +545,21 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     log << "convexstitch: " << *summary << '\n';
     return kExitIo;
   }
-  {
-    // Output options the format cannot honour (--tiled for PNG, --depth float for JPEG, ...)
-    // are a usage error before any work, not an I/O error after it: probe with a 1 x 1 writer
-    // (its temporary file is removed when the unfinished writer is destroyed).
-    const ImageWriter::OpenResult probe =
-        ImageWriter::Open(o.output, 1, 1, 4, PixelFormat::kUInt8, o.writer);
-    if (probe.status == Status::kInvalidOptions) {
-      *summary = probe.message;
-      log << "convexstitch: " << probe.message << '\n';
-      return kExitUsage;
-    }
+  // Output options the format cannot honour (--tiled for PNG, --depth float for JPEG, ...) are
+  // a usage error before any work, not an I/O error after it; a format that cannot store an
+  // RGBA panorama (HDR, PNM) or whose writer leaves an unreadable file (JPEG 2000) is an I/O
+  // error before any work: a tiny panorama is written and read back (nothing is left behind).
+  const Status probed = ImageWriter::Probe(o.output, 4, PixelFormat::kUInt8, o.writer, &error);
+  if (probed != Status::kOk) {
+    return fail(probed == Status::kInvalidOptions ? kExitUsage : kExitIo,
+                error + " (checked before any work)");
+  }
+  // A run killed with SIGKILL cannot remove its temporaries: the next run on the same output
+  // does, for the processes that are gone.
+  const int stale = outputs.RemoveStaleTemporaries();
+  if (stale > 0 && !o.quiet) {
+    log << "convexstitch: removed " << stale << " temporary file(s) of an earlier run that "
+        << "did not finish\n";
   }
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO) && &log == &std::cerr;
   StitchProgress progress;
@@ -656,6 +680,11 @@ int RunBatchCommand(const std::vector<std::string>& args) {
   StitchCliOptions base = ParseStitchArgs(args, true, &jobs, &format);
   const std::string root = base.inputs[0];
   const std::string outdir = base.output;
+  std::string why;
+  if (format.empty() || format.find_first_of("/\\.") != std::string::npos ||
+      !CanWriteImageFile("panorama." + format, &why)) {
+    throw UsageError("--format '" + format + "': no image writer for that extension");
+  }
   std::error_code ec;
   if (!fs::is_directory(root, ec)) {
     std::cerr << "convexstitch: " << root << ": no such folder\n";
@@ -666,9 +695,21 @@ int RunBatchCommand(const std::vector<std::string>& args) {
     std::cerr << "convexstitch: " << outdir << ": cannot create the output folder\n";
     return kExitIo;
   }
+  {
+    // The format with every option, before any folder is stitched (see StitchJob).
+    const std::string probe_path = (fs::path(outdir) / ("panorama." + format)).string();
+    const Status probed = ImageWriter::Probe(probe_path, 4, PixelFormat::kUInt8, base.writer, &why);
+    if (probed != Status::kOk) {
+      std::cerr << "convexstitch: " << why << " (checked before any work)\n";
+      return probed == Status::kInvalidOptions ? kExitUsage : kExitIo;
+    }
+  }
   std::vector<std::string> folders;
   for (const auto& entry : fs::directory_iterator(root, ec)) {
     if (!entry.is_directory()) continue;
+    // An OUTDIR inside ROOT holds this batch's panoramas: never a folder to stitch.
+    std::error_code same_ec;
+    if (fs::equivalent(entry.path(), outdir, same_ec)) continue;
     bool has_image = false;
     for (const auto& f : fs::directory_iterator(entry.path(), ec)) {
       if (f.is_regular_file() && HasImageFileExtension(f.path().string())) {

@@ -34,9 +34,11 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d stitching)
 convexstitch_add_module(NAME io
   SOURCES src/io/image.cc
           src/io/image_io.cc
+          src/io/area_reducer.cc
           src/io/image_stream.cc
           src/io/compare.cc
           src/io/formats.cc
+          src/io/files.cc
   PUBLIC_LINK convexstitch::core
   PRIVATE_LINK OpenImageIO::OpenImageIO opencv_core opencv_imgproc)
 

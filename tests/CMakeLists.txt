@@ -3,7 +3,8 @@ include(GoogleTest)
 
 # Test support: synthetic scenes with known ground truth.
 add_library(convexstitch_test_support STATIC support/synthetic_scene.cc
-                                             support/synthetic_panorama.cc)
+                                             support/synthetic_panorama.cc
+                                             support/hostile_files.cc)
 target_include_directories(convexstitch_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(convexstitch_test_support PUBLIC convexstitch::convexstitch)
 convexstitch_set_warnings(convexstitch_test_support)
@@ -66,6 +67,10 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
 convexstitch_add_test(NAME io_image_io_test MODULE io
   SOURCES io/image_io_test.cc
   LINK OpenImageIO::OpenImageIO)
+convexstitch_add_test(NAME io_bounded_decode_test MODULE io
+  SOURCES io/bounded_decode_test.cc
+  LINK OpenImageIO::OpenImageIO opencv_core opencv_imgproc)
+target_include_directories(io_bounded_decode_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 convexstitch_add_test(NAME io_image_stream_test MODULE io
   SOURCES io/image_stream_test.cc
   LINK OpenImageIO::OpenImageIO)

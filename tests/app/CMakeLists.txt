@@ -20,6 +20,16 @@ target_compile_definitions(app_stitch_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
 add_dependencies(app_stitch_cli_test convexstitch_cli)
 
+# Safety guarantees (docs/cli.md "Safety"): hostile inputs, careless paths, killed runs.
+find_package(OpenImageIO REQUIRED)
+convexstitch_add_test(NAME app_safety_cli_test MODULE app
+  SOURCES safety_cli_test.cc
+  LINK nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO)
+target_compile_definitions(app_safety_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+target_include_directories(app_safety_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(app_safety_cli_test convexstitch_cli)
+
 # Golden-image regression tests on sample_images/ (tests/golden/README.md).
 convexstitch_add_test(NAME app_golden_test MODULE golden
   SOURCES golden_test.cc

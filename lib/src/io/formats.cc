@@ -54,4 +54,15 @@ bool CanWriteImageFile(const std::string& path, std::string* why) {
   return true;
 }
 
+std::string ImageFileSoftware(const std::string& path) {
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
+  if (!in) {
+    OIIO::geterror();  // Clear the thread's error state.
+    return "";
+  }
+  std::string software = in->spec().get_string_attribute("Software");
+  in->close();
+  return software;
+}
+
 }  // namespace convexstitch

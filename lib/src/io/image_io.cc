@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "area_reducer.h"
 #include "convexstitch/io/image_stream.h"
 #include "oiio_helpers.h"
 
@@ -50,6 +52,71 @@ std::string AttributeText(const OIIO::ParamValue& p) {
   }
   if (converted.ec == std::errc()) return std::string(buffer, converted.ptr);
   return p.get_string();
+}
+
+// Decodes the file of `in` in bands of rows (whole rows of tiles for tiled files) of about half
+// of max_decode_mb and area-averages them (cv::INTER_AREA's weights, AreaReducer) into
+// *reduced, whose size and type (the file's codes or float, as `type`) are set by the caller.
+// Integer results are rounded to whole codes, as cv::resize rounds them. Stops at the first band
+// that does not decode (a truncated file fails there, before the rest is read).
+bool DecodeReducedInStrips(OIIO::ImageInput* in,
+                           const OIIO::ImageSpec& spec,
+                           OIIO::TypeDesc type,
+                           double max_decode_mb,
+                           cv::Mat* reduced,
+                           std::string* message) {
+  const int channels = spec.nchannels;
+  const std::size_t row_samples = static_cast<std::size_t>(spec.width) * channels;
+  const std::size_t row_bytes = row_samples * type.size();
+  const bool tiled = spec.tile_width > 0 && spec.tile_height > 0;
+  const int row_quantum = tiled ? spec.tile_height : 1;
+  // Half the bound for the band; the rest covers the reduced image, one float row and the
+  // decoder's own state.
+  const double band_bytes = 0.5 * max_decode_mb * 1e6;
+  const int quanta =
+      std::max(1, static_cast<int>(band_bytes / (static_cast<double>(row_bytes) * row_quantum)));
+  const int band_rows = static_cast<int>(std::min<long long>(
+      static_cast<long long>(quanta) * row_quantum, static_cast<long long>(spec.height)));
+  std::vector<unsigned char> band(static_cast<std::size_t>(band_rows) * row_bytes);
+  std::vector<float> row_values(row_samples);
+  std::vector<float> out(static_cast<std::size_t>(reduced->cols) * reduced->rows * channels);
+  internal::AreaReducer reducer(spec.width, spec.height, reduced->cols, reduced->rows, channels);
+  for (int y0 = 0; y0 < spec.height; y0 += band_rows) {
+    const int rows = std::min(band_rows, spec.height - y0);
+    const bool read_ok =
+        tiled ? in->read_tiles(0, 0, spec.x, spec.x + spec.width, spec.y + y0, spec.y + y0 + rows,
+                               spec.z, spec.z + 1, 0, channels, type, band.data())
+              : in->read_scanlines(0, 0, spec.y + y0, spec.y + y0 + rows, spec.z, 0, channels, type,
+                                   band.data());
+    const std::string error = in->geterror();
+    if (!read_ok || !error.empty()) {
+      *message = WithDetail("cannot decode rows " + std::to_string(y0) + ".." +
+                                std::to_string(y0 + rows - 1) + " (truncated or corrupt file?)",
+                            error);
+      return false;
+    }
+    for (int r = 0; r < rows; ++r) {
+      OIIO::convert_pixel_values(type, band.data() + static_cast<std::size_t>(r) * row_bytes,
+                                 OIIO::TypeDesc::FLOAT, row_values.data(),
+                                 static_cast<int>(row_samples));
+      reducer.AddRows(row_values.data(), 1, out.data());
+    }
+  }
+  if (type == OIIO::TypeDesc::FLOAT) {
+    std::copy(out.begin(), out.end(), reduced->ptr<float>());
+    return true;
+  }
+  // Back to whole codes, rounded to the nearest (the averages of codes k / 255 or k / 65535).
+  const double code_max = type == OIIO::TypeDesc::UINT8 ? 255.0 : 65535.0;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const double code = std::clamp(std::floor(out[k] * code_max + 0.5), 0.0, code_max);
+    if (type == OIIO::TypeDesc::UINT8) {
+      reduced->data[k] = static_cast<unsigned char>(code);
+    } else {
+      reinterpret_cast<std::uint16_t*>(reduced->data)[k] = static_cast<std::uint16_t>(code);
+    }
+  }
+  return true;
 }
 
 SaveImageResult SaveFailure(Status status, std::string message) {
@@ -154,6 +221,22 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                                                        spec.format == OIIO::TypeDesc::UINT16);
   const OIIO::TypeDesc read_type = native ? spec.format : OIIO::TypeDesc::FLOAT;
   const int depth = !native ? CV_32F : spec.format == OIIO::TypeDesc::UINT8 ? CV_8U : CV_16U;
+  const int orientation = options.apply_orientation ? result.file_orientation : 1;
+  const bool swapped = internal::OrientationSwapsAxes(orientation);
+  result.full_size =
+      ImageSize{swapped ? spec.height : spec.width, swapped ? spec.width : spec.height};
+  const ImageSize size = options.max_megapixels > 0.0
+                             ? SizeForMegapixels(result.full_size.width_px,
+                                                 result.full_size.height_px, options.max_megapixels)
+                             : result.full_size;
+  // The whole file at once: its samples, and as much again for the reoriented copy.
+  const double whole_decode_mb = static_cast<double>(spec.width) * spec.height * spec.nchannels *
+                                 static_cast<double>(read_type.size()) *
+                                 (orientation != 1 ? 2.0 : 1.0) / 1e6;
+  const bool in_strips = options.max_megapixels > 0.0 && options.max_decode_megabytes > 0.0 &&
+                         !options.keep_full_resolution &&
+                         whole_decode_mb > options.max_decode_megabytes;
+
   // The samples: the file's codes in `codes` (native), else floats straight in `image`. The
   // cv::Mat headers below only view these buffers, which move (keeping their memory) into the
   // results: no copy of the full-resolution image is ever made.
@@ -169,28 +252,41 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     *float_image = Image::Zeros(width, height, spec.nchannels, source_format);
     return cv::Mat(height, width, CV_32FC(spec.nchannels), float_image->pixels.data());
   };
-  cv::Mat decoded = view(spec.width, spec.height, &codes, &image);
-  const bool read_ok = in->read_image(0, 0, 0, spec.nchannels, read_type, decoded.data);
-  // Some readers (libjpeg, libpng) report truncation as an error but still return data;
-  // treat any pending error as a failure rather than hand out a half-grey image.
-  const std::string read_error = in->geterror();
-  if (!read_ok || !read_error.empty()) {
-    return LoadFailure(Status::kIoError, WithDetail(path + ": cannot decode image (truncated or "
-                                                           "corrupt file?)",
-                                                    read_error));
+  cv::Mat decoded;
+  if (in_strips) {
+    // Reduced in the file's frame (area averaging commutes with the flips and transposes of
+    // the orientation), then reoriented below like a whole decode.
+    const int reduced_w = swapped ? size.height_px : size.width_px;
+    const int reduced_h = swapped ? size.width_px : size.height_px;
+    decoded = view(reduced_w, reduced_h, &codes, &image);
+    std::string message;
+    if (!DecodeReducedInStrips(in.get(), spec, read_type, options.max_decode_megabytes, &decoded,
+                               &message)) {
+      return LoadFailure(Status::kIoError, path + ": " + message);
+    }
+  } else {
+    decoded = view(spec.width, spec.height, &codes, &image);
+    const bool read_ok = in->read_image(0, 0, 0, spec.nchannels, read_type, decoded.data);
+    // Some readers (libjpeg, libpng) report truncation as an error but still return data;
+    // treat any pending error as a failure rather than hand out a half-grey image.
+    const std::string read_error = in->geterror();
+    if (!read_ok || !read_error.empty()) {
+      return LoadFailure(
+          Status::kIoError,
+          WithDetail(path + ": cannot decode image (truncated or corrupt file?)", read_error));
+    }
   }
   if (!in->close()) {
     return LoadFailure(Status::kIoError,
                        WithDetail(path + ": error closing image", in->geterror()));
   }
 
-  if (options.apply_orientation && result.file_orientation != 1) {
+  if (orientation != 1) {
     // Explicit index map (the one ReadRegion uses), not OIIO::ImageBufAlgo::reorient, which in
     // OpenImageIO 2.4 swaps orientations 5 and 7 with respect to the EXIF standard.
-    const int orientation = result.file_orientation;
-    const bool swapped = internal::OrientationSwapsAxes(orientation);
-    const int upright_w = swapped ? spec.height : spec.width;
-    const int upright_h = swapped ? spec.width : spec.height;
+    const int stored_w = decoded.cols, stored_h = decoded.rows;
+    const int upright_w = swapped ? stored_h : stored_w;
+    const int upright_h = swapped ? stored_w : stored_h;
     std::vector<unsigned char> rotated_codes;
     Image rotated_image;
     cv::Mat rotated = view(upright_w, upright_h, &rotated_codes, &rotated_image);
@@ -199,7 +295,7 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
       unsigned char* dst = rotated.ptr<unsigned char>(v);
       for (int u = 0; u < upright_w; ++u, dst += pixel_bytes) {
         const internal::FilePixel p =
-            internal::FilePixelOfUpright(orientation, spec.width, spec.height, u, v);
+            internal::FilePixelOfUpright(orientation, stored_w, stored_h, u, v);
         const unsigned char* src = decoded.ptr<unsigned char>(p.y) + p.x * pixel_bytes;
         std::copy(src, src + pixel_bytes, dst);
       }
@@ -208,12 +304,7 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     image = std::move(rotated_image);
     decoded = rotated;
   }
-  result.full_size = ImageSize{decoded.cols, decoded.rows};
 
-  ImageSize size = result.full_size;
-  if (options.max_megapixels > 0.0) {
-    size = SizeForMegapixels(decoded.cols, decoded.rows, options.max_megapixels);
-  }
   cv::Mat small = decoded;
   if (size.width_px != decoded.cols || size.height_px != decoded.rows) {
     CONVEXSTITCH_CHECK(spec.nchannels <= CV_CN_MAX, "too many channels for cv::resize");

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "oiio_helpers.h"
+#include "temporary_path.h"
 
 namespace convexstitch {
 namespace {
@@ -512,6 +513,7 @@ struct ImageWriter::Impl {
   Status FeedPyramidRows(int rows,
                          const std::function<void(int, float*)>& row_values,
                          std::string* message);
+  Status CloseAndVerify(std::string* message);
   Status OiioFail(const std::string& what, std::string* message) {
     return Fail(Status::kIoError, WithDetail(path + ": " + what, out->geterror()), message);
   }
@@ -956,6 +958,65 @@ Status ImageWriter::WriteCodeRows(
   return Status::kOk;
 }
 
+// Closes the file and reads its header back: a writer that "succeeds" without writing a usable
+// file (OpenImageIO 2.4's JPEG 2000 writer leaves 77 bytes that its own reader refuses, and an
+// empty file for a panorama) must not be reported as a success. JPEG stores no alpha: its
+// writer keeps the colour channels, so RGBA reads back as RGB and gray+alpha as gray.
+Status ImageWriter::Impl::CloseAndVerify(std::string* message) {
+  if (!out->close()) return OiioFail("cannot finish writing image", message);
+  out.reset();
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::create(format_name);
+  OIIO::ImageSpec read_back;
+  if (!in || !in->open(temporary.string(), read_back)) {
+    const std::string detail = in ? in->geterror() : OIIO::geterror();
+    return Fail(Status::kIoError,
+                WithDetail(path + ": the written " + format_name +
+                               " file does not read back (OpenImageIO's writer for this format "
+                               "failed; choose another format)",
+                           detail),
+                message);
+  }
+  const int expected_channels =
+      format_name == "jpeg" && (channels == 2 || channels == 4) ? channels - 1 : channels;
+  in->close();
+  if (read_back.width != width_px || read_back.height != height_px ||
+      read_back.nchannels != expected_channels) {
+    return Fail(Status::kIoError,
+                path + ": the written " + format_name + " file reads back as " +
+                    std::to_string(read_back.width) + " x " + std::to_string(read_back.height) +
+                    " px x " + std::to_string(read_back.nchannels) + " channels instead of " +
+                    std::to_string(width_px) + " x " + std::to_string(height_px) + " px x " +
+                    std::to_string(expected_channels),
+                message);
+  }
+  return Status::kOk;
+}
+
+Status ImageWriter::Probe(const std::string& path,
+                          int channels,
+                          PixelFormat source_format,
+                          const ImageWriterOptions& options,
+                          std::string* message) {
+  constexpr int kProbePx = 2;
+  OpenResult opened = Open(path, kProbePx, kProbePx, channels, source_format, options);
+  if (!opened.ok()) {
+    if (message != nullptr) *message = opened.message;
+    return opened.status;
+  }
+  Impl& impl = *opened.writer->impl_;
+  const Status written = opened.writer->WriteRows(
+      0, Image::Zeros(kProbePx, kProbePx, channels, source_format), message);
+  if (written != Status::kOk) return written;
+  if (!impl.levels.empty()) {
+    const Status levels = impl.WritePyramidLevels(message);
+    if (levels != Status::kOk) return levels;
+  }
+  // Verified but never renamed: the writer's destructor removes the temporary.
+  const Status verified = impl.CloseAndVerify(message);
+  if (verified == Status::kOk && message != nullptr) *message = "ok";
+  return verified;
+}
+
 Status ImageWriter::Finish(std::string* message) {
   Impl& impl = *impl_;
   CONVEXSTITCH_CHECK(!impl.finished, "Finish called twice");
@@ -970,8 +1031,8 @@ Status ImageWriter::Finish(std::string* message) {
     const Status status = impl.WritePyramidLevels(message);
     if (status != Status::kOk) return status;
   }
-  if (!impl.out->close()) return impl.OiioFail("cannot finish writing image", message);
-  impl.out.reset();
+  const Status closed = impl.CloseAndVerify(message);
+  if (closed != Status::kOk) return closed;  // The destructor removes the temporary.
   std::error_code ec;
   fs::rename(impl.temporary, impl.path, ec);
   if (ec) {

@@ -2,10 +2,7 @@
 // Not installed: OpenImageIO must not appear in the public headers.
 #pragma once
 
-#include <unistd.h>
-
 #include <OpenImageIO/imageio.h>
-#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -139,21 +136,6 @@ inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
            " channels, more than " + std::to_string(kMaxChannels) + "; not decoded";
   }
   return "";
-}
-
-// A temporary name next to `path` (same directory, hence same file system, so the final rename
-// is atomic). Unique per process and call: the pid separates concurrent processes, the counter
-// concurrent writers of one process. (An inline function's static is one object program-wide.)
-inline std::filesystem::path TemporaryPathFor(const std::filesystem::path& path) {
-  static std::atomic<unsigned long> counter{0};
-  // Built with += : GCC 12 gives a false -Wrestrict for "literal" + std::string&& (PR 105329).
-  std::string name = ".";
-  name += path.filename().string();
-  name += ".convexstitch-tmp-";
-  name += std::to_string(::getpid());
-  name += "-";
-  name += std::to_string(counter++);
-  return path.parent_path() / name;
 }
 
 }  // namespace convexstitch::internal

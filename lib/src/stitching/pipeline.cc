@@ -231,6 +231,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   ImageSourceCache cache(kMinCacheMb);
   // The sources opened here are the ones compositing reads later.
   std::vector<ImageSourceCache::OpenResult> file_sources(n);
+  const double load_share_mb = kLoadBudgetFraction * options.memory_budget_mb;
   double largest_load_mb = 0.0, all_codes_mb = 0.0, all_previews_mb = 0.0;
   bool all_integer = true;
   for (int i = 0; i < n; ++i) {
@@ -247,11 +248,12 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     const double work_pixels = std::min(pixels, options.work_megapixels * 1e6);
     const double sample_bytes =
         static_cast<double>(BytesPerSample(source.format())) * source.channels();
-    // In flight per image: its codes at full resolution (twice with an EXIF rotation), then
-    // (after they are freed) SIFT's pyramids.
+    // In flight per image: its codes at full resolution (twice with an EXIF rotation), or the
+    // bounded strips of an image too large for the load share (LoadImageOptions::
+    // max_decode_megabytes), then (after they are freed) SIFT's pyramids.
+    const double decode_mb = std::min(2.0 * sample_bytes * pixels / 1e6, load_share_mb);
     largest_load_mb =
-        std::max(largest_load_mb,
-                 std::max(2.0 * sample_bytes * pixels, kSiftBytesPerWorkPixel * work_pixels) / 1e6);
+        std::max(largest_load_mb, std::max(decode_mb, kSiftBytesPerWorkPixel * work_pixels / 1e6));
     all_codes_mb += sample_bytes * pixels / 1e6;
     all_previews_mb += sample_bytes * work_pixels / 4.0 / 1e6;
     all_integer = all_integer && source.format() != PixelFormat::kFloat32;
@@ -267,10 +269,12 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   // Images in flight: as many as fit a quarter of the budget (SIFT's pyramids are ~150 MB per
   // 0.6 MP registration image; OpenCV parallelizes inside each detection). At the default
   // budget that is one: measured on 7 x 3.8 MP, 0.15 s slower than two and 120 MB less peak.
-  const int load_threads =
-      std::clamp(static_cast<int>(kLoadBudgetFraction * options.memory_budget_mb /
-                                  std::max(largest_load_mb, 1.0)),
-                 1, options.num_threads);
+  const int load_threads = std::clamp(
+      static_cast<int>(load_share_mb / std::max(largest_load_mb, 1.0)), 1, options.num_threads);
+  // Each image in flight decodes within its part of the share: whole when that fits (every
+  // camera image at the default budget), else in strips reduced as they arrive, so that a
+  // 400 MP scan or a large TIFF never needs its full resolution in memory.
+  const double decode_bound_mb = load_share_mb / load_threads;
   internal::ParallelFor(n, load_threads, [&](int i) {
     // Decoded and downscaled in the file's sample type: the full-resolution pixels exist only
     // as codes (3 bytes per pixel for 8-bit RGB), and are freed before SIFT allocates its
@@ -279,6 +283,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     load.max_megapixels = options.work_megapixels;
     load.keep_full_resolution = keep_codes;
     load.max_input_megapixels = options.max_input_megapixels;
+    load.max_decode_megabytes = decode_bound_mb;
     LoadImageResult loaded = LoadImage(image_paths[i], load);
     if (!loaded.ok()) {
       load_errors[i] = loaded.message;

@@ -11,4 +11,8 @@ bool HasImageFileExtension(const std::string& path);
 // True if OpenImageIO has a writer for the path's extension; otherwise *why says so.
 bool CanWriteImageFile(const std::string& path, std::string* why);
 
+// The "Software" attribute of an image file's header ("" when absent or unreadable), read
+// without decoding any pixel: a panorama that convexstitch wrote says "convexstitch".
+std::string ImageFileSoftware(const std::string& path);
+
 }  // namespace convexstitch

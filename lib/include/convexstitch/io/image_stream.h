@@ -177,6 +177,16 @@ class ImageWriter {
                          int channels,
                          PixelFormat source_format,
                          const ImageWriterOptions& options = {});
+  // Writes and reads back a tiny image of `channels` channels as Open + Finish would write the
+  // output `path`, without creating `path`: before a long computation, this finds the formats
+  // that OpenImageIO cannot write (no writer, a channel count it refuses, a writer that leaves
+  // an unreadable file). Leaves nothing behind. kInvalidOptions as Open gives it; kIoError when
+  // the format cannot store such an image or the probe does not read back (*message says why).
+  static Status Probe(const std::string& path,
+                      int channels,
+                      PixelFormat source_format,
+                      const ImageWriterOptions& options,
+                      std::string* message);
   ~ImageWriter();
   ImageWriter(const ImageWriter&) = delete;
   ImageWriter& operator=(const ImageWriter&) = delete;
@@ -193,7 +203,9 @@ class ImageWriter {
   // converted. kFloat32, a null `codes` with rows > 0 and WriteRows' violations throw.
   Status WriteCodeRows(
       int y0, int rows, PixelFormat format, const void* codes, std::string* message);
-  // After all rows: flushes, closes and renames into place.
+  // After all rows: flushes, closes, reads the file's header back (size and channels must be
+  // what was written; JPEG drops alpha) and renames into place. A file that does not read back
+  // is kIoError and is removed: `path` is then untouched.
   Status Finish(std::string* message);
   PixelFormat written_format() const;
   bool bigtiff() const;  // True if the file is (or will be) written as BigTIFF.
