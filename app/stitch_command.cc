@@ -424,6 +424,7 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
                            {"used", in.used},
                            {"features", in.num_features},
                            {"reason", in.reason},
+                           {"decoded_in_strips", in.decoded_in_strips},
                            {"warnings", in.warnings}});
   }
   j["pair_selection"] = PairSelectionToString(result.pair_selection);

@@ -9,8 +9,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -140,6 +142,89 @@ TEST_F(SafetyCliTest, DecompressionBombsAreLeftOutFromTheirHeaderAndThePairStitc
   EXPECT_NE(strict.exit_code, 0);
   EXPECT_TRUE(Contains(strict.err, "480 x 360 px")) << strict.err;
   EXPECT_FALSE(fs::exists(out_ / "strict.png"));
+}
+
+// The transfer RMS over a w x h frame between two homographies (each normalized to H(2,2) = 1).
+double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
+  double sum = 0.0;
+  int n = 0;
+  for (int y = 0; y <= 4; ++y) {
+    for (int x = 0; x <= 4; ++x) {
+      const Eigen::Vector3d p(w * x / 4.0, h * y / 4.0, 1.0);
+      const Eigen::Vector3d a = A * p, b = B * p;
+      sum += (a.hnormalized() - b.hnormalized()).squaredNorm();
+      ++n;
+    }
+  }
+  return std::sqrt(sum / n);
+}
+
+Eigen::Matrix3d ParseMatrix(const nlohmann::json& j) {
+  Eigen::Matrix3d M;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) M(r, c) = j[r][c].get<double>();
+  }
+  return M;
+}
+
+TEST_F(SafetyCliTest, LargeInputsAreDecodedInStripsWithinTheBudget) {
+  // Two 6.75 MP scans (20 MB of 8-bit codes each) under a 64 MB budget, whose load share is
+  // 16 MB: registration decodes them in strips. At 160 MB they are decoded whole.
+  constexpr int kW = 3000, kH = 2250;
+  constexpr double kBudgetMb = 64.0;
+  // The recovered relative transform of the noise-free synthetic views, over the frame.
+  constexpr double kMaxRelativeFrameRmsPx = 1.0;
+  // A small stitch's peak (libraries, SIFT at the registration size) + the budget + slack for
+  // allocators and the encoders (stitch_cli_test.cc's kRssMarginMb).
+  constexpr double kRssMarginMb = 64.0;
+  WritePair(dir_ / "small", 23);
+  const test::CliRun small =
+      Run("stitch " + (dir_ / "small").string() + " --quiet -o " + (out_ / "small.png").string() +
+          " --report " + (dir_ / "small.json").string());
+  ASSERT_EQ(small.exit_code, 0) << small.err;
+  const double base_mb = ReadJson(dir_ / "small.json")["peak_rss_mb"];
+
+  const test::PlanarViews truth = test::MakePlanarViews(2, kW, kH, kPairOverlap, 29);
+  for (size_t i = 0; i < truth.views.size(); ++i) {
+    SaveImageOptions save;
+    save.deflate_level = 1;
+    ASSERT_TRUE(
+        SaveImage((in_ / ("scan" + std::to_string(i) + ".png")).string(), truth.views[i], save)
+            .ok());
+  }
+  const auto stitch = [&](double budget_mb, const std::string& name) {
+    const test::CliRun r =
+        Run("stitch " + in_.string() + " --quiet --memory-budget " + std::to_string(budget_mb) +
+            " -o " + (out_ / (name + ".png")).string() + " --report " +
+            (dir_ / (name + ".json")).string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return ReadJson(dir_ / (name + ".json"));
+  };
+  const nlohmann::json strips = stitch(kBudgetMb, "strips");
+  const nlohmann::json whole = stitch(160.0, "whole");
+  for (const auto& in : strips["inputs"]) EXPECT_TRUE(in["decoded_in_strips"].get<bool>()) << in;
+  for (const auto& in : whole["inputs"]) EXPECT_FALSE(in["decoded_in_strips"].get<bool>()) << in;
+  std::printf("peak RSS %.0f MB in strips at a %.0f MB budget (small stitch %.0f MB)\n",
+              strips["peak_rss_mb"].get<double>(), kBudgetMb, base_mb);
+  EXPECT_LE(strips["peak_rss_mb"].get<double>(), base_mb + kBudgetMb + kRssMarginMb);
+  // Against the truth: the views' relative homography.
+  ASSERT_EQ(strips["panoramas"].size(), 1u);
+  const nlohmann::json& transforms = strips["panoramas"][0]["transforms"];
+  ASSERT_EQ(transforms.size(), 2u);
+  const Eigen::Matrix3d H_0_from_1 = ParseMatrix(transforms[0]["H_pano_from_image"]).inverse() *
+                                     ParseMatrix(transforms[1]["H_pano_from_image"]);
+  const Eigen::Matrix3d truth_0_from_1 =
+      truth.H_world_from_view[0].inverse() * truth.H_world_from_view[1];
+  EXPECT_LE(FrameRms(H_0_from_1 / H_0_from_1(2, 2), truth_0_from_1 / truth_0_from_1(2, 2), kW, kH),
+            kMaxRelativeFrameRmsPx);
+  // Against whole decoding: the same panorama within the goldens' thresholds
+  // (tests/golden/thresholds.json: fail 0.02, failpercent 0.1, hardfail 0.25).
+  EXPECT_EQ(strips["panoramas"][0]["width"], whole["panoramas"][0]["width"]);
+  EXPECT_EQ(strips["panoramas"][0]["height"], whole["panoramas"][0]["height"]);
+  const test::CliRun compare =
+      Run("compare " + (out_ / "strips.png").string() + " " + (out_ / "whole.png").string() +
+          " --fail 0.02 --failpercent 0.1 --hardfail 0.25");
+  EXPECT_EQ(compare.exit_code, 0) << compare.out;
 }
 
 TEST_F(SafetyCliTest, AnOutputThatIsAnInputIsAUsageErrorAndTheInputIsUntouched) {

@@ -27,15 +27,14 @@
 namespace convexstitch {
 namespace {
 
-// AreaReducer accumulates in double where OpenCV accumulates in float: the two agree to float
-// rounding of values in [0, 1].
-constexpr float kAreaTolerance = 2e-6f;
-// Strip and whole-file decoding average the same codes with the same weights; the results are
-// rounded to whole codes, and float accumulation order may move a .5 average across the
-// rounding boundary: at most one code apart, and only rarely. The comparison is made on the
-// float values k / 65535, whose representation error adds up to 0.01 code at 16 bits.
+// A rotated or mirrored file is reduced in its stored frame and then turned upright, where whole
+// decoding turns it first: the same weights in another order of float additions. Integer
+// results may then round to the neighbouring code (rarely), float ones differ by rounding.
+// The comparison is made on the float values k / 65535, whose representation error adds up to
+// 0.01 code at 16 bits.
 constexpr double kMaxCodeDifference = 1.01;
 constexpr double kMinExactFraction = 0.99;
+constexpr double kRotatedFloatTolerance = 1e-5;
 
 class BoundedDecodeTest : public test::ScratchDirTest {
  protected:
@@ -61,36 +60,69 @@ Image Procedural(int w, int h, int channels, PixelFormat format) {
   return image;
 }
 
-TEST_F(BoundedDecodeTest, AreaReducerMatchesInterArea) {
+TEST_F(BoundedDecodeTest, AreaReducerIsBitIdenticalToInterArea) {
   struct Case {
     int in_w, in_h, out_w, out_h, channels, band_rows;
   };
   const Case cases[] = {
-      {97, 61, 13, 9, 1, 1},       // non-integer ratios
-      {100, 80, 50, 40, 3, 7},     // exactly 2x (OpenCV's fast path)
-      {64, 48, 64, 12, 4, 48},     // one axis unscaled
-      {1000, 3, 7, 1, 2, 2},       // a thin strip
-      {33, 33, 32, 32, 3, 5},      // barely reduced: slivers under 1e-3 px
-      {641, 479, 211, 157, 3, 64}  // typical registration ratio
+      {97, 61, 13, 9, 1, 1},        // non-integer ratios
+      {100, 80, 50, 40, 3, 7},      // exactly 2 x 2 (OpenCV's block average)
+      {99, 60, 33, 20, 4, 3},       // 3 x 3 blocks
+      {64, 48, 32, 48, 2, 5},       // 2 x 1 blocks
+      {64, 48, 64, 12, 4, 48},      // one axis unscaled, the other 4 x
+      {640, 48, 64, 13, 3, 9},      // one ratio whole (10), the other not
+      {1000, 3, 7, 1, 2, 2},        // a thin strip
+      {33, 33, 32, 32, 3, 5},       // barely reduced: slivers under 1e-3 px
+      {641, 479, 211, 157, 3, 64},  // a typical registration ratio
+      {300, 200, 10, 10, 5, 11},    // more channels than OpenCV's unrolled cases
   };
-  for (const Case& c : cases) {
-    const Image in = Procedural(c.in_w, c.in_h, c.channels, PixelFormat::kFloat32);
-    internal::AreaReducer reducer(c.in_w, c.in_h, c.out_w, c.out_h, c.channels);
-    std::vector<float> out(static_cast<std::size_t>(c.out_w) * c.out_h * c.channels, -1.0f);
-    for (int y = 0; y < c.in_h; y += c.band_rows) {
-      const int rows = std::min(c.band_rows, c.in_h - y);
-      reducer.AddRows(in.pixels.data() + in.Index(0, y), rows, out.data());
+  for (const PixelFormat format :
+       {PixelFormat::kUInt8, PixelFormat::kUInt16, PixelFormat::kFloat32}) {
+    const int depth = format == PixelFormat::kUInt8    ? CV_8U
+                      : format == PixelFormat::kUInt16 ? CV_16U
+                                                       : CV_32F;
+    const double code_max = format == PixelFormat::kUInt8    ? 255.0
+                            : format == PixelFormat::kUInt16 ? 65535.0
+                                                             : 1.0;
+    for (const Case& c : cases) {
+      SCOPED_TRACE(std::string(PixelFormatToString(format)) + " " + std::to_string(c.in_w) + "x" +
+                   std::to_string(c.in_h) + " -> " + std::to_string(c.out_w) + "x" +
+                   std::to_string(c.out_h) + " x " + std::to_string(c.channels) + " in bands of " +
+                   std::to_string(c.band_rows));
+      const Image values = Procedural(c.in_w, c.in_h, c.channels, format);
+      // The file's units: codes for integer types.
+      std::vector<float> samples(values.pixels.size());
+      for (std::size_t k = 0; k < samples.size(); ++k) {
+        samples[k] = static_cast<float>(std::round(values.pixels[k] * code_max * 1e6) / 1e6);
+        if (format != PixelFormat::kFloat32) samples[k] = std::round(samples[k]);
+      }
+      internal::AreaReducer reducer(c.in_w, c.in_h, c.out_w, c.out_h, c.channels, format);
+      std::vector<float> out(static_cast<std::size_t>(c.out_w) * c.out_h * c.channels, -1.0f);
+      const std::size_t row_samples = static_cast<std::size_t>(c.in_w) * c.channels;
+      for (int y = 0; y < c.in_h; y += c.band_rows) {
+        const int rows = std::min(c.band_rows, c.in_h - y);
+        reducer.AddRows(samples.data() + static_cast<std::size_t>(y) * row_samples, rows,
+                        out.data());
+      }
+      EXPECT_EQ(reducer.rows_added(), c.in_h);
+      cv::Mat src_float(c.in_h, c.in_w, CV_32FC(c.channels), samples.data());
+      cv::Mat src;
+      src_float.convertTo(src, CV_MAKETYPE(depth, c.channels));
+      cv::Mat expected;
+      cv::resize(src, expected, cv::Size(c.out_w, c.out_h), 0, 0, cv::INTER_AREA);
+      cv::Mat expected_float;
+      expected.convertTo(expected_float, CV_32FC(c.channels));
+      std::size_t mismatches = 0;
+      float worst = 0.0f;
+      for (std::size_t k = 0; k < out.size(); ++k) {
+        const float e = expected_float.ptr<float>()[k];
+        if (out[k] != e) {
+          ++mismatches;
+          worst = std::max(worst, std::abs(out[k] - e));
+        }
+      }
+      EXPECT_EQ(mismatches, 0u) << "largest difference " << worst;
     }
-    EXPECT_EQ(reducer.rows_added(), c.in_h);
-    const cv::Mat src(c.in_h, c.in_w, CV_32FC(c.channels), const_cast<float*>(in.pixels.data()));
-    cv::Mat expected;
-    cv::resize(src, expected, cv::Size(c.out_w, c.out_h), 0, 0, cv::INTER_AREA);
-    float max_diff = 0.0f;
-    for (std::size_t k = 0; k < out.size(); ++k) {
-      max_diff = std::max(max_diff, std::abs(out[k] - expected.ptr<float>()[k]));
-    }
-    EXPECT_LE(max_diff, kAreaTolerance) << c.in_w << "x" << c.in_h << " -> " << c.out_w << "x"
-                                        << c.out_h << " in bands of " << c.band_rows;
   }
 }
 
@@ -153,10 +185,13 @@ TEST_F(BoundedDecodeTest, StripDecodingGivesTheWholeDecodesRegistrationImage) {
     for (std::size_t k = 0; k < whole.image.pixels.size(); ++k) {
       const double d = std::abs(double(strips.image.pixels[k]) - whole.image.pixels[k]) * code_max;
       max_codes = std::max(max_codes, d);
-      exact += d < 1e-3;
+      exact += strips.image.pixels[k] == whole.image.pixels[k];
     }
-    if (c.format == PixelFormat::kFloat32) {
-      EXPECT_LE(max_codes, kAreaTolerance);
+    if (c.orientation == 1) {
+      // Upright files: the registration image of whole decoding, bit for bit.
+      EXPECT_EQ(exact, whole.image.pixels.size()) << "largest difference " << max_codes;
+    } else if (c.format == PixelFormat::kFloat32) {
+      EXPECT_LE(max_codes, kRotatedFloatTolerance);
     } else {
       EXPECT_LE(max_codes, kMaxCodeDifference);
       EXPECT_GE(double(exact) / double(whole.image.pixels.size()), kMinExactFraction);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -55,10 +56,10 @@ std::string AttributeText(const OIIO::ParamValue& p) {
 }
 
 // Decodes the file of `in` in bands of rows (whole rows of tiles for tiled files) of about half
-// of max_decode_mb and area-averages them (cv::INTER_AREA's weights, AreaReducer) into
-// *reduced, whose size and type (the file's codes or float, as `type`) are set by the caller.
-// Integer results are rounded to whole codes, as cv::resize rounds them. Stops at the first band
-// that does not decode (a truncated file fails there, before the rest is read).
+// of max_decode_mb and area-averages them (AreaReducer: what cv::resize(INTER_AREA) gives on
+// the whole image, bit for bit) into *reduced, whose size and type (the file's codes or float,
+// as `type`) are set by the caller. Stops at the first band that does not decode (a truncated
+// file fails there, before the rest is read).
 bool DecodeReducedInStrips(OIIO::ImageInput* in,
                            const OIIO::ImageSpec& spec,
                            OIIO::TypeDesc type,
@@ -80,7 +81,9 @@ bool DecodeReducedInStrips(OIIO::ImageInput* in,
   std::vector<unsigned char> band(static_cast<std::size_t>(band_rows) * row_bytes);
   std::vector<float> row_values(row_samples);
   std::vector<float> out(static_cast<std::size_t>(reduced->cols) * reduced->rows * channels);
-  internal::AreaReducer reducer(spec.width, spec.height, reduced->cols, reduced->rows, channels);
+  const PixelFormat format = PixelFormatFromTypeDesc(type);
+  internal::AreaReducer reducer(spec.width, spec.height, reduced->cols, reduced->rows, channels,
+                                format);
   for (int y0 = 0; y0 < spec.height; y0 += band_rows) {
     const int rows = std::min(band_rows, spec.height - y0);
     const bool read_ok =
@@ -95,25 +98,27 @@ bool DecodeReducedInStrips(OIIO::ImageInput* in,
                             error);
       return false;
     }
+    // The reducer takes samples in the file's units: codes as they are, not scaled to [0, 1].
     for (int r = 0; r < rows; ++r) {
-      OIIO::convert_pixel_values(type, band.data() + static_cast<std::size_t>(r) * row_bytes,
-                                 OIIO::TypeDesc::FLOAT, row_values.data(),
-                                 static_cast<int>(row_samples));
+      const unsigned char* src = band.data() + static_cast<std::size_t>(r) * row_bytes;
+      if (format == PixelFormat::kUInt8) {
+        std::copy(src, src + row_samples, row_values.begin());
+      } else if (format == PixelFormat::kUInt16) {
+        const auto* codes = reinterpret_cast<const std::uint16_t*>(src);
+        std::copy(codes, codes + row_samples, row_values.begin());
+      } else {
+        std::memcpy(row_values.data(), src, row_bytes);
+      }
       reducer.AddRows(row_values.data(), 1, out.data());
     }
   }
-  if (type == OIIO::TypeDesc::FLOAT) {
-    std::copy(out.begin(), out.end(), reduced->ptr<float>());
-    return true;
-  }
-  // Back to whole codes, rounded to the nearest (the averages of codes k / 255 or k / 65535).
-  const double code_max = type == OIIO::TypeDesc::UINT8 ? 255.0 : 65535.0;
   for (std::size_t k = 0; k < out.size(); ++k) {
-    const double code = std::clamp(std::floor(out[k] * code_max + 0.5), 0.0, code_max);
-    if (type == OIIO::TypeDesc::UINT8) {
-      reduced->data[k] = static_cast<unsigned char>(code);
+    if (format == PixelFormat::kUInt8) {
+      reduced->data[k] = static_cast<unsigned char>(out[k]);
+    } else if (format == PixelFormat::kUInt16) {
+      reinterpret_cast<std::uint16_t*>(reduced->data)[k] = static_cast<std::uint16_t>(out[k]);
     } else {
-      reinterpret_cast<std::uint16_t*>(reduced->data)[k] = static_cast<std::uint16_t>(code);
+      reinterpret_cast<float*>(reduced->data)[k] = out[k];
     }
   }
   return true;
@@ -326,6 +331,7 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   }
 
   result.image = std::move(image);
+  result.decoded_in_strips = in_strips;
   result.status = Status::kOk;
   result.message = "ok";
   return result;

@@ -219,6 +219,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   std::vector<LoadedImage> images(n);
   std::vector<std::string> load_errors(n);
   std::vector<std::vector<std::string>> load_warnings(n);
+  std::vector<char> decoded_in_strips(n, 0);  // char: written from several threads.
   // Per input, the metadata that its panorama's output inherits if it is the first image.
   std::vector<std::vector<std::pair<std::string, std::string>>> input_metadata(n);
   int loaded_count = 0;
@@ -291,6 +292,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     }
     images[i].codes = std::move(loaded.full_resolution);
     load_warnings[i] = std::move(loaded.warnings);
+    decoded_in_strips[i] = loaded.decoded_in_strips;
     input_metadata[i] = std::move(loaded.metadata);
     Image work = std::move(loaded.image);
     // The preview holds the image's own values: for float images, before the exposure that
@@ -341,6 +343,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   for (int i = 0; i < n; ++i) {
     StitchInputReport& in = result.inputs[i];
     in.warnings = std::move(load_warnings[i]);
+    in.decoded_in_strips = decoded_in_strips[i] != 0;
     if (!load_errors[i].empty()) {
       in.reason = load_errors[i];
       continue;

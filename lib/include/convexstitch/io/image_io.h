@@ -77,6 +77,8 @@ struct LoadImageResult {
   std::shared_ptr<const CodedImageSource> full_resolution;
   // OpenImageIO format name of the reader, e.g. "png", "jpeg", "tiff", "openexr".
   std::string format_name;
+  // True if the file was decoded in strips (max_decode_megabytes) rather than whole.
+  bool decoded_in_strips = false;
   // Problems that did not stop the load, one sentence each (e.g. an out-of-range EXIF
   // orientation treated as 1).
   std::vector<std::string> warnings;

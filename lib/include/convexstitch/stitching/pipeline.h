@@ -83,6 +83,9 @@ struct StitchInputReport {
   bool used = false;
   std::string reason;  // Why not used (unreadable, no accepted pair, dropped by the guard...).
   int num_features = 0;
+  // Decoded for registration in bounded strips (an input too large for its share of the
+  // budget), not whole.
+  bool decoded_in_strips = false;
   // Problems that did not stop its use (LoadImageResult::warnings).
   std::vector<std::string> warnings;
 };
