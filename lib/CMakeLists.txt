@@ -34,6 +34,8 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d stitching)
 convexstitch_add_module(NAME io
   SOURCES src/io/image.cc
           src/io/image_io.cc
+          src/io/image_attribute.cc
+          src/io/oiio_attributes.cc
           src/io/image_stream.cc
           src/io/compare.cc
           src/io/formats.cc

@@ -69,6 +69,13 @@ convexstitch_add_test(NAME io_image_io_test MODULE io
 convexstitch_add_test(NAME io_image_stream_test MODULE io
   SOURCES io/image_stream_test.cc
   LINK OpenImageIO::OpenImageIO)
+# Metadata and messy inputs: libjpeg and libpng write what OpenImageIO cannot (CMYK JPEGs,
+# palette PNGs, zero resolutions; support/metadata_files.h).
+find_package(JPEG REQUIRED)
+find_package(PNG REQUIRED)
+convexstitch_add_test(NAME io_metadata_test MODULE io
+  SOURCES io/metadata_test.cc
+  LINK OpenImageIO::OpenImageIO JPEG::JPEG PNG::PNG)
 convexstitch_add_test(NAME features_features_test MODULE features
   SOURCES features/features_test.cc features/synthetic_image.cc
   LINK opencv_core opencv_imgproc)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "convexstitch/io/image_stream.h"
+#include "oiio_attributes.h"
 #include "oiio_helpers.h"
 
 namespace convexstitch {
@@ -95,6 +96,12 @@ bool SaveImageOptions::Validate(std::string* why) const {
       return false;
     }
   }
+  for (const ImageAttribute& attribute : attributes) {
+    if (std::string problem = internal::AttributeProblem(attribute); !problem.empty()) {
+      if (why != nullptr) *why = std::move(problem);
+      return false;
+    }
+  }
   if (why != nullptr) why->clear();
   return true;
 }
@@ -130,6 +137,8 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     const OIIO::ParamValue* p = spec.find_attribute(name);
     if (p != nullptr) result.metadata.emplace_back(name, AttributeText(*p));
   }
+  internal::CollectCarriedAttributes(spec, options.apply_orientation, path, &result.attributes,
+                                     &result.warnings);
   if (spec.deep || spec.depth > 1) {
     return LoadFailure(Status::kIoError,
                        path + ": cannot read image: deep and volume images are not supported");
@@ -254,6 +263,7 @@ SaveImageResult SaveImage(const std::string& path,
   writer_options.format = options.format;
   writer_options.jpeg_quality = options.jpeg_quality;
   writer_options.deflate_level = options.deflate_level;
+  writer_options.attributes = options.attributes;
   writer_options.metadata = options.metadata;
   ImageWriter::OpenResult opened = ImageWriter::Open(
       path, image.width_px, image.height_px, image.channels, image.source_format, writer_options);

@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "oiio_attributes.h"
 #include "oiio_helpers.h"
 
 namespace convexstitch {
@@ -339,6 +340,10 @@ bool ImageWriterOptions::Validate(std::string* why) const {
         reason = "metadata keys must not be empty (value '" + value + "')";
         break;
       }
+    }
+    for (const ImageAttribute& attribute : attributes) {
+      if (!reason.empty()) break;
+      reason = internal::AttributeProblem(attribute);
     }
   }
   if (why != nullptr) *why = reason;
@@ -716,7 +721,11 @@ ImageWriter::OpenResult ImageWriter::Open(const std::string& path,
     // OpenImageIO 2.4's PNG writer ignores a "zip:N" compression; it reads this attribute.
     spec.attribute("png:compressionLevel", options.deflate_level);
   }
+  // Typed attributes first: the text metadata (e.g. Software) replace equal names.
+  for (const ImageAttribute& attribute : options.attributes)
+    internal::SetAttribute(&spec, attribute);
   for (const auto& [key, value] : options.metadata) SetMetadataAttribute(&spec, key, value);
+  internal::AdaptAttributesToFormat(&spec, format_name);
   // OpenImageIO's TIFF writer stamps the current time when there is no DateTime, which would
   // make equal inputs give different files: keep the inputs' DateTime, or the epoch.
   if (format_name == "tiff" && spec.find_attribute("DateTime") == nullptr) {

@@ -16,6 +16,7 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_attribute.h"
 #include "convexstitch/io/image_stream.h"
 
 namespace convexstitch {
@@ -84,6 +85,19 @@ struct LoadImageResult {
   // text}, in the order of kCopiedMetadataNames (absent attributes are left out; numbers are
   // written in their shortest round-trip form, e.g. "2.8" for FNumber).
   std::vector<std::pair<std::string, std::string>> metadata;
+  // All the file's metadata that still hold for the returned image, typed, in the file's order
+  // (the order OpenImageIO lists them; deterministic): EXIF, GPS, IPTC, the XMP fields
+  // OpenImageIO decodes, the ICC profile ("ICCProfile"). Left out: how the file is encoded
+  // ("oiio:*", "jpeg:*", "png:*", "tiff:*", compression, ...), its pixel size, resolution and
+  // thumbnails, what OpenImageIO derives from the ICC profile ("ICCProfile:*"), pixel
+  // coordinates (Exif:SubjectArea/SubjectLocation), the identity and history of the input
+  // document (Exif:ImageUniqueID, IPTC:DocumentID/InstanceID/OriginalDocumentID, stEvt:*,
+  // stRef:*), raw development and crop settings (crs:*) and photo-sphere geometry (GPano:*).
+  // "Orientation" is 1 when apply_orientation turned the pixels upright. An ICC profile that
+  // is malformed, or whose colour space is not that of the returned channels (1-2 grey, 3-4
+  // RGB; e.g. the CMYK profile of a CMYK JPEG), is left out with a warning. String arrays are
+  // left out. Write them with SaveImageOptions::attributes.
+  std::vector<ImageAttribute> attributes;
 
   bool ok() const { return status == Status::kOk; }
 };
@@ -107,7 +121,10 @@ inline constexpr int kMaxChannels = 64;
 // corrupt files, deep and volume images give kIoError; files over max_input_megapixels or with
 // more than kMaxChannels channels give kInvalidInput; invalid options give kInvalidOptions.
 // An EXIF orientation outside 1..8 (0 is written by common photo software) is treated as 1
-// (upright), as viewers do, with a warning.
+// (upright), as viewers do, with a warning. What OpenImageIO 2.4 converts: palette PNGs to RGB
+// (RGBA with transparency), 1-, 2- and 4-bit PNGs to 8 bits, CMYK and YCCK JPEGs to RGB (an
+// uncalibrated conversion: LoadImageResult::warnings says so); grey and grey + alpha files
+// stay 1 and 2 channels (Y, A), which the stitching pipeline takes as grey.
 LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& options = {});
 
 struct SaveImageOptions {
@@ -120,6 +137,8 @@ struct SaveImageOptions {
   // Deflate effort of TIFF (zip) and PNG files, 1 (fastest) .. 9 (smallest)
   // (ImageWriterOptions::deflate_level). Ignored by other formats.
   int deflate_level = 4;
+  // Typed metadata written before `metadata` (ImageWriterOptions::attributes).
+  std::vector<ImageAttribute> attributes;
   // Metadata written as string attributes, e.g. {"Make", "Canon"}, {"Software", "..."}
   // (ImageWriterOptions::metadata). Keys must not be empty.
   std::vector<std::pair<std::string, std::string>> metadata;

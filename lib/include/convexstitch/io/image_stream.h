@@ -15,6 +15,7 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_attribute.h"
 
 namespace convexstitch {
 
@@ -152,6 +153,19 @@ struct ImageWriterOptions {
   // clamped to [0, 1]. Pyramid files carry no EXIF directory (OpenImageIO 2.4 cannot write one
   // into a multi-directory TIFF); metadata that are plain TIFF tags are kept.
   bool pyramid = false;
+  // Typed metadata (EXIF, GPS, IPTC, XMP fields, "ICCProfile"), e.g. LoadImageResult::
+  // attributes of another file, written in order before `metadata` (which wins on equal
+  // names). Names must not be empty nor format controls ("oiio:*", "jpeg:*", "png:*",
+  // "tiff:*", ..., "compression", "planarconfig"); types must parse and match the value's size
+  // (else kInvalidOptions). Each format stores what OpenImageIO 2.4's writer for it stores,
+  // with two of its gaps closed: PNG gets EXIF and GPS values as a "Raw profile type exif"
+  // text chunk (the writer alone keeps only strings, as text chunks), TIFF gets unsigned EXIF
+  // integers and IPTC. Not stored: GPS and the ISO speed in TIFF (OpenImageIO 2.4's TIFF writer
+  // has no GPS directory; libtiff refuses the ISO tag), any EXIF in pyramid TIFFs (see
+  // `pyramid`), the ICC profile and arrays of more than 3 numbers in OpenEXR; XMP fields only
+  // as far as OpenImageIO re-encodes them (JPEG: IPTC as IIM; PNG: string fields as text
+  // chunks, read back under their names; TIFF: IPTC).
+  std::vector<ImageAttribute> attributes;
   // Metadata written as string attributes (e.g. {"Make", "Canon"}, {"Software", "..."}); keys
   // must not be empty.
   std::vector<std::pair<std::string, std::string>> metadata;
