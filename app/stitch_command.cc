@@ -442,6 +442,19 @@ nlohmann::ordered_json ReportJson(const StitchResult& result,
         pano.images.empty()
             ? -1
             : pano.images[std::min<size_t>(pano.alignment.reference_image, pano.images.size() - 1)];
+    // The colour profile the output carries (null: none), and whether the images disagree.
+    const ImageAttribute* icc = FindAttribute(pano.attributes, kIccProfileAttribute);
+    if (icc != nullptr && pano.icc_profile_image >= 0) {
+      nlohmann::ordered_json profile = {{"from_image", pano.icc_profile_image},
+                                        {"bytes", icc->value.size()}};
+      const std::string description = DescribeIccProfile(icc->value).description;
+      if (!description.empty()) profile["description"] = description;
+      pj["icc_profile"] = profile;
+    } else {
+      pj["icc_profile"] = nullptr;
+    }
+    pj["icc_profiles_differ"] = pano.icc_profiles_differ;
+    pj["warnings"] = pano.warnings;
     pj["rms_error_initial_px"] = pano.alignment.rms_error_initial_px;
     pj["rms_error_final_px"] = pano.alignment.rms_error_final_px;
     if (pano.rendered) {
@@ -553,6 +566,7 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
   std::map<std::string, std::unique_ptr<FileSink>> sinks;  // By panorama name.
   const StitchSinkFactory factory = [&](const StitchPanorama& pano) -> PanoramaSink* {
     ImageWriterOptions writer = o.writer;
+    writer.attributes = pano.attributes;
     writer.metadata = pano.metadata;
     auto& sink = sinks[pano.name];
     sink = std::make_unique<FileSink>(ComponentPath(o.output, pano.name), writer);
@@ -585,6 +599,11 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     for (const std::string& warning : in.warnings)
       log << "convexstitch: warning: " << warning << '\n';
     if (!in.used) log << "convexstitch: left out " << in.path << ": " << in.reason << '\n';
+  }
+  for (const StitchPanorama& pano : result.panoramas) {
+    if (o.quiet) break;
+    for (const std::string& warning : pano.warnings)
+      log << "convexstitch: warning: " << warning << '\n';
   }
   if (!result.ok()) log << "convexstitch: " << result.message << '\n';
   if (!o.report.empty()) {

@@ -119,14 +119,90 @@ constexpr double kPreviewBudgetFraction = 1.0 / 16.0;
 // Share of the budget for the registration stage's images in flight.
 constexpr double kLoadBudgetFraction = 0.25;
 
-// The output's metadata: the first image's copied attributes (LoadImageResult::metadata), and
-// who made the file (replacing the input's Software). No timestamp of our own, so that outputs
-// stay byte-identical across runs.
-std::vector<std::pair<std::string, std::string>> PanoramaMetadata(
-    std::vector<std::pair<std::string, std::string>> first_image) {
-  std::erase_if(first_image, [](const auto& attribute) { return attribute.first == "Software"; });
-  first_image.emplace_back("Software", "convexstitch");
-  return first_image;
+// What a panorama's output may inherit from one of its inputs.
+struct InputMetadata {
+  std::vector<std::pair<std::string, std::string>> text;  // LoadImageResult::metadata
+  std::vector<ImageAttribute> attributes;                 // LoadImageResult::attributes
+  int channels = 0;
+};
+
+// The output's metadata: the reference image's copied attributes (LoadImageResult::metadata
+// and ::attributes), and who made the file (replacing the input's Software). No timestamp of
+// our own, so that outputs stay byte-identical across runs. The ICC profile is the reference
+// image's when it fits the panorama's colours (the compositor makes RGB of grey mixed with
+// RGB): no colour is converted, so images with other profiles are shown as if they had it,
+// which the warning says.
+void SetPanoramaMetadata(StitchPanorama* pano,
+                         const std::vector<std::string>& paths,
+                         const std::vector<InputMetadata>& inputs) {
+  const std::vector<int>& members = pano->images;
+  const int reference =
+      members[static_cast<std::size_t>(pano->alignment.reference_image) < members.size()
+                  ? pano->alignment.reference_image
+                  : 0];
+  const InputMetadata& ref = inputs[reference];
+  pano->metadata = ref.text;
+  std::erase_if(pano->metadata,
+                [](const auto& attribute) { return attribute.first == "Software"; });
+  pano->metadata.emplace_back("Software", "convexstitch");
+  pano->attributes = ref.attributes;
+  std::erase_if(pano->attributes,
+                [](const ImageAttribute& attribute) { return attribute.name == "Software"; });
+
+  // Distinct profiles (bytes; empty = none) in order of first appearance, with their images.
+  const auto profile_of = [&inputs](int i) {
+    const ImageAttribute* icc = FindAttribute(inputs[i].attributes, kIccProfileAttribute);
+    return icc == nullptr ? std::vector<unsigned char>() : icc->value;
+  };
+  std::vector<std::pair<std::vector<unsigned char>, std::vector<int>>> profiles;
+  bool grey_only = true;
+  for (int i : members) {
+    grey_only = grey_only && inputs[i].channels <= 2;
+    std::vector<unsigned char> profile = profile_of(i);
+    auto found = std::find_if(profiles.begin(), profiles.end(),
+                              [&profile](const auto& p) { return p.first == profile; });
+    if (found == profiles.end()) {
+      profiles.emplace_back(std::move(profile), std::vector<int>{i});
+    } else {
+      found->second.push_back(i);
+    }
+  }
+  const std::vector<unsigned char> ref_profile = profile_of(reference);
+  const auto describe = [](const std::vector<unsigned char>& profile) {
+    if (profile.empty()) return std::string("no ICC profile");
+    const std::string description = DescribeIccProfile(profile).description;
+    return "ICC profile " + (description.empty() ? "" : "'" + description + "' ") + "(" +
+           std::to_string(profile.size()) + " bytes)";
+  };
+  if (!ref_profile.empty()) {
+    const std::string colour_space = DescribeIccProfile(ref_profile).colour_space;
+    const char* panorama_space = grey_only ? "GRAY" : "RGB";
+    if (colour_space == panorama_space) {
+      pano->icc_profile_image = reference;
+    } else {
+      std::erase_if(pano->attributes, [](const ImageAttribute& attribute) {
+        return attribute.name == kIccProfileAttribute;
+      });
+      pano->warnings.push_back("the reference image " + paths[reference] + " has an " +
+                               describe(ref_profile) + " for " + colour_space +
+                               " data but the panorama is " + (grey_only ? "grey" : "RGB") +
+                               "; the panorama carries no ICC profile");
+    }
+  }
+  pano->icc_profiles_differ = profiles.size() > 1;
+  if (pano->icc_profiles_differ) {
+    std::string list;
+    for (const auto& [profile, images] : profiles) {
+      list += list.empty() ? "" : "; ";
+      list += describe(profile) + ":";
+      for (int i : images) list += " " + paths[i];
+    }
+    pano->warnings.push_back(
+        "the images of this panorama have different colour profiles (" + list +
+        "); no colours are converted and the panorama carries the reference image's (" +
+        paths[reference] + ": " +
+        describe(pano->icc_profile_image >= 0 ? ref_profile : std::vector<unsigned char>()) + ")");
+  }
 }
 
 // SIFT sees [0, 1] quantized to 8 bits: an HDR (float) image whose highlights exceed 1 would
@@ -219,8 +295,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   std::vector<LoadedImage> images(n);
   std::vector<std::string> load_errors(n);
   std::vector<std::vector<std::string>> load_warnings(n);
-  // Per input, the metadata that its panorama's output inherits if it is the first image.
-  std::vector<std::vector<std::pair<std::string, std::string>>> input_metadata(n);
+  // Per input, the metadata that its panorama's output inherits if it is the reference image.
+  std::vector<InputMetadata> input_metadata(n);
   int loaded_count = 0;
   report("load+features", 0, n);
   // The decoded-pixel cache (compositing reads the inputs through it) also gives the sizes
@@ -286,7 +362,8 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     }
     images[i].codes = std::move(loaded.full_resolution);
     load_warnings[i] = std::move(loaded.warnings);
-    input_metadata[i] = std::move(loaded.metadata);
+    input_metadata[i] = {std::move(loaded.metadata), std::move(loaded.attributes),
+                         loaded.image.channels};
     Image work = std::move(loaded.image);
     // The preview holds the image's own values: for float images, before the exposure that
     // detection sees; otherwise after detection (below), so that it is not allocated among
@@ -539,7 +616,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       members = kept;
     }
     pano.images = members;
-    if (!members.empty()) pano.metadata = PanoramaMetadata(input_metadata[members.front()]);
+    if (!members.empty()) SetPanoramaMetadata(&pano, image_paths, input_metadata);
     if (members.size() < 2 || !pano.alignment.ok()) {
       pano.status_message = members.size() < 2 ? "fewer than 2 images left after the guard"
                                                : "alignment failed: " + pano.alignment.message;

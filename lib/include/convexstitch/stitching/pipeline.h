@@ -110,8 +110,23 @@ struct StitchPanorama {
   // more means strips were evicted and decoded again (a budget too small for the canvas).
   double inputs_decoded_mb = 0.0;
   // Basic metadata for the output file (string attributes, e.g. {"Make", "..."}): those of the
-  // panorama's first image plus {"Software", "convexstitch"}.
+  // panorama's reference image (images[alignment.reference_image]) plus
+  // {"Software", "convexstitch"}.
   std::vector<std::pair<std::string, std::string>> metadata;
+  // Typed metadata for the output file (ImageWriterOptions::attributes, written before
+  // `metadata`): the reference image's LoadImageResult::attributes (EXIF, GPS, IPTC, XMP
+  // fields, ICC profile; its Orientation 1, as the panorama is upright). Its ICC profile is
+  // left out, with a warning, when it is for grey data and the panorama is RGB (grey and RGB
+  // inputs mixed) or the other way round.
+  std::vector<ImageAttribute> attributes;
+  // The input (index into StitchResult::inputs) whose ICC profile `attributes` carry, -1 for
+  // none.
+  int icc_profile_image = -1;
+  // True if the panorama's images do not all carry the same ICC profile (a missing profile
+  // counts as one): the panorama carries the reference image's and converts no colours.
+  bool icc_profiles_differ = false;
+  // Problems that did not stop the panorama, one sentence each (e.g. different ICC profiles).
+  std::vector<std::string> warnings;
   std::string status_message;
   bool rendered = false;
 };
