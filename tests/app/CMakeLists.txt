@@ -27,3 +27,12 @@ convexstitch_add_test(NAME app_golden_test MODULE golden
 target_compile_definitions(app_golden_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
 add_dependencies(app_golden_test convexstitch_cli)
+
+# Metadata and colour profiles end to end; libjpeg and libpng (found in tests/) write the
+# CMYK and palette inputs.
+convexstitch_add_test(NAME app_metadata_cli_test MODULE app
+  SOURCES metadata_cli_test.cc
+  LINK nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO JPEG::JPEG PNG::PNG)
+target_compile_definitions(app_metadata_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+add_dependencies(app_metadata_cli_test convexstitch_cli)
