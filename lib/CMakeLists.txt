@@ -35,6 +35,8 @@ convexstitch_add_module(NAME io
   SOURCES src/io/image.cc
           src/io/image_io.cc
           src/io/area_reducer.cc
+          src/io/image_attribute.cc
+          src/io/oiio_attributes.cc
           src/io/image_stream.cc
           src/io/compare.cc
           src/io/formats.cc
