@@ -77,8 +77,9 @@ options:
   -h, --help               this help
 
 exit codes: 0 ok, 1 stitching failed (no overlap, over budget, alignment failed),
-2 usage, 3 I/O (missing or unreadable input, unwritable output), 4 invalid input (no images,
-a single image).
+2 usage (also: an output or report path that is an input), 3 I/O (missing or unreadable
+input, unwritable output, an output format that cannot be written faithfully), 4 invalid
+input (no images, a single image). Safety guarantees: docs/cli.md "Safety".
 )";
 
 constexpr const char* kBatchUsage =

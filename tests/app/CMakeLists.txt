@@ -45,4 +45,5 @@ convexstitch_add_test(NAME app_metadata_cli_test MODULE app
   LINK nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO JPEG::JPEG PNG::PNG)
 target_compile_definitions(app_metadata_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+target_include_directories(app_metadata_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_metadata_cli_test convexstitch_cli)

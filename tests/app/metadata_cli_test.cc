@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cli_runner.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_attribute.h"
 #include "convexstitch/io/image_io.h"
@@ -38,22 +39,10 @@ constexpr double kPairOverlap = 0.65;
 // EXIF rationals: OpenImageIO's encoder rounds floats to a fraction.
 constexpr float kRationalTolerance = 1e-5f;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using RunResult = test::CliRun;
+using test::Contains;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-std::string Quote(const std::string& s) { return "'" + s + "'"; }
-
-bool Contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+std::string ReadFile(const fs::path& path) { return test::ReadFileBytes(path); }
 
 OIIO::ImageSpec ReadSpec(const std::string& path) {
   std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
@@ -111,39 +100,15 @@ std::vector<ImageAttribute> CameraAttributes(int i, const std::vector<unsigned c
   return a;
 }
 
-class MetadataCliTest : public ::testing::Test {
+class MetadataCliTest : public test::CliTest {
  protected:
+  MetadataCliTest() : CliTest("convexstitch_metadata_cli_test_") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("convexstitch_metadata_cli_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "in");
-    fs::create_directories(dir_ / "out");
+    CliTest::SetUp();
     in_ = dir_ / "in";
     out_ = dir_ / "out";
-  }
-  // CONVEXSTITCH_TEST_KEEP_DIR=1 keeps the inputs, outputs and reports for inspection.
-  void TearDown() override {
-    if (std::getenv("CONVEXSTITCH_TEST_KEEP_DIR") == nullptr) fs::remove_all(dir_);
-  }
-
-  // Runs the CLI with `args`, capturing stdout and stderr separately.
-  RunResult Run(const std::string& args) {
-    const fs::path err_file = dir_ / "stderr.txt";
-    const std::string command =
-        std::string(CONVEXSTITCH_CLI_PATH) + " " + args + " 2>" + Quote(err_file.string());
-    RunResult result;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (pipe == nullptr) return result;
-    char buffer[4096];
-    size_t n = 0;
-    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.out.append(buffer, n);
-    const int status = pclose(pipe);
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.err = ReadFile(err_file);
-    fs::remove(err_file);
-    return result;
+    fs::create_directories(in_);
+    fs::create_directories(out_);
   }
 
   // Stitches in_ into out_/name with a report; returns the report's first panorama.
@@ -162,7 +127,7 @@ class MetadataCliTest : public ::testing::Test {
 
   std::string Output(const std::string& name) const { return (out_ / name).string(); }
 
-  fs::path dir_, in_, out_;
+  fs::path in_, out_;
 };
 
 TEST_F(MetadataCliTest, ReferenceImagesMetadataAndProfileReachJpegPngAndTiff) {
