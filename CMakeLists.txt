@@ -7,6 +7,9 @@ option(CONVEXSTITCH_BUILD_APP "Build the convexstitch command-line application" 
 option(CONVEXSTITCH_BUILD_BENCH "Build the benchmarks in bench/ (needs Google Benchmark)" OFF)
 option(CONVEXSTITCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CONVEXSTITCH_WERROR "Treat compiler warnings as errors" OFF)
+# Fuzz build (scripts/fuzz.sh): clang only; builds the libFuzzer targets of tests/fuzz and the
+# two libraries they need (core, io), instrumented for coverage, ASan and UBSan; nothing else.
+option(CONVEXSTITCH_FUZZ "Build only the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -27,6 +30,12 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 add_subdirectory(lib)
+if(CONVEXSTITCH_FUZZ)
+  # Neither the app, the tests nor the install rules: the fuzz build exists to run the fuzzers,
+  # and building the rest (CGAL, Ceres, the stitching code) would only add CI time.
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 if(CONVEXSTITCH_BUILD_APP)
   add_subdirectory(app)
 endif()

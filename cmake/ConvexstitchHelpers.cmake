@@ -12,6 +12,21 @@ if(CONVEXSTITCH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(CONVEXSTITCH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CONVEXSTITCH_FUZZ needs clang (libFuzzer), e.g. CXX=clang++-14")
+  endif()
+  if(CONVEXSTITCH_SANITIZE)
+    message(FATAL_ERROR "CONVEXSTITCH_FUZZ already enables ASan and UBSan; drop CONVEXSTITCH_SANITIZE")
+  endif()
+  # Coverage instrumentation for libFuzzer in every object; the fuzz executables add
+  # -fsanitize=fuzzer (libFuzzer's main) at link time (tests/fuzz/CMakeLists.txt). UBSan does not
+  # recover, so undefined behaviour stops the fuzzer with the input saved.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # convexstitch_add_module(NAME <module> SOURCES ... PUBLIC_LINK ... PRIVATE_LINK ...)
 # Creates convexstitch_<module> with the alias convexstitch::<module>.
 function(convexstitch_add_module)

@@ -40,6 +40,12 @@ convexstitch_add_module(NAME io
   PUBLIC_LINK convexstitch::core
   PRIVATE_LINK OpenImageIO::OpenImageIO opencv_core opencv_imgproc)
 
+# The fuzz build (CONVEXSTITCH_FUZZ, tests/fuzz) needs only core and io: scripts/fuzz.sh builds
+# the fuzz targets alone, so geometry and estimation above are configured but never compiled.
+if(CONVEXSTITCH_FUZZ)
+  return()
+endif()
+
 # features: SIFT detection and matching. OpenCV only inside the .cc files.
 convexstitch_add_module(NAME features
   SOURCES src/features/features.cc

@@ -82,6 +82,8 @@ if(CONVEXSTITCH_BUILD_APP)
   add_subdirectory(app)
 endif()
 add_subdirectory(install)
+# Replay of the fuzz corpora and crash regressions (tests/fuzz/README.md).
+add_subdirectory(fuzz)
 
 # Style: the sources conform to .clang-format (the version Debian 12 ships).
 find_program(CLANG_FORMAT_EXECUTABLE clang-format)

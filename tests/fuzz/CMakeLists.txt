@@ -1,0 +1,38 @@
+# Fuzz targets (README.md here). Each target is one source file defining LLVMFuzzerTestOneInput,
+# built two ways:
+#   CONVEXSTITCH_FUZZ=ON (clang, scripts/fuzz.sh): fuzz_<name>, a libFuzzer executable;
+#   otherwise: fuzz_<name>_replay (replay_main.cc), the ctest test fuzz/<name>_replay that runs
+#   the target once on every file of corpus/<name> and regressions/<name>, so the seeds and the
+#   saved crashes are checked by every ctest, the sanitizer build's included.
+
+# convexstitch_add_fuzz_target(NAME <name> SOURCES ... LINK ... INCLUDE ...)
+function(convexstitch_add_fuzz_target)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LINK;INCLUDE" ${ARGN})
+  if(CONVEXSTITCH_FUZZ)
+    set(target fuzz_${ARG_NAME})
+    add_executable(${target} ${ARG_SOURCES})
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  else()
+    set(target fuzz_${ARG_NAME}_replay)
+    add_executable(${target} ${ARG_SOURCES} replay_main.cc)
+    add_test(NAME fuzz/${ARG_NAME}_replay
+             COMMAND ${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${ARG_NAME}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${ARG_NAME})
+  endif()
+  target_link_libraries(${target} PRIVATE ${ARG_LINK})
+  if(ARG_INCLUDE)
+    target_include_directories(${target} PRIVATE ${ARG_INCLUDE})
+  endif()
+  convexstitch_set_warnings(${target})
+endfunction()
+
+# The CLI's parser is compiled in directly: it needs only the core and geometry headers (Points2
+# is an Eigen type), and the app is not built in the fuzz or the sanitizer build.
+convexstitch_add_fuzz_target(NAME correspondences
+  SOURCES correspondences_fuzzer.cc ${PROJECT_SOURCE_DIR}/app/correspondences.cc
+  LINK convexstitch::core Eigen3::Eigen
+  INCLUDE ${PROJECT_SOURCE_DIR}/app)
+
+convexstitch_add_fuzz_target(NAME image_load
+  SOURCES image_load_fuzzer.cc
+  LINK convexstitch::io)
