@@ -32,10 +32,16 @@ ReadCorrespondencesResult ParseCorrespondences(std::istream& in, const std::stri
       while (end < line.size() && !IsSeparator(line[end])) ++end;
       double v = 0.0;
       const char* first = line.data() + pos;
-      // from_chars rejects a leading '+'; accept it as people write it.
-      if (*first == '+') ++first;
+      // from_chars rejects a leading '+'; accept it as people write it. Only one sign: after a
+      // skipped '+', from_chars would take "+-5" as -5 (found by tests/fuzz).
+      bool second_sign = false;
+      if (*first == '+') {
+        ++first;
+        second_sign = first < line.data() + end && (*first == '-' || *first == '+');
+      }
       const auto [ptr, ec] = std::from_chars(first, line.data() + end, v);
-      if (ec != std::errc() || ptr != line.data() + end || count == 4 || !std::isfinite(v)) {
+      if (second_sign || ec != std::errc() || ptr != line.data() + end || count == 4 ||
+          !std::isfinite(v)) {
         malformed = true;
         break;
       }
