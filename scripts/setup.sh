@@ -14,6 +14,7 @@ packages=(
   libbenchmark-dev         # benchmarks
   libceres-dev             # (optional) nonlinear least squares
   clang-format clang-tidy  # style checks
+  clang-14 libfuzzer-14-dev libclang-rt-14-dev  # fuzz targets (scripts/fuzz.sh): libFuzzer, ASan
   python3 python3-matplotlib python3-numpy  # benchmark plots
 )
 

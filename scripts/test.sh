@@ -18,12 +18,13 @@ if [ "${1:-}" = "--sanitize" ]; then
   # The install test rebuilds a consumer outside the sanitizer flags: skip it here.
   # OpenImageIO 2.4 leaks a std::string when libpng longjmps out of a truncated PNG; LSan's fast
   # unwinder stops inside libstdc++ there, so the libOpenImageIO suppression only matches with
-  # full unwinding, which is too slow for the whole suite: that one test runs on its own with it.
-  truncated_png_test='io/ImageIoTest.UnreadableFilesGiveIoErrorWithMessage'
+  # full unwinding, which is too slow for the whole suite: the tests that read truncated PNGs (one
+  # unit test, and the fuzz corpus and regressions of image_load) run on their own with it.
+  truncated_png_tests='^io/ImageIoTest\.UnreadableFilesGiveIoErrorWithMessage$|^fuzz/image_load_replay$'
   ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900 \
-    -E "^install/|^${truncated_png_test}\$"
+    -E "^install/|${truncated_png_tests}"
   ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" \
-    ctest --test-dir "$build" --output-on-failure --timeout 900 -R "^${truncated_png_test}\$"
+    ctest --test-dir "$build" --output-on-failure --timeout 900 -R "${truncated_png_tests}"
 else
   build=build
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release

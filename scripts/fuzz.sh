@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of tests/fuzz with clang 14 (build-fuzz/, CONVEXSTITCH_FUZZ=ON:
+# only the targets and the core and io libraries) and runs each for a bounded time on a copy of
+# its seed corpus, one after the other (one process each).
+#   scripts/fuzz.sh [SECONDS]      seconds per target, default $FUZZ_SECONDS or 60
+#   FUZZ_TARGETS="image_load" scripts/fuzz.sh     a subset (default: all)
+# Fails if a target crashes (or a sanitizer or a property check fires); the input that did it
+# is saved under build-fuzz/artifacts/ and its path printed. Save it as a regression in
+# tests/fuzz/regressions/<target>/ (README.md there), fix, and replay with ctest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+bash scripts/setup.sh
+
+seconds=${1:-${FUZZ_SECONDS:-60}}
+targets=${FUZZ_TARGETS:-"correspondences image_load"}
+build=build-fuzz
+
+CXX=clang++-14 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCONVEXSTITCH_FUZZ=ON -DBUILD_TESTING=OFF -DCONVEXSTITCH_BUILD_APP=OFF
+fuzz_bins=()
+for t in $targets; do fuzz_bins+=("fuzz_$t"); done
+cmake --build "$build" -j "$(nproc)" --target "${fuzz_bins[@]}"
+
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+artifacts="$root/$build/artifacts"
+mkdir -p "$artifacts"
+failed=()
+for t in $targets; do
+  work="$root/$build/corpus-run/$t"
+  rm -rf "$work"
+  mkdir -p "$work"
+  # A copy: the fuzzer adds the inputs it finds to its corpus directory, and the committed seeds
+  # stay small and hand-picked.
+  cp "tests/fuzz/corpus/$t"/* "$work/"
+  leaks=1
+  asan_options="abort_on_error=0"
+  if [ "$t" = image_load ]; then
+    # OpenImageIO 2.4 leaks a std::string whenever libpng longjmps out of a truncated PNG, and
+    # fuzzing makes truncated PNGs all the time. The LSan suppression (.ci/lsan.supp) only
+    # matches with full unwinding on every malloc, which slows this target, already bound by
+    # OpenImageIO's reader probing, several times; so no leak checking here. The replay test
+    # (fuzz/image_load_replay) checks the corpus and regressions for leaks with the
+    # suppressions in the sanitizer build (scripts/test.sh --sanitize).
+    leaks=0
+    asan_options="$asan_options:detect_leaks=0"
+  fi
+  echo "=== fuzz: $t for ${seconds} s (corpus: $(ls "$work" | wc -l) seeds)"
+  log="$root/$build/fuzz-$t.log"
+  set +e
+  ASAN_OPTIONS="$asan_options" LSAN_OPTIONS="suppressions=$root/.ci/lsan.supp" \
+    "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 \
+    -rss_limit_mb=2048 -timeout=10 -detect_leaks="$leaks" -artifact_prefix="$artifacts/$t-" \
+    "$work" > "$log" 2>&1
+  rc=$?
+  set -e
+  # The progress lines (NEW, REDUCE, pulse) are in the log; show the last status and the stats.
+  grep -E '^#[0-9]+' "$log" | tail -n 1 || true
+  grep -E '^stat::' "$log" || true
+  echo "    corpus after the run: $(ls "$work" | wc -l) files; log: $log"
+  if [ "$rc" -ne 0 ]; then
+    echo "=== fuzz: $t FAILED (exit $rc); the end of its log:"
+    tail -n 60 "$log"
+    grep -h 'Test unit written to' "$log" | sed 's/^/=== fuzz: crash input: /' || true
+    failed+=("$t")
+  fi
+done
+if [ "${#failed[@]}" -ne 0 ]; then
+  echo "fuzz: failed: ${failed[*]} (inputs in $artifacts)"
+  exit 1
+fi
+echo "fuzz: all targets ran ${seconds} s without a crash"
