@@ -435,6 +435,36 @@ TEST_F(ImageIoTest, UnreadableFilesGiveIoErrorWithMessage) {
   }
 }
 
+// libpng zero-fills a chunk's declared length before reading it: a small PNG whose chunk
+// declares 1.6 GB (found by tests/fuzz) must be refused from the chunk headers, by LoadImage
+// and by the cache, before libpng sees it.
+TEST_F(ImageIoTest, PngChunkPastTheEndOfTheFileIsRefusedBeforeDecoding) {
+  ASSERT_TRUE(
+      SaveImage(Path("small.png"), QuantizedImage(8, 6, 3, 255, PixelFormat::kUInt8, 8)).ok());
+  std::string bytes;
+  {
+    std::ifstream in(Path("small.png"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  // Signature (8 bytes) and IHDR (25), then a tEXt chunk declaring 0x60000000 bytes.
+  bytes.resize(33);
+  bytes += std::string("\x60\x00\x00\x00tEXtComment\0oversized", 26);
+  std::ofstream(Path("huge_chunk.png"), std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+
+  const LoadImageResult r = LoadImage(Path("huge_chunk.png"));
+  EXPECT_EQ(r.status, Status::kIoError);
+  EXPECT_NE(r.message.find("huge_chunk.png"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("chunk 'tEXt' at byte 33 declares 1610612736 bytes"), std::string::npos)
+      << r.message;
+  ImageSourceCache cache;
+  const ImageSourceCache::OpenResult opened = cache.Open(Path("huge_chunk.png"));
+  EXPECT_EQ(opened.status, Status::kIoError);
+  EXPECT_NE(opened.message.find("past the end"), std::string::npos) << opened.message;
+  // The file itself is fine once the chunk fits.
+  EXPECT_TRUE(LoadImage(Path("small.png")).ok());
+}
+
 TEST_F(ImageIoTest, SaveFailuresLeaveNoFile) {
   const Image image = QuantizedImage(8, 8, 3, 255, PixelFormat::kUInt8, 7);
   const SaveImageResult missing_dir = SaveImage(Path("no/such/dir/out.png"), image);

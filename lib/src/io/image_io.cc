@@ -114,6 +114,9 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     return LoadFailure(Status::kIoError, path + ": cannot read image: is a directory");
   }
 
+  if (std::string why_not = internal::PngChunkPastEnd(path); !why_not.empty()) {
+    return LoadFailure(Status::kIoError, std::move(why_not));
+  }
   std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
   if (!in) {
     // The global (per-thread) error of the failed factory call.

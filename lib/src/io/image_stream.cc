@@ -293,6 +293,10 @@ ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
     return OpenFailure(path + ": cannot read image: is a directory");
   }
 
+  // As LoadImage: a PNG chunk past the end would make libpng zero-fill its declared length.
+  if (std::string why_not = internal::PngChunkPastEnd(path); !why_not.empty()) {
+    return OpenFailure(std::move(why_not));
+  }
   OIIO::ImageCache* cache = impl_->cache;
   const OIIO::ustring upath(path);
   // Drops what the cache holds for `path` only if the file changed since it was cached, so a

@@ -2,10 +2,13 @@
 // Not installed: OpenImageIO must not appear in the public headers.
 #pragma once
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <OpenImageIO/imageio.h>
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -139,6 +142,43 @@ inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
            " channels, more than " + std::to_string(kMaxChannels) + "; not decoded";
   }
   return "";
+}
+
+// Why a PNG file must not be handed to libpng ("" if it may, or if it is not a PNG): a chunk
+// whose declared length runs past the end of the file. libpng allocates and zero-fills a
+// chunk's declared length before it reads the data, so a 500-byte file whose tEXt chunk
+// declares 1.6 GB makes it touch 1.6 GB (and take seconds) before it fails on the missing
+// bytes (found by tests/fuzz, image_load; OpenImageIO offers no way to set libpng's chunk
+// limit). Only the chunk headers are read (8 bytes each, pread), not the data.
+inline std::string PngChunkPastEnd(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return "";  // The reader reports why it cannot open the file.
+  const auto read_at = [fd](std::uint64_t offset, unsigned char* out, std::size_t n) {
+    return ::pread(fd, out, n, static_cast<off_t>(offset)) == static_cast<ssize_t>(n);
+  };
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  unsigned char header[8];
+  std::string why;
+  const off_t file_size = ::lseek(fd, 0, SEEK_END);
+  if (file_size > 0 && read_at(0, header, 8) && std::equal(header, header + 8, kSignature)) {
+    const auto size = static_cast<std::uint64_t>(file_size);
+    // Chunk: 4-byte big-endian length, 4-byte type, the data, 4-byte CRC.
+    for (std::uint64_t pos = 8; pos + 8 <= size && read_at(pos, header, 8);) {
+      const std::uint64_t length = (std::uint64_t{header[0]} << 24) | (header[1] << 16) |
+                                   (header[2] << 8) | std::uint64_t{header[3]};
+      const std::string type(reinterpret_cast<const char*>(header + 4), 4);
+      if (pos + 12 + length > size) {
+        why = path + ": cannot read image: truncated or corrupt PNG (chunk '" + type +
+              "' at byte " + std::to_string(pos) + " declares " + std::to_string(length) +
+              " bytes, past the end of the " + std::to_string(size) + "-byte file)";
+        break;
+      }
+      if (type == "IEND") break;
+      pos += 12 + length;
+    }
+  }
+  ::close(fd);
+  return why;
 }
 
 // A temporary name next to `path` (same directory, hence same file system, so the final rename
