@@ -45,13 +45,15 @@ for t in $targets; do
     leaks=0
     asan_options="$asan_options:detect_leaks=0"
   fi
+  dict=()
+  if [ -f "tests/fuzz/$t.dict" ]; then dict=(-dict="tests/fuzz/$t.dict"); fi
   echo "=== fuzz: $t for ${seconds} s (corpus: $(ls "$work" | wc -l) seeds)"
   log="$root/$build/fuzz-$t.log"
   set +e
   ASAN_OPTIONS="$asan_options" LSAN_OPTIONS="suppressions=$root/.ci/lsan.supp" \
     "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 \
     -rss_limit_mb=2048 -timeout=10 -detect_leaks="$leaks" -artifact_prefix="$artifacts/$t-" \
-    "$work" > "$log" 2>&1
+    "${dict[@]}" "$work" > "$log" 2>&1
   rc=$?
   set -e
   # The progress lines (NEW, REDUCE, pulse) are in the log; show the last status and the stats.
