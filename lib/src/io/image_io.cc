@@ -99,7 +99,10 @@ bool SaveImageOptions::Validate(std::string* why) const {
   return true;
 }
 
-LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& options) {
+// A function-try-block: OpenImageIO's readers throw on some corrupt files (std::length_error
+// from the GIF reader's open(), found by tests/fuzz, image_load). Bad bytes are an expected
+// failure (kIoError), not a programmer error; PreconditionError, a bug of ours, propagates.
+LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& options) try {
   std::string why;
   if (!options.Validate(&why)) return LoadFailure(Status::kInvalidOptions, why);
 
@@ -114,7 +117,7 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
     return LoadFailure(Status::kIoError, path + ": cannot read image: is a directory");
   }
 
-  if (std::string why_not = internal::PngChunkPastEnd(path); !why_not.empty()) {
+  if (std::string why_not = internal::DeclaredLengthPastEnd(path); !why_not.empty()) {
     return LoadFailure(Status::kIoError, std::move(why_not));
   }
   std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
@@ -241,6 +244,11 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   result.status = Status::kOk;
   result.message = "ok";
   return result;
+} catch (const PreconditionError&) {
+  throw;
+} catch (const std::exception& e) {
+  (void)OIIO::geterror();  // What the throwing reader left pending, so the next call starts clean.
+  return LoadFailure(Status::kIoError, path + ": cannot read image: " + e.what());
 }
 
 SaveImageResult SaveImage(const std::string& path,

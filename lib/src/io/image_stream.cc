@@ -11,6 +11,7 @@
 #include <exception>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <system_error>
@@ -148,8 +149,18 @@ class FileImageSource final : public ImageSource {
                       OIIO::TypeDesc type,
                       void* out,
                       std::string* message) const {
-    const bool read_ok = cache_->get_pixels(upath_, 0, 0, file_x_ + fx0, file_x_ + fx1,
-                                            file_y_ + fy0, file_y_ + fy1, 0, 1, type, out);
+    bool read_ok = false;
+    try {
+      read_ok = cache_->get_pixels(upath_, 0, 0, file_x_ + fx0, file_x_ + fx1, file_y_ + fy0,
+                                   file_y_ + fy1, 0, 1, type, out);
+    } catch (const std::exception& e) {
+      // A reader that throws on corrupt data (as LoadImage, see ImageSourceCache::Open).
+      (void)cache_->geterror();
+      if (message != nullptr) {
+        *message = path_ + ": cannot decode region (truncated or corrupt file?): " + e.what();
+      }
+      return Status::kIoError;
+    }
     // ImageCache errors are kept per thread, so this collects exactly this call's errors. A
     // reader may report a decode error while still returning data; treat it as a failure.
     const std::string error = cache_->geterror();
@@ -179,6 +190,41 @@ ImageSourceCache::OpenResult OpenFailure(std::string message) {
   result.status = Status::kIoError;
   result.message = std::move(message);
   return result;
+}
+
+// Why the cache must not open `path` ("" if it may). OpenImageIO 2.4's ImageCache computes
+// each level's tile grid in int, e.g. (width + tile_width - 1) / tile_width, and aborts the
+// process (an assertion, not an error) when that is not >= 1: a 8 KB DPX file declaring
+// 1951942004 x 1952870227 px did it (found by tests/fuzz, image_load), and so does an empty
+// level. So the headers of every subimage and MIP level are read first with an ImageInput
+// (header only, no pixels), with the cache's tiling of untiled files (full-width strips of
+// kAutoTileRows rows), and files whose grid would not fit are refused.
+std::string CacheTileGridProblem(const std::string& path) {
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
+  if (!in) return WithDetail(path + ": cannot read image", OIIO::geterror());
+  constexpr std::int64_t kIntMax = std::numeric_limits<int>::max();
+  const auto grid = [](std::int64_t size, std::int64_t tile) -> std::int64_t {
+    if (size < 1 || tile < 1 || size + tile - 1 > kIntMax) return -1;
+    return (size + tile - 1) / tile;
+  };
+  std::string problem;
+  for (int subimage = 0; problem.empty() && in->seek_subimage(subimage, 0); ++subimage) {
+    for (int level = 0; problem.empty() && in->seek_subimage(subimage, level); ++level) {
+      const OIIO::ImageSpec& spec = in->spec();
+      const bool tiled = spec.tile_width > 0;
+      const std::int64_t nx = grid(spec.width, tiled ? spec.tile_width : spec.width);
+      const std::int64_t ny = grid(spec.height, tiled ? spec.tile_height : kAutoTileRows);
+      const std::int64_t nz = grid(spec.depth, tiled ? std::max(1, spec.tile_depth) : 1);
+      if (nx < 1 || ny < 1 || nz < 1 || nx * ny > kIntMax / nz) {
+        problem = path + ": cannot read image: subimage " + std::to_string(subimage) + " level " +
+                  std::to_string(level) + " declares " + std::to_string(spec.width) + " x " +
+                  std::to_string(spec.height) + " x " + std::to_string(spec.depth) +
+                  " px, which the image cache cannot tile (empty, or too many pixels)";
+      }
+    }
+  }
+  (void)in->geterror();  // seek_subimage past the last one sets an error; not ours to report.
+  return problem;
 }
 
 }  // namespace
@@ -281,7 +327,9 @@ double ImageSourceCache::DecodedMegabytes() const {
   return static_cast<double>(bytes) / 1e6;
 }
 
-ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
+// A function-try-block, as LoadImage: OpenImageIO's readers throw on some corrupt files
+// (std::length_error from the GIF reader, found by tests/fuzz): kIoError, not an exception.
+ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) try {
   // OpenImageIO's message for these cases is a generic "could not open"; say what is wrong.
   std::error_code ec;
   const fs::file_status file_status = fs::status(path, ec);
@@ -293,8 +341,11 @@ ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
     return OpenFailure(path + ": cannot read image: is a directory");
   }
 
-  // As LoadImage: a PNG chunk past the end would make libpng zero-fill its declared length.
-  if (std::string why_not = internal::PngChunkPastEnd(path); !why_not.empty()) {
+  // As LoadImage: a length past the end would make the reader zero-fill gigabytes.
+  if (std::string why_not = internal::DeclaredLengthPastEnd(path); !why_not.empty()) {
+    return OpenFailure(std::move(why_not));
+  }
+  if (std::string why_not = CacheTileGridProblem(path); !why_not.empty()) {
     return OpenFailure(std::move(why_not));
   }
   OIIO::ImageCache* cache = impl_->cache;
@@ -324,6 +375,12 @@ ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) {
   result.status = Status::kOk;
   result.message = "ok";
   return result;
+} catch (const PreconditionError&) {
+  throw;
+} catch (const std::exception& e) {
+  (void)impl_->cache->geterror();  // Leave neither error pending for the next call.
+  (void)OIIO::geterror();
+  return OpenFailure(path + ": cannot read image: " + e.what());
 }
 
 // ---------------------------------------------------------------------------------------------

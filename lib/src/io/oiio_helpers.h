@@ -144,37 +144,59 @@ inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
   return "";
 }
 
-// Why a PNG file must not be handed to libpng ("" if it may, or if it is not a PNG): a chunk
-// whose declared length runs past the end of the file. libpng allocates and zero-fills a
-// chunk's declared length before it reads the data, so a 500-byte file whose tEXt chunk
-// declares 1.6 GB makes it touch 1.6 GB (and take seconds) before it fails on the missing
-// bytes (found by tests/fuzz, image_load; OpenImageIO offers no way to set libpng's chunk
-// limit). Only the chunk headers are read (8 bytes each, pread), not the data.
-inline std::string PngChunkPastEnd(const std::string& path) {
+// Why a file must not be handed to OpenImageIO ("" if it may): a length field in its header
+// that runs past the end of the file, for the formats whose readers allocate and zero-fill
+// such a length before reading the data, so that a tiny file makes them touch gigabytes (and
+// take seconds) before they fail on the missing bytes. Found by tests/fuzz (image_load);
+// OpenImageIO offers no limit for these allocations:
+//   PNG: a chunk's declared length (libpng zero-fills it; a 493-byte file with a tEXt chunk of
+//        1.6 GB);
+//   DPX: the user-data size (generic header, offset 32; OpenImageIO's reader resizes a vector
+//        to it; a 3 KB file declaring 4.3 GB).
+// Only the headers are read (pread of a few bytes), never the data.
+inline std::string DeclaredLengthPastEnd(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return "";  // The reader reports why it cannot open the file.
   const auto read_at = [fd](std::uint64_t offset, unsigned char* out, std::size_t n) {
     return ::pread(fd, out, n, static_cast<off_t>(offset)) == static_cast<ssize_t>(n);
   };
-  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  const auto u32 = [](const unsigned char* b, bool big_endian) {
+    return big_endian ? (std::uint64_t{b[0]} << 24) | (std::uint64_t{b[1]} << 16) |
+                            (std::uint64_t{b[2]} << 8) | std::uint64_t{b[3]}
+                      : (std::uint64_t{b[3]} << 24) | (std::uint64_t{b[2]} << 16) |
+                            (std::uint64_t{b[1]} << 8) | std::uint64_t{b[0]};
+  };
+  static constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   unsigned char header[8];
   std::string why;
   const off_t file_size = ::lseek(fd, 0, SEEK_END);
-  if (file_size > 0 && read_at(0, header, 8) && std::equal(header, header + 8, kSignature)) {
-    const auto size = static_cast<std::uint64_t>(file_size);
+  const auto size = static_cast<std::uint64_t>(file_size > 0 ? file_size : 0);
+  const std::string file = " past the end of the " + std::to_string(size) + "-byte file)";
+  if (size >= 8 && read_at(0, header, 8) && std::equal(header, header + 8, kPngSignature)) {
     // Chunk: 4-byte big-endian length, 4-byte type, the data, 4-byte CRC.
     for (std::uint64_t pos = 8; pos + 8 <= size && read_at(pos, header, 8);) {
-      const std::uint64_t length = (std::uint64_t{header[0]} << 24) | (header[1] << 16) |
-                                   (header[2] << 8) | std::uint64_t{header[3]};
+      const std::uint64_t length = u32(header, true);
       const std::string type(reinterpret_cast<const char*>(header + 4), 4);
       if (pos + 12 + length > size) {
         why = path + ": cannot read image: truncated or corrupt PNG (chunk '" + type +
               "' at byte " + std::to_string(pos) + " declares " + std::to_string(length) +
-              " bytes, past the end of the " + std::to_string(size) + "-byte file)";
+              " bytes," + file;
         break;
       }
       if (type == "IEND") break;
       pos += 12 + length;
+    }
+  } else if (size >= 36 && read_at(0, header, 4) &&
+             (std::equal(header, header + 4, "SDPX") || std::equal(header, header + 4, "XPDS"))) {
+    const bool big_endian = header[0] == 'S';  // The magic number's byte order is the file's.
+    unsigned char field[4];
+    // 0xFFFFFFFF means "undefined" in DPX; the reader skips the user data then.
+    if (read_at(32, field, 4)) {
+      const std::uint64_t user_size = u32(field, big_endian);
+      if (user_size != 0xFFFFFFFF && user_size > size) {
+        why = path + ": cannot read image: corrupt DPX (user data of " + std::to_string(user_size) +
+              " bytes," + file;
+      }
     }
   }
   ::close(fd);
