@@ -4,6 +4,7 @@
 # its seed corpus, one after the other (one process each).
 #   scripts/fuzz.sh [SECONDS]      seconds per target, default $FUZZ_SECONDS or 60
 #   FUZZ_TARGETS="image_load" scripts/fuzz.sh     a subset (default: all)
+#   FUZZ_SEED=0 scripts/fuzz.sh    a new random seed (default 1: see below)
 # Fails if a target crashes (or a sanitizer or a property check fires); the input that did it
 # is saved under build-fuzz/artifacts/ and its path printed. Save it as a regression in
 # tests/fuzz/regressions/<target>/ (README.md there), fix, and replay with ctest.
@@ -14,6 +15,10 @@ bash scripts/setup.sh
 
 seconds=${1:-${FUZZ_SECONDS:-60}}
 targets=${FUZZ_TARGETS:-"correspondences image_load"}
+# A fixed seed makes a run repeat the same mutations (a shorter or slower run does a prefix of
+# them), so CI does not fail at random on an input that a longer run with this seed has already
+# been cleared of; exploring runs set FUZZ_SEED=0 (libFuzzer then picks one and prints it).
+seed=${FUZZ_SEED:-1}
 build=build-fuzz
 
 CXX=clang++-14 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -52,7 +57,7 @@ for t in $targets; do
   set +e
   ASAN_OPTIONS="$asan_options" LSAN_OPTIONS="suppressions=$root/.ci/lsan.supp" \
     "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 \
-    -rss_limit_mb=2048 -timeout=10 -detect_leaks="$leaks" -artifact_prefix="$artifacts/$t-" \
+    -rss_limit_mb=2048 -timeout=10 -seed="$seed" -detect_leaks="$leaks" -artifact_prefix="$artifacts/$t-" \
     "${dict[@]}" "$work" > "$log" 2>&1
   rc=$?
   set -e
