@@ -201,17 +201,32 @@ TEST_F(BoundedDecodeTest, StripDecodingGivesTheWholeDecodesRegistrationImage) {
 
 TEST_F(BoundedDecodeTest, TruncatedFileFailsAtItsFirstMissingStrip) {
   const Image stored = Procedural(800, 600, 3, PixelFormat::kUInt8);
-  ASSERT_TRUE(SaveImage(Path("full.png"), stored).ok());
-  std::ifstream in(Path("full.png"), std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::ofstream(Path("cut.png"), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
   LoadImageOptions options;
   options.max_megapixels = 0.05;
-  options.max_decode_megabytes = 0.1;
-  const LoadImageResult loaded = LoadImage(Path("cut.png"), options);
+  options.max_decode_megabytes = 0.1;  // Bands of ~20 rows.
+  // A JPEG cut in half: the first bands decode, the first band past the cut fails (libjpeg
+  // would fill it with grey and only warn).
+  ASSERT_TRUE(SaveImage(Path("full.jpg"), stored).ok());
+  std::ifstream in(Path("full.jpg"), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ofstream(Path("cut.jpg"), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  const LoadImageResult loaded = LoadImage(Path("cut.jpg"), options);
   EXPECT_EQ(loaded.status, Status::kIoError);
-  EXPECT_NE(loaded.message.find("cannot decode rows"), std::string::npos) << loaded.message;
-  EXPECT_NE(loaded.message.find(Path("cut.png")), std::string::npos) << loaded.message;
+  EXPECT_NE(loaded.message.find(Path("cut.jpg")), std::string::npos) << loaded.message;
+  const std::size_t at = loaded.message.find("cannot decode rows ");
+  ASSERT_NE(at, std::string::npos) << loaded.message;
+  const int first_failing_row = std::stoi(loaded.message.substr(at + 19));
+  EXPECT_GT(first_failing_row, 0) << loaded.message;  // The bands before the cut decoded.
+  EXPECT_LT(first_failing_row, 600) << loaded.message;
+  // A PNG cut in half is refused before any decoding: its IDAT chunk declares more bytes than
+  // the file holds (oiio_helpers.h DeclaredLengthPastEnd).
+  ASSERT_TRUE(SaveImage(Path("full.png"), stored).ok());
+  std::ifstream png_in(Path("full.png"), std::ios::binary);
+  const std::string png((std::istreambuf_iterator<char>(png_in)), std::istreambuf_iterator<char>());
+  std::ofstream(Path("cut.png"), std::ios::binary) << png.substr(0, png.size() / 2);
+  const LoadImageResult cut_png = LoadImage(Path("cut.png"), options);
+  EXPECT_EQ(cut_png.status, Status::kIoError);
+  EXPECT_NE(cut_png.message.find("past the end"), std::string::npos) << cut_png.message;
 }
 
 // Peak resident memory of `work` run in a child process, above the child's resident memory
