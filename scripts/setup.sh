@@ -11,6 +11,7 @@ packages=(
   libopenimageio-dev openimageio-tools  # all image file I/O and comparison
   nlohmann-json3-dev       # JSON output of the CLI and reports
   libgtest-dev libgmock-dev  # unit tests
+  libjpeg-dev libpng-dev   # tests: CMYK JPEGs and palette PNGs that OpenImageIO cannot write
   libbenchmark-dev         # benchmarks
   libceres-dev             # (optional) nonlinear least squares
   clang-format clang-tidy  # style checks
