@@ -20,9 +20,9 @@
 
 #include <time.h>  // clock_gettime(CLOCK_THREAD_CPUTIME_ID)
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/refine.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/checks.h"

@@ -13,8 +13,8 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/estimation/refine.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "support/synthetic_scene.h"

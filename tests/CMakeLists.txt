@@ -23,12 +23,12 @@ function(convexstitch_add_test)
   gtest_discover_tests(${ARG_NAME} TEST_PREFIX "${ARG_MODULE}/" DISCOVERY_TIMEOUT 60)
 endfunction()
 
+convexstitch_add_test(NAME core_rng_test MODULE core
+  SOURCES core/rng_test.cc)
 convexstitch_add_test(NAME geometry_homography_test MODULE geometry
   SOURCES geometry/homography_test.cc)
 convexstitch_add_test(NAME geometry_ellipse_fit_test MODULE geometry
   SOURCES geometry/ellipse_fit_test.cc)
-convexstitch_add_test(NAME estimation_rng_test MODULE estimation
-  SOURCES estimation/rng_test.cc)
 convexstitch_add_test(NAME estimation_solvers_test MODULE estimation
   SOURCES estimation/dlt_test.cc estimation/convex_dlt_test.cc)
 convexstitch_add_test(NAME estimation_metrics_test MODULE estimation

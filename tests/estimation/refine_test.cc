@@ -8,8 +8,8 @@
 #include <limits>
 #include <vector>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/estimation/metrics.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/homography.h"
 #include "estimation/refine_internal.h"

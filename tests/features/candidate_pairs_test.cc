@@ -10,9 +10,9 @@
 #include <utility>
 #include <vector>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/estimation/lo_ransac.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/features/features.h"
 #include "features/kd_forest.h"
 

@@ -9,7 +9,7 @@
 #include <set>
 #include <utility>
 
-#include "convexstitch/estimation/rng.h"
+#include "convexstitch/core/rng.h"
 #include "convexstitch/features/features.h"
 #include "convexstitch/geometry/homography.h"
 #include "features/synthetic_image.h"

@@ -5,8 +5,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/conic.h"
 #include "convexstitch/geometry/homography.h"

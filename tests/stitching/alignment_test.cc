@@ -12,7 +12,7 @@
 #include <numbers>
 #include <vector>
 
-#include "convexstitch/estimation/rng.h"
+#include "convexstitch/core/rng.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/stitching/camera.h"

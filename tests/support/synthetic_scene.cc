@@ -4,7 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
-#include "convexstitch/estimation/rng.h"
+#include "convexstitch/core/rng.h"
 
 namespace convexstitch::test {
 namespace {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "convexstitch/estimation/rng.h"
+#include "convexstitch/core/rng.h"
 #include "convexstitch/geometry/homography.h"
 
 namespace convexstitch::test {

@@ -1,6 +1,7 @@
 // Umbrella header of the convexstitch library.
 #pragma once
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/estimation/gnc.h"
@@ -8,7 +9,6 @@
 #include "convexstitch/estimation/lo_ransac.h"
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/refine.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/features/features.h"

@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
-#include "convexstitch/estimation/rng.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/checks.h"
 

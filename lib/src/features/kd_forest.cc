@@ -5,8 +5,8 @@
 #include <numeric>
 #include <opencv2/core/hal/hal.hpp>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
-#include "convexstitch/estimation/rng.h"
 
 namespace convexstitch::internal {
 namespace {

@@ -10,7 +10,7 @@
 // Why our own and not cv::flann: OpenCV's randomized kd-trees draw their random numbers from
 // cv::theRNG() (or std::rand), i.e. global state, so the trees - and the matches - would
 // depend on what else ran before in the process and on the thread. Here the trees come from
-// our PCG32 (estimation/rng.h) seeded by the caller, and a search touches only the forest
+// our PCG32 (core/rng.h) seeded by the caller, and a search touches only the forest
 // (read-only) and a caller-owned scratch, so concurrent searches need no locking.
 //
 // Distances are sqrt(cv::hal::normL2Sqr_(...)), exactly what cv::BFMatcher(NORM_L2) computes,

@@ -13,7 +13,7 @@
 #include <memory>
 #include <numeric>
 
-#include "convexstitch/estimation/rng.h"
+#include "convexstitch/core/rng.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"

@@ -116,7 +116,7 @@ struct KdForestOptions {
   // value >= the number of features makes the search exact: the same matches as kBruteForce.
   // Must be >= 1.
   int checks = 64;
-  // Seed of the trees' random split dimensions and samples (PCG32, estimation/rng.h; the
+  // Seed of the trees' random split dimensions and samples (PCG32, core/rng.h; the
   // default is the library's kDefaultSeed, estimation/lo_ransac.h). Equal seeds give identical
   // matches.
   std::uint64_t seed = 0x5EEDC0DEull;

@@ -1,4 +1,4 @@
-#include "convexstitch/estimation/rng.h"
+#include "convexstitch/core/rng.h"
 
 #include <gtest/gtest.h>
 
