@@ -95,6 +95,11 @@ if(CONVEXSTITCH_BUILD_APP)
 endif()
 add_subdirectory(install)
 
+# The umbrella header includes every public header.
+add_test(NAME api/umbrella_header
+         COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/lib/include
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_umbrella.cmake)
+
 # Style: the sources conform to .clang-format (the version Debian 12 ships).
 find_program(CLANG_FORMAT_EXECUTABLE clang-format)
 if(CLANG_FORMAT_EXECUTABLE)

@@ -1,6 +1,10 @@
-// Umbrella header of the convexstitch library.
+// Umbrella header of the convexstitch library: every public header (tests/check_umbrella.cmake
+// keeps it complete). Link convexstitch::convexstitch to use it. Consumers of one component
+// (e.g. find_package(convexstitch COMPONENTS estimation)) include that module's headers instead.
+// estimation/rng.h is left out: it only forwards to core/rng.h for source compatibility.
 #pragma once
 
+#include "convexstitch/core/image_size.h"
 #include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/estimation/estimate_homography.h"
@@ -9,8 +13,10 @@
 #include "convexstitch/estimation/lo_ransac.h"
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/refine.h"
+#include "convexstitch/estimation/robust_result.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
+#include "convexstitch/estimation/solvers/solver_result.h"
 #include "convexstitch/features/features.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/conic.h"
@@ -18,7 +24,13 @@
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/geometry/normalization.h"
 #include "convexstitch/io/compare.h"
+#include "convexstitch/io/files.h"
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image.h"
+#include "convexstitch/io/image_attribute.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
+#include "convexstitch/stitching/alignment.h"
+#include "convexstitch/stitching/camera.h"
+#include "convexstitch/stitching/compose.h"
+#include "convexstitch/stitching/pipeline.h"

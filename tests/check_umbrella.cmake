@@ -1,0 +1,17 @@
+# Driven by the api/umbrella_header test: convexstitch.h must include every public header but
+# itself and the compatibility header estimation/rng.h (which only forwards to core/rng.h).
+file(READ ${INCLUDE_DIR}/convexstitch/convexstitch.h umbrella)
+file(GLOB_RECURSE headers RELATIVE ${INCLUDE_DIR} ${INCLUDE_DIR}/convexstitch/*.h)
+set(missing "")
+foreach(header IN LISTS headers)
+  if(header STREQUAL "convexstitch/convexstitch.h" OR header STREQUAL "convexstitch/estimation/rng.h")
+    continue()
+  endif()
+  string(FIND "${umbrella}" "#include \"${header}\"" found)
+  if(found EQUAL -1)
+    list(APPEND missing ${header})
+  endif()
+endforeach()
+if(missing)
+  message(FATAL_ERROR "convexstitch/convexstitch.h does not include: ${missing}")
+endif()
