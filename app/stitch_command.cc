@@ -182,9 +182,8 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     const std::string v = args->Value(token);
     if (v == "auto") {
       s.alignment.auto_model = true;
-    } else if (v == "planar" || v == "rotation") {
+    } else if (MotionModelFromString(v, &s.alignment.model)) {
       s.alignment.auto_model = false;
-      s.alignment.model = v == "planar" ? MotionModel::kPlanar : MotionModel::kRotation;
     } else {
       throw UsageError("unknown --model '" + v + "'");
     }
@@ -195,8 +194,12 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     s.projection = kind;
   } else if (token == "--estimator") {
     const std::string v = args->Value(token);
-    if (v != "mestimator" && v != "lo-ransac") throw UsageError("unknown --estimator '" + v + "'");
-    RobustMethodFromString(v, &s.estimation.method);
+    // Stitching always needs a robust estimator: "none" is refused like an unknown name.
+    RobustMethod method = s.estimation.method;
+    if (!RobustMethodFromString(v, &method) || method == RobustMethod::kNone) {
+      throw UsageError("unknown --estimator '" + v + "'");
+    }
+    s.estimation.method = method;
   } else if (token == "--solver") {
     ApplySolverName(args->Value(token), &s.estimation);
   } else if (token == "--threads") {
@@ -226,22 +229,10 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     if (!(s.min_pair_confidence >= 0)) throw UsageError("--min-confidence must be >= 0");
   } else if (token == "--blend") {
     const std::string v = args->Value(token);
-    if (v == "multiband")
-      s.compose.blend = BlendMode::kMultiband;
-    else if (v == "feather")
-      s.compose.blend = BlendMode::kFeather;
-    else if (v == "none")
-      s.compose.blend = BlendMode::kNone;
-    else
-      throw UsageError("unknown --blend '" + v + "'");
+    if (!BlendModeFromString(v, &s.compose.blend)) throw UsageError("unknown --blend '" + v + "'");
   } else if (token == "--seam") {
     const std::string v = args->Value(token);
-    if (v == "distance")
-      s.compose.seam = SeamMode::kDistance;
-    else if (v == "graphcut")
-      s.compose.seam = SeamMode::kGraphCut;
-    else
-      throw UsageError("unknown --seam '" + v + "'");
+    if (!SeamModeFromString(v, &s.compose.seam)) throw UsageError("unknown --seam '" + v + "'");
   } else if (token == "--no-gain") {
     s.compose.gain_compensation = false;
   } else if (token == "--crop") {
@@ -258,12 +249,9 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
     }
   } else if (token == "--matcher") {
     const std::string v = args->Value(token);
-    if (v == "bruteforce")
-      s.matching.matcher = MatcherKind::kBruteForce;
-    else if (v == "kdforest")
-      s.matching.matcher = MatcherKind::kKdForest;
-    else
+    if (!MatcherKindFromString(v, &s.matching.matcher)) {
       throw UsageError("unknown --matcher '" + v + "' (bruteforce or kdforest)");
+    }
   } else if (token == "--memory-budget") {
     s.memory_budget_mb = args->DoubleValue(token);
     if (!(s.memory_budget_mb >= 64)) throw UsageError("--memory-budget must be >= 64 (MB)");

@@ -25,6 +25,9 @@ endfunction()
 
 convexstitch_add_test(NAME core_rng_test MODULE core
   SOURCES core/rng_test.cc)
+# Every public enum's ToString / FromString (all modules, through the umbrella header).
+convexstitch_add_test(NAME api_enum_names_test MODULE api
+  SOURCES api/enum_names_test.cc)
 convexstitch_add_test(NAME geometry_homography_test MODULE geometry
   SOURCES geometry/homography_test.cc)
 convexstitch_add_test(NAME geometry_ellipse_fit_test MODULE geometry

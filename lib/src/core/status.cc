@@ -1,5 +1,7 @@
 #include "convexstitch/core/status.h"
 
+#include "internal/enum_names.h"
+
 namespace convexstitch {
 
 std::string_view StatusToString(Status status) {
@@ -26,6 +28,15 @@ std::string_view StatusToString(Status status) {
       return "not_converged";
   }
   return "unknown";
+}
+
+bool StatusFromString(std::string_view name, Status* status) {
+  return internal::EnumFromName(
+      name,
+      {Status::kOk, Status::kInvalidOptions, Status::kInvalidInput, Status::kTooFewPoints,
+       Status::kDegenerateConfiguration, Status::kNoPositiveEigenvalue, Status::kNoConsensus,
+       Status::kImplausibleWarp, Status::kIoError, Status::kNotConverged},
+      &StatusToString, status);
 }
 
 }  // namespace convexstitch

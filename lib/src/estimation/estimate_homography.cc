@@ -6,6 +6,7 @@
 
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
+#include "internal/enum_names.h"
 
 namespace convexstitch {
 namespace {
@@ -121,13 +122,9 @@ std::string_view RobustMethodToString(RobustMethod method) {
 }
 
 bool RobustMethodFromString(std::string_view name, RobustMethod* method) {
-  for (RobustMethod m : {RobustMethod::kNone, RobustMethod::kMEstimator, RobustMethod::kLoRansac}) {
-    if (name == RobustMethodToString(m)) {
-      *method = m;
-      return true;
-    }
-  }
-  return false;
+  return internal::EnumFromName(
+      name, {RobustMethod::kNone, RobustMethod::kMEstimator, RobustMethod::kLoRansac},
+      &RobustMethodToString, method);
 }
 
 bool HomographyEstimationOptions::Validate(std::string* why) const {

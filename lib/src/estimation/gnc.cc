@@ -12,6 +12,7 @@
 #include "convexstitch/geometry/ellipse_fit.h"
 #include "convexstitch/geometry/normalization.h"
 #include "estimation/solvers/linear_system.h"
+#include "internal/enum_names.h"
 
 namespace convexstitch {
 namespace {
@@ -591,6 +592,37 @@ RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
     result.message = "ok" + stop_note;
   }
   return finish(std::move(result));
+}
+
+std::string_view GncWeightFunctionToString(GncWeightFunction function) {
+  switch (function) {
+    case GncWeightFunction::kTukeyBiweight:
+      return "tukey-biweight";
+    case GncWeightFunction::kTruncatedL2:
+      return "truncated-l2";
+  }
+  return "unknown";
+}
+
+bool GncWeightFunctionFromString(std::string_view name, GncWeightFunction* function) {
+  return internal::EnumFromName(
+      name, {GncWeightFunction::kTukeyBiweight, GncWeightFunction::kTruncatedL2},
+      &GncWeightFunctionToString, function);
+}
+
+std::string_view ResidualTypeToString(ResidualType type) {
+  switch (type) {
+    case ResidualType::kForward:
+      return "forward";
+    case ResidualType::kSymmetric:
+      return "symmetric";
+  }
+  return "unknown";
+}
+
+bool ResidualTypeFromString(std::string_view name, ResidualType* type) {
+  return internal::EnumFromName(name, {ResidualType::kForward, ResidualType::kSymmetric},
+                                &ResidualTypeToString, type);
 }
 
 }  // namespace convexstitch

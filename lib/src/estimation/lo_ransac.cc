@@ -19,6 +19,7 @@
 #include "convexstitch/core/status.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/checks.h"
+#include "internal/enum_names.h"
 
 namespace convexstitch {
 namespace {
@@ -423,6 +424,21 @@ RobustHomographyResult EstimateHomographyLoRansac(std::span<const Point2> src,
   result.H_dst_from_src = H;
   result.num_inliers = num_inliers;
   return Finish(std::move(result), Status::kOk, "ok", start);
+}
+
+std::string_view LinearSolverToString(LinearSolver solver) {
+  switch (solver) {
+    case LinearSolver::kDlt:
+      return "dlt";
+    case LinearSolver::kConvexDlt:
+      return "convexdlt";
+  }
+  return "unknown";
+}
+
+bool LinearSolverFromString(std::string_view name, LinearSolver* solver) {
+  return internal::EnumFromName(name, {LinearSolver::kDlt, LinearSolver::kConvexDlt},
+                                &LinearSolverToString, solver);
 }
 
 }  // namespace convexstitch

@@ -7,6 +7,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "features/kd_forest.h"
+#include "internal/enum_names.h"
 
 namespace convexstitch {
 namespace {
@@ -285,6 +286,21 @@ std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
     matches.push_back({i, n.index[0], n.distance[0]});
   }
   return matches;
+}
+
+std::string_view MatcherKindToString(MatcherKind kind) {
+  switch (kind) {
+    case MatcherKind::kBruteForce:
+      return "bruteforce";
+    case MatcherKind::kKdForest:
+      return "kdforest";
+  }
+  return "unknown";
+}
+
+bool MatcherKindFromString(std::string_view name, MatcherKind* kind) {
+  return internal::EnumFromName(name, {MatcherKind::kBruteForce, MatcherKind::kKdForest},
+                                &MatcherKindToString, kind);
 }
 
 }  // namespace convexstitch

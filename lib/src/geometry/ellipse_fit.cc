@@ -17,6 +17,8 @@
 #include <utility>
 #include <vector>
 
+#include "internal/enum_names.h"
+
 namespace convexstitch {
 namespace {
 
@@ -355,15 +357,10 @@ std::string_view EllipseFitMethodToString(EllipseFitMethod method) {
 }
 
 bool EllipseFitMethodFromString(std::string_view name, EllipseFitMethod* method) {
-  CONVEXSTITCH_CHECK(method != nullptr, "method must not be null");
-  for (EllipseFitMethod candidate :
-       {EllipseFitMethod::kBoundingBox, EllipseFitMethod::kMinRect, EllipseFitMethod::kMinQuad}) {
-    if (name == EllipseFitMethodToString(candidate)) {
-      *method = candidate;
-      return true;
-    }
-  }
-  return false;
+  return internal::EnumFromName(
+      name,
+      {EllipseFitMethod::kBoundingBox, EllipseFitMethod::kMinRect, EllipseFitMethod::kMinQuad},
+      &EllipseFitMethodToString, method);
 }
 
 Points2 ConvexHull(std::span<const Point2> points) {

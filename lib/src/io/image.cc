@@ -8,6 +8,7 @@
 #include <string>
 
 #include "convexstitch/core/status.h"
+#include "internal/enum_names.h"
 
 namespace convexstitch {
 
@@ -122,6 +123,12 @@ Image ResizeToMegapixels(const Image& image, double megapixels) {
   const ImageSize size = SizeForMegapixels(image.width_px, image.height_px, megapixels);
   if (size.width_px == image.width_px && size.height_px == image.height_px) return image;
   return ResizeImage(image, size.width_px, size.height_px);
+}
+
+bool PixelFormatFromString(std::string_view name, PixelFormat* format) {
+  return internal::EnumFromName(name,
+                                {PixelFormat::kUInt8, PixelFormat::kUInt16, PixelFormat::kFloat32},
+                                &PixelFormatToString, format);
 }
 
 }  // namespace convexstitch

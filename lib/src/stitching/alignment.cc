@@ -19,6 +19,8 @@
 #include <utility>
 #include <vector>
 
+#include "internal/enum_names.h"
+
 namespace convexstitch {
 namespace {
 
@@ -906,6 +908,13 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   result.iterations = chosen->iterations;
   result.wave_correction_applied = chosen->wave_correction_applied;
   return result;
+}
+
+bool WaveCorrectionFromString(std::string_view name, WaveCorrection* kind) {
+  return internal::EnumFromName(name,
+                                {WaveCorrection::kNone, WaveCorrection::kHorizontal,
+                                 WaveCorrection::kVertical, WaveCorrection::kAuto},
+                                &WaveCorrectionToString, kind);
 }
 
 }  // namespace convexstitch

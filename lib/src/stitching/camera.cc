@@ -7,6 +7,7 @@
 #include <string>
 
 #include "convexstitch/core/status.h"
+#include "internal/enum_names.h"
 
 namespace convexstitch {
 namespace {
@@ -99,15 +100,9 @@ std::string_view ProjectionKindToString(ProjectionKind kind) {
 }
 
 bool ProjectionKindFromString(std::string_view name, ProjectionKind* kind) {
-  CONVEXSTITCH_CHECK(kind != nullptr, "kind must not be null");
-  for (ProjectionKind k :
-       {ProjectionKind::kPlane, ProjectionKind::kCylindrical, ProjectionKind::kSpherical}) {
-    if (name == ProjectionKindToString(k)) {
-      *kind = k;
-      return true;
-    }
-  }
-  return false;
+  return internal::EnumFromName(
+      name, {ProjectionKind::kPlane, ProjectionKind::kCylindrical, ProjectionKind::kSpherical},
+      &ProjectionKindToString, kind);
 }
 
 Eigen::Matrix3d ImageCamera::K() const {
@@ -164,6 +159,11 @@ std::optional<Point2> PanoramaMapping::SurfaceToImage(int image, const Point2& s
       camera.focal_px * ray_camera.y() / ray_camera.z() + camera.principal_point_px.y());
   if (!pixel.allFinite()) return std::nullopt;
   return pixel;
+}
+
+bool MotionModelFromString(std::string_view name, MotionModel* model) {
+  return internal::EnumFromName(name, {MotionModel::kPlanar, MotionModel::kRotation},
+                                &MotionModelToString, model);
 }
 
 }  // namespace convexstitch

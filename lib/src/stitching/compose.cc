@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "internal/enum_names.h"
 #include "seam_graphcut.h"
 #include "warp_map.h"
 
@@ -2052,6 +2053,39 @@ ComposeResult Compose(const std::vector<const Image*>& images,
   ComposeResult result = Compose(pointers, mapping, canvas, options, &sink);
   if (result.ok()) result.panorama = std::move(sink.image);
   return result;
+}
+
+std::string_view BlendModeToString(BlendMode mode) {
+  switch (mode) {
+    case BlendMode::kMultiband:
+      return "multiband";
+    case BlendMode::kFeather:
+      return "feather";
+    case BlendMode::kNone:
+      return "none";
+  }
+  return "unknown";
+}
+
+bool BlendModeFromString(std::string_view name, BlendMode* mode) {
+  return internal::EnumFromName(name,
+                                {BlendMode::kMultiband, BlendMode::kFeather, BlendMode::kNone},
+                                &BlendModeToString, mode);
+}
+
+std::string_view SeamModeToString(SeamMode mode) {
+  switch (mode) {
+    case SeamMode::kDistance:
+      return "distance";
+    case SeamMode::kGraphCut:
+      return "graphcut";
+  }
+  return "unknown";
+}
+
+bool SeamModeFromString(std::string_view name, SeamMode* mode) {
+  return internal::EnumFromName(name, {SeamMode::kDistance, SeamMode::kGraphCut}, &SeamModeToString,
+                                mode);
 }
 
 }  // namespace convexstitch

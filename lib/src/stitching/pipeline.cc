@@ -17,6 +17,7 @@
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
+#include "internal/enum_names.h"
 #include "internal/parallel.h"
 
 namespace convexstitch {
@@ -739,6 +740,11 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
     result.message = "no panorama could be rendered: " + result.panoramas.front().status_message;
   }
   return result;
+}
+
+bool PairSelectionFromString(std::string_view name, PairSelection* selection) {
+  return internal::EnumFromName(name, {PairSelection::kAllPairs, PairSelection::kCandidates},
+                                &PairSelectionToString, selection);
 }
 
 }  // namespace convexstitch

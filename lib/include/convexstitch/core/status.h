@@ -27,6 +27,8 @@ enum class Status {
 
 // Stable lower_snake_case name, used in JSON output ("ok", "too_few_points", ...).
 std::string_view StatusToString(Status status);
+// Parses the names above; returns false (and leaves *status unchanged) for anything else.
+bool StatusFromString(std::string_view name, Status* status);
 
 // Thrown for programmer errors (violated preconditions). Derives from std::invalid_argument.
 class PreconditionError : public std::invalid_argument {

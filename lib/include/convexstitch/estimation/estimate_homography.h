@@ -23,6 +23,7 @@ enum class RobustMethod {
 
 // "none", "mestimator", "lo-ransac".
 std::string_view RobustMethodToString(RobustMethod method);
+// Parses the names above; returns false for anything else.
 bool RobustMethodFromString(std::string_view name, RobustMethod* method);
 
 struct HomographyEstimationOptions {

@@ -5,6 +5,7 @@
 
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "convexstitch/estimation/lo_ransac.h"
@@ -21,6 +22,10 @@ enum class GncWeightFunction {
   // Truncated L2: rho(r) = min(r^2, lambda^2) / 2; w(r) = 1 for r < lambda, else 0.
   kTruncatedL2,
 };
+// "tukey-biweight", "truncated-l2".
+std::string_view GncWeightFunctionToString(GncWeightFunction function);
+// Parses the names above; returns false for anything else.
+bool GncWeightFunctionFromString(std::string_view name, GncWeightFunction* function);
 
 // Per-correspondence residual r_i of the IRLS steps, in pixels. A point mapped to (within
 // 1e-300 of) infinity, or a non-finite error, gives r = +inf and hence weight 0; with a
@@ -30,6 +35,10 @@ enum class ResidualType {
   kSymmetric,  // (|x_dst - pi(H x_src)| + |x_src - pi(H^-1 x_dst)|) / 2: the average (not the
                // sum of SymmetricTransferError) of the two one-sided transfer errors.
 };
+// "forward", "symmetric".
+std::string_view ResidualTypeToString(ResidualType type);
+// Parses the names above; returns false for anything else.
+bool ResidualTypeFromString(std::string_view name, ResidualType* type);
 
 // rho(r; lambda) of the weight function (r, lambda in pixels; even in r). Throws
 // PreconditionError for lambda <= 0 or non-finite, or r = NaN. rho(0) = 0, rho is continuous

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 
 #include "convexstitch/estimation/robust_result.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
@@ -16,6 +17,10 @@ enum class LinearSolver {
   kDlt,        // Normalized DLT (Eq. 3).
   kConvexDlt,  // ConvexDLT (Eq. 21-24).
 };
+// "dlt", "convexdlt" (the CLI's --solver names are "dlt" and "convexdlt-" + the ellipse fit).
+std::string_view LinearSolverToString(LinearSolver solver);
+// Parses the names above; returns false for anything else.
+bool LinearSolverFromString(std::string_view name, LinearSolver* solver);
 
 inline constexpr std::uint64_t kDefaultSeed = 0x5EEDC0DEull;
 

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -104,6 +105,10 @@ enum class MatcherKind {
   // computations. cv::flann is not used because its trees are built from OpenCV's global RNG.
   kKdForest,
 };
+// "bruteforce", "kdforest" (the CLI's --matcher names).
+std::string_view MatcherKindToString(MatcherKind kind);
+// Parses the names above; returns false for anything else.
+bool MatcherKindFromString(std::string_view name, MatcherKind* kind);
 
 // Parameters of MatcherKind::kKdForest.
 struct KdForestOptions {

@@ -26,6 +26,8 @@ enum class PixelFormat {
 
 // Stable lower-case name: "uint8", "uint16", "float32".
 std::string_view PixelFormatToString(PixelFormat format);
+// Parses the names above; returns false for anything else.
+bool PixelFormatFromString(std::string_view name, PixelFormat* format);
 // Bytes of one sample of that type in a file or a code buffer: 1, 2 or 4.
 std::size_t BytesPerSample(PixelFormat format);
 // `count` integer codes of `format` (kUInt8 or kUInt16, native byte order) as the values

@@ -41,6 +41,8 @@ struct PairMatches {
 // with the same x axis under kHorizontal.
 enum class WaveCorrection { kNone, kHorizontal, kVertical, kAuto };
 std::string_view WaveCorrectionToString(WaveCorrection kind);  // "none", "horizontal", ...
+// Parses the names above; returns false for anything else.
+bool WaveCorrectionFromString(std::string_view name, WaveCorrection* kind);
 
 struct AlignmentOptions {
   // kPlanar, kRotation, or (auto = true) both, choosing per component (see AlignmentResult).

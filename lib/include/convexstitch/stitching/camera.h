@@ -20,6 +20,9 @@ enum class MotionModel {
   kRotation,  // A camera turning about its centre: focal length + rotation per image.
 };
 std::string_view MotionModelToString(MotionModel model);  // "planar", "rotation"
+// Parses the names above; returns false for anything else (also for "auto", which is not a
+// model but AlignmentOptions::auto_model).
+bool MotionModelFromString(std::string_view name, MotionModel* model);
 
 enum class ProjectionKind {
   kPlane,        // Rectilinear (the only one for the planar model).
@@ -27,6 +30,7 @@ enum class ProjectionKind {
   kSpherical,    // Rotation model only (equirectangular).
 };
 std::string_view ProjectionKindToString(ProjectionKind kind);  // "plane", "cylindrical", ...
+// Parses the names above; returns false for anything else.
 bool ProjectionKindFromString(std::string_view name, ProjectionKind* kind);
 
 struct ImageCamera {

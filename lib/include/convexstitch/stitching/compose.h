@@ -3,6 +3,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "convexstitch/core/status.h"
@@ -17,6 +18,11 @@ enum class BlendMode {
   kFeather,    // Weighted mean, weights = distance to each image's border (ignores seams).
   kNone,       // Hard seams: each pixel from one image.
 };
+// "multiband", "feather", "none" (the CLI's --blend names).
+std::string_view BlendModeToString(BlendMode mode);
+// Parses the names above; returns false for anything else.
+bool BlendModeFromString(std::string_view name, BlendMode* mode);
+
 enum class SeamMode {
   kDistance,  // Each canvas pixel goes to the covering image for which it is farthest from
               // that image's border (distance transforms at seam resolution, bilinearly
@@ -25,6 +31,10 @@ enum class SeamMode {
               // seam-resolution images; a full-resolution pixel takes the covering image that
               // owns its seam cell, falling back to the distance rule where none does.
 };
+// "distance", "graphcut" (the CLI's --seam names).
+std::string_view SeamModeToString(SeamMode mode);
+// Parses the names above; returns false for anything else.
+bool SeamModeFromString(std::string_view name, SeamMode* mode);
 
 // Compositing of already aligned images, tile by tile. The canvas is cut into square tiles
 // (ComposeOptions::tile_px), each rendered with a margin of the pixels its pyramid levels depend

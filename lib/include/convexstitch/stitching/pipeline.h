@@ -140,6 +140,8 @@ enum class PairSelection {
   kCandidates,  // SelectCandidatePairs (within match_neighbors if set).
 };
 std::string_view PairSelectionToString(PairSelection selection);  // "all-pairs", "candidates"
+// Parses the names above; returns false for anything else.
+bool PairSelectionFromString(std::string_view name, PairSelection* selection);
 
 struct StitchStageTiming {
   std::string stage;
