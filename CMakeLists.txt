@@ -25,6 +25,12 @@ include(ConvexstitchHelpers)
 # Eigen is the only public dependency (it appears in the public headers).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+# GMP and MPFR, which the static geometry library needs at link time because of CGAL, as the
+# target that geometry exports instead of CGAL::CGAL (see the file).
+include(convexstitchCgalLinkInterface)
+if(NOT convexstitch_cgal_link_interface_FOUND)
+  message(FATAL_ERROR "libgmp and libmpfr not found (Debian: libgmp-dev libmpfr-dev)")
+endif()
 
 add_subdirectory(lib)
 if(CONVEXSTITCH_BUILD_APP)
@@ -51,4 +57,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfigV
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/convexstitchConfigVersion.cmake
+              cmake/convexstitchCgalLinkInterface.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/convexstitch)

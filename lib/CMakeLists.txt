@@ -4,7 +4,10 @@ find_package(CGAL 5.5 REQUIRED)
 convexstitch_add_module(NAME core
   SOURCES src/core/status.cc)
 
-# geometry: Eigen in the public headers; CGAL only inside the .cc files.
+# geometry: Eigen in the public headers; CGAL only inside the .cc files. CGAL is header-only, so
+# it is linked for the build only ($<BUILD_INTERFACE>): the installed static library carries
+# just CGAL's link interface, GMP and MPFR (cmake/convexstitchCgalLinkInterface.cmake), and its
+# consumers need not find CGAL.
 convexstitch_add_module(NAME geometry
   SOURCES src/geometry/homography.cc
           src/geometry/normalization.cc
@@ -12,7 +15,7 @@ convexstitch_add_module(NAME geometry
           src/geometry/ellipse_fit.cc
           src/geometry/checks.cc
   PUBLIC_LINK convexstitch::core Eigen3::Eigen
-  PRIVATE_LINK CGAL::CGAL)
+  PRIVATE_LINK $<BUILD_INTERFACE:CGAL::CGAL> convexstitch::cgal_link_interface)
 
 # estimation: linear solvers, metrics, robust estimators. Eigen only.
 convexstitch_add_module(NAME estimation
@@ -74,8 +77,5 @@ target_link_libraries(convexstitch INTERFACE convexstitch::core convexstitch::ge
                                              convexstitch::features convexstitch::stitching)
 install(TARGETS convexstitch EXPORT convexstitchTargets)
 
-# Private dependencies that a consumer of the static libraries must also find.
-set(CONVEXSTITCH_CONFIG_PRIVATE_DEPS "find_dependency(CGAL)
-find_dependency(OpenImageIO)
-find_dependency(OpenCV 4.6 COMPONENTS core imgproc features2d stitching)
-find_dependency(Ceres)" PARENT_SCOPE)
+# The third-party packages that a consumer of each module must find (the private ones too, as
+# the libraries are static) are listed per component in cmake/convexstitchConfig.cmake.in.

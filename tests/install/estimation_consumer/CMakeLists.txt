@@ -1,0 +1,15 @@
+cmake_minimum_required(VERSION 3.20)
+project(convexstitch_estimation_consumer LANGUAGES CXX)
+# run_consumer.cmake configures this project with CMAKE_DISABLE_FIND_PACKAGE_<P> for CGAL,
+# OpenCV, OpenImageIO and Ceres: the estimation component must not look for them.
+find_package(convexstitch 0.1 REQUIRED COMPONENTS estimation)
+foreach(target CGAL::CGAL opencv_core OpenImageIO::OpenImageIO Ceres::ceres)
+  if(TARGET ${target})
+    message(FATAL_ERROR "find_package(convexstitch COMPONENTS estimation) defined ${target}")
+  endif()
+endforeach()
+if(NOT convexstitch_estimation_FOUND OR NOT convexstitch_geometry_FOUND)
+  message(FATAL_ERROR "the estimation component and the geometry it links were not found")
+endif()
+add_executable(estimation_consumer main.cc)
+target_link_libraries(estimation_consumer PRIVATE convexstitch::estimation)
