@@ -23,12 +23,15 @@ function(convexstitch_add_test)
   gtest_discover_tests(${ARG_NAME} TEST_PREFIX "${ARG_MODULE}/" DISCOVERY_TIMEOUT 60)
 endfunction()
 
+convexstitch_add_test(NAME core_rng_test MODULE core
+  SOURCES core/rng_test.cc)
+# Every public enum's ToString / FromString (all modules, through the umbrella header).
+convexstitch_add_test(NAME api_enum_names_test MODULE api
+  SOURCES api/enum_names_test.cc)
 convexstitch_add_test(NAME geometry_homography_test MODULE geometry
   SOURCES geometry/homography_test.cc)
 convexstitch_add_test(NAME geometry_ellipse_fit_test MODULE geometry
   SOURCES geometry/ellipse_fit_test.cc)
-convexstitch_add_test(NAME estimation_rng_test MODULE estimation
-  SOURCES estimation/rng_test.cc)
 convexstitch_add_test(NAME estimation_solvers_test MODULE estimation
   SOURCES estimation/dlt_test.cc estimation/convex_dlt_test.cc)
 convexstitch_add_test(NAME estimation_metrics_test MODULE estimation
@@ -96,6 +99,11 @@ endif()
 add_subdirectory(install)
 # Replay of the fuzz corpora and crash regressions (tests/fuzz/README.md).
 add_subdirectory(fuzz)
+
+# The umbrella header includes every public header.
+add_test(NAME api/umbrella_header
+         COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/lib/include
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_umbrella.cmake)
 
 # Style: the sources conform to .clang-format (the version Debian 12 ships).
 find_program(CLANG_FORMAT_EXECUTABLE clang-format)

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -104,6 +105,10 @@ enum class MatcherKind {
   // computations. cv::flann is not used because its trees are built from OpenCV's global RNG.
   kKdForest,
 };
+// "bruteforce", "kdforest" (the CLI's --matcher names).
+std::string_view MatcherKindToString(MatcherKind kind);
+// Parses the names above; returns false for anything else.
+bool MatcherKindFromString(std::string_view name, MatcherKind* kind);
 
 // Parameters of MatcherKind::kKdForest.
 struct KdForestOptions {
@@ -116,7 +121,7 @@ struct KdForestOptions {
   // value >= the number of features makes the search exact: the same matches as kBruteForce.
   // Must be >= 1.
   int checks = 64;
-  // Seed of the trees' random split dimensions and samples (PCG32, estimation/rng.h; the
+  // Seed of the trees' random split dimensions and samples (PCG32, core/rng.h; the
   // default is the library's kDefaultSeed, estimation/lo_ransac.h). Equal seeds give identical
   // matches.
   std::uint64_t seed = 0x5EEDC0DEull;
