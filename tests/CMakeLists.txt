@@ -30,7 +30,7 @@ convexstitch_add_test(NAME geometry_ellipse_fit_test MODULE geometry
 convexstitch_add_test(NAME estimation_rng_test MODULE estimation
   SOURCES estimation/rng_test.cc)
 convexstitch_add_test(NAME estimation_solvers_test MODULE estimation
-  SOURCES estimation/dlt_test.cc estimation/convex_dlt_test.cc)
+  SOURCES estimation/dlt_test.cc estimation/convex_dlt_test.cc estimation/solver_workspace_test.cc)
 convexstitch_add_test(NAME estimation_metrics_test MODULE estimation
   SOURCES estimation/metrics_test.cc)
 convexstitch_add_test(NAME estimation_refine_test MODULE estimation

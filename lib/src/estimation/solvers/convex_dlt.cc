@@ -1,12 +1,16 @@
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/normalization.h"
 #include "estimation/solvers/linear_system.h"
+#include "estimation/solvers/solver_core.h"
 
 namespace convexstitch {
 namespace {
@@ -33,83 +37,80 @@ bool ConvexDltOptions::Validate(std::string* why) const {
   return false;
 }
 
-HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
+namespace internal {
+
+HomographySolverResult SolveConvexDltFourPoints(std::span<const Point2> src,
                                                 std::span<const Point2> dst,
-                                                std::span<const double> weights,
-                                                const ConvexDltOptions& options) {
-  std::string why;
-  CONVEXSTITCH_CHECK(options.Validate(&why), why);
-  int num_points = 0;
-  std::string message;
-  const Status status =
-      internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
-  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
-
-  // n = 4: rank(B) = 8 and lambda_+ = 0, so Eq. (21) reduces to the DLT null vector and the
-  // constraint cannot be enforced (Sec. 5.2). Four points are the corners of a quadrilateral
-  // that need not be convex, so this is a property of the data, not a shortcoming.
-  if (num_points == 4) {
-    Points2 src4, dst4;
-    for (size_t i = 0; i < src.size(); ++i) {
-      if (!weights.empty() && weights[i] == 0.0) continue;
-      src4.push_back(src[i]);
-      dst4.push_back(dst[i]);
-    }
-    HomographySolverResult result = SolveHomography4Point(src4, dst4);
-    result.constraint_enforced = false;
-    return result;
+                                                std::span<const double> weights) {
+  std::array<Point2, 4> src4;
+  std::array<Point2, 4> dst4;
+  size_t k = 0;
+  for (size_t i = 0; i < src.size() && k < 4; ++i) {
+    if (!weights.empty() && weights[i] == 0.0) continue;
+    src4[k] = src[i];
+    dst4[k] = dst[i];
+    ++k;
   }
+  HomographySolverResult result = SolveHomography4Point(src4, dst4);
+  result.constraint_enforced = false;
+  return result;
+}
 
-  // Sec. 4.2: the ellipse that defines the constraint, fitted to all source points by default.
-  std::vector<double> fit_weights;
-  if (options.fit_to_weighted_inliers && !weights.empty()) {
-    fit_weights.resize(weights.size());
-    for (size_t i = 0; i < weights.size(); ++i) fit_weights[i] = weights[i] > 0.5 ? 1.0 : 0.0;
-  }
+EllipseFitResult FitConvexDltEllipse(std::span<const Point2> src,
+                                     std::span<const double> fit_weights,
+                                     const ConvexDltOptions& options) {
   EllipseFitResult fit = FitEllipse(src, options.fit, fit_weights);
   if (!fit.ok() && options.fit == EllipseFitMethod::kMinQuad && options.fallback_to_minrect &&
       fit.status == Status::kDegenerateConfiguration && fit.num_hull_vertices == 3) {
     fit = FitEllipse(src, EllipseFitMethod::kMinRect, fit_weights);
   }
-  if (!fit.ok()) {
-    return internal::SolverFailure(fit.status, "ellipse fit failed: " + fit.message, num_points);
-  }
+  return fit;
+}
 
+HomographySolverResult SolveConvexDltWithEllipse(std::span<const Point2> src,
+                                                 std::span<const Point2> dst,
+                                                 std::span<const double> weights,
+                                                 const Ellipse& ellipse,
+                                                 int num_points,
+                                                 HomographySolverWorkspace* workspace,
+                                                 MessageStyle style) {
+  const std::string weighted = style == MessageStyle::kIrlsStep ? "weighted " : "";
   // Sec. 5.1 normalization of the source; Hartley normalization of the destination. An
   // affine T_dst leaves the third row of T_dst H T_src^-1 unchanged, so it does not interact
   // with the constraint, which involves h3 only.
-  const Eigen::Matrix3d T_src = EllipseNormalization(fit.ellipse);
+  const Eigen::Matrix3d T_src = EllipseNormalization(ellipse);
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_dst) {
-    return internal::SolverFailure(Status::kDegenerateConfiguration,
-                                   "all destination points coincide", num_points);
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         "all " + weighted + "destination points coincide", num_points);
   }
-  const Points2 src_n = TransformPoints(T_src, src);
-  const Points2 dst_n = TransformPoints(*T_dst, dst);
-  if (internal::AreCollinear(dst_n, weights)) {
-    return internal::SolverFailure(Status::kDegenerateConfiguration,
-                                   "the destination points are collinear", num_points);
+  Points2& src_n = workspace->src_normalized;
+  Points2& dst_n = workspace->dst_normalized;
+  TransformInto(T_src, src, &src_n);
+  TransformInto(*T_dst, dst, &dst_n);
+  if (AreCollinear(dst_n, weights)) {
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         "the " + weighted + "destination points are collinear", num_points);
   }
 
   // S1 of the normalized ellipse (Eq. 19: d = e = 0).
   Ellipse ellipse_n;
   ellipse_n.center = Point2::Zero();
   ellipse_n.semi_major = 1.0;
-  ellipse_n.semi_minor = fit.ellipse.semi_minor / fit.ellipse.semi_major;
-  ellipse_n.angle_rad = fit.ellipse.angle_rad;
+  ellipse_n.semi_minor = ellipse.semi_minor / ellipse.semi_major;
+  ellipse_n.angle_rad = ellipse.angle_rad;
   const Eigen::Matrix3d S1 = EllipseConstraintMatrix(ConicFromEllipse(ellipse_n));
 
-  const internal::NormalEquations eq = internal::AccumulateNormalEquations(src_n, dst_n, weights);
+  const NormalEquations eq = AccumulateNormalEquations(src_n, dst_n, weights);
   // B1 = diag(P, P) (Eq. 22): singular exactly when the weighted source points are collinear.
   const Eigen::LDLT<Eigen::Matrix3d> P_ldlt(eq.P);
   constexpr double kMinPivotRatio = 1e-12;
   const Eigen::Vector3d pivots = P_ldlt.vectorD();
   if (P_ldlt.info() != Eigen::Success ||
       !(pivots.minCoeff() > kMinPivotRatio * pivots.cwiseAbs().maxCoeff()) ||
-      internal::AreCollinear(src_n, weights)) {
-    return internal::SolverFailure(Status::kDegenerateConfiguration,
-                                   "B1 is singular: the weighted source points are collinear",
-                                   num_points);
+      AreCollinear(src_n, weights)) {
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         "B1 is singular: the weighted source points are collinear", num_points);
   }
   // Eq. (23)-(24): h12 = -B1^-1 B2 h3 = [P^-1 Qx; P^-1 Qy] h3 and the Schur complement
   // B3 - B2^T B1^-1 B2 = R - Qx P^-1 Qx - Qy P^-1 Qy.
@@ -125,9 +126,10 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   const Eigen::Vector3d schur_eig =
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly).eigenvalues();
   if (!(schur_eig[1] > kMinRankRatio * eq.R.trace())) {
-    return internal::SolverFailure(
+    return SolverFailure(
         Status::kDegenerateConfiguration,
-        "rank(A) < 8: fewer than 4 distinct correspondences in general position", num_points);
+        "rank(A) < 8: fewer than 4 distinct " + weighted + "correspondences in general position",
+        num_points);
   }
   const Eigen::Matrix3d M = S1.inverse() * schur;  // Eq. (24).
 
@@ -138,8 +140,8 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   // among several candidates (possible only through rounding) by the smallest cost.
   const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
   if (eig.info() != Eigen::Success) {
-    return internal::SolverFailure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed",
-                                   num_points);
+    return SolverFailure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed",
+                         num_points);
   }
   constexpr double kMaxImaginaryRatio = 1e-9;
   double best_cost = std::numeric_limits<double>::infinity();
@@ -159,11 +161,12 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
     }
   }
   if (!(h3_constraint > 0.0)) {
-    return internal::SolverFailure(
-        Status::kNoPositiveEigenvalue,
-        "no eigenvector of M satisfies h3^T S1 h3 > 0 (Lemma 1 violated; the data "
-        "are degenerate)",
-        num_points);
+    return SolverFailure(Status::kNoPositiveEigenvalue,
+                         style == MessageStyle::kIrlsStep
+                             ? "no eigenvector of M satisfies h3^T S1 h3 > 0"
+                             : "no eigenvector of M satisfies h3^T S1 h3 > 0 (Lemma 1 violated; "
+                               "the data are degenerate)",
+                         num_points);
   }
   h3 /= std::sqrt(h3_constraint);  // Scale so that h^T S h = 1 (Eq. 21).
   Eigen::Matrix<double, 9, 1> h;
@@ -176,14 +179,61 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   result.algebraic_cost = std::max(0.0, best_cost);
   result.constraint_enforced = true;
   result.constraint_value = h3.dot(S1 * h3) / h.squaredNorm();
-  result.ellipse = fit.ellipse;
+  result.ellipse = ellipse;
   result.H_dst_from_src =
-      NormalizeHomographyScale(DenormalizeHomography(internal::MatrixFromRows(h), T_src, *T_dst));
+      NormalizeHomographyScale(DenormalizeHomography(MatrixFromRows(h), T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
-    return internal::SolverFailure(Status::kDegenerateConfiguration,
-                                   "the ConvexDLT solution is not finite", num_points);
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         style == MessageStyle::kIrlsStep ? "the weighted solution is not finite"
+                                                          : "the ConvexDLT solution is not finite",
+                         num_points);
   }
   return result;
+}
+
+}  // namespace internal
+
+HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
+                                                std::span<const Point2> dst,
+                                                std::span<const double> weights,
+                                                const ConvexDltOptions& options,
+                                                HomographySolverWorkspace* workspace) {
+  CONVEXSTITCH_CHECK(workspace != nullptr, "workspace must not be null");
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  int num_points = 0;
+  std::string message;
+  const Status status =
+      internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
+  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
+
+  // n = 4: rank(B) = 8 and lambda_+ = 0, so Eq. (21) reduces to the DLT null vector and the
+  // constraint cannot be enforced (Sec. 5.2). Four points are the corners of a quadrilateral
+  // that need not be convex, so this is a property of the data, not a shortcoming.
+  if (num_points == 4) return internal::SolveConvexDltFourPoints(src, dst, weights);
+
+  // Sec. 4.2: the ellipse that defines the constraint, fitted to all source points by default.
+  std::span<const double> fit_weights;
+  if (options.fit_to_weighted_inliers && !weights.empty()) {
+    std::vector<double>& w01 = workspace->fit_weights;
+    w01.resize(weights.size());
+    for (size_t i = 0; i < weights.size(); ++i) w01[i] = weights[i] > 0.5 ? 1.0 : 0.0;
+    fit_weights = w01;
+  }
+  const EllipseFitResult fit = internal::FitConvexDltEllipse(src, fit_weights, options);
+  if (!fit.ok()) {
+    return internal::SolverFailure(fit.status, "ellipse fit failed: " + fit.message, num_points);
+  }
+  return internal::SolveConvexDltWithEllipse(src, dst, weights, fit.ellipse, num_points, workspace,
+                                             internal::MessageStyle::kSolver);
+}
+
+HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
+                                                std::span<const Point2> dst,
+                                                std::span<const double> weights,
+                                                const ConvexDltOptions& options) {
+  HomographySolverWorkspace workspace;
+  return SolveHomographyConvexDlt(src, dst, weights, options, &workspace);
 }
 
 }  // namespace convexstitch

@@ -5,6 +5,7 @@
 
 #include "convexstitch/geometry/normalization.h"
 #include "estimation/solvers/linear_system.h"
+#include "estimation/solvers/solver_core.h"
 
 namespace convexstitch {
 namespace {
@@ -73,45 +74,48 @@ HomographySolverResult SolveHomography4Point(std::span<const Point2> src,
   return result;
 }
 
-HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
-                                          std::span<const Point2> dst,
-                                          std::span<const double> weights) {
-  int num_points = 0;
-  std::string message;
-  const Status status =
-      internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
-  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
+namespace internal {
 
+HomographySolverResult SolveDltValidated(std::span<const Point2> src,
+                                         std::span<const Point2> dst,
+                                         std::span<const double> weights,
+                                         int num_points,
+                                         HomographySolverWorkspace* workspace,
+                                         MessageStyle style) {
+  const std::string weighted = style == MessageStyle::kIrlsStep ? "weighted " : "";
   const std::optional<Eigen::Matrix3d> T_src = HartleyNormalization(src, weights);
   const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
   if (!T_src || !T_dst) {
-    return internal::SolverFailure(
+    return SolverFailure(
         Status::kDegenerateConfiguration,
-        std::string("all ") + (!T_src ? "source" : "destination") + " points coincide", num_points);
+        "all " + weighted + (!T_src ? "source" : "destination") + " points coincide", num_points);
   }
-  const Points2 src_n = TransformPoints(*T_src, src);
-  const Points2 dst_n = TransformPoints(*T_dst, dst);
-  const bool src_collinear = internal::AreCollinear(src_n, weights);
-  if (src_collinear || internal::AreCollinear(dst_n, weights)) {
-    return internal::SolverFailure(
+  Points2& src_n = workspace->src_normalized;
+  Points2& dst_n = workspace->dst_normalized;
+  TransformInto(*T_src, src, &src_n);
+  TransformInto(*T_dst, dst, &dst_n);
+  const bool src_collinear = AreCollinear(src_n, weights);
+  if (src_collinear || AreCollinear(dst_n, weights)) {
+    return SolverFailure(
         Status::kDegenerateConfiguration,
-        std::string("the ") + (src_collinear ? "source" : "destination") + " points are collinear",
+        "the " + weighted + (src_collinear ? "source" : "destination") + " points are collinear",
         num_points);
   }
-  const internal::NormalEquations eq = internal::AccumulateNormalEquations(src_n, dst_n, weights);
+  const NormalEquations eq = AccumulateNormalEquations(src_n, dst_n, weights);
   // Eq. (3): h = eigenvector of B with the smallest eigenvalue.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(eq.Full());
   if (eig.info() != Eigen::Success) {
-    return internal::SolverFailure(Status::kDegenerateConfiguration,
-                                   "eigen-decomposition of B failed", num_points);
+    return SolverFailure(Status::kDegenerateConfiguration, "eigen-decomposition of B failed",
+                         num_points);
   }
   // rank(B) must be 8: with fewer than 4 distinct correspondences in general position (e.g.
   // three matches repeated) the null space has more than one dimension and h is arbitrary.
   constexpr double kMinRankRatio = 1e-12;
   if (!(eig.eigenvalues()[1] > kMinRankRatio * eig.eigenvalues()[8])) {
-    return internal::SolverFailure(
+    return SolverFailure(
         Status::kDegenerateConfiguration,
-        "rank(A) < 8: fewer than 4 distinct correspondences in general position", num_points);
+        "rank(A) < 8: fewer than 4 distinct " + weighted + "correspondences in general position",
+        num_points);
   }
   const Eigen::Matrix<double, 9, 1> h = eig.eigenvectors().col(0);
   HomographySolverResult result;
@@ -120,12 +124,37 @@ HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
   result.num_points = num_points;
   result.algebraic_cost = eig.eigenvalues()[0];
   result.H_dst_from_src =
-      NormalizeHomographyScale(DenormalizeHomography(internal::MatrixFromRows(h), *T_src, *T_dst));
+      NormalizeHomographyScale(DenormalizeHomography(MatrixFromRows(h), *T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
-    return internal::SolverFailure(Status::kDegenerateConfiguration,
-                                   "the DLT solution is not finite", num_points);
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         style == MessageStyle::kIrlsStep ? "the weighted solution is not finite"
+                                                          : "the DLT solution is not finite",
+                         num_points);
   }
   return result;
+}
+
+}  // namespace internal
+
+HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
+                                          std::span<const Point2> dst,
+                                          std::span<const double> weights,
+                                          HomographySolverWorkspace* workspace) {
+  CONVEXSTITCH_CHECK(workspace != nullptr, "workspace must not be null");
+  int num_points = 0;
+  std::string message;
+  const Status status =
+      internal::ValidateCorrespondences(src, dst, weights, 4, &num_points, &message);
+  if (status != Status::kOk) return internal::SolverFailure(status, message, num_points);
+  return internal::SolveDltValidated(src, dst, weights, num_points, workspace,
+                                     internal::MessageStyle::kSolver);
+}
+
+HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
+                                          std::span<const Point2> dst,
+                                          std::span<const double> weights) {
+  HomographySolverWorkspace workspace;
+  return SolveHomographyDlt(src, dst, weights, &workspace);
 }
 
 }  // namespace convexstitch

@@ -102,6 +102,13 @@ bool AreCollinear(std::span<const Point2> points, std::span<const double> weight
   return !(eig[1] > 0.0) || !(eig[0] > kCollinearEigenRatio * eig[1]);
 }
 
+void TransformInto(const Eigen::Matrix3d& T, std::span<const Point2> points, Points2* out) {
+  const Eigen::Matrix2d A = T.topLeftCorner<2, 2>();
+  const Eigen::Vector2d t = T.topRightCorner<2, 1>();
+  out->resize(points.size());
+  for (size_t i = 0; i < points.size(); ++i) (*out)[i] = A * points[i] + t;
+}
+
 HomographySolverResult SolverFailure(Status status, std::string message, int num_points) {
   HomographySolverResult result;
   result.status = status;

@@ -49,6 +49,11 @@ Status ValidateCorrespondences(std::span<const Point2> src,
 // eigenvalue of their 2x2 scatter is below 1e-12 of the larger one.
 bool AreCollinear(std::span<const Point2> points, std::span<const double> weights);
 
+// T applied to every point into *out (resized to points.size(); no allocation once its capacity
+// suffices). The arithmetic of TransformPoints (geometry/normalization.h), so the results agree
+// bit for bit.
+void TransformInto(const Eigen::Matrix3d& T, std::span<const Point2> points, Points2* out);
+
 // A result carrying only a failure status, its message and the number of weighted points.
 HomographySolverResult SolverFailure(Status status, std::string message, int num_points);
 

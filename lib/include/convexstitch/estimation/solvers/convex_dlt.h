@@ -8,6 +8,7 @@
 #include <string>
 
 #include "convexstitch/estimation/solvers/solver_result.h"
+#include "convexstitch/estimation/solvers/solver_workspace.h"
 #include "convexstitch/geometry/ellipse_fit.h"
 #include "convexstitch/geometry/homography.h"
 
@@ -39,5 +40,15 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
                                                 std::span<const Point2> dst,
                                                 std::span<const double> weights = {},
                                                 const ConvexDltOptions& options = {});
+
+// The same solve with caller-owned scratch buffers (see HomographySolverWorkspace): the result
+// is bit-identical to the overload above; only the allocations differ (the ellipse fit still
+// allocates its convex hull). `workspace` must not be null and must not be used by another
+// thread during the call.
+HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
+                                                std::span<const Point2> dst,
+                                                std::span<const double> weights,
+                                                const ConvexDltOptions& options,
+                                                HomographySolverWorkspace* workspace);
 
 }  // namespace convexstitch

@@ -7,6 +7,7 @@
 #include <span>
 
 #include "convexstitch/estimation/solvers/solver_result.h"
+#include "convexstitch/estimation/solvers/solver_workspace.h"
 #include "convexstitch/geometry/homography.h"
 
 namespace convexstitch {
@@ -24,5 +25,13 @@ HomographySolverResult SolveHomography4Point(std::span<const Point2> src,
 HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
                                           std::span<const Point2> dst,
                                           std::span<const double> weights = {});
+
+// The same solve with caller-owned scratch buffers (see HomographySolverWorkspace): the result
+// is bit-identical to the overload above; only the allocations differ. `workspace` must not be
+// null and must not be used by another thread during the call.
+HomographySolverResult SolveHomographyDlt(std::span<const Point2> src,
+                                          std::span<const Point2> dst,
+                                          std::span<const double> weights,
+                                          HomographySolverWorkspace* workspace);
 
 }  // namespace convexstitch
