@@ -5,13 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <optional>
+#include <string>
+#include <vector>
 
-#include "convexstitch/estimation/solvers/dlt.h"
-#include "convexstitch/geometry/conic.h"
+#include "convexstitch/estimation/solvers/solver_workspace.h"
 #include "convexstitch/geometry/ellipse_fit.h"
-#include "convexstitch/geometry/normalization.h"
-#include "estimation/solvers/linear_system.h"
+#include "convexstitch/geometry/homography.h"
+#include "estimation/solvers/solver_core.h"
 
 namespace convexstitch {
 namespace {
@@ -50,21 +50,6 @@ struct InlierStats {
   double std_dev = 0.0;  // Population standard deviation (divides by count).
 };
 
-// The source normalization of ConvexDLT (Sec. 5.1): ellipse centre to the origin, r_a = 1.
-Eigen::Matrix3d EllipseNormalization(const Ellipse& e) {
-  const double s = 1.0 / e.semi_major;
-  Eigen::Matrix3d T;
-  T << s, 0.0, -s * e.center.x(), 0.0, s, -s * e.center.y(), 0.0, 0.0, 1.0;
-  return T;
-}
-
-// In-place version of TransformPoints (same arithmetic, no allocation).
-void TransformInto(const Eigen::Matrix3d& T, std::span<const Point2> in, std::vector<Point2>* out) {
-  const Eigen::Matrix2d A = T.topLeftCorner<2, 2>();
-  const Eigen::Vector2d t = T.topRightCorner<2, 1>();
-  for (size_t i = 0; i < in.size(); ++i) (*out)[i] = A * in[i] + t;
-}
-
 struct SolveOutcome {
   Status status = Status::kOk;
   std::string message;
@@ -79,27 +64,21 @@ SolveOutcome SolveFailure(Status status, std::string message) {
   return out;
 }
 
-// The weighted linear solver of one IRLS step, with buffers allocated once per call.
-//
-// It computes exactly what SolveHomographyDlt / SolveHomographyConvexDlt compute for the same
-// weights (the same normalizations, checks and eigen-solves, in the same order), but without
-// their per-call allocations and, for ConvexDLT, without refitting the ellipse when its point
-// set has not changed: with fit_to_weighted_inliers = false the ellipse (an O(n log n) hull and
-// rotating calipers) is fitted once to all source points, and with true it is refitted only
-// when the set of points with weight > 0.5 changes. Inputs were validated by the caller
-// (finite, sizes equal, weights finite and >= 0).
+// The weighted linear solve of one IRLS step: the library's DLT / ConvexDLT solvers
+// (estimation/solvers/solver_core.h), called with one workspace for the whole estimation so
+// that the steps do not allocate. For ConvexDLT it also keeps the ellipse across steps while its
+// point set does not change: with fit_to_weighted_inliers = false the ellipse (an O(n log n)
+// hull and rotating calipers) is fitted once to all source points, and with true it is refitted
+// only when the set of points with weight > 0.5 changes. The fit is deterministic, so this
+// computes exactly what SolveHomographyConvexDlt computes on the same weights. Inputs were
+// validated by the caller (finite, sizes equal, weights finite and >= 0).
 class StepSolver {
  public:
   StepSolver(std::span<const Point2> src,
              std::span<const Point2> dst,
              LinearSolver solver,
              const ConvexDltOptions& convex_dlt)
-      : src_(src),
-        dst_(dst),
-        solver_(solver),
-        convex_dlt_(convex_dlt),
-        src_n_(src.size()),
-        dst_n_(dst.size()) {
+      : src_(src), dst_(dst), solver_(solver), convex_dlt_(convex_dlt), workspace_(src.size()) {
     if (solver_ == LinearSolver::kConvexDlt && convex_dlt_.fit_to_weighted_inliers) {
       fit_weights_.assign(src.size(), 0.0);
     }
@@ -113,43 +92,25 @@ class StepSolver {
                           "need at least 4 correspondences with positive weight, got " +
                               std::to_string(num_points));
     }
-    return solver_ == LinearSolver::kDlt ? SolveDlt(weights) : SolveConvexDlt(weights, num_points);
+    if (solver_ == LinearSolver::kDlt) {
+      return Finish(internal::SolveDltValidated(src_, dst_, weights, num_points, &workspace_,
+                                                internal::MessageStyle::kIrlsStep));
+    }
+    if (num_points == 4) {
+      // rank(B) = 8: ConvexDLT coincides with the DLT (Sec. 5.2). The minimal solver's H is
+      // brought to unit scale once more here, as this step always did.
+      const HomographySolverResult r = internal::SolveConvexDltFourPoints(src_, dst_, weights);
+      if (!r.ok()) return SolveFailure(r.status, r.message);
+      return Finish(NormalizeHomographyScale(r.H_dst_from_src));
+    }
+    SolveOutcome ellipse = UpdateEllipse(weights);
+    if (!ellipse.ok()) return ellipse;
+    return Finish(internal::SolveConvexDltWithEllipse(
+        src_, dst_, weights, ellipse_, num_points, &workspace_, internal::MessageStyle::kIrlsStep));
   }
 
  private:
-  SolveOutcome SolveDlt(std::span<const double> weights) {
-    const std::optional<Eigen::Matrix3d> T_src = HartleyNormalization(src_, weights);
-    const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst_, weights);
-    if (!T_src || !T_dst) {
-      return SolveFailure(
-          Status::kDegenerateConfiguration,
-          std::string("all weighted ") + (!T_src ? "source" : "destination") + " points coincide");
-    }
-    TransformInto(*T_src, src_, &src_n_);
-    TransformInto(*T_dst, dst_, &dst_n_);
-    const bool src_collinear = internal::AreCollinear(src_n_, weights);
-    if (src_collinear || internal::AreCollinear(dst_n_, weights)) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          std::string("the weighted ") +
-                              (src_collinear ? "source" : "destination") + " points are collinear");
-    }
-    const internal::NormalEquations eq =
-        internal::AccumulateNormalEquations(src_n_, dst_n_, weights);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(eq.Full());
-    if (eig.info() != Eigen::Success) {
-      return SolveFailure(Status::kDegenerateConfiguration, "eigen-decomposition of B failed");
-    }
-    constexpr double kMinRankRatio = 1e-12;  // As SolveHomographyDlt.
-    if (!(eig.eigenvalues()[1] > kMinRankRatio * eig.eigenvalues()[8])) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          "rank(A) < 8: fewer than 4 distinct weighted correspondences in "
-                          "general position");
-    }
-    const Eigen::Matrix<double, 9, 1> h = eig.eigenvectors().col(0);
-    return Finish(DenormalizeHomography(internal::MatrixFromRows(h), *T_src, *T_dst));
-  }
-
-  // Refits the ellipse if its point set changed; on success src_n_, S1_ are current.
+  // Refits the ellipse if its point set changed; on success ellipse_ is current.
   SolveOutcome UpdateEllipse(std::span<const double> weights) {
     bool changed = !have_ellipse_;
     if (convex_dlt_.fit_to_weighted_inliers) {
@@ -163,118 +124,26 @@ class StepSolver {
     }
     if (!changed) return {};
     have_ellipse_ = false;
-    const std::span<const double> fw = fit_weights_;
-    EllipseFitResult fit = FitEllipse(src_, convex_dlt_.fit, fw);
-    if (!fit.ok() && convex_dlt_.fit == EllipseFitMethod::kMinQuad &&
-        convex_dlt_.fallback_to_minrect && fit.status == Status::kDegenerateConfiguration &&
-        fit.num_hull_vertices == 3) {
-      fit = FitEllipse(src_, EllipseFitMethod::kMinRect, fw);
-    }
+    const EllipseFitResult fit = internal::FitConvexDltEllipse(src_, fit_weights_, convex_dlt_);
     if (!fit.ok()) {
       // Force a refit next time (the failed set is not cached).
       if (convex_dlt_.fit_to_weighted_inliers)
         std::fill(fit_weights_.begin(), fit_weights_.end(), -1.0);
       return SolveFailure(fit.status, "ellipse fit failed: " + fit.message);
     }
-    T_src_ = EllipseNormalization(fit.ellipse);
-    TransformInto(T_src_, src_, &src_n_);
-    Ellipse ellipse_n;
-    ellipse_n.center = Point2::Zero();
-    ellipse_n.semi_major = 1.0;
-    ellipse_n.semi_minor = fit.ellipse.semi_minor / fit.ellipse.semi_major;
-    ellipse_n.angle_rad = fit.ellipse.angle_rad;
-    S1_ = EllipseConstraintMatrix(ConicFromEllipse(ellipse_n));
-    S1_inverse_ = S1_.inverse();
+    ellipse_ = fit.ellipse;
     have_ellipse_ = true;
     return {};
   }
 
-  SolveOutcome SolveConvexDlt(std::span<const double> weights, int num_points) {
-    if (num_points == 4) {
-      // rank(B) = 8: ConvexDLT coincides with the DLT (Sec. 5.2); rare, so allocation is fine.
-      Points2 src4, dst4;
-      for (size_t i = 0; i < src_.size(); ++i) {
-        if (weights[i] == 0.0) continue;
-        src4.push_back(src_[i]);
-        dst4.push_back(dst_[i]);
-      }
-      const HomographySolverResult r = SolveHomography4Point(src4, dst4);
-      if (!r.ok()) return SolveFailure(r.status, r.message);
-      return Finish(r.H_dst_from_src);
-    }
-    SolveOutcome ellipse = UpdateEllipse(weights);
-    if (!ellipse.ok()) return ellipse;
-
-    const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst_, weights);
-    if (!T_dst) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          "all weighted destination points coincide");
-    }
-    TransformInto(*T_dst, dst_, &dst_n_);
-    if (internal::AreCollinear(dst_n_, weights)) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          "the weighted destination points are collinear");
-    }
-    const internal::NormalEquations eq =
-        internal::AccumulateNormalEquations(src_n_, dst_n_, weights);
-    const Eigen::LDLT<Eigen::Matrix3d> P_ldlt(eq.P);
-    constexpr double kMinPivotRatio = 1e-12;  // As SolveHomographyConvexDlt.
-    const Eigen::Vector3d pivots = P_ldlt.vectorD();
-    if (P_ldlt.info() != Eigen::Success ||
-        !(pivots.minCoeff() > kMinPivotRatio * pivots.cwiseAbs().maxCoeff()) ||
-        internal::AreCollinear(src_n_, weights)) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          "B1 is singular: the weighted source points are collinear");
-    }
-    // Eq. (23)-(24).
-    const Eigen::Matrix3d PinvQx = P_ldlt.solve(eq.Qx);
-    const Eigen::Matrix3d PinvQy = P_ldlt.solve(eq.Qy);
-    Eigen::Matrix3d schur = eq.R - eq.Qx * PinvQx - eq.Qy * PinvQy;
-    schur = 0.5 * (schur + schur.transpose()).eval();
-    constexpr double kMinRankRatio = 1e-10;
-    const Eigen::Vector3d schur_eig =
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(schur, Eigen::EigenvaluesOnly).eigenvalues();
-    if (!(schur_eig[1] > kMinRankRatio * eq.R.trace())) {
-      return SolveFailure(Status::kDegenerateConfiguration,
-                          "rank(A) < 8: fewer than 4 distinct weighted correspondences in "
-                          "general position");
-    }
-    const Eigen::Matrix3d M = S1_inverse_ * schur;
-    const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
-    if (eig.info() != Eigen::Success) {
-      return SolveFailure(Status::kNoPositiveEigenvalue, "eigen-decomposition of M failed");
-    }
-    // The eigenvector with h3^T S1 h3 > 0 (Lemma 1), smallest cost among rounding duplicates.
-    constexpr double kMaxImaginaryRatio = 1e-9;
-    double best_cost = kInf;
-    Eigen::Vector3d h3 = Eigen::Vector3d::Zero();
-    double h3_constraint = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3cd v = eig.eigenvectors().col(k);
-      if (v.imag().norm() > kMaxImaginaryRatio * v.real().norm()) continue;
-      const Eigen::Vector3d candidate = v.real().normalized();
-      const double constraint = candidate.dot(S1_ * candidate);
-      if (!(constraint > 0.0)) continue;
-      const double cost = candidate.dot(schur * candidate) / constraint;
-      if (cost < best_cost) {
-        best_cost = cost;
-        h3 = candidate;
-        h3_constraint = constraint;
-      }
-    }
-    if (!(h3_constraint > 0.0)) {
-      return SolveFailure(Status::kNoPositiveEigenvalue,
-                          "no eigenvector of M satisfies h3^T S1 h3 > 0");
-    }
-    h3 /= std::sqrt(h3_constraint);
-    Eigen::Matrix<double, 9, 1> h;
-    h << PinvQx * h3, PinvQy * h3, h3;
-    return Finish(DenormalizeHomography(internal::MatrixFromRows(h), T_src_, *T_dst));
+  // The step's model, or a failure for a non-finite or zero one.
+  static SolveOutcome Finish(const HomographySolverResult& r) {
+    if (!r.ok()) return SolveFailure(r.status, r.message);
+    return Finish(r.H_dst_from_src);
   }
-
   static SolveOutcome Finish(const Eigen::Matrix3d& H) {
     SolveOutcome out;
-    out.H = NormalizeHomographyScale(H);
+    out.H = H;
     if (!out.H.allFinite() || !(out.H.norm() > 0.0)) {
       return SolveFailure(Status::kDegenerateConfiguration, "the weighted solution is not finite");
     }
@@ -285,14 +154,11 @@ class StepSolver {
   std::span<const Point2> dst_;
   LinearSolver solver_;
   ConvexDltOptions convex_dlt_;
-  std::vector<Point2> src_n_;
-  std::vector<Point2> dst_n_;
+  HomographySolverWorkspace workspace_;
   // ConvexDLT ellipse cache. fit_weights_ stays empty when fitting to all points.
   std::vector<double> fit_weights_;
   bool have_ellipse_ = false;
-  Eigen::Matrix3d T_src_ = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d S1_ = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d S1_inverse_ = Eigen::Matrix3d::Identity();
+  Ellipse ellipse_;
 };
 
 // Residuals of H per `type` into *residuals (one pass, no allocation), and the statistics of
