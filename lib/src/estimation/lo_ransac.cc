@@ -17,7 +17,9 @@
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/estimation/rng.h"
+#include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
+#include "convexstitch/estimation/solvers/solver_workspace.h"
 #include "convexstitch/geometry/checks.h"
 
 namespace convexstitch {
@@ -64,8 +66,8 @@ inline double SquaredTransferError(const ModelCoefficients& h,
 }
 
 // Context shared by the sampling loop, the local optimization and the final re-fit. All
-// buffers are sized once per call so that the hot loop does not allocate (the solvers
-// themselves still allocate their small internal buffers).
+// buffers, including the solvers' workspace, are sized once per call so that the hot loop does
+// not allocate (the ConvexDLT ellipse fit still allocates its hull).
 class LoRansac {
  public:
   LoRansac(std::span<const Point2> src, std::span<const Point2> dst, const LoRansacOptions& options)
@@ -81,6 +83,7 @@ class LoRansac {
     lo_pool_.reserve(src.size());
     subset_src_.resize(src.size());
     subset_dst_.resize(src.size());
+    workspace_.Reserve(src.size());
   }
 
   // Runs the sampling loop; false when no minimal sample gave a model.
@@ -220,13 +223,13 @@ class LoRansac {
 
   // The LO solver on the first m entries of the subset buffers. The ConvexDLT ellipse is
   // thereby fitted to the subset's source points (the points the solver is given, Sec. 4.2).
-  HomographySolverResult SolveLo(int m) const {
+  HomographySolverResult SolveLo(int m) {
     const std::span<const Point2> s(subset_src_.data(), static_cast<size_t>(m));
     const std::span<const Point2> d(subset_dst_.data(), static_cast<size_t>(m));
     if (options_.lo_solver == LinearSolver::kConvexDlt) {
-      return SolveHomographyConvexDlt(s, d, {}, options_.convex_dlt);
+      return SolveHomographyConvexDlt(s, d, {}, options_.convex_dlt, &workspace_);
     }
-    return SolveHomographyDlt(s, d);
+    return SolveHomographyDlt(s, d, {}, &workspace_);
   }
 
   // Inner LO-RANSAC (Chum et al. 2003; sizes of Sec. 6.2): each inner iteration fits the LO
@@ -285,6 +288,7 @@ class LoRansac {
   std::vector<int> lo_pool_;         // Permutation of best_inliers_ for LO subsets.
   Points2 subset_src_;               // LO / re-fit inputs (first k entries used).
   Points2 subset_dst_;
+  HomographySolverWorkspace workspace_;  // Scratch of the LO / re-fit solves.
 
   bool have_model_ = false;
   Eigen::Matrix3d best_H_ = Eigen::Matrix3d::Zero();
