@@ -105,12 +105,15 @@ class StepSolver {
     }
     SolveOutcome ellipse = UpdateEllipse(weights);
     if (!ellipse.ok()) return ellipse;
-    return Finish(internal::SolveConvexDltWithEllipse(
-        src_, dst_, weights, ellipse_, num_points, &workspace_, internal::MessageStyle::kIrlsStep));
+    const HomographySolverResult r =
+        internal::SolveConvexDltInFrame(src_, dst_, weights, frame_, num_points, src_normalized_,
+                                        &workspace_, internal::MessageStyle::kIrlsStep);
+    src_normalized_ = true;  // The workspace holds T_src src whatever the outcome.
+    return Finish(r);
   }
 
  private:
-  // Refits the ellipse if its point set changed; on success ellipse_ is current.
+  // Refits the ellipse if its point set changed; on success frame_ is current.
   SolveOutcome UpdateEllipse(std::span<const double> weights) {
     bool changed = !have_ellipse_;
     if (convex_dlt_.fit_to_weighted_inliers) {
@@ -131,7 +134,8 @@ class StepSolver {
         std::fill(fit_weights_.begin(), fit_weights_.end(), -1.0);
       return SolveFailure(fit.status, "ellipse fit failed: " + fit.message);
     }
-    ellipse_ = fit.ellipse;
+    frame_ = internal::MakeConvexDltFrame(fit.ellipse);
+    src_normalized_ = false;
     have_ellipse_ = true;
     return {};
   }
@@ -158,7 +162,9 @@ class StepSolver {
   // ConvexDLT ellipse cache. fit_weights_ stays empty when fitting to all points.
   std::vector<double> fit_weights_;
   bool have_ellipse_ = false;
-  Ellipse ellipse_;
+  internal::ConvexDltFrame frame_;
+  // workspace_.src_normalized holds frame_.T_src src (only ConvexDLT writes it here).
+  bool src_normalized_ = false;
 };
 
 // Residuals of H per `type` into *residuals (one pass, no allocation), and the statistics of

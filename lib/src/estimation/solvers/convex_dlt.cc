@@ -67,39 +67,47 @@ EllipseFitResult FitConvexDltEllipse(std::span<const Point2> src,
   return fit;
 }
 
-HomographySolverResult SolveConvexDltWithEllipse(std::span<const Point2> src,
-                                                 std::span<const Point2> dst,
-                                                 std::span<const double> weights,
-                                                 const Ellipse& ellipse,
-                                                 int num_points,
-                                                 HomographySolverWorkspace* workspace,
-                                                 MessageStyle style) {
-  const std::string weighted = style == MessageStyle::kIrlsStep ? "weighted " : "";
-  // Sec. 5.1 normalization of the source; Hartley normalization of the destination. An
-  // affine T_dst leaves the third row of T_dst H T_src^-1 unchanged, so it does not interact
-  // with the constraint, which involves h3 only.
-  const Eigen::Matrix3d T_src = EllipseNormalization(ellipse);
-  const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
-  if (!T_dst) {
-    return SolverFailure(Status::kDegenerateConfiguration,
-                         "all " + weighted + "destination points coincide", num_points);
-  }
-  Points2& src_n = workspace->src_normalized;
-  Points2& dst_n = workspace->dst_normalized;
-  TransformInto(T_src, src, &src_n);
-  TransformInto(*T_dst, dst, &dst_n);
-  if (AreCollinear(dst_n, weights)) {
-    return SolverFailure(Status::kDegenerateConfiguration,
-                         "the " + weighted + "destination points are collinear", num_points);
-  }
-
+ConvexDltFrame MakeConvexDltFrame(const Ellipse& ellipse) {
+  ConvexDltFrame frame;
+  frame.ellipse = ellipse;
+  frame.T_src = EllipseNormalization(ellipse);
   // S1 of the normalized ellipse (Eq. 19: d = e = 0).
   Ellipse ellipse_n;
   ellipse_n.center = Point2::Zero();
   ellipse_n.semi_major = 1.0;
   ellipse_n.semi_minor = ellipse.semi_minor / ellipse.semi_major;
   ellipse_n.angle_rad = ellipse.angle_rad;
-  const Eigen::Matrix3d S1 = EllipseConstraintMatrix(ConicFromEllipse(ellipse_n));
+  frame.S1 = EllipseConstraintMatrix(ConicFromEllipse(ellipse_n));
+  frame.S1_inverse = frame.S1.inverse();
+  return frame;
+}
+
+HomographySolverResult SolveConvexDltInFrame(std::span<const Point2> src,
+                                             std::span<const Point2> dst,
+                                             std::span<const double> weights,
+                                             const ConvexDltFrame& frame,
+                                             int num_points,
+                                             bool src_normalized_current,
+                                             HomographySolverWorkspace* workspace,
+                                             MessageStyle style) {
+  const std::string weighted = style == MessageStyle::kIrlsStep ? "weighted " : "";
+  Points2& src_n = workspace->src_normalized;
+  Points2& dst_n = workspace->dst_normalized;
+  // Sec. 5.1 normalization of the source; Hartley normalization of the destination. An
+  // affine T_dst leaves the third row of T_dst H T_src^-1 unchanged, so it does not interact
+  // with the constraint, which involves h3 only.
+  if (!src_normalized_current) TransformInto(frame.T_src, src, &src_n);
+  const std::optional<Eigen::Matrix3d> T_dst = HartleyNormalization(dst, weights);
+  if (!T_dst) {
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         "all " + weighted + "destination points coincide", num_points);
+  }
+  TransformInto(*T_dst, dst, &dst_n);
+  if (AreCollinear(dst_n, weights)) {
+    return SolverFailure(Status::kDegenerateConfiguration,
+                         "the " + weighted + "destination points are collinear", num_points);
+  }
+  const Eigen::Matrix3d& S1 = frame.S1;
 
   const NormalEquations eq = AccumulateNormalEquations(src_n, dst_n, weights);
   // B1 = diag(P, P) (Eq. 22): singular exactly when the weighted source points are collinear.
@@ -131,7 +139,7 @@ HomographySolverResult SolveConvexDltWithEllipse(std::span<const Point2> src,
         "rank(A) < 8: fewer than 4 distinct " + weighted + "correspondences in general position",
         num_points);
   }
-  const Eigen::Matrix3d M = S1.inverse() * schur;  // Eq. (24).
+  const Eigen::Matrix3d M = frame.S1_inverse * schur;  // Eq. (24).
 
   // Lemma 1: S1 has signature (+, -, -) and the Schur complement is positive semi-definite,
   // so exactly one eigenvector has h3^T S1 h3 > 0; its eigenvalue lambda = h^T B h is the
@@ -179,9 +187,9 @@ HomographySolverResult SolveConvexDltWithEllipse(std::span<const Point2> src,
   result.algebraic_cost = std::max(0.0, best_cost);
   result.constraint_enforced = true;
   result.constraint_value = h3.dot(S1 * h3) / h.squaredNorm();
-  result.ellipse = ellipse;
+  result.ellipse = frame.ellipse;
   result.H_dst_from_src =
-      NormalizeHomographyScale(DenormalizeHomography(MatrixFromRows(h), T_src, *T_dst));
+      NormalizeHomographyScale(DenormalizeHomography(MatrixFromRows(h), frame.T_src, *T_dst));
   if (!result.H_dst_from_src.allFinite()) {
     return SolverFailure(Status::kDegenerateConfiguration,
                          style == MessageStyle::kIrlsStep ? "the weighted solution is not finite"
@@ -224,8 +232,9 @@ HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,
   if (!fit.ok()) {
     return internal::SolverFailure(fit.status, "ellipse fit failed: " + fit.message, num_points);
   }
-  return internal::SolveConvexDltWithEllipse(src, dst, weights, fit.ellipse, num_points, workspace,
-                                             internal::MessageStyle::kSolver);
+  return internal::SolveConvexDltInFrame(src, dst, weights,
+                                         internal::MakeConvexDltFrame(fit.ellipse), num_points,
+                                         false, workspace, internal::MessageStyle::kSolver);
 }
 
 HomographySolverResult SolveHomographyConvexDlt(std::span<const Point2> src,

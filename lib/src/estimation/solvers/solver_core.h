@@ -4,6 +4,7 @@
 // can reuse one workspace and keep its ConvexDLT ellipse across steps (gnc.cc).
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 
 #include "convexstitch/estimation/solvers/convex_dlt.h"
@@ -41,14 +42,28 @@ EllipseFitResult FitConvexDltEllipse(std::span<const Point2> src,
                                      std::span<const double> fit_weights,
                                      const ConvexDltOptions& options);
 
-// Weighted ConvexDLT (Eqs. 21-24) given the fitted ellipse (in source pixels), on validated
-// input with num_points > 4.
-HomographySolverResult SolveConvexDltWithEllipse(std::span<const Point2> src,
-                                                 std::span<const Point2> dst,
-                                                 std::span<const double> weights,
-                                                 const Ellipse& ellipse,
-                                                 int num_points,
-                                                 HomographySolverWorkspace* workspace,
-                                                 MessageStyle style);
+// What ConvexDLT derives from the ellipse alone: the source normalization T_src of Sec. 5.1
+// (centre to the origin, r_a = 1) and S1 of the normalized ellipse (Eq. 19: d = e = 0) with its
+// inverse (Eq. 24). An iterative caller whose ellipse does not change computes it once.
+struct ConvexDltFrame {
+  Ellipse ellipse;  // In source pixels.
+  Eigen::Matrix3d T_src = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d S1 = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d S1_inverse = Eigen::Matrix3d::Identity();
+};
+ConvexDltFrame MakeConvexDltFrame(const Ellipse& ellipse);
+
+// Weighted ConvexDLT (Eqs. 21-24) in the frame of the fitted ellipse, on validated input with
+// num_points > 4. workspace->src_normalized is T_src applied to src after the call, whatever
+// its outcome; with src_normalized_current the caller asserts that it already holds that (an
+// earlier call with the same src and frame) and it is not recomputed.
+HomographySolverResult SolveConvexDltInFrame(std::span<const Point2> src,
+                                             std::span<const Point2> dst,
+                                             std::span<const double> weights,
+                                             const ConvexDltFrame& frame,
+                                             int num_points,
+                                             bool src_normalized_current,
+                                             HomographySolverWorkspace* workspace,
+                                             MessageStyle style);
 
 }  // namespace convexstitch::internal
