@@ -66,10 +66,11 @@ SolveOutcome SolveFailure(Status status, std::string message) {
 
 // The weighted linear solve of one IRLS step: the library's DLT / ConvexDLT solvers
 // (estimation/solvers/solver_core.h), called with one workspace for the whole estimation so
-// that the steps do not allocate. For ConvexDLT it also keeps the ellipse across steps while its
-// point set does not change: with fit_to_weighted_inliers = false the ellipse (an O(n log n)
-// hull and rotating calipers) is fitted once to all source points, and with true it is refitted
-// only when the set of points with weight > 0.5 changes. The fit is deterministic, so this
+// that the steps do not allocate. For ConvexDLT it also keeps the ellipse, its frame (T_src, S1,
+// S1^-1) and the normalized source points across steps while the ellipse's point set does not
+// change: with fit_to_weighted_inliers = false the ellipse (an O(n log n) hull and rotating
+// calipers) is fitted once to all source points, and with true it is refitted only when the set
+// of points with weight > 0.5 changes. The fit is deterministic, so this
 // computes exactly what SolveHomographyConvexDlt computes on the same weights. Inputs were
 // validated by the caller (finite, sizes equal, weights finite and >= 0).
 class StepSolver {
