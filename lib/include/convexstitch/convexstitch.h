@@ -17,6 +17,7 @@
 #include "convexstitch/estimation/solvers/convex_dlt.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/estimation/solvers/solver_result.h"
+#include "convexstitch/estimation/solvers/solver_workspace.h"
 #include "convexstitch/features/features.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/conic.h"
