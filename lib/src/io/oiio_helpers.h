@@ -152,7 +152,9 @@ inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
 //   PNG: a chunk's declared length (libpng zero-fills it; a 493-byte file with a tEXt chunk of
 //        1.6 GB);
 //   DPX: the user-data size (generic header, offset 32; OpenImageIO's reader resizes a vector
-//        to it; a 3 KB file declaring 4.3 GB).
+//        to it; a 3 KB file declaring 4.3 GB);
+//   OpenEXR: a header attribute's size (OpenEXR resizes a string to it; a 1 KB file took 9 s
+//        and 1.2 GB).
 // Only the headers are read (pread of a few bytes), never the data.
 inline std::string DeclaredLengthPastEnd(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -197,6 +199,37 @@ inline std::string DeclaredLengthPastEnd(const std::string& path) {
         why = path + ": cannot read image: corrupt DPX (user data of " + std::to_string(user_size) +
               " bytes," + file;
       }
+    }
+  } else if (size >= 8 && read_at(0, header, 8) && u32(header, false) == 20000630) {
+    // OpenEXR: magic 20000630, version (bit 12: multi-part), then per part a header of
+    // attributes "name\0type\0" + int32 size + value, ended by an empty name; multi-part files
+    // end the list of headers with an empty header. Names are at most 255 characters.
+    const bool multipart = (u32(header + 4, false) & 0x1000) != 0;
+    unsigned char buffer[520];
+    std::uint64_t pos = 8;
+    bool done = false;
+    while (!done && why.empty() && pos < size) {
+      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(520, size - pos));
+      if (!read_at(pos, buffer, n)) break;
+      const unsigned char* begin = buffer;
+      const unsigned char* end = buffer + n;
+      const auto* name_end = std::find(begin, end, 0);
+      if (name_end == end) break;  // Not a header the reader will accept; it says why.
+      if (name_end == begin) {     // An empty name: the end of a header (or of the headers).
+        pos += 1;
+        done = !multipart || (read_at(pos, buffer, 1) && buffer[0] == 0);
+        continue;
+      }
+      const auto* type_end = std::find(name_end + 1, end, 0);
+      if (type_end == end || end - type_end < 5) break;
+      const std::uint64_t length = u32(type_end + 1, false);
+      pos += static_cast<std::uint64_t>(type_end + 5 - begin);
+      if (length > size - pos) {
+        why = path + ": cannot read image: corrupt OpenEXR (attribute '" +
+              std::string(reinterpret_cast<const char*>(buffer)) + "' declares " +
+              std::to_string(length) + " bytes," + file;
+      }
+      pos += length;
     }
   }
   ::close(fd);
