@@ -18,6 +18,10 @@ function(convexstitch_add_test)
   target_compile_definitions(${ARG_NAME} PRIVATE
     CONVEXSTITCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CONVEXSTITCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  if(CONVEXSTITCH_SANITIZE)
+    # test::kSanitizerBuild (support/test_util.h): slow tests may shrink their sizes there.
+    target_compile_definitions(${ARG_NAME} PRIVATE CONVEXSTITCH_SANITIZER_BUILD=1)
+  endif()
   convexstitch_set_warnings(${ARG_NAME})
   gtest_discover_tests(${ARG_NAME} TEST_PREFIX "${ARG_MODULE}/" DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/solvers/dlt.h"
@@ -106,8 +107,14 @@ TEST(ConvexDlt, ConstraintHoldsOnArbitraryData) {
 // non-convex quadrilateral in most trials, ConvexDLT in (almost) none.
 TEST(ConvexDlt, Fig5ConfigurationRates) {
   // Measured with these seeds (300 trials): DLT 65% (phi 30) and 93% (phi 80) non-convex,
-  // ConvexDLT 5-8% for every fit. The bounds leave margin both ways.
+  // ConvexDLT 5-8% for every fit. The bounds leave margin both ways. (Prefixes of the trials are
+  // not a smaller version of this test: the first 100 give ConvexDLT 14% at phi 80.)
   constexpr int kTrials = 300;
+  // 97% of the time goes to Nspt's grid (perf). The sanitizer build, where this test took
+  // ~190-290 s, samples every 16th pixel instead of every 4th (62 x 62 instead of 250 x 250
+  // points per direction over 1000 x 1000 px): all trials, the same assertions, the mean
+  // transfer error estimated from 16x fewer grid points.
+  const NsptOptions nspt{.grid_step_px = test::kSanitizerBuild ? 16.0 : 4.0};
   constexpr double kMinDltNonConvexRate = 0.5;
   constexpr double kMaxConvexDltNonConvexRate = 0.12;
   for (double phi : {30.0, 80.0}) {
@@ -123,15 +130,21 @@ TEST(ConvexDlt, Fig5ConfigurationRates) {
       const HomographySolverResult dlt = SolveHomographyDlt(scene.src, scene.dst);
       ASSERT_TRUE(dlt.ok());
       dlt_bad += !MapsConvexPolygonToConvex(dlt.H_dst_from_src, rect.quad);
-      dlt_nspt += Nspt(scene.H_dst_from_src, dlt.H_dst_from_src, {1000, 1000}, {1000, 1000});
+      dlt_nspt += Nspt(scene.H_dst_from_src, dlt.H_dst_from_src, {1000, 1000}, {1000, 1000}, nspt);
       for (int k = 0; k < 3; ++k) {
         const HomographySolverResult r =
             SolveHomographyConvexDlt(scene.src, scene.dst, {}, WithFit(kFits[k]));
         ASSERT_TRUE(r.ok()) << r.message;
         convex_bad[k] += !MapsConvexPolygonToConvex(r.H_dst_from_src, rect.quad);
-        convex_nspt[k] += Nspt(scene.H_dst_from_src, r.H_dst_from_src, {1000, 1000}, {1000, 1000});
+        convex_nspt[k] +=
+            Nspt(scene.H_dst_from_src, r.H_dst_from_src, {1000, 1000}, {1000, 1000}, nspt);
       }
     }
+    std::printf(
+        "[ rates    ] phi %.0f, %d trials: non-convex DLT %d, ConvexDLT %d / %d / %d; mean NSPT "
+        "DLT %.4f, ConvexDLT %.4f / %.4f / %.4f\n",
+        phi, kTrials, dlt_bad, convex_bad[0], convex_bad[1], convex_bad[2], dlt_nspt / kTrials,
+        convex_nspt[0] / kTrials, convex_nspt[1] / kTrials, convex_nspt[2] / kTrials);
     SCOPED_TRACE("phi " + std::to_string(phi));
     EXPECT_GT(dlt_bad, kMinDltNonConvexRate * kTrials);
     for (int k = 0; k < 3; ++k) {
