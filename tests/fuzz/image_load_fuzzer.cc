@@ -1,7 +1,8 @@
 // libFuzzer target: image files of arbitrary bytes through the io module, the way the stitcher
 // reads its inputs: LoadImage at full resolution, LoadImage downscaled (the registration path,
 // with a small decode budget so that the strip decoder runs once it exists), and
-// ImageSourceCache::Open + ReadRegion of the whole image (the compositing path).
+// ImageSourceCache::Open + ReadRegion of the whole image (the compositing path; the read only
+// for files that LoadImage decoded, see CheckCache).
 //
 // Input layout: byte 0 selects the file name extension (kExtensions[byte % size]), the rest is
 // the file. The extension picks OpenImageIO's first reader, so each seed reaches the decoder of
@@ -154,8 +155,12 @@ void CheckCache(const std::string& path, const LoadImageResult& full) {
           std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(channels) + " vs " +
               Describe(full));
   }
+  // The whole-image read only for files that LoadImage decoded, as the stitcher reads regions
+  // only of inputs that loaded: on some corrupt files that LoadImage rejects in milliseconds, the
+  // cache spends a minute (a 437-byte TIFF declaring 6 x 64260 px: 55 s, mostly zero-filling
+  // buffers inside OpenImageIO; tests/fuzz/known/README.md).
   const double samples = static_cast<double>(w) * h * channels;
-  if (static_cast<double>(w) * h > kMaxInputMegapixels * 1e6 ||
+  if (!full.ok() || static_cast<double>(w) * h > kMaxInputMegapixels * 1e6 ||
       samples > static_cast<double>(kMaxRegionSamples)) {
     return;
   }
