@@ -154,7 +154,10 @@ inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
 //   DPX: the user-data size (generic header, offset 32; OpenImageIO's reader resizes a vector
 //        to it; a 3 KB file declaring 4.3 GB);
 //   OpenEXR: a header attribute's size (OpenEXR resizes a string to it; a 1 KB file took 9 s
-//        and 1.2 GB).
+//        and 1.2 GB);
+//   JPEG: the IPTC block of a Photoshop APP13 segment (OpenImageIO 2.4 parses it by the size
+//        the block declares, not the segment's, and read past libjpeg's buffer: an ASan
+//        heap-buffer-overflow in decode_iptc_iim).
 // Only the headers are read (pread of a few bytes), never the data.
 inline std::string DeclaredLengthPastEnd(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -230,6 +233,43 @@ inline std::string DeclaredLengthPastEnd(const std::string& path) {
               std::to_string(length) + " bytes," + file;
       }
       pos += length;
+    }
+  } else if (size >= 4 && read_at(0, header, 2) && header[0] == 0xFF && header[1] == 0xD8) {
+    // The segments before the first SOS (libjpeg keeps no markers after it), found as libjpeg
+    // finds them: bytes between segments are skipped up to the next 0xFF (at most 1 MB of
+    // them here; the check then gives up rather than read a hostile file byte by byte).
+    std::uint64_t pos = 2, skipped = 0;
+    unsigned char segment[26];
+    while (why.empty() && pos + 4 <= size && skipped < (1u << 20) && read_at(pos, header, 4)) {
+      const unsigned char marker = header[1];
+      if (header[0] != 0xFF || marker == 0xFF) {  // Not a marker yet, or a fill byte.
+        ++pos;
+        ++skipped;
+        continue;
+      }
+      if (marker == 0x00 || marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) {
+        pos += 2;  // No length field: stuffed zero, TEM, RSTn, SOI.
+        continue;
+      }
+      if (marker == 0xD9 || marker == 0xDA) break;              // EOI, SOS.
+      const std::uint64_t length = u32(header, true) & 0xFFFF;  // Includes its own 2 bytes.
+      if (marker == 0xED && length >= 2) {
+        const std::uint64_t available = std::min(length - 2, size - (pos + 4));
+        const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(available, 26));
+        // "Photoshop 3.0\0", "8BIM", resource 0x0404 (IPTC), 4 bytes, the block's size.
+        if (read_at(pos + 4, segment, n) && n >= 14 &&
+            std::equal(segment, segment + 14, "Photoshop 3.0")) {
+          const bool iptc = n == 26 && std::equal(segment + 14, segment + 18, "8BIM") &&
+                            segment[18] == 0x04 && segment[19] == 0x04;
+          const std::uint64_t block = n == 26 ? (std::uint64_t{segment[24]} << 8) | segment[25] : 0;
+          if (n < 26 || (iptc && 26 + block > available)) {
+            why = path + ": cannot read image: corrupt JPEG (Photoshop APP13 segment at byte " +
+                  std::to_string(pos) + " of " + std::to_string(available) +
+                  " bytes with an IPTC block of " + std::to_string(block) + " bytes)";
+          }
+        }
+      }
+      pos += 2 + length;
     }
   }
   ::close(fd);
