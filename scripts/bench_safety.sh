@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Time and peak memory of a stitch of sample_images/roofs alone and beside a decompression bomb
 # (a PNG declaring 60000 x 60000 px, a JPEG declaring 65000 x 65000 px; both a few KB), the
-# measurements behind docs/cli.md "Safety". Uses the Release build in build/.
+# measurements behind docs/cli.md "Safety". Uses the Release build in build/ (or the binary
+# named by CONVEXSTITCH_CLI).
 #   scripts/bench_safety.sh [--out DIR] [--runs N]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +15,7 @@ while [ $# -gt 0 ]; do
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
-cli=build/app/convexstitch
+cli=${CONVEXSTITCH_CLI:-build/app/convexstitch}
 [ -x "$cli" ] || { echo "build the CLI first (scripts/test.sh)" >&2; exit 1; }
 rm -rf "$out"
 mkdir -p "$out/normal" "$out/png_bomb" "$out/jpeg_bomb"
