@@ -1,8 +1,8 @@
 // libFuzzer target: image files of arbitrary bytes through the io module, the way the stitcher
 // reads its inputs: LoadImage at full resolution, LoadImage downscaled (the registration path,
 // with a small decode budget so that the strip decoder runs once it exists), and
-// ImageSourceCache::Open + ReadRegion of the whole image (the compositing path; the read only
-// for files that LoadImage decoded, see CheckCache).
+// ImageSourceCache::Open + ReadRegion of the whole image (the compositing path; of the top and
+// bottom rows only for tall images, see CheckCache).
 //
 // Input layout: byte 0 selects the file name extension (kExtensions[byte % size]), the rest is
 // the file. The extension picks OpenImageIO's first reader, so each seed reaches the decoder of
@@ -35,6 +35,7 @@
 #include <memory>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "convexstitch/io/image.h"
@@ -155,21 +156,34 @@ void CheckCache(const std::string& path, const LoadImageResult& full) {
           std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(channels) + " vs " +
               Describe(full));
   }
-  // The whole-image read only for files that LoadImage decoded, as the stitcher reads regions
-  // only of inputs that loaded: on some corrupt files that LoadImage rejects in milliseconds, the
-  // cache spends a minute (a 437-byte TIFF declaring 6 x 64260 px: 55 s, mostly zero-filling
-  // buffers inside OpenImageIO; tests/fuzz/known/README.md).
   const double samples = static_cast<double>(w) * h * channels;
-  if (!full.ok() || static_cast<double>(w) * h > kMaxInputMegapixels * 1e6 ||
+  if (static_cast<double>(w) * h > kMaxInputMegapixels * 1e6 ||
       samples > static_cast<double>(kMaxRegionSamples)) {
     return;
   }
-  std::vector<float> pixels(static_cast<std::size_t>(samples));
+  // The whole image, or for tall images its first and last kBandRows rows: under ASan each of
+  // the cache's 64-row strips costs OpenImageIO's reader tens of milliseconds (a 4 x 197121 px
+  // DPX took 84 s, against 0.6 s without sanitizers), which would turn every tall image into a
+  // timeout. Both bands still cross strip boundaries and reach the file's end.
+  constexpr int kBandRows = 3 * ImageSourceCache::kStripRows / 2;
+  std::vector<std::pair<int, int>> bands;  // (first row, rows)
+  if (h <= 2 * kBandRows) {
+    bands.emplace_back(0, h);
+  } else {
+    bands.emplace_back(0, kBandRows);
+    bands.emplace_back(h - kBandRows, kBandRows);
+  }
+  std::vector<float> pixels;
   std::string message;
-  const Status status = source.ReadRegion(0, 0, w, h, pixels.data(), &message);
-  Check(status == Status::kOk || status == Status::kIoError, "ReadRegion: unexpected status",
-        message);
-  Check(!message.empty(), "ReadRegion without a message");
+  for (const auto& [y0, rows] : bands) {
+    pixels.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(rows) *
+                  static_cast<std::size_t>(channels));
+    const Status status = source.ReadRegion(0, y0, w, rows, pixels.data(), &message);
+    Check(status == Status::kOk || status == Status::kIoError, "ReadRegion: unexpected status",
+          message);
+    Check(!message.empty(), "ReadRegion without a message");
+    if (status != Status::kOk) break;
+  }
 }
 
 void Run(const std::uint8_t* data, std::size_t size) {
