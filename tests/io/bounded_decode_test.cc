@@ -326,6 +326,25 @@ TEST_F(BoundedDecodeTest, DecompressionBombsAreRefusedFromTheHeader) {
   EXPECT_EQ(LoadImage(Path("small.png"), bad).status, Status::kInvalidOptions);
 }
 
+TEST_F(BoundedDecodeTest, MislabelledFilesAreRefusedNotProbedByEveryReader) {
+  // Only the extension's reader opens a file: OpenImageIO's fallback would hand a file that
+  // reader refuses to every other reader, some of which abort the process on hostile data
+  // (tests/fuzz/regressions/image_load/rla_reader_asserts_invalid_channel_type).
+  ASSERT_TRUE(SaveImage(Path("photo.png"), Procedural(64, 48, 3, PixelFormat::kUInt8)).ok());
+  std::filesystem::copy_file(Path("photo.png"), Path("photo.jpg"));
+  const LoadImageResult loaded = LoadImage(Path("photo.jpg"));
+  EXPECT_EQ(loaded.status, Status::kIoError);
+  EXPECT_NE(loaded.message.find("the file is png, not jpeg"), std::string::npos) << loaded.message;
+  ImageSourceCache cache(16.0);
+  EXPECT_FALSE(cache.Open(Path("photo.jpg")).ok());
+  std::filesystem::copy_file(Path("photo.png"), Path("photo.xyz"));
+  const LoadImageResult unknown = LoadImage(Path("photo.xyz"));
+  EXPECT_EQ(unknown.status, Status::kIoError);
+  EXPECT_NE(unknown.message.find("no image reader"), std::string::npos) << unknown.message;
+  // The correctly named file loads.
+  EXPECT_TRUE(LoadImage(Path("photo.png")).ok());
+}
+
 TEST_F(BoundedDecodeTest, OutOfRangeOrientationIsUsedAsStoredWithAWarning) {
   const Image stored = Procedural(40, 30, 3, PixelFormat::kUInt8);
   for (const int orientation : {0, 9}) {

@@ -8,6 +8,8 @@
 #include <memory>
 #include <sstream>
 
+#include "oiio_helpers.h"
+
 namespace convexstitch {
 namespace {
 
@@ -55,11 +57,9 @@ bool CanWriteImageFile(const std::string& path, std::string* why) {
 }
 
 std::string ImageFileSoftware(const std::string& path) {
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
-  if (!in) {
-    OIIO::geterror();  // Clear the thread's error state.
-    return "";
-  }
+  std::string error;
+  std::unique_ptr<OIIO::ImageInput> in = internal::OpenImageInput(path, &error);
+  if (!in) return "";
   std::string software = in->spec().get_string_attribute("Software");
   in->close();
   return software;

@@ -199,12 +199,9 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   if (std::string why_not = internal::DeclaredLengthPastEnd(path); !why_not.empty()) {
     return LoadFailure(Status::kIoError, std::move(why_not));
   }
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
-  if (!in) {
-    // The global (per-thread) error of the failed factory call.
-    return LoadFailure(Status::kIoError,
-                       WithDetail(path + ": cannot read image", OIIO::geterror()));
-  }
+  std::string open_error;
+  std::unique_ptr<OIIO::ImageInput> in = internal::OpenImageInput(path, &open_error);
+  if (!in) return LoadFailure(Status::kIoError, std::move(open_error));
   const OIIO::ImageSpec spec = in->spec();
   LoadImageResult result;
   result.format_name = in->format_name();

@@ -202,8 +202,9 @@ ImageSourceCache::OpenResult OpenFailure(std::string message) {
 // (header only, no pixels), with the cache's tiling of untiled files (full-width strips of
 // kAutoTileRows rows), and files whose grid would not fit are refused.
 std::string CacheTileGridProblem(const std::string& path) {
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
-  if (!in) return WithDetail(path + ": cannot read image", OIIO::geterror());
+  std::string open_error;
+  std::unique_ptr<OIIO::ImageInput> in = internal::OpenImageInput(path, &open_error);
+  if (!in) return open_error;
   constexpr std::int64_t kIntMax = std::numeric_limits<int>::max();
   const auto grid = [](std::int64_t size, std::int64_t tile) -> std::int64_t {
     if (size < 1 || tile < 1 || size + tile - 1 > kIntMax) return -1;

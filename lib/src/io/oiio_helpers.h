@@ -7,9 +7,12 @@
 
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
+#include <cctype>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <initializer_list>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -141,6 +144,67 @@ inline std::string InputLimitViolation(const OIIO::ImageSpec& spec,
            " channels, more than " + std::to_string(kMaxChannels) + "; not decoded";
   }
   return "";
+}
+
+// The format that a file's first bytes name, for the common formats (OpenImageIO format names),
+// or "" when they name none of them. Only to say what a mislabelled file really is.
+inline std::string SniffedFormat(const std::string& path) {
+  unsigned char b[12] = {};
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return "";
+  const std::size_t n = std::fread(b, 1, sizeof(b), f);
+  std::fclose(f);
+  const auto starts = [&](std::initializer_list<unsigned char> magic) {
+    return n >= magic.size() && std::equal(magic.begin(), magic.end(), b);
+  };
+  if (starts({0xFF, 0xD8, 0xFF})) return "jpeg";
+  if (starts({0x89, 'P', 'N', 'G'})) return "png";
+  if (starts({'I', 'I', 42, 0}) || starts({'M', 'M', 0, 42}) || starts({'I', 'I', 43, 0}) ||
+      starts({'M', 'M', 0, 43})) {
+    return "tiff";
+  }
+  if (starts({0x76, 0x2F, 0x31, 0x01})) return "openexr";
+  if (starts({'B', 'M'})) return "bmp";
+  if (starts({'G', 'I', 'F', '8'})) return "gif";
+  if (n >= 12 && starts({'R', 'I', 'F', 'F'}) && b[8] == 'W' && b[9] == 'E' && b[10] == 'B' &&
+      b[11] == 'P') {
+    return "webp";
+  }
+  return "";
+}
+
+// Opens `path` for reading with the reader of its extension only. OpenImageIO's
+// ImageInput::open and create(path) hand a file that this reader refuses to every other reader
+// in turn, and some of those abort the process on data they do not expect (the RLA reader,
+// RLA having no magic number, asserts on a corrupt DPX: found by tests/fuzz, image_load); an
+// abort cannot be caught, and one hostile file would end a whole batch. Creating the reader by
+// its format name opens no file. A file whose extension has no reader, or that its reader
+// refuses, gives nullptr and *error says why (naming the format its bytes are, if known:
+// mislabelled files are refused, not guessed).
+inline std::unique_ptr<OIIO::ImageInput> OpenImageInput(const std::string& path,
+                                                        std::string* error) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::unique_ptr<OIIO::ImageInput> in;
+  if (!ext.empty()) in = OIIO::ImageInput::create(ext, /*do_open=*/false);
+  if (!in) {
+    (void)OIIO::geterror();
+    *error = path + ": cannot read image: no image reader for the extension '." + ext + "'";
+    return nullptr;
+  }
+  OIIO::ImageSpec spec;
+  if (in->open(path, spec)) return in;
+  std::string detail = CleanOiioError(in->geterror());
+  (void)OIIO::geterror();
+  const std::string sniffed = SniffedFormat(path);
+  if (!sniffed.empty() && sniffed != in->format_name()) {
+    detail += (detail.empty() ? "" : "; ") + std::string("the file is ") + sniffed + ", not " +
+              in->format_name() + ": rename it";
+  }
+  *error = WithDetail(path + ": cannot read image", detail);
+  return nullptr;
 }
 
 // Why a file must not be handed to OpenImageIO ("" if it may): a length field in its header
