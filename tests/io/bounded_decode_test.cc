@@ -23,6 +23,7 @@
 #include "io/area_reducer.h"
 #include "io/io_test_util.h"
 #include "support/hostile_files.h"
+#include "support/test_util.h"
 
 namespace convexstitch {
 namespace {
@@ -262,6 +263,13 @@ double ChildPeakMegabytes(const std::function<bool()>& work) {
 }
 
 TEST_F(BoundedDecodeTest, StripDecodingBoundsThePeakMemory) {
+  if (test::kSanitizerBuild) {
+    // ASan keeps freed blocks in a quarantine (256 MB by default) and adds shadow memory and
+    // redzones, so resident memory says nothing about what the code allocates (83 MB for a
+    // 16 MB bound in strips, 225 MB whole). The bound is measured in the other builds; every
+    // other property of strip decoding runs under the sanitizers.
+    GTEST_SKIP() << "resident memory is not measurable under AddressSanitizer";
+  }
   // A 30 MP RGB scan: 90 MB of codes decoded whole, which a 16 MB bound must not need.
   constexpr int kW = 6000, kH = 5000;
   constexpr double kBoundMb = 16.0;
