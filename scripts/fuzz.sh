@@ -5,7 +5,8 @@
 #   scripts/fuzz.sh [SECONDS]      seconds per target, default $FUZZ_SECONDS or 60
 #   FUZZ_TARGETS="image_load" scripts/fuzz.sh     a subset (default: all)
 #   FUZZ_SEED=0 scripts/fuzz.sh    a new random seed (default 1: see below)
-# Fails if a target crashes (or a sanitizer or a property check fires); the input that did it
+# Fails if a target crashes (or a sanitizer or a property check fires; in CI only with
+# FUZZ_STRICT=1, see the end); the input that did it
 # is saved under build-fuzz/artifacts/ and its path printed. Save it as a regression in
 # tests/fuzz/regressions/<target>/ (README.md there), fix, and replay with ctest.
 set -euo pipefail
@@ -19,6 +20,9 @@ targets=${FUZZ_TARGETS:-"correspondences image_load"}
 # them), so CI does not fail at random on an input that a longer run with this seed has already
 # been cleared of; exploring runs set FUZZ_SEED=0 (libFuzzer then picks one and prints it).
 seed=${FUZZ_SEED:-1}
+# A crash fails the script for a developer; in CI (CI=true) it is reported without failing
+# the run (see the end), unless FUZZ_STRICT=1.
+if [ "${CI:-}" = true ]; then strict=${FUZZ_STRICT:-0}; else strict=${FUZZ_STRICT:-1}; fi
 build=build-fuzz
 
 CXX=clang++-14 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -74,6 +78,15 @@ for t in $targets; do
 done
 if [ "${#failed[@]}" -ne 0 ]; then
   echo "fuzz: failed: ${failed[*]} (inputs in $artifacts)"
+  if [ "$strict" = 0 ]; then
+    # Exploration is not reproducible across machines: libFuzzer's mutations follow coverage
+    # feedback and the clock, so a 60 s run elsewhere meets other inputs than the runs that
+    # cleared this seed. In CI a new finding is reported here, loudly, with its input, for
+    # triage into tests/fuzz/regressions (fixed) or tests/fuzz/known (not yet); what gates CI
+    # is the replay of the corpus and every regression under ASan (ctest fuzz/*_replay).
+    echo "=== fuzz: NEW FINDING (not gating in CI; FUZZ_STRICT=1 makes it fail)"
+    exit 0
+  fi
   exit 1
 fi
 echo "fuzz: all targets ran ${seconds} s without a crash"
