@@ -371,6 +371,13 @@ ImageSourceCache::OpenResult ImageSourceCache::Open(const std::string& path) try
                        "x" + std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
                        ")");
   }
+  // More channels than kMaxChannels, as LoadImage refuses them: OpenImageIO 2.4's ImageCache
+  // aborts the process reading a 4 x 4 SGI file that declares 65535 channels (found by
+  // tests/fuzz, image_load). The pixel limit is the caller's (LoadImageOptions); none here.
+  if (std::string limit = internal::InputLimitViolation(spec, path, 0.0); !limit.empty()) {
+    cache->invalidate(upath, /*force=*/true);
+    return OpenFailure(std::move(limit));
+  }
   // As LoadImage: an orientation outside 1..8 is used as 1 (LoadImage reports the warning).
   const int orientation = internal::UsableOrientation(spec, path, nullptr);
   OpenResult result;
