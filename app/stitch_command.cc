@@ -284,6 +284,13 @@ bool ParseStitchOption(const std::string& token, Args* args, StitchCliOptions* o
   return true;
 }
 
+// Why an input that the run would write over is refused (CollectInputs).
+std::string OverwrittenInputMessage(const std::string& path) {
+  return path +
+         " is an input and an output of this run (-o, --report, or a panorama "
+         "OUTPUT.N): it would be overwritten; choose another output path";
+}
+
 // Expands folders into their image files (sorted by name); warns about skipped files. A
 // folder's files that this run writes (the panoramas, the report, their temporaries) are never
 // inputs, so a second run into the same folder sees the same inputs; an explicit input that the
@@ -307,9 +314,7 @@ bool CollectInputs(const std::vector<std::string>& inputs,
           // would be overwritten by the run: a source photo given as the output path.
           if (HasImageFileExtension(path) &&
               ImageFileSoftware(path).rfind("convexstitch", 0) != 0) {
-            *error = path +
-                     " is an input and an output of this run (-o, --report, or a panorama "
-                     "OUTPUT.N): it would be overwritten; choose another output path";
+            *error = OverwrittenInputMessage(path);
             *usage = true;
             return false;
           }
@@ -329,9 +334,7 @@ bool CollectInputs(const std::vector<std::string>& inputs,
       images->insert(images->end(), files.begin(), files.end());
     } else if (fs::exists(input, ec)) {
       if (outputs.Contains(input)) {
-        *error = input +
-                 " is an input and an output of this run (-o, --report, or a panorama "
-                 "OUTPUT.N): it would be overwritten; choose another output path";
+        *error = OverwrittenInputMessage(input);
         *usage = true;
         return false;
       }
@@ -383,10 +386,6 @@ std::string ComponentPath(const std::string& output, const std::string& suffix) 
   if (suffix.empty()) return output;
   const fs::path p(output);
   return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
-}
-
-bool WriteTextAtomically(const std::string& path, const std::string& text, std::string* error) {
-  return WriteFileAtomically(path, text, error) == Status::kOk;
 }
 
 double PeakRssMegabytes() {
@@ -621,7 +620,8 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
   }
   if (!result.ok()) log << "convexstitch: " << result.message << '\n';
   if (!o.report.empty()) {
-    if (!WriteTextAtomically(o.report, ReportJson(result, written).dump(2) + "\n", &error)) {
+    if (WriteFileAtomically(o.report, ReportJson(result, written).dump(2) + "\n", &error) !=
+        Status::kOk) {
       log << "convexstitch: " << error << '\n';
       code = kExitIo;
     }
@@ -786,8 +786,8 @@ int RunBatchCommand(const std::vector<std::string>& args) {
   summary["num_folders"] = folders.size();
   summary["num_failed"] = failed;
   std::string error;
-  if (!WriteTextAtomically((fs::path(outdir) / "summary.json").string(), summary.dump(2) + "\n",
-                           &error)) {
+  if (WriteFileAtomically((fs::path(outdir) / "summary.json").string(), summary.dump(2) + "\n",
+                          &error) != Status::kOk) {
     std::cerr << "convexstitch: " << error << '\n';
     return kExitIo;
   }
