@@ -18,6 +18,7 @@ convexstitch_add_test(NAME app_stitch_cli_test MODULE app
   LINK nlohmann_json::nlohmann_json)
 target_compile_definitions(app_stitch_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+target_include_directories(app_stitch_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_stitch_cli_test convexstitch_cli)
 
 # Safety guarantees (docs/cli.md "Safety"): hostile inputs, careless paths, killed runs.

@@ -6,12 +6,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Dense>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace convexstitch::test {
@@ -75,6 +78,28 @@ class CliTest : public ::testing::Test {
  private:
   std::string prefix_;
 };
+
+// The 3 x 3 matrix of a report's JSON rows ([[a, b, c], ...]).
+inline Eigen::Matrix3d ParseMatrix(const nlohmann::json& j) {
+  Eigen::Matrix3d M;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) M(r, c) = j[r][c].get<double>();
+  return M;
+}
+
+// RMS distance between A x and B x over an 11 x 11 grid on a w x h frame.
+inline double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i <= 10; ++i) {
+    for (int j = 0; j <= 10; ++j) {
+      const Eigen::Vector3d x((w - 1) * i / 10.0, (h - 1) * j / 10.0, 1.0);
+      sum += ((A * x).hnormalized() - (B * x).hnormalized()).squaredNorm();
+      ++count;
+    }
+  }
+  return std::sqrt(sum / count);
+}
 
 inline bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;

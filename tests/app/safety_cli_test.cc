@@ -32,6 +32,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::Contains;
+using test::FrameRms;
+using test::ParseMatrix;
 using test::ReadFileBytes;
 using test::ShellQuote;
 
@@ -142,29 +144,6 @@ TEST_F(SafetyCliTest, DecompressionBombsAreLeftOutFromTheirHeaderAndThePairStitc
   EXPECT_NE(strict.exit_code, 0);
   EXPECT_TRUE(Contains(strict.err, "480 x 360 px")) << strict.err;
   EXPECT_FALSE(fs::exists(out_ / "strict.png"));
-}
-
-// The transfer RMS over a w x h frame between two homographies (each normalized to H(2,2) = 1).
-double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
-  double sum = 0.0;
-  int n = 0;
-  for (int y = 0; y <= 4; ++y) {
-    for (int x = 0; x <= 4; ++x) {
-      const Eigen::Vector3d p(w * x / 4.0, h * y / 4.0, 1.0);
-      const Eigen::Vector3d a = A * p, b = B * p;
-      sum += (a.hnormalized() - b.hnormalized()).squaredNorm();
-      ++n;
-    }
-  }
-  return std::sqrt(sum / n);
-}
-
-Eigen::Matrix3d ParseMatrix(const nlohmann::json& j) {
-  Eigen::Matrix3d M;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) M(r, c) = j[r][c].get<double>();
-  }
-  return M;
 }
 
 TEST_F(SafetyCliTest, LargeInputsAreDecodedInStripsWithinTheBudget) {

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cli_runner.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_io.h"
 #include "support/synthetic_panorama.h"
@@ -52,56 +53,22 @@ constexpr double kMaxChainedFrameRmsPx = 3.0;
 // coarser image: allow twice the error).
 constexpr double kMaxRescaledFrameRmsPx = 2.0;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-  double seconds = 0.0;
-};
+using RunResult = test::CliRun;
+using test::Contains;
+using test::FrameRms;
+using test::ParseMatrix;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+std::string ReadFile(const fs::path& path) { return test::ReadFileBytes(path); }
 
-std::string Quote(const std::string& s) { return "'" + s + "'"; }
-
-class StitchCliTest : public ::testing::Test {
+class StitchCliTest : public test::CliTest {
  protected:
+  StitchCliTest() : CliTest("convexstitch_stitch_cli_test_") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("convexstitch_stitch_cli_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "in");
-    fs::create_directories(dir_ / "out");
+    CliTest::SetUp();
     in_ = dir_ / "in";
     out_ = dir_ / "out";
-  }
-  // CONVEXSTITCH_TEST_KEEP_DIR=1 keeps the inputs, outputs and reports for inspection.
-  void TearDown() override {
-    if (std::getenv("CONVEXSTITCH_TEST_KEEP_DIR") == nullptr) fs::remove_all(dir_);
-  }
-
-  // Runs the CLI with `args`, capturing stdout and stderr separately.
-  RunResult Run(const std::string& args) {
-    const fs::path err_file = dir_ / "stderr.txt";
-    const std::string command =
-        std::string(CONVEXSTITCH_CLI_PATH) + " " + args + " 2>" + Quote(err_file.string());
-    RunResult result;
-    const auto start = std::chrono::steady_clock::now();
-    FILE* pipe = popen(command.c_str(), "r");
-    if (pipe == nullptr) return result;
-    char buffer[4096];
-    size_t n = 0;
-    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.out.append(buffer, n);
-    const int status = pclose(pipe);
-    result.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.err = ReadFile(err_file);
-    fs::remove(err_file);
-    return result;
+    fs::create_directories(in_);
+    fs::create_directories(out_);
   }
 
   // Saves `views` as <folder>/<prefix><i>.png.
@@ -137,33 +104,8 @@ class StitchCliTest : public ::testing::Test {
 
   std::string Output(const std::string& name = "pano.png") const { return (out_ / name).string(); }
 
-  fs::path dir_, in_, out_;
+  fs::path in_, out_;
 };
-
-Eigen::Matrix3d ParseMatrix(const nlohmann::json& j) {
-  Eigen::Matrix3d M;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) M(r, c) = j[r][c].get<double>();
-  return M;
-}
-
-// RMS distance between A x and B x over an 11 x 11 grid on a w x h frame.
-double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
-  double sum = 0.0;
-  int count = 0;
-  for (int i = 0; i <= 10; ++i) {
-    for (int j = 0; j <= 10; ++j) {
-      const Eigen::Vector3d x((w - 1) * i / 10.0, (h - 1) * j / 10.0, 1.0);
-      sum += ((A * x).hnormalized() - (B * x).hnormalized()).squaredNorm();
-      ++count;
-    }
-  }
-  return std::sqrt(sum / count);
-}
-
-bool Contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Failures: documented exit code, a message on stderr, nothing left in the output folder.
