@@ -37,7 +37,8 @@ inline std::string ShellQuote(const std::string& s) {
   return quoted + "'";
 }
 
-// A fresh scratch folder per test case (kept with CONVEXSTITCH_TEST_KEEP_DIR=1), and the CLI.
+// A fresh scratch folder per test case (kept with CONVEXSTITCH_TEST_KEEP_DIR=1) with empty
+// in/ and out/ folders, and the CLI.
 class CliTest : public ::testing::Test {
  protected:
   explicit CliTest(std::string prefix) : prefix_(std::move(prefix)) {}
@@ -46,7 +47,10 @@ class CliTest : public ::testing::Test {
            (prefix_ + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
+    in_ = dir_ / "in";
+    out_ = dir_ / "out";
+    std::filesystem::create_directories(in_);
+    std::filesystem::create_directories(out_);
   }
   void TearDown() override {
     if (std::getenv("CONVEXSTITCH_TEST_KEEP_DIR") == nullptr) std::filesystem::remove_all(dir_);
@@ -73,7 +77,7 @@ class CliTest : public ::testing::Test {
     return result;
   }
 
-  std::filesystem::path dir_;
+  std::filesystem::path dir_, in_, out_;
 
  private:
   std::string prefix_;

@@ -103,14 +103,6 @@ std::vector<ImageAttribute> CameraAttributes(int i, const std::vector<unsigned c
 class MetadataCliTest : public test::CliTest {
  protected:
   MetadataCliTest() : CliTest("convexstitch_metadata_cli_test_") {}
-  void SetUp() override {
-    CliTest::SetUp();
-    in_ = dir_ / "in";
-    out_ = dir_ / "out";
-    fs::create_directories(in_);
-    fs::create_directories(out_);
-  }
-
   // Stitches in_ into out_/name with a report; returns the report's first panorama.
   nlohmann::json Stitch(const std::string& name, RunResult* run, const std::string& extra = "") {
     const std::string report = (dir_ / "report.json").string();
@@ -126,8 +118,6 @@ class MetadataCliTest : public test::CliTest {
   }
 
   std::string Output(const std::string& name) const { return (out_ / name).string(); }
-
-  fs::path in_, out_;
 };
 
 TEST_F(MetadataCliTest, ReferenceImagesMetadataAndProfileReachJpegPngAndTiff) {

@@ -50,14 +50,6 @@ class SafetyCliTest : public test::CliTest {
  protected:
   SafetyCliTest() : CliTest("convexstitch_safety_cli_test_") {}
 
-  void SetUp() override {
-    CliTest::SetUp();
-    in_ = dir_ / "in";
-    out_ = dir_ / "out";
-    fs::create_directories(in_);
-    fs::create_directories(out_);
-  }
-
   // Saves the views of a 2-view planar set as <folder>/view<i>.<ext>.
   static std::vector<std::string> WritePair(const fs::path& folder,
                                             std::uint64_t seed,
@@ -87,8 +79,6 @@ class SafetyCliTest : public test::CliTest {
   static nlohmann::json ReadJson(const fs::path& path) {
     return nlohmann::json::parse(ReadFileBytes(path));
   }
-
-  fs::path in_, out_;
 };
 
 TEST_F(SafetyCliTest, DecompressionBombsAreLeftOutFromTheirHeaderAndThePairStitches) {

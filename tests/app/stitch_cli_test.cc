@@ -63,14 +63,6 @@ std::string ReadFile(const fs::path& path) { return test::ReadFileBytes(path); }
 class StitchCliTest : public test::CliTest {
  protected:
   StitchCliTest() : CliTest("convexstitch_stitch_cli_test_") {}
-  void SetUp() override {
-    CliTest::SetUp();
-    in_ = dir_ / "in";
-    out_ = dir_ / "out";
-    fs::create_directories(in_);
-    fs::create_directories(out_);
-  }
-
   // Saves `views` as <folder>/<prefix><i>.png.
   static std::vector<std::string> WriteViews(const fs::path& folder,
                                              const std::vector<Image>& views,
@@ -103,8 +95,6 @@ class StitchCliTest : public test::CliTest {
   }
 
   std::string Output(const std::string& name = "pano.png") const { return (out_ / name).string(); }
-
-  fs::path in_, out_;
 };
 
 // ---------------------------------------------------------------------------------------------
