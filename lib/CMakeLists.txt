@@ -2,7 +2,8 @@ find_package(CGAL 5.5 REQUIRED)
 
 # core: status codes. Header-mostly, no dependencies.
 convexstitch_add_module(NAME core
-  SOURCES src/core/status.cc)
+  SOURCES src/core/status.cc
+          src/core/thread_pool.cc)
 
 # geometry: Eigen in the public headers; CGAL only inside the .cc files. CGAL is header-only, so
 # it is linked for the build only ($<BUILD_INTERFACE>): the installed static library carries

@@ -7,6 +7,7 @@
 #include "convexstitch/core/image_size.h"
 #include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/estimation/gnc.h"
 #include "convexstitch/estimation/guard.h"
