@@ -69,6 +69,20 @@ convexstitch_add_module(NAME stitching
   SOURCES src/stitching/camera.cc
           src/stitching/alignment.cc
           src/stitching/compose.cc
+          src/stitching/compose/blender.cc
+          src/stitching/compose/canvas.cc
+          src/stitching/compose/distance_seam_finder.cc
+          src/stitching/compose/exposure_compensator.cc
+          src/stitching/compose/feather_blender.cc
+          src/stitching/compose/gain_compensator.cc
+          src/stitching/compose/gather.cc
+          src/stitching/compose/graphcut_seam_finder.cc
+          src/stitching/compose/layout.cc
+          src/stitching/compose/multiband_blender.cc
+          src/stitching/compose/no_blender.cc
+          src/stitching/compose/seam_finder.cc
+          src/stitching/compose/seam_grid.cc
+          src/stitching/compose/warp.cc
           src/stitching/pipeline.cc
           src/stitching/seam_graphcut.cc
   PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io

@@ -67,6 +67,11 @@ convexstitch_add_test(NAME stitching_warp_map_test MODULE stitching
   SOURCES stitching/warp_map_test.cc
   LINK opencv_core)
 target_include_directories(stitching_warp_map_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
+# The parts of the compositor (lib/src/stitching/compose/) one by one.
+convexstitch_add_test(NAME stitching_compose_parts_test MODULE stitching
+  SOURCES stitching/compose_parts_test.cc
+  LINK opencv_core)
+target_include_directories(stitching_compose_parts_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 target_include_directories(estimation_refine_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 
 # io and features: OpenImageIO / OpenCV are used directly by the tests to write files with

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "convexstitch/core/status.h"
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
@@ -204,10 +205,12 @@ float MaxAbsDifference(const Image& a, const Image& b) {
   return max_error;
 }
 
-ComposeResult ComposeScene(const Scene& scene, const ComposeOptions& options) {
+ComposeResult ComposeScene(const Scene& scene,
+                           const ComposeOptions& options,
+                           const ComposeResources& resources = {}) {
   const CanvasResult canvas = ComputeCanvas(scene.mapping);
   EXPECT_TRUE(canvas.ok()) << canvas.message;
-  return Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options);
+  return Compose(scene.ViewPointers(), scene.mapping, canvas.bounds, options, resources);
 }
 
 TEST(ComposeOptions, DefaultsAreValidAndBadValuesAreRejected) {
@@ -222,9 +225,13 @@ TEST(ComposeOptions, DefaultsAreValidAndBadValuesAreRejected) {
   bad = {};
   bad.seam_megapixels = 0.0;
   EXPECT_FALSE(bad.Validate(&why));
-  bad = {};
-  bad.num_threads = 0;
-  EXPECT_FALSE(bad.Validate(&why));
+  EXPECT_TRUE(ComposeResources{}.Validate(&why)) << why;
+  ComposeResources bad_resources;
+  bad_resources.memory_budget_mb = 0.0;
+  EXPECT_FALSE(bad_resources.Validate(&why));
+  EXPECT_NE(why.find("memory_budget_mb"), std::string::npos);
+  EXPECT_EQ(ComposeScene(MakeScene(0.5), ComposeOptions{}, bad_resources).status,
+            Status::kInvalidOptions);
   bad = {};
   bad.gain_sigma_gain = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(bad.Validate(&why));
@@ -523,12 +530,10 @@ TEST(ComposeDeterminism, ThreadCountDoesNotChangeAnyBit) {
   for (BlendMode mode : {BlendMode::kMultiband, BlendMode::kFeather, BlendMode::kNone}) {
     ComposeOptions options;
     options.blend = mode;
-    options.num_threads = 1;
-    const ComposeResult one = ComposeScene(scene, options);
-    options.num_threads = 2;
-    const ComposeResult two = ComposeScene(scene, options);
-    options.num_threads = 5;
-    const ComposeResult five = ComposeScene(scene, options);
+    ThreadPool pool1(1), pool2(2), pool5(5);
+    const ComposeResult one = ComposeScene(scene, options, {&pool1});
+    const ComposeResult two = ComposeScene(scene, options, {&pool2});
+    const ComposeResult five = ComposeScene(scene, options, {&pool5});
     ASSERT_TRUE(one.ok() && two.ok() && five.ok());
     ASSERT_EQ(one.panorama.pixels.size(), two.panorama.pixels.size());
     EXPECT_EQ(std::memcmp(one.panorama.pixels.data(), two.panorama.pixels.data(),
@@ -598,8 +603,8 @@ TEST(ComposeTiles, TiledRenderingMatchesOneTile) {
       options.tile_px = 8192;
       const ComposeResult whole = ComposeScene(scene, options);
       options.tile_px = 128;
-      options.num_threads = 2;
-      const ComposeResult tiled = ComposeScene(scene, options);
+      ThreadPool pool(2);
+      const ComposeResult tiled = ComposeScene(scene, options, {&pool});
       ASSERT_TRUE(whole.ok() && tiled.ok()) << tiled.message;
       EXPECT_EQ(whole.num_tiles, 1);
       EXPECT_GT(tiled.num_tiles, 10);
@@ -620,8 +625,9 @@ TEST(ComposeTiles, FineLevelSplitFollowsTheBudgetNotTheResult) {
   ComposeOptions options;
   options.num_bands = 7;
   const ComposeResult roomy = ComposeScene(scene, options);
-  options.memory_budget_mb = 1.0;  // The coarse buffers at 1/4 scale no longer fit 1/16 of it.
-  const ComposeResult tight = ComposeScene(scene, options);
+  ComposeResources tight_resources;
+  tight_resources.memory_budget_mb = 1.0;  // The coarse buffers at 1/4 scale no longer fit.
+  const ComposeResult tight = ComposeScene(scene, options, tight_resources);
   ASSERT_TRUE(roomy.ok() && tight.ok()) << tight.message;
   EXPECT_EQ(roomy.fine_levels, 2);
   EXPECT_EQ(tight.fine_levels, 4);
@@ -669,7 +675,8 @@ TEST(ComposeSink, QuantizingSinkReceivesTheRoundedCodes) {
   std::vector<const ImageSource*> pointers;
   for (const MemoryImageSource& source : sources) pointers.push_back(&source);
   QuantizingSink sink(PixelFormat::kUInt8);
-  const ComposeResult quantized = Compose(pointers, scene.mapping, canvas.bounds, options, &sink);
+  const ComposeResult quantized =
+      Compose(pointers, scene.mapping, canvas.bounds, options, {}, &sink);
   ASSERT_TRUE(quantized.ok()) << quantized.message;
   ASSERT_EQ(sink.image.pixels.size(), exact.panorama.pixels.size());
   int off_by_rounding = 0;
@@ -711,7 +718,7 @@ TEST(ComposeSink, QuantizingSinkReceivesTheRoundedCodes) {
     }
     std::vector<std::uint8_t> codes;
   } code_sink;
-  ASSERT_TRUE(Compose(pointers, scene.mapping, canvas.bounds, options, &code_sink).ok());
+  ASSERT_TRUE(Compose(pointers, scene.mapping, canvas.bounds, options, {}, &code_sink).ok());
   ASSERT_EQ(code_sink.codes.size(), sink.image.pixels.size());
   for (std::size_t k = 0; k < code_sink.codes.size(); ++k) {
     ASSERT_EQ(code_sink.codes[k], std::lround(sink.image.pixels[k] * 255.0f)) << k;
@@ -768,6 +775,7 @@ TEST(ComposeCrop, GivesAFullyCoveredRectangle) {
 //    row below: strips 3 .. 8, six (pass 1's 8 px margins need no more).
 TEST(ComposeRowBand, IdentityMappingReadsTheStripsUnderARowOfTiles) {
   constexpr int kW = 320, kH = 1024, kStrip = ImageSourceCache::kStripRows;
+  const double kBudget = ComposeResources{}.memory_budget_mb;
   const Image image = Image::Zeros(kW, kH, 3, PixelFormat::kUInt8);
   const MemoryImageSource source(image);
   PanoramaMapping mapping;
@@ -784,19 +792,23 @@ TEST(ComposeRowBand, IdentityMappingReadsTheStripsUnderARowOfTiles) {
   ComposeOptions options;
   options.tile_px = 256;
   options.blend = BlendMode::kNone;
-  EXPECT_DOUBLE_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kStrip),
-                   5 * strip_mb);
+  EXPECT_DOUBLE_EQ(
+      ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kBudget, kStrip),
+      5 * strip_mb);
   options.blend = BlendMode::kMultiband;
-  EXPECT_DOUBLE_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kStrip),
-                   6 * strip_mb);
+  EXPECT_DOUBLE_EQ(
+      ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kBudget, kStrip),
+      6 * strip_mb);
   // The sizes and sample types are all it reads: 16-bit samples take twice the bytes.
   const Image image16 = Image::Zeros(kW, kH, 3, PixelFormat::kUInt16);
   const MemoryImageSource source16(image16);
-  EXPECT_DOUBLE_EQ(ComposeRowBandMegabytes({&source16}, mapping, canvas.bounds, options, kStrip),
-                   12 * strip_mb);
+  EXPECT_DOUBLE_EQ(
+      ComposeRowBandMegabytes({&source16}, mapping, canvas.bounds, options, kBudget, kStrip),
+      12 * strip_mb);
   // Arguments Compose rejects give 0.
   options.tile_px = 100;
-  EXPECT_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kStrip), 0.0);
+  EXPECT_EQ(ComposeRowBandMegabytes({&source}, mapping, canvas.bounds, options, kBudget, kStrip),
+            0.0);
 }
 
 class ComposeCacheTest : public test::ScratchDirTest {
@@ -834,7 +846,8 @@ TEST_F(ComposeCacheTest, RowBandCacheDecodesEachStripOncePerPass) {
       sources.push_back(opened.back().source.get());
     }
     MemoryPanoramaSink sink;
-    const ComposeResult composed = Compose(sources, scene.mapping, canvas.bounds, options, &sink);
+    const ComposeResult composed =
+        Compose(sources, scene.mapping, canvas.bounds, options, {}, &sink);
     EXPECT_TRUE(composed.ok()) << composed.message;
     *decoded_mb = cache.DecodedMegabytes();
     return std::move(sink.image);
@@ -843,8 +856,9 @@ TEST_F(ComposeCacheTest, RowBandCacheDecodesEachStripOncePerPass) {
   std::vector<MemoryImageSource> memory;
   for (const Image& view : scene.views) memory.emplace_back(view);
   for (const MemoryImageSource& source : memory) sizes.push_back(&source);
-  const double row_band_mb = ComposeRowBandMegabytes(sizes, scene.mapping, canvas.bounds, options,
-                                                     ImageSourceCache::kStripRows);
+  const double row_band_mb =
+      ComposeRowBandMegabytes(sizes, scene.mapping, canvas.bounds, options,
+                              ComposeResources{}.memory_budget_mb, ImageSourceCache::kStripRows);
   // A row of tiles needs a few of each view's 8 strips.
   ASSERT_GT(row_band_mb, 0.0);
   ASSERT_LT(row_band_mb, all_inputs_mb);
@@ -908,7 +922,7 @@ TEST(ComposeSeams, PreviewsGiveTheSeamImagesOfTheSource) {
   const auto compose = [&](const std::vector<const ImageSource*>& previews) {
     MemoryPanoramaSink sink;
     ComposeResult result =
-        Compose(pointers(sources), scene.mapping, canvas.bounds, options, &sink, previews);
+        Compose(pointers(sources), scene.mapping, canvas.bounds, options, {}, &sink, previews);
     EXPECT_TRUE(result.ok()) << result.message;
     result.panorama = std::move(sink.image);
     return result;

@@ -14,6 +14,7 @@
 #include <numeric>
 
 #include "convexstitch/core/rng.h"
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
@@ -693,30 +694,32 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       result.panoramas.push_back(std::move(pano));
       continue;
     }
-    ComposeOptions compose = options.compose;
-    compose.num_threads = options.num_threads;
+    const ComposeOptions& compose = options.compose;
+    ThreadPool pool(std::max(options.num_threads, 1));
+    ComposeResources resources{&pool, options.memory_budget_mb};
     // The compositor's budget is what the kept codes or the cache leave. The cache's size
     // comes from the layout of the smallest compositor budget it may leave (a smaller budget
     // never means fewer input rows per row of tiles: more levels per tile, wider margins).
     double inputs_mb = keep_codes ? all_codes_mb : kMinCacheMb;
     if (!keep_codes) {
       const double max_cache_mb = kMaxCacheBudgetFraction * options.memory_budget_mb;
-      compose.memory_budget_mb = options.memory_budget_mb - max_cache_mb;
+      resources.memory_budget_mb = options.memory_budget_mb - max_cache_mb;
       inputs_mb =
           std::clamp(kCacheSlack * ComposeRowBandMegabytes(inputs, mapping, canvas.bounds, compose,
+                                                           resources.memory_budget_mb,
                                                            ImageSourceCache::kStripRows),
                      kMinCacheMb, std::max(kMinCacheMb, max_cache_mb));
     }
     cache.SetMaxMegabytes(inputs_mb);
     pano.inputs_mb = inputs_mb;
     pano.inputs_kept = keep_codes;
-    compose.memory_budget_mb = options.memory_budget_mb - inputs_mb;
+    resources.memory_budget_mb = options.memory_budget_mb - inputs_mb;
     report("compose", static_cast<int>(c), static_cast<int>(components.size()));
     PanoramaSink* sink = sinks ? sinks(pano) : nullptr;
     MemoryPanoramaSink memory;
     const double decoded_before_mb = cache.DecodedMegabytes();
-    pano.composed =
-        Compose(inputs, mapping, canvas.bounds, compose, sink ? sink : &memory, previews);
+    pano.composed = Compose(inputs, mapping, canvas.bounds, compose, resources,
+                            sink ? sink : &memory, previews);
     pano.inputs_decoded_mb = cache.DecodedMegabytes() - decoded_before_mb;
     if (sink == nullptr && pano.composed.ok()) pano.composed.panorama = std::move(memory.image);
     result.timings.push_back({"compose", SecondsSince(start)});

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "convexstitch/core/status.h"
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_stream.h"
 #include "convexstitch/stitching/camera.h"
@@ -44,8 +45,9 @@ bool SeamModeFromString(std::string_view name, SeamMode* mode);
 // fine levels (K = 2 .. 4, the fewest whose whole-canvas coarse buffers fit an eighth of the
 // budget and 48 MB: fewer levels per tile mean narrower tile margins) are computed in each
 // tile, the coarse ones once for the whole canvas on the 1 / 2^K-scale Gaussian level that a
-// first pass over the tiles produces. Results do not depend on num_threads, and depend on tile_px
-// and memory_budget_mb only through float rounding at tile margins (tested).
+// first pass over the tiles produces. Results do not depend on the thread pool, and depend on
+// tile_px and ComposeResources::memory_budget_mb only through float rounding at tile margins
+// (tested).
 struct ComposeOptions {
   BlendMode blend = BlendMode::kMultiband;
   SeamMode seam = SeamMode::kDistance;
@@ -71,11 +73,19 @@ struct ComposeOptions {
   double seam_megapixels = 0.1;
   // Crop the output to the largest axis-aligned rectangle fully covered by images.
   bool crop = false;
-  int num_threads = 1;  // >= 1. Results are bit-identical for every value.
   // Side of the square render tiles, in canvas pixels: a multiple of 64 in [64, 8192], or 0
   // (auto): 256 px when the multiband margins of the chosen split (5 * 2^K px) add at most 75 %
   // work (K = 2, 3, and the other blend modes), else 512 px.
   int tile_px = 0;
+  bool Validate(std::string* why) const;
+};
+
+// What the caller lends compositing (resources, not options: they change how it runs, never
+// the panorama beyond the float rounding ComposeOptions describes).
+struct ComposeResources {
+  // The threads the tiles, the seam images and the coarse blend run on; null: the calling
+  // thread only. Results are bit-identical for every thread count.
+  ThreadPool* thread_pool = nullptr;
   // Working-memory budget of compositing in MB (the inputs' pixel cache is the caller's):
   // limits how many tiles are rendered at once, and shrinks the tiles (to >= 128 px) when a
   // row of finished tiles would take more than half of it. When even that exceeds it,
@@ -132,16 +142,17 @@ struct ComposeResult {
 // will choose. A decoded-pixel cache of at least this size decodes each input strip once per
 // pass over the canvas; a smaller one decodes sequential files (JPEG, PNG) again from the top.
 // Only the sources' sizes and sample types are used (no pixel is read). 0 when Compose would
-// reject the arguments.
+// reject the arguments. `memory_budget_mb`: ComposeResources::memory_budget_mb.
 double ComposeRowBandMegabytes(const std::vector<const ImageSource*>& sources,
                                const PanoramaMapping& mapping,
                                const CanvasBounds& canvas,
                                const ComposeOptions& options,
+                               double memory_budget_mb,
                                int strip_rows);
 
-// Receives a composed panorama row band by row band, top to bottom. With num_threads > 1,
-// Compose may call WriteRows from a thread of its own (never two calls at once, always in row
-// order) while it renders the next band.
+// Receives a composed panorama row band by row band, top to bottom. With a thread pool of more
+// than one thread, Compose may call WriteRows from a thread of its own (never two calls at once,
+// always in row order) while it renders the next band.
 class PanoramaSink {
  public:
   virtual ~PanoramaSink() = default;
@@ -189,9 +200,10 @@ class MemoryPanoramaSink final : public PanoramaSink {
 // estimates gains and seams at seam resolution, then warps the images at full resolution
 // (cv::remap bilinear, split below remap's 32767 px limit) tile by tile, reading only the
 // source regions each tile needs, and blends. Throws PreconditionError when the sources do not
-// match the mapping (count, size, null); kInvalidOptions, kInvalidInput for an invalid canvas,
-// incompatible channel counts or no coverage at all, kIoError when a source cannot be read,
-// and the sink's status when it fails. ComposeResult::panorama stays empty.
+// match the mapping (count, size, null); kInvalidOptions for invalid options or resources,
+// kInvalidInput for an invalid canvas, incompatible channel counts or no coverage at all,
+// kIoError when a source cannot be read, and the sink's status when it fails.
+// ComposeResult::panorama stays empty.
 // `previews` (empty, or one per source, null for none): reduced copies of the sources (any
 // size below theirs; the same frame, e.g. the registration images), from which the
 // seam-resolution images are made when a preview has at least one pixel per seam cell, instead
@@ -201,6 +213,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,
                       const ComposeOptions& options,
+                      const ComposeResources& resources,
                       PanoramaSink* sink,
                       const std::vector<const ImageSource*>& previews = {});
 
@@ -208,6 +221,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
 ComposeResult Compose(const std::vector<const Image*>& images,
                       const PanoramaMapping& mapping,
                       const CanvasBounds& canvas,
-                      const ComposeOptions& options = {});
+                      const ComposeOptions& options = {},
+                      const ComposeResources& resources = {});
 
 }  // namespace convexstitch

@@ -70,8 +70,8 @@ struct StitchOptions {
   // all inputs' decoded codes when they fit there (8/16-bit files; each file is then decoded
   // once), else a cache of the input rows one row of tiles needs (1.25 x 1024 rows per image);
   // a quarter bounds the registration images decoded and searched for features at once; the
-  // rest bounds the tiles rendered at once (ComposeOptions::memory_budget_mb, which this
-  // overrides) and picks the fine/coarse multi-band split. The registration copies and
+  // rest bounds the tiles rendered at once (ComposeResources::memory_budget_mb) and picks the
+  // fine/coarse multi-band split. The registration copies and
   // features are held in memory, and so is the output when no sink is given.
   double memory_budget_mb = 1024.0;
   bool Validate(std::string* why) const;
