@@ -1,53 +1,8 @@
 #include "cli_util.h"
 
-#include <charconv>
-#include <cmath>
 #include <iostream>
 
 namespace convexstitch::cli {
-
-std::string Args::Next() {
-  inline_value_.reset();
-  std::string token = args_.at(index_++);
-  if (IsFlag(token)) {
-    const size_t eq = token.find('=');
-    if (eq != std::string::npos) {
-      inline_value_ = token.substr(eq + 1);
-      token.resize(eq);
-    }
-  }
-  return token;
-}
-
-std::string Args::Value(const std::string& flag) {
-  if (inline_value_) {
-    std::string v = *inline_value_;
-    inline_value_.reset();
-    return v;
-  }
-  if (Done()) throw UsageError("option " + flag + " needs a value");
-  return args_[index_++];
-}
-
-double Args::DoubleValue(const std::string& flag) {
-  const std::string text = Value(flag);
-  double value = 0.0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(value)) {
-    throw UsageError("option " + flag + " needs a finite number, got '" + text + "'");
-  }
-  return value;
-}
-
-long long Args::IntValue(const std::string& flag) {
-  const std::string text = Value(flag);
-  long long value = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || ptr != text.data() + text.size()) {
-    throw UsageError("option " + flag + " needs an integer, got '" + text + "'");
-  }
-  return value;
-}
 
 void ApplySolverName(const std::string& name, HomographyEstimationOptions* options) {
   constexpr std::string_view kConvexPrefix = "convexdlt-";
@@ -65,6 +20,34 @@ void ApplySolverName(const std::string& name, HomographyEstimationOptions* optio
   options->lo_ransac.lo_solver = LinearSolver::kConvexDlt;
   options->gnc.convex_dlt.fit = fit;
   options->lo_ransac.convex_dlt.fit = fit;
+}
+
+std::vector<std::string> SolverNames() {
+  std::vector<std::string> names;
+  for (int i = 0; LinearSolverToString(static_cast<LinearSolver>(i)) != "unknown"; ++i) {
+    const auto solver = static_cast<LinearSolver>(i);
+    const std::string name(LinearSolverToString(solver));
+    if (solver != LinearSolver::kConvexDlt) {
+      names.push_back(name);
+      continue;
+    }
+    for (int f = 0; EllipseFitMethodToString(static_cast<EllipseFitMethod>(f)) != "unknown"; ++f) {
+      names.push_back(name + "-" +
+                      std::string(EllipseFitMethodToString(static_cast<EllipseFitMethod>(f))));
+    }
+  }
+  return names;
+}
+
+std::string SolverName(const HomographyEstimationOptions& options) {
+  std::string name(LinearSolverToString(options.gnc.solver));
+  if (options.gnc.solver == LinearSolver::kConvexDlt) {
+    // Appended piecewise: GCC 12 gives a false -Wrestrict for "literal" + std::string&& (PR
+    // 105329).
+    name += '-';
+    name += EllipseFitMethodToString(options.gnc.convex_dlt.fit);
+  }
+  return name;
 }
 
 int ExitCodeForStatus(Status status) {
@@ -85,6 +68,12 @@ void PrintJson(const nlohmann::ordered_json& json) {
   // Replace invalid UTF-8 (e.g. in file names) instead of throwing.
   std::cout << json.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << '\n';
   std::cout.flush();
+}
+
+nlohmann::ordered_json MatrixJson(const Eigen::Matrix3d& M) {
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back({M(r, 0), M(r, 1), M(r, 2)});
+  return rows;
 }
 
 }  // namespace convexstitch::cli

@@ -2,7 +2,6 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,35 +26,22 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// A minimal argument cursor: flags with values (--name VALUE or --name=VALUE) and positionals.
-class Args {
- public:
-  explicit Args(std::vector<std::string> args) : args_(std::move(args)) {}
-  bool Done() const { return index_ >= args_.size(); }
-  // The next token; flags are returned with their "--name" part only.
-  std::string Next();
-  bool IsFlag(const std::string& token) const {
-    return token.size() > 1 && token[0] == '-' && token != "-";
-  }
-  // The value of the flag just returned by Next().
-  std::string Value(const std::string& flag);
-  double DoubleValue(const std::string& flag);
-  long long IntValue(const std::string& flag);
-
- private:
-  std::vector<std::string> args_;
-  size_t index_ = 0;
-  std::optional<std::string> inline_value_;
-};
-
 // Sets the linear solver of every estimator in `options` from a --solver name: "dlt",
 // "convexdlt-bbox", "convexdlt-minrect" or "convexdlt-minquad". Throws UsageError otherwise.
 void ApplySolverName(const std::string& name, HomographyEstimationOptions* options);
+// The --solver names, from the library's LinearSolver and EllipseFitMethod names: "dlt",
+// "convexdlt-bbox", ...
+std::vector<std::string> SolverNames();
+// The --solver name of the solver that `options` uses.
+std::string SolverName(const HomographyEstimationOptions& options);
 
 // Exit code for a library status (kIoError -> 3, input problems -> 4, others -> 1).
 int ExitCodeForStatus(Status status);
 
 // Writes `json` followed by a newline to stdout.
 void PrintJson(const nlohmann::ordered_json& json);
+
+// A 3 x 3 matrix as three rows of three numbers.
+nlohmann::ordered_json MatrixJson(const Eigen::Matrix3d& M);
 
 }  // namespace convexstitch::cli

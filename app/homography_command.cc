@@ -1,9 +1,9 @@
-#include "homography_command.h"
-
+// `convexstitch homography`: a homography from a correspondence file, one JSON object on stdout.
 #include <chrono>
 #include <iostream>
 
 #include "cli_util.h"
+#include "commands.h"
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/estimation/metrics.h"
 #include "convexstitch/estimation/solvers/convex_dlt.h"
@@ -11,34 +11,34 @@
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/ellipse_fit.h"
 #include "correspondences.h"
+#include "option_table.h"
 
 namespace convexstitch::cli {
 
-const char* const kHomographyUsage = R"(usage: convexstitch homography [options] INPUT
+namespace {
 
-Estimates the planar homography H with x2 ~ H x1 from point correspondences and prints one
+struct HomographyCommandOptions {
+  std::string solver = "convexdlt-minrect";
+  std::string robust = "mestimator";
+  std::string input;
+  double threshold_px = 5.0;
+  std::uint64_t seed = kDefaultSeed;
+  int image_width_px = 0;
+  int image_height_px = 0;
+  HomographyEstimationOptions estimation;  // Solver and method, from --solver and --robust.
+};
+
+CommandText HomographyText() {
+  return {
+      .name = "homography",
+      .usage = "usage: convexstitch homography [options] INPUT",
+      .description =
+          R"(Estimates the planar homography H with x2 ~ H x1 from point correspondences and prints one
 JSON object on stdout.
 
 INPUT      a text file with one correspondence per line, "x1 y1 x2 y2" (pixels), separated by
-           spaces, tabs or commas; '#' starts a comment; blank lines are ignored; '-' reads stdin.
-
-options:
-  --solver NAME     dlt | convexdlt-bbox | convexdlt-minrect | convexdlt-minquad
-                    (default convexdlt-minrect: ConvexDLT of Nakano, CVPR 2023, with the ellipse
-                    inscribed in the minimum-area rotated rectangle of the image-1 points)
-  --robust NAME     mestimator (default): GNC M-estimator (Tukey biweight, IRLS on the
-                      weighted solver) seeded by a short LO-RANSAC, polished by
-                      Levenberg-Marquardt on the inliers
-                    lo-ransac: LO-RANSAC (Sec. 6.2 settings) with the solver as LO step
-                    none: the solver on all correspondences (no rejection)
-  --threshold PX    inlier threshold on |x2 - pi(H x1)| in pixels (default 5)
-  --seed N          seed of the random sampler (default 1592639710; equal seeds and inputs
-                    give identical output)
-  --image-size WxH  size of image 1 in pixels; the guard and "convex" then also check the
-                    image-1 frame (without it, only the convex hull of the inliers)
-  -h, --help        print this help
-
-output (one line of JSON):
+           spaces, tabs or commas; '#' starts a comment; blank lines are ignored; '-' reads stdin.)",
+      .footer = R"(output (one line of JSON):
   status        "ok" or the failure ("invalid_input", "too_few_points",
                 "degenerate_configuration", "no_positive_eigenvalue", "no_consensus",
                 "implausible_warp", "io_error", "usage")
@@ -56,21 +56,8 @@ output (one line of JSON):
                 guard rejects, status is "implausible_warp" and H is still printed
   time_ms       estimator wall time
 
-exit codes: 0 ok, 1 estimation failed, 2 usage error, 3 I/O error, 4 invalid input data.
-)";
-
-namespace {
-
-struct HomographyCommandOptions {
-  std::string solver = "convexdlt-minrect";
-  std::string robust = "mestimator";
-  std::string input;
-  double threshold_px = 5.0;
-  std::uint64_t seed = kDefaultSeed;
-  int image_width_px = 0;
-  int image_height_px = 0;
-  HomographyEstimationOptions estimation;  // Solver and method, from --solver and --robust.
-};
+exit codes: 0 ok, 1 estimation failed, 2 usage error, 3 I/O error, 4 invalid input data.)"};
+}
 
 void ParseImageSize(const std::string& text, int* width, int* height) {
   const size_t x = text.find_first_of("xX");
@@ -84,60 +71,59 @@ void ParseImageSize(const std::string& text, int* width, int* height) {
       throw std::invalid_argument("bad size");
     }
   } catch (const std::exception&) {
-    throw UsageError("--image-size needs WxH with positive integers, got '" + text + "'");
+    throw UsageError("needs WxH with positive integers, got '" + text + "'");
   }
 }
 
-HomographyCommandOptions ParseArgs(const std::vector<std::string>& argv) {
-  HomographyCommandOptions options;
-  Args args(argv);
-  while (!args.Done()) {
-    const std::string token = args.Next();
-    if (token == "--solver") {
-      options.solver = args.Value(token);
-    } else if (token == "--robust") {
-      options.robust = args.Value(token);
-    } else if (token == "--threshold") {
-      options.threshold_px = args.DoubleValue(token);
-      if (!(options.threshold_px > 0.0)) throw UsageError("--threshold must be > 0");
-    } else if (token == "--seed") {
-      const long long seed = args.IntValue(token);
-      if (seed < 0) throw UsageError("--seed must be >= 0");
-      options.seed = static_cast<std::uint64_t>(seed);
-    } else if (token == "--image-size") {
-      ParseImageSize(args.Value(token), &options.image_width_px, &options.image_height_px);
-    } else if (args.IsFlag(token)) {
-      throw UsageError("unknown option " + token);
-    } else if (options.input.empty()) {
-      options.input = token;
-    } else {
-      throw UsageError("more than one INPUT given ('" + options.input + "', '" + token + "')");
-    }
-  }
-  if (options.input.empty()) throw UsageError("missing INPUT (a file, or - for stdin)");
-  ApplySolverName(options.solver, &options.estimation);
-  if (!RobustMethodFromString(options.robust, &options.estimation.method)) {
-    throw UsageError("unknown --robust '" + options.robust + "'");
-  }
-  return options;
+// The option rows; *options holds the defaults the help shows.
+void AddHomographyOptions(OptionTable* t, HomographyCommandOptions* o) {
+  t->Choice(
+      "--solver", SolverNames(), o->solver, [o](const std::string& v) { o->solver = v; },
+      "\nconvexdlt-minrect: ConvexDLT of Nakano, CVPR 2023, with the ellipse inscribed in "
+      "the minimum-area rotated rectangle of the image-1 points");
+  t->Choice(
+      "--robust", EnumNames(&RobustMethodToString), o->robust,
+      [o](const std::string& v) { o->robust = v; },
+      "\nmestimator: GNC M-estimator (Tukey biweight, IRLS on the weighted solver) seeded "
+      "by a short LO-RANSAC, polished by Levenberg-Marquardt on the inliers"
+      "\nlo-ransac: LO-RANSAC (Sec. 6.2 settings) with the solver as LO step"
+      "\nnone: the solver on all correspondences (no rejection)");
+  t->Real("--threshold", &o->threshold_px, Above(0), "PX",
+          "inlier threshold on |x2 - pi(H x1)| in pixels (default 5)");
+  t->Integer("--seed", &o->seed, AtLeast(0), "N",
+             "seed of the random sampler (default 1592639710; equal seeds and inputs give "
+             "identical output)");
+  t->Custom(
+      "--image-size",
+      [o](const std::string& v) { ParseImageSize(v, &o->image_width_px, &o->image_height_px); },
+      "WxH",
+      "size of image 1 in pixels; the guard and \"convex\" then also check the image-1 "
+      "frame (without it, only the convex hull of the inliers)");
 }
 
-nlohmann::ordered_json MatrixJson(const Eigen::Matrix3d& H) {
-  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back({H(r, 0), H(r, 1), H(r, 2)});
-  return rows;
+// Parses `argv`; false if the help was printed instead.
+bool ParseArgs(const std::vector<std::string>& argv, HomographyCommandOptions* options) {
+  OptionTable table(HomographyText());
+  AddHomographyOptions(&table, options);
+  std::vector<std::string> inputs;
+  table.Positionals("INPUT", &inputs);
+  if (table.PrintHelpIfAsked(argv)) return false;
+  table.Parse(argv);
+  if (inputs.size() > 1) {
+    throw UsageError("more than one INPUT given ('" + inputs[0] + "', '" + inputs[1] + "')");
+  }
+  if (inputs.empty()) throw UsageError("missing INPUT (a file, or - for stdin)");
+  options->input = inputs[0];
+  ApplySolverName(options->solver, &options->estimation);
+  RobustMethodFromString(options->robust, &options->estimation.method);
+  return true;
 }
 
 }  // namespace
 
 int RunHomographyCommand(const std::vector<std::string>& argv) {
-  for (const std::string& a : argv) {
-    if (a == "-h" || a == "--help") {
-      std::cout << kHomographyUsage;
-      return kExitOk;
-    }
-  }
-  const HomographyCommandOptions options = ParseArgs(argv);
+  HomographyCommandOptions options;
+  if (!ParseArgs(argv, &options)) return kExitOk;
   nlohmann::ordered_json out;
   out["status"] = "ok";
   out["message"] = "ok";

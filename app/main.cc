@@ -1,30 +1,58 @@
 // convexstitch command-line application.
 #include <malloc.h>
 
+#include <algorithm>
 #include <exception>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include "cli_util.h"
-#include "homography_command.h"
-#include "match_command.h"
-#include "stitch_command.h"
+#include "commands.h"
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: convexstitch COMMAND [options]
+using convexstitch::cli::kExitOk;
+using convexstitch::cli::kExitUsage;
 
-commands:
-  homography   estimate a homography from a correspondence file (prints JSON)
-  match        detect and match SIFT features of two images (writes correspondences)
-  stitch       stitch images or a folder into panoramas
-  batch        stitch every subfolder of a folder
-  compare      compare two images (regression tests of mosaics; prints JSON)
+// The commands: the dispatch and the top-level usage text come from this table.
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const std::vector<std::string>& args);
+  // Its usage errors also print {"status": "usage", "message": ...} on stdout, so that a
+  // JSON-printing command always prints valid JSON.
+  bool usage_error_as_json = false;
+};
+const Command kCommands[] = {
+    {"homography", "estimate a homography from a correspondence file (prints JSON)",
+     &convexstitch::cli::RunHomographyCommand, true},
+    {"match", "detect and match SIFT features of two images (writes correspondences)",
+     &convexstitch::cli::RunMatchCommand},
+    {"stitch", "stitch images or a folder into panoramas", &convexstitch::cli::RunStitchCommand},
+    {"batch", "stitch every subfolder of a folder", &convexstitch::cli::RunBatchCommand},
+    {"compare", "compare two images (regression tests of mosaics; prints JSON)",
+     &convexstitch::cli::RunCompareCommand},
+};
 
-Run 'convexstitch COMMAND --help' for the options of a command.
-exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.
-)";
+std::string Usage() {
+  std::string usage = "usage: convexstitch COMMAND [options]\n\ncommands:\n";
+  for (const Command& c : kCommands) {
+    std::string name = c.name;
+    name.resize(std::max<size_t>(name.size() + 1, 13), ' ');
+    usage += "  " + name + c.summary + "\n";
+  }
+  return usage +
+         "\nRun 'convexstitch COMMAND --help' for the options of a command.\n"
+         "exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.\n";
+}
+
+const Command* FindCommand(const std::string& name) {
+  for (const Command& c : kCommands) {
+    if (name == c.name) return &c;
+  }
+  return nullptr;
+}
 
 // glibc gives each thread that allocates its own heap (arena), and an arena keeps its freed
 // blocks for reuse. The compositor's tile buffers are megabytes each, so with two worker
@@ -53,30 +81,23 @@ int main(int argc, char** argv) {
   ConfigureAllocator();  // Before any thread starts.
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
-    std::cout << kUsage;
+    std::cout << Usage();
     return args.empty() ? kExitUsage : kExitOk;
   }
-  const std::string command = args[0];
-  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  const std::string& name = args[0];
+  const Command* command = FindCommand(name);
   try {
-    if (command == "homography") return RunHomographyCommand(rest);
-    if (command == "match") return RunMatchCommand(rest);
-    if (command == "stitch") return RunStitchCommand(rest);
-    if (command == "batch") return RunBatchCommand(rest);
-    if (command == "compare") return RunCompareCommand(rest);
-    throw UsageError("unknown command '" + command + "'");
+    if (command == nullptr) throw UsageError("unknown command '" + name + "'");
+    return command->run(std::vector<std::string>(args.begin() + 1, args.end()));
   } catch (const UsageError& e) {
-    // Usage errors of a JSON-printing command still print valid JSON on stdout.
-    if (command == "homography") {
+    if (command != nullptr && command->usage_error_as_json) {
       nlohmann::ordered_json out;
       out["status"] = "usage";
       out["message"] = e.what();
       PrintJson(out);
     }
-    const bool known = command == "homography" || command == "match" || command == "stitch" ||
-                       command == "batch" || command == "compare";
     std::cerr << "convexstitch: " << e.what() << "\nRun 'convexstitch "
-              << (known ? command + " " : std::string()) << "--help' for usage.\n";
+              << (command != nullptr ? name + " " : std::string()) << "--help' for usage.\n";
     return kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "convexstitch: internal error: " << e.what() << '\n';

@@ -1,5 +1,4 @@
-#include "match_command.h"
-
+// `convexstitch match`: SIFT correspondences of two images.
 #include <unistd.h>
 
 #include <cstdio>
@@ -10,43 +9,12 @@
 #include <utility>
 
 #include "cli_util.h"
+#include "commands.h"
 #include "convexstitch/features/features.h"
 #include "convexstitch/io/image_io.h"
+#include "option_table.h"
 
 namespace convexstitch::cli {
-
-const char* const kMatchUsage = R"(usage: convexstitch match [options] IMAGE1 IMAGE2
-
-Detects SIFT features in both images, matches them (brute-force nearest neighbours with Lowe's
-ratio test) and writes the correspondences in the format that 'convexstitch homography' reads,
-so that  convexstitch match a.png b.png | convexstitch homography -  estimates x2 ~ H x1.
-
-IMAGE1, IMAGE2   image files (JPEG, PNG, TIFF 8/16-bit/float, EXR, ...); the EXIF orientation
-                 is applied, colour images are converted to Rec. 601 luma
-
-options:
-  -o, --output FILE     write the correspondences to FILE ('-' or no -o: stdout). The file is
-                        written to a temporary and renamed, so it is complete or absent; it is
-                        not created when the command fails
-  --ratio R             ratio-test threshold in (0, 1] (default 0.8): keep a match if its
-                        descriptor distance is < R times that of the second-best candidate
-  --mutual              keep only mutual nearest neighbours (cross-check)
-  --max-features N      keep the N strongest features per image (default 8000)
-  --max-megapixels MP   detect on a copy downscaled (area averaging) to at most MP million
-                        pixels; coordinates are still reported in the full-resolution frame
-                        (default 0: full resolution)
-  --min-matches N       fail (exit 1, no output) with fewer than N matches (default 4, the
-                        minimum for a homography; 0 never fails)
-  -h, --help            print this help
-
-output: one line per match, "x1 y1 x2 y2" with 17 significant digits, in pixels of the upright
-images (x right, y down, centre of the top-left pixel at (0, 0)), in increasing order of the
-image-1 feature's strength rank; '#' header lines name the images, their sizes and the counts.
-A one-line summary goes to stderr.
-
-exit codes: 0 ok, 1 fewer than --min-matches matches or feature detection failed, 2 usage
-error, 3 an image could not be read or the output could not be written.
-)";
 
 namespace {
 
@@ -60,44 +28,65 @@ struct MatchCommandOptions {
   int min_matches = 4;
 };
 
-MatchCommandOptions ParseArgs(const std::vector<std::string>& argv) {
-  MatchCommandOptions options;
+CommandText MatchText() {
+  return {
+      .name = "match",
+      .usage = "usage: convexstitch match [options] IMAGE1 IMAGE2",
+      .description =
+          R"(Detects SIFT features in both images, matches them (brute-force nearest neighbours with Lowe's
+ratio test) and writes the correspondences in the format that 'convexstitch homography' reads,
+so that  convexstitch match a.png b.png | convexstitch homography -  estimates x2 ~ H x1.
+
+IMAGE1, IMAGE2   image files (JPEG, PNG, TIFF 8/16-bit/float, EXR, ...); the EXIF orientation
+                 is applied, colour images are converted to Rec. 601 luma)",
+      .footer =
+          R"(output: one line per match, "x1 y1 x2 y2" with 17 significant digits, in pixels of the upright
+images (x right, y down, centre of the top-left pixel at (0, 0)), in increasing order of the
+image-1 feature's strength rank; '#' header lines name the images, their sizes and the counts.
+A one-line summary goes to stderr.
+
+exit codes: 0 ok, 1 fewer than --min-matches matches or feature detection failed, 2 usage
+error, 3 an image could not be read or the output could not be written.)"};
+}
+
+// The option rows; *options holds the defaults the help shows.
+void AddMatchOptions(OptionTable* t, MatchCommandOptions* o) {
+  t->Text("-o,--output", &o->output, "FILE",
+          "write the correspondences to FILE ('-' or no -o: stdout). The file is written to a "
+          "temporary and renamed, so it is complete or absent; it is not created when the "
+          "command fails");
+  t->Real("--ratio", &o->match.ratio, {}, "R",
+          "ratio-test threshold in (0, 1] (default 0.8): keep a match if its descriptor distance "
+          "is < R times that of the second-best candidate");
+  t->Flag("--mutual", &o->match.mutual, "keep only mutual nearest neighbours (cross-check)");
+  t->Integer("--max-features", &o->features.max_features, Between(1, 1e7), "N",
+             "keep the N strongest features per image (default 8000)");
+  t->Real("--max-megapixels", &o->max_megapixels, AtLeast(0), "MP",
+          "detect on a copy downscaled (area averaging) to at most MP million pixels; "
+          "coordinates are still reported in the full-resolution frame (default 0: full "
+          "resolution)");
+  t->Integer("--min-matches", &o->min_matches, Between(0, 1e9), "N",
+             "fail (exit 1, no output) with fewer than N matches (default 4, the minimum for a "
+             "homography; 0 never fails)");
+}
+
+// Parses `argv`; false if the help was printed instead.
+bool ParseArgs(const std::vector<std::string>& argv, MatchCommandOptions* options) {
+  OptionTable table(MatchText());
+  AddMatchOptions(&table, options);
   std::vector<std::string> positionals;
-  Args args(argv);
-  while (!args.Done()) {
-    const std::string token = args.Next();
-    if (token == "-o" || token == "--output") {
-      options.output = args.Value(token);
-    } else if (token == "--ratio") {
-      options.match.ratio = args.DoubleValue(token);
-    } else if (token == "--mutual") {
-      options.match.mutual = true;
-    } else if (token == "--max-features") {
-      const long long n = args.IntValue(token);
-      if (n < 1 || n > 10'000'000) throw UsageError("--max-features must be in [1, 1e7]");
-      options.features.max_features = static_cast<int>(n);
-    } else if (token == "--max-megapixels") {
-      options.max_megapixels = args.DoubleValue(token);
-      if (options.max_megapixels < 0.0) throw UsageError("--max-megapixels must be >= 0");
-    } else if (token == "--min-matches") {
-      const long long n = args.IntValue(token);
-      if (n < 0 || n > 1'000'000'000) throw UsageError("--min-matches must be >= 0");
-      options.min_matches = static_cast<int>(n);
-    } else if (args.IsFlag(token)) {
-      throw UsageError("unknown option " + token);
-    } else {
-      positionals.push_back(token);
-    }
-  }
+  table.Positionals("IMAGES", &positionals);
+  if (table.PrintHelpIfAsked(argv)) return false;
+  table.Parse(argv);
   if (positionals.size() != 2) {
     throw UsageError("expected two images IMAGE1 IMAGE2, got " +
                      std::to_string(positionals.size()) + " arguments");
   }
-  options.image1 = positionals[0];
-  options.image2 = positionals[1];
+  options->image1 = positionals[0];
+  options->image2 = positionals[1];
   std::string why;
-  if (!options.match.Validate(&why)) throw UsageError("--ratio: " + why);
-  return options;
+  if (!options->match.Validate(&why)) throw UsageError("--ratio: " + why);
+  return true;
 }
 
 // File names go into '#' comment lines; a newline in a name must not end the comment.
@@ -188,13 +177,8 @@ bool WriteFileAtomically(const std::string& path, const std::string& text, std::
 }  // namespace
 
 int RunMatchCommand(const std::vector<std::string>& argv) {
-  for (const std::string& a : argv) {
-    if (a == "-h" || a == "--help") {
-      std::cout << kMatchUsage;
-      return kExitOk;
-    }
-  }
-  const MatchCommandOptions options = ParseArgs(argv);
+  MatchCommandOptions options;
+  if (!ParseArgs(argv, &options)) return kExitOk;
 
   // Both images are read before the (slow) detection so that a bad path fails fast.
   ImageFeaturesInFullFrame first, second;

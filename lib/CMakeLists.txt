@@ -69,6 +69,7 @@ convexstitch_add_module(NAME stitching
   SOURCES src/stitching/camera.cc
           src/stitching/alignment.cc
           src/stitching/compose.cc
+          src/stitching/panorama_transforms.cc
           src/stitching/pipeline.cc
           src/stitching/seam_graphcut.cc
   PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io

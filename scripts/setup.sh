@@ -10,6 +10,7 @@ packages=(
   libopencv-dev            # features, matching, warping primitives
   libopenimageio-dev openimageio-tools  # all image file I/O and comparison
   nlohmann-json3-dev       # JSON output of the CLI and reports
+  libcli11-dev             # command-line parsing of the CLI (header-only)
   libgtest-dev libgmock-dev  # unit tests
   libjpeg-dev libpng-dev   # tests: CMYK JPEGs and palette PNGs that OpenImageIO cannot write
   libbenchmark-dev         # benchmarks

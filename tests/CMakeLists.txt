@@ -58,6 +58,8 @@ convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
 convexstitch_add_test(NAME stitching_compose_test MODULE stitching
   SOURCES stitching/compose_test.cc)
+convexstitch_add_test(NAME stitching_panorama_transforms_test MODULE stitching
+  SOURCES stitching/panorama_transforms_test.cc)
 # The graph-cut seam finder is internal (lib/src) and takes OpenCV types (found below).
 convexstitch_add_test(NAME stitching_seam_graphcut_test MODULE stitching
   SOURCES stitching/seam_graphcut_test.cc

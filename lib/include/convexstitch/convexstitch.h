@@ -35,4 +35,5 @@
 #include "convexstitch/stitching/alignment.h"
 #include "convexstitch/stitching/camera.h"
 #include "convexstitch/stitching/compose.h"
+#include "convexstitch/stitching/panorama_transforms.h"
 #include "convexstitch/stitching/pipeline.h"

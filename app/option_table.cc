@@ -1,0 +1,273 @@
+#include "option_table.h"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "cli_util.h"
+
+namespace convexstitch::cli {
+namespace {
+
+constexpr size_t kHelpWidth = 100;    // Characters per help line.
+constexpr size_t kMaxNameWidth = 30;  // Longer option names put their help on the next line.
+
+// "-o,--output" -> "--output": the name that errors quote.
+std::string ErrorName(const std::string& names) { return names.substr(names.rfind(',') + 1); }
+
+std::string FormatBound(double value) {
+  if (value == std::floor(value) && std::abs(value) < 1e15) {
+    return std::to_string(static_cast<long long>(value));
+  }
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+// Empty if `value` is within `range`, else why not ("must be in [1, 100]").
+std::string RangeError(double value, const NumberRange& range) {
+  const bool low = range.min && (range.min_inclusive ? value < *range.min : value <= *range.min);
+  const bool high = range.max && value > *range.max;
+  if (!low && !high) return {};
+  if (range.min && range.max) {
+    return "must be in [" + FormatBound(*range.min) + ", " + FormatBound(*range.max) + "]" +
+           range.unit;
+  }
+  if (range.min) {
+    return std::string("must be ") + (range.min_inclusive ? ">= " : "> ") +
+           FormatBound(*range.min) + range.unit;
+  }
+  return "must be <= " + FormatBound(*range.max) + range.unit;
+}
+
+// Word-wraps `text` ('\n' forces a break) into lines of `width`, all but the first indented
+// by `indent` spaces.
+std::string Wrap(const std::string& text, size_t indent, size_t width) {
+  std::string out;
+  size_t line_length = 0;
+  std::istringstream paragraphs(text);
+  std::string paragraph;
+  bool first_line = true;
+  while (std::getline(paragraphs, paragraph)) {
+    if (!first_line) out += std::string("\n").append(indent, ' ');
+    first_line = false;
+    line_length = 0;
+    std::istringstream words(paragraph);
+    for (std::string word; words >> word;) {
+      if (line_length > 0 && line_length + 1 + word.size() > width) {
+        out += std::string("\n").append(indent, ' ');
+        line_length = 0;
+      }
+      if (line_length > 0) {
+        out += ' ';
+        ++line_length;
+      }
+      out += word;
+      line_length += word.size();
+    }
+  }
+  return out;
+}
+
+std::string OptionName(const CLI::Option* option) {
+  std::vector<std::string> names;
+  for (const std::string& s : option->get_snames()) names.push_back("-" + s);
+  for (const std::string& l : option->get_lnames()) names.push_back("--" + l);
+  std::string text;
+  for (const std::string& name : names) text += (text.empty() ? "" : ", ") + name;
+  const std::string value = option->get_type_name();
+  return value.empty() ? text : text + " " + value;
+}
+
+// The help layout of the hand-written usage texts: usage line, description, "options:" with
+// one row per option (help last), footer.
+class HelpFormatter final : public CLI::FormatterBase {
+ public:
+  explicit HelpFormatter(CommandText text) : text_(std::move(text)) {}
+  std::string make_help(const CLI::App* app, std::string, CLI::AppFormatMode) const override {
+    std::vector<const CLI::Option*> rows = app->get_options(
+        [app](const CLI::Option* o) { return !o->get_positional() && o != app->get_help_ptr(); });
+    if (app->get_help_ptr() != nullptr) rows.push_back(app->get_help_ptr());
+    size_t column = 0;
+    for (const CLI::Option* o : rows) {
+      column = std::max(column, std::min(OptionName(o).size(), kMaxNameWidth));
+    }
+    column += 3;  // Two spaces of indent, one before the description.
+    std::string out = text_.usage + "\n\n";
+    if (!text_.description.empty()) out += text_.description + "\n\n";
+    out += "options:\n";
+    for (const CLI::Option* o : rows) {
+      std::string line = "  " + OptionName(o);
+      line += line.size() < column ? std::string(column - line.size(), ' ')
+                                   : std::string("\n").append(column, ' ');
+      out += line + Wrap(o->get_description(), column, kHelpWidth - column) + "\n";
+    }
+    if (!text_.footer.empty()) out += "\n" + text_.footer + "\n";
+    return out;
+  }
+
+ private:
+  CommandText text_;
+};
+
+// "-o=FILE" -> "-o", "FILE": the hand-written parsers took '=' after short options too (CLI11
+// splits it after long ones only).
+std::vector<std::string> SplitShortOptionValues(const std::vector<std::string>& args) {
+  std::vector<std::string> out;
+  for (const std::string& a : args) {
+    if (a.size() > 2 && a[0] == '-' && a[1] != '-' && a[2] == '=') {
+      out.push_back(a.substr(0, 2));
+      out.push_back(a.substr(3));
+    } else {
+      out.push_back(a);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+OptionTable::OptionTable(CommandText text)
+    : app_(std::make_unique<CLI::App>("", "convexstitch " + text.name)) {
+  app_->set_help_flag("-h,--help", "this help");
+  app_->allow_extras();  // Reported as "unknown option X" after parsing.
+  app_->formatter(std::make_shared<HelpFormatter>(std::move(text)));
+}
+
+OptionTable::~OptionTable() = default;
+
+void OptionTable::Flag(const std::string& names, bool* value, const std::string& description) {
+  Action(
+      names, [value] { *value = true; }, description);
+}
+
+void OptionTable::Action(const std::string& names,
+                         std::function<void()> apply,
+                         const std::string& description) {
+  app_->add_flag_callback(names, std::move(apply), description);
+}
+
+void OptionTable::Text(const std::string& names,
+                       std::string* value,
+                       const std::string& value_name,
+                       const std::string& description) {
+  Custom(
+      names, [value](const std::string& text) { *value = text; }, value_name, description);
+}
+
+void OptionTable::Custom(const std::string& names,
+                         std::function<void(const std::string&)> apply,
+                         const std::string& value_name,
+                         const std::string& description) {
+  // Every occurrence is applied in order (each is checked; the last wins), as before.
+  const std::string name = ErrorName(names);
+  const auto callback = [apply = std::move(apply), name](const CLI::results_t& results) {
+    for (const std::string& text : results) {
+      try {
+        apply(text);
+      } catch (const UsageError& e) {
+        throw CLI::ValidationError(name, e.what());
+      }
+    }
+    return true;
+  };
+  app_->add_option(names, callback, description)
+      ->type_size(1)
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->type_name(value_name);
+}
+
+void OptionTable::Real(const std::string& names,
+                       double* value,
+                       NumberRange range,
+                       const std::string& value_name,
+                       const std::string& description) {
+  const auto apply = [value, range](const std::string& text) {
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
+      throw UsageError("needs a finite number, got '" + text + "'");
+    }
+    const std::string why = RangeError(v, range);
+    if (!why.empty()) throw UsageError(why + ", got '" + text + "'");
+    *value = v;
+  };
+  Custom(names, apply, value_name, description);
+}
+
+void OptionTable::IntegerRow(const std::string& names,
+                             std::function<void(long long)> apply,
+                             std::function<bool(long long)> fits,
+                             NumberRange range,
+                             const std::string& value_name,
+                             const std::string& description) {
+  const auto parse = [apply = std::move(apply), fits = std::move(fits),
+                      range](const std::string& text) {
+    long long v = 0;
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || ptr != text.data() + text.size()) {
+      throw UsageError("needs an integer, got '" + text + "'");
+    }
+    std::string why = RangeError(static_cast<double>(v), range);
+    if (why.empty() && !fits(v)) why = "out of range";
+    if (!why.empty()) throw UsageError(why + ", got '" + text + "'");
+    apply(v);
+  };
+  Custom(names, parse, value_name, description);
+}
+
+void OptionTable::Choice(const std::string& names,
+                         std::vector<std::string> valid,
+                         const std::string& default_name,
+                         std::function<void(const std::string&)> apply,
+                         const std::string& description,
+                         const std::string& value_name) {
+  std::string listed;  // "a (default) | b | c" for the help,
+  std::string quoted;  // "a, b, c" for errors.
+  for (const std::string& name : valid) {
+    listed += (listed.empty() ? "" : " | ") + name + (name == default_name ? " (default)" : "");
+    quoted += (quoted.empty() ? "" : ", ") + name;
+  }
+  const auto check = [valid = std::move(valid), quoted,
+                      apply = std::move(apply)](const std::string& text) {
+    if (std::find(valid.begin(), valid.end(), text) == valid.end()) {
+      throw UsageError("'" + text + "' is not one of " + quoted);
+    }
+    apply(text);
+  };
+  Custom(names, check, value_name, listed + description);
+}
+
+void OptionTable::Positionals(const std::string& name, std::vector<std::string>* values) {
+  app_->add_option(name, *values, "");
+}
+
+bool OptionTable::PrintHelpIfAsked(const std::vector<std::string>& args) const {
+  if (std::none_of(args.begin(), args.end(),
+                   [](const std::string& a) { return a == "-h" || a == "--help"; })) {
+    return false;
+  }
+  std::cout << Help();
+  return true;
+}
+
+void OptionTable::Parse(const std::vector<std::string>& args) {
+  std::vector<std::string> reversed = SplitShortOptionValues(args);
+  std::reverse(reversed.begin(), reversed.end());  // CLI11 pops its arguments from the back.
+  try {
+    app_->parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(e.what());
+  }
+  const std::vector<std::string> unknown = app_->remaining();
+  if (!unknown.empty())
+    throw UsageError("unknown option " + unknown[0].substr(0, unknown[0].find('=')));
+}
+
+std::string OptionTable::Help() const { return app_->help(); }
+
+}  // namespace convexstitch::cli

@@ -1,0 +1,138 @@
+#include "report_json.h"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+
+#include "cli_util.h"
+#include "convexstitch/io/formats.h"
+#include "convexstitch/stitching/panorama_transforms.h"
+
+namespace convexstitch::cli {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+double PeakRssMegabytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux reports kilobytes.
+}
+
+void AddInputsAndPairs(const StitchResult& result, Json* j) {
+  for (const StitchInputReport& in : result.inputs) {
+    (*j)["inputs"].push_back({{"path", in.path},
+                              {"width", in.size.width_px},
+                              {"height", in.size.height_px},
+                              {"used", in.used},
+                              {"features", in.num_features},
+                              {"reason", in.reason},
+                              {"decoded_in_strips", in.decoded_in_strips},
+                              {"warnings", in.warnings}});
+  }
+  (*j)["pair_selection"] = PairSelectionToString(result.pair_selection);
+  (*j)["num_candidate_pairs"] = result.pairs.size();
+  (*j)["pairs"] = Json::array();
+  for (const StitchPairReport& p : result.pairs) {
+    (*j)["pairs"].push_back({{"a", p.image_a},
+                             {"b", p.image_b},
+                             {"matches", p.num_matches},
+                             {"inliers", p.num_inliers},
+                             {"confidence", p.confidence},
+                             {"accepted", p.accepted},
+                             {"reason", p.reason}});
+  }
+}
+
+// The colour profile the output carries (null: none).
+Json IccProfileJson(const StitchPanorama& pano) {
+  const ImageAttribute* icc = FindAttribute(pano.attributes, kIccProfileAttribute);
+  if (icc == nullptr || pano.icc_profile_image < 0) return nullptr;
+  Json profile = {{"from_image", pano.icc_profile_image}, {"bytes", icc->value.size()}};
+  const std::string description = DescribeIccProfile(icc->value).description;
+  if (!description.empty()) profile["description"] = description;
+  return profile;
+}
+
+// Per image, the transform into OUTPUT pixel coordinates (computed by the library).
+Json TransformsJson(const StitchPanorama& pano) {
+  const std::vector<ImageToPanoramaTransform> transforms =
+      PanoramaTransforms(pano.mapping, pano.composed.canvas);
+  Json all;
+  for (size_t i = 0; i < std::min(pano.images.size(), transforms.size()); ++i) {
+    const ImageToPanoramaTransform& t = transforms[i];
+    Json ij;
+    ij["image"] = pano.images[i];
+    if (t.is_homography) {
+      ij["H_pano_from_image"] = MatrixJson(t.H_pano_from_image);
+    } else {
+      ij["K"] = MatrixJson(t.K);
+      ij["R_camera_from_ref"] = MatrixJson(t.R_camera_from_ref);
+      ij["surface_scale"] = t.surface_scale;
+      ij["surface_origin"] = {t.surface_origin.x(), t.surface_origin.y()};
+    }
+    if (i < pano.composed.gains.size()) ij["gains"] = pano.composed.gains[i];
+    all.push_back(ij);
+  }
+  return all;
+}
+
+void AddRendered(const StitchPanorama& pano, Json* pj) {
+  const ComposeResult& c = pano.composed;
+  (*pj)["width"] = c.canvas.width_px;
+  (*pj)["height"] = c.canvas.height_px;
+  (*pj)["tiles"] = c.num_tiles;
+  (*pj)["concurrent_tiles"] = c.concurrent_tiles;
+  (*pj)["estimated_compose_mb"] = c.estimated_peak_mb;
+  (*pj)["inputs_mb"] = pano.inputs_mb;
+  (*pj)["inputs_kept"] = pano.inputs_kept;
+  (*pj)["inputs_decoded_mb"] = pano.inputs_decoded_mb;
+  (*pj)["num_bands"] = c.num_bands;
+  (*pj)["fine_levels"] = c.fine_levels;
+  (*pj)["tile_px"] = c.tile_px;
+  (*pj)["compose_timings_s"] = {
+      {"seams", c.seams_s}, {"pass1", c.pass1_s}, {"coarse", c.coarse_s}, {"pass2", c.pass2_s}};
+  if (!pano.images.empty()) (*pj)["transforms"] = TransformsJson(pano);
+}
+
+Json PanoramaJson(const StitchPanorama& pano, const std::string& output) {
+  Json pj;
+  pj["output"] = output;
+  pj["rendered"] = pano.rendered;
+  pj["message"] = pano.status_message;
+  pj["images"] = pano.images;
+  pj["model"] = MotionModelToString(pano.alignment.model);
+  pj["model_reason"] = pano.alignment.model_reason;
+  pj["projection"] = ProjectionKindToString(pano.mapping.projection);
+  pj["reference_image"] =
+      pano.images.empty()
+          ? -1
+          : pano.images[std::min<size_t>(pano.alignment.reference_image, pano.images.size() - 1)];
+  pj["icc_profile"] = IccProfileJson(pano);
+  pj["icc_profiles_differ"] = pano.icc_profiles_differ;
+  pj["warnings"] = pano.warnings;
+  pj["rms_error_initial_px"] = pano.alignment.rms_error_initial_px;
+  pj["rms_error_final_px"] = pano.alignment.rms_error_final_px;
+  if (pano.rendered) AddRendered(pano, &pj);
+  return pj;
+}
+
+}  // namespace
+
+Json ReportJson(const StitchResult& result, const std::vector<std::string>& written) {
+  Json j;
+  j["status"] = StatusToString(result.status);
+  j["message"] = result.message;
+  AddInputsAndPairs(result, &j);
+  for (size_t k = 0; k < result.panoramas.size(); ++k) {
+    j["panoramas"].push_back(
+        PanoramaJson(result.panoramas[k], k < written.size() ? written[k] : ""));
+  }
+  for (const StitchStageTiming& t : result.timings) {
+    j["timings_s"].push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+  }
+  j["peak_rss_mb"] = PeakRssMegabytes();
+  return j;
+}
+
+}  // namespace convexstitch::cli

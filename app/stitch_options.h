@@ -1,0 +1,29 @@
+// The options of `stitch`, shared by `batch` (which runs one stitch per folder).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "convexstitch/io/image_io.h"
+#include "convexstitch/stitching/pipeline.h"
+#include "option_table.h"
+
+namespace convexstitch::cli {
+
+struct StitchCliOptions {
+  std::vector<std::string> inputs;
+  std::string output;
+  std::string report;
+  bool quiet = false;
+  std::string masks_dir;      // --masks: folder of feature masks, by file stem.
+  ImageWriterOptions writer;  // --depth, --tiled, --bigtiff, --pyramid, --jpeg-quality,
+                              // --deflate-level.
+  StitchOptions stitch;
+};
+
+// Adds the rows of every stitch option except -o and --report (those differ between stitch and
+// batch) to `table`; parsing writes them into *options, whose current values are the defaults
+// the help shows.
+void AddStitchOptions(OptionTable* table, StitchCliOptions* options);
+
+}  // namespace convexstitch::cli
