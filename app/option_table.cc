@@ -95,7 +95,7 @@ class HelpFormatter final : public CLI::FormatterBase {
     for (const CLI::Option* o : rows) {
       column = std::max(column, std::min(OptionName(o).size(), kMaxNameWidth));
     }
-    column += 3;  // Two spaces of indent, one before the description.
+    column += 4;  // Two spaces of indent, two before the description.
     std::string out = text_.usage + "\n\n";
     if (!text_.description.empty()) out += text_.description + "\n\n";
     out += "options:\n";
