@@ -83,6 +83,7 @@ convexstitch_add_module(NAME stitching
           src/stitching/compose/seam_finder.cc
           src/stitching/compose/seam_grid.cc
           src/stitching/compose/warp.cc
+          src/stitching/panorama_transforms.cc
           src/stitching/pipeline.cc
           src/stitching/seam_graphcut.cc
   PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io
