@@ -41,7 +41,9 @@ convexstitch_add_module(NAME io
           src/io/area_reducer.cc
           src/io/image_attribute.cc
           src/io/oiio_attributes.cc
-          src/io/image_stream.cc
+          src/io/declared_lengths.cc
+          src/io/image_source.cc
+          src/io/image_writer.cc
           src/io/compare.cc
           src/io/formats.cc
           src/io/files.cc

@@ -304,6 +304,54 @@ int GncMaxIterations(const GncOptions& options) {
   return std::max(1, 2 * static_cast<int>(steps));
 }
 
+// lambda0 from a prior: mean + 2 std of the prior inliers' residuals under `H`, the solve
+// with the prior weights (lambda_max if there are none), clamped to [lambda_min, lambda_max].
+double PriorLambda(const Eigen::Matrix3d& H,
+                   std::span<const Point2> src,
+                   std::span<const Point2> dst,
+                   const GncOptions& options,
+                   std::span<const double> prior_weights,
+                   std::vector<double>* residuals) {
+  ComputeResiduals(H, src, dst, options.residual, options.weight_function, kInf, residuals);
+  double sum = 0.0, sum_sq = 0.0;
+  int count = 0;
+  for (std::size_t i = 0; i < residuals->size(); ++i) {
+    const double r = (*residuals)[i];
+    if (!(prior_weights[i] > kInlierWeight) || !std::isfinite(r)) continue;
+    sum += r;
+    sum_sq += r * r;
+    ++count;
+  }
+  if (count == 0) return options.lambda_max_px;
+  const double mean = sum / count;
+  const double sd = std::sqrt(std::max(0.0, sum_sq / count - mean * mean));
+  return std::clamp(mean + 2.0 * sd, options.lambda_min_px, options.lambda_max_px);
+}
+
+// Output selection: the step in (lambda_min, select_max_lambda_px) whose inlier ratio changed
+// least from the previous step (step 0: from the initial model's); ties go to the later step
+// (smaller lambda). Else, or without select_least_inlier_change, the last step.
+int SelectedStep(const std::vector<double>& lambda_trace_px,
+                 const std::vector<double>& inlier_ratios,
+                 double initial_ratio,
+                 const GncOptions& options) {
+  const int num_steps = static_cast<int>(inlier_ratios.size());
+  int selected = num_steps - 1;
+  if (!options.select_least_inlier_change) return selected;
+  double best_change = kInf;
+  for (int k = 0; k < num_steps; ++k) {
+    const double l = lambda_trace_px[k];
+    if (!(l > options.lambda_min_px && l < options.select_max_lambda_px)) continue;
+    const double previous = k == 0 ? initial_ratio : inlier_ratios[k - 1];
+    const double change = std::abs(inlier_ratios[k] - previous);
+    if (change <= best_change) {
+      best_change = change;
+      selected = k;
+    }
+  }
+  return selected;
+}
+
 }  // namespace
 
 RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
@@ -361,23 +409,7 @@ RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
                             n));
     }
     H = init.H;
-    if (have_prior) {
-      // lambda0 = mean + 2 std of the prior inliers' residuals (lambda_max if there are none).
-      ComputeResiduals(H, src, dst, options.residual, function, kInf, &residuals);
-      double sum = 0.0, sum_sq = 0.0;
-      int count = 0;
-      for (int i = 0; i < n; ++i) {
-        if (!(prior_weights[i] > kInlierWeight) || !std::isfinite(residuals[i])) continue;
-        sum += residuals[i];
-        sum_sq += residuals[i] * residuals[i];
-        ++count;
-      }
-      if (count > 0) {
-        const double mean = sum / count;
-        const double sd = std::sqrt(std::max(0.0, sum_sq / count - mean * mean));
-        lambda = std::clamp(mean + 2.0 * sd, lambda_min, options.lambda_max_px);
-      }
-    }
+    if (have_prior) lambda = PriorLambda(H, src, dst, options, prior_weights, &residuals);
   }
 
   const int max_iterations = GncMaxIterations(options);
@@ -426,23 +458,8 @@ RobustHomographyResult EstimateHomographyGnc(std::span<const Point2> src,
     lambda = std::max(lambda_new, lambda_min);
   }
 
-  // Output selection: the step in (lambda_min, select_max_lambda_px) whose inlier ratio changed
-  // least from the previous step; ties go to the later step (smaller lambda). Else the last.
   const int num_steps = static_cast<int>(models.size());
-  int selected = num_steps - 1;
-  if (options.select_least_inlier_change) {
-    double best_change = kInf;
-    for (int k = 0; k < num_steps; ++k) {
-      const double l = result.lambda_trace_px[k];
-      if (!(l > lambda_min && l < options.select_max_lambda_px)) continue;
-      const double previous = k == 0 ? initial_ratio : inlier_ratios[k - 1];
-      const double change = std::abs(inlier_ratios[k] - previous);
-      if (change <= best_change) {
-        best_change = change;
-        selected = k;
-      }
-    }
-  }
+  const int selected = SelectedStep(result.lambda_trace_px, inlier_ratios, initial_ratio, options);
 
   result.iterations = num_steps;
   result.selected_iteration = selected;

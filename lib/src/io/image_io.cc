@@ -178,6 +178,52 @@ bool SaveImageOptions::Validate(std::string* why) const {
   return true;
 }
 
+namespace {
+
+// Why `path` cannot be an image file ("" if it may be). OpenImageIO's message for a missing
+// file or a directory is a generic "could not open"; say what is wrong.
+std::string PathProblem(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status file_status = fs::status(path, ec);
+  if (file_status.type() == fs::file_type::not_found) {
+    return path + ": cannot read image: no such file";
+  }
+  if (ec) return path + ": cannot read image: " + ec.message();
+  if (fs::is_directory(file_status)) return path + ": cannot read image: is a directory";
+  return internal::DeclaredLengthPastEnd(path);
+}
+
+// Why the image that `spec` declares cannot be loaded ("" if it can).
+std::string ShapeProblem(const OIIO::ImageSpec& spec, const std::string& path) {
+  if (spec.deep || spec.depth > 1) {
+    return path + ": cannot read image: deep and volume images are not supported";
+  }
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+    return path + ": cannot read image: empty image (" + std::to_string(spec.width) + "x" +
+           std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + ")";
+  }
+  return "";
+}
+
+// `stored` (the file's frame) into `upright` (allocated, the upright frame) for an EXIF
+// orientation. An explicit index map (the one ReadRegion uses), not
+// OIIO::ImageBufAlgo::reorient, which in OpenImageIO 2.4 swaps orientations 5 and 7 with
+// respect to the EXIF standard.
+void CopyUpright(const cv::Mat& stored, int orientation, cv::Mat* upright) {
+  const std::size_t pixel_bytes = stored.elemSize();
+  for (int v = 0; v < upright->rows; ++v) {
+    unsigned char* dst = upright->ptr<unsigned char>(v);
+    for (int u = 0; u < upright->cols; ++u, dst += pixel_bytes) {
+      const internal::FilePixel p =
+          internal::FilePixelOfUpright(orientation, stored.cols, stored.rows, u, v);
+      const unsigned char* src = stored.ptr<unsigned char>(p.y) + p.x * pixel_bytes;
+      std::copy(src, src + pixel_bytes, dst);
+    }
+  }
+}
+
+}  // namespace
+
 // A function-try-block: OpenImageIO's readers throw on some corrupt files (std::length_error
 // from the GIF reader's open(), found by tests/fuzz, image_load). Bad bytes are an expected
 // failure (kIoError), not a programmer error; PreconditionError, a bug of ours, propagates.
@@ -185,18 +231,7 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   std::string why;
   if (!options.Validate(&why)) return LoadFailure(Status::kInvalidOptions, why);
 
-  // OpenImageIO's message for these cases is a generic "could not open"; say what is wrong.
-  std::error_code ec;
-  const fs::file_status file_status = fs::status(path, ec);
-  if (file_status.type() == fs::file_type::not_found) {
-    return LoadFailure(Status::kIoError, path + ": cannot read image: no such file");
-  }
-  if (ec) return LoadFailure(Status::kIoError, path + ": cannot read image: " + ec.message());
-  if (fs::is_directory(file_status)) {
-    return LoadFailure(Status::kIoError, path + ": cannot read image: is a directory");
-  }
-
-  if (std::string why_not = internal::DeclaredLengthPastEnd(path); !why_not.empty()) {
+  if (std::string why_not = PathProblem(path); !why_not.empty()) {
     return LoadFailure(Status::kIoError, std::move(why_not));
   }
   std::string open_error;
@@ -214,15 +249,8 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   }
   internal::CollectCarriedAttributes(spec, options.apply_orientation, path, &result.attributes,
                                      &result.warnings);
-  if (spec.deep || spec.depth > 1) {
-    return LoadFailure(Status::kIoError,
-                       path + ": cannot read image: deep and volume images are not supported");
-  }
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
-    return LoadFailure(Status::kIoError, path + ": cannot read image: empty image (" +
-                                             std::to_string(spec.width) + "x" +
-                                             std::to_string(spec.height) + "x" +
-                                             std::to_string(spec.nchannels) + ")");
+  if (std::string why_not = ShapeProblem(spec, path); !why_not.empty()) {
+    return LoadFailure(Status::kIoError, std::move(why_not));
   }
   // The header is all that has been read so far: refuse what would be unreasonable to decode
   // before allocating for it (decompression bombs declare gigapixels in a few kilobytes).
@@ -299,24 +327,12 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   }
 
   if (orientation != 1) {
-    // Explicit index map (the one ReadRegion uses), not OIIO::ImageBufAlgo::reorient, which in
-    // OpenImageIO 2.4 swaps orientations 5 and 7 with respect to the EXIF standard.
-    const int stored_w = decoded.cols, stored_h = decoded.rows;
-    const int upright_w = swapped ? stored_h : stored_w;
-    const int upright_h = swapped ? stored_w : stored_h;
+    const int upright_w = swapped ? decoded.rows : decoded.cols;
+    const int upright_h = swapped ? decoded.cols : decoded.rows;
     std::vector<unsigned char> rotated_codes;
     Image rotated_image;
     cv::Mat rotated = view(upright_w, upright_h, &rotated_codes, &rotated_image);
-    const std::size_t pixel_bytes = decoded.elemSize();
-    for (int v = 0; v < upright_h; ++v) {
-      unsigned char* dst = rotated.ptr<unsigned char>(v);
-      for (int u = 0; u < upright_w; ++u, dst += pixel_bytes) {
-        const internal::FilePixel p =
-            internal::FilePixelOfUpright(orientation, stored_w, stored_h, u, v);
-        const unsigned char* src = decoded.ptr<unsigned char>(p.y) + p.x * pixel_bytes;
-        std::copy(src, src + pixel_bytes, dst);
-      }
-    }
+    CopyUpright(decoded, orientation, &rotated);
     codes.swap(rotated_codes);
     image = std::move(rotated_image);
     decoded = rotated;

@@ -1,5 +1,6 @@
-// Private helpers shared by the io module's OpenImageIO code (image_io.cc, image_stream.cc).
-// Not installed: OpenImageIO must not appear in the public headers.
+// Private helpers shared by the io module's OpenImageIO code (image_io.cc, image_source.cc,
+// image_writer.cc, formats.cc, declared_lengths.cc). Not installed: OpenImageIO must not appear in
+// the public headers.
 #pragma once
 
 #include <fcntl.h>
@@ -222,121 +223,6 @@ inline std::unique_ptr<OIIO::ImageInput> OpenImageInput(const std::string& path,
 //        the block declares, not the segment's, and read past libjpeg's buffer: an ASan
 //        heap-buffer-overflow in decode_iptc_iim).
 // Only the headers are read (pread of a few bytes), never the data.
-inline std::string DeclaredLengthPastEnd(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return "";  // The reader reports why it cannot open the file.
-  const auto read_at = [fd](std::uint64_t offset, unsigned char* out, std::size_t n) {
-    return ::pread(fd, out, n, static_cast<off_t>(offset)) == static_cast<ssize_t>(n);
-  };
-  const auto u32 = [](const unsigned char* b, bool big_endian) {
-    return big_endian ? (std::uint64_t{b[0]} << 24) | (std::uint64_t{b[1]} << 16) |
-                            (std::uint64_t{b[2]} << 8) | std::uint64_t{b[3]}
-                      : (std::uint64_t{b[3]} << 24) | (std::uint64_t{b[2]} << 16) |
-                            (std::uint64_t{b[1]} << 8) | std::uint64_t{b[0]};
-  };
-  static constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  unsigned char header[8];
-  std::string why;
-  const off_t file_size = ::lseek(fd, 0, SEEK_END);
-  const auto size = static_cast<std::uint64_t>(file_size > 0 ? file_size : 0);
-  const std::string file = " past the end of the " + std::to_string(size) + "-byte file)";
-  if (size >= 8 && read_at(0, header, 8) && std::equal(header, header + 8, kPngSignature)) {
-    // Chunk: 4-byte big-endian length, 4-byte type, the data, 4-byte CRC.
-    for (std::uint64_t pos = 8; pos + 8 <= size && read_at(pos, header, 8);) {
-      const std::uint64_t length = u32(header, true);
-      const std::string type(reinterpret_cast<const char*>(header + 4), 4);
-      if (pos + 12 + length > size) {
-        why = path + ": cannot read image: truncated or corrupt PNG (chunk '" + type +
-              "' at byte " + std::to_string(pos) + " declares " + std::to_string(length) +
-              " bytes," + file;
-        break;
-      }
-      if (type == "IEND") break;
-      pos += 12 + length;
-    }
-  } else if (size >= 36 && read_at(0, header, 4) &&
-             (std::equal(header, header + 4, "SDPX") || std::equal(header, header + 4, "XPDS"))) {
-    const bool big_endian = header[0] == 'S';  // The magic number's byte order is the file's.
-    unsigned char field[4];
-    // 0xFFFFFFFF means "undefined" in DPX; the reader skips the user data then.
-    if (read_at(32, field, 4)) {
-      const std::uint64_t user_size = u32(field, big_endian);
-      if (user_size != 0xFFFFFFFF && user_size > size) {
-        why = path + ": cannot read image: corrupt DPX (user data of " + std::to_string(user_size) +
-              " bytes," + file;
-      }
-    }
-  } else if (size >= 8 && read_at(0, header, 8) && u32(header, false) == 20000630) {
-    // OpenEXR: magic 20000630, version (bit 12: multi-part), then per part a header of
-    // attributes "name\0type\0" + int32 size + value, ended by an empty name; multi-part files
-    // end the list of headers with an empty header. Names are at most 255 characters.
-    const bool multipart = (u32(header + 4, false) & 0x1000) != 0;
-    unsigned char buffer[520];
-    std::uint64_t pos = 8;
-    bool done = false;
-    while (!done && why.empty() && pos < size) {
-      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(520, size - pos));
-      if (!read_at(pos, buffer, n)) break;
-      const unsigned char* begin = buffer;
-      const unsigned char* end = buffer + n;
-      const auto* name_end = std::find(begin, end, 0);
-      if (name_end == end) break;  // Not a header the reader will accept; it says why.
-      if (name_end == begin) {     // An empty name: the end of a header (or of the headers).
-        pos += 1;
-        done = !multipart || (read_at(pos, buffer, 1) && buffer[0] == 0);
-        continue;
-      }
-      const auto* type_end = std::find(name_end + 1, end, 0);
-      if (type_end == end || end - type_end < 5) break;
-      const std::uint64_t length = u32(type_end + 1, false);
-      pos += static_cast<std::uint64_t>(type_end + 5 - begin);
-      if (length > size - pos) {
-        why = path + ": cannot read image: corrupt OpenEXR (attribute '" +
-              std::string(reinterpret_cast<const char*>(buffer)) + "' declares " +
-              std::to_string(length) + " bytes," + file;
-      }
-      pos += length;
-    }
-  } else if (size >= 4 && read_at(0, header, 2) && header[0] == 0xFF && header[1] == 0xD8) {
-    // The segments before the first SOS (libjpeg keeps no markers after it), found as libjpeg
-    // finds them: bytes between segments are skipped up to the next 0xFF (at most 1 MB of
-    // them here; the check then gives up rather than read a hostile file byte by byte).
-    std::uint64_t pos = 2, skipped = 0;
-    unsigned char segment[26];
-    while (why.empty() && pos + 4 <= size && skipped < (1u << 20) && read_at(pos, header, 4)) {
-      const unsigned char marker = header[1];
-      if (header[0] != 0xFF || marker == 0xFF) {  // Not a marker yet, or a fill byte.
-        ++pos;
-        ++skipped;
-        continue;
-      }
-      if (marker == 0x00 || marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) {
-        pos += 2;  // No length field: stuffed zero, TEM, RSTn, SOI.
-        continue;
-      }
-      if (marker == 0xD9 || marker == 0xDA) break;              // EOI, SOS.
-      const std::uint64_t length = u32(header, true) & 0xFFFF;  // Includes its own 2 bytes.
-      if (marker == 0xED && length >= 2) {
-        const std::uint64_t available = std::min(length - 2, size - (pos + 4));
-        const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(available, 26));
-        // "Photoshop 3.0\0", "8BIM", resource 0x0404 (IPTC), 4 bytes, the block's size.
-        if (read_at(pos + 4, segment, n) && n >= 14 &&
-            std::equal(segment, segment + 14, "Photoshop 3.0")) {
-          const bool iptc = n == 26 && std::equal(segment + 14, segment + 18, "8BIM") &&
-                            segment[18] == 0x04 && segment[19] == 0x04;
-          const std::uint64_t block = n == 26 ? (std::uint64_t{segment[24]} << 8) | segment[25] : 0;
-          if (n < 26 || (iptc && 26 + block > available)) {
-            why = path + ": cannot read image: corrupt JPEG (Photoshop APP13 segment at byte " +
-                  std::to_string(pos) + " of " + std::to_string(available) +
-                  " bytes with an IPTC block of " + std::to_string(block) + " bytes)";
-          }
-        }
-      }
-      pos += 2 + length;
-    }
-  }
-  ::close(fd);
-  return why;
-}
+std::string DeclaredLengthPastEnd(const std::string& path);  // declared_lengths.cc
 
 }  // namespace convexstitch::internal
