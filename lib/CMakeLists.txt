@@ -62,7 +62,7 @@ convexstitch_add_module(NAME features
   PUBLIC_LINK convexstitch::io convexstitch::geometry
   PRIVATE_LINK opencv_core opencv_features2d opencv_imgproc)
 
-# stitching: alignment, compositing, the pipeline. Ceres (bundle adjustment) only inside the
+# stitching: alignment, compositing, the pipeline and its stages (src/stitching/stages). Ceres (bundle adjustment) only inside the
 # .cc files.
 find_package(Ceres 2.1 REQUIRED)
 convexstitch_add_module(NAME stitching
@@ -71,6 +71,17 @@ convexstitch_add_module(NAME stitching
           src/stitching/compose.cc
           src/stitching/pipeline.cc
           src/stitching/seam_graphcut.cc
+          src/stitching/stages/memory_plan.cc
+          src/stitching/stages/load_images.cc
+          src/stitching/stages/pair_generator.cc
+          src/stitching/stages/pairs_all.cc
+          src/stitching/stages/pairs_candidates.cc
+          src/stitching/stages/match_pairs.cc
+          src/stitching/stages/components.cc
+          src/stitching/stages/align_panorama.cc
+          src/stitching/stages/panorama_metadata.cc
+          src/stitching/stages/plan_panorama.cc
+          src/stitching/stages/compose_panorama.cc
   PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io
               convexstitch::features
   PRIVATE_LINK Ceres::ceres opencv_core opencv_imgproc opencv_stitching)

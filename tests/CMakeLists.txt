@@ -56,6 +56,13 @@ convexstitch_add_test(NAME stitching_alignment_test MODULE stitching
   SOURCES stitching/alignment_test.cc)
 convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
+# The pipeline's stages, each alone and called by hand in Stitch's order.
+convexstitch_add_test(NAME stitching_stages_test MODULE stitching
+  SOURCES stitching/stages_test.cc)
+convexstitch_add_test(NAME stitching_memory_plan_test MODULE stitching
+  SOURCES stitching/memory_plan_test.cc)
+convexstitch_add_test(NAME stitching_pair_generator_test MODULE stitching
+  SOURCES stitching/pair_generator_test.cc)
 convexstitch_add_test(NAME stitching_compose_test MODULE stitching
   SOURCES stitching/compose_test.cc)
 # The graph-cut seam finder is internal (lib/src) and takes OpenCV types (found below).

@@ -12,6 +12,7 @@
 
 #include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/estimation/lo_ransac.h"
 #include "convexstitch/features/features.h"
 #include "features/kd_forest.h"
@@ -178,9 +179,9 @@ TEST_F(CandidatePairsRingTest, BitIdenticalAcrossRunsAndThreadCounts) {
   CandidatePairOptions options;
   const Pairs reference = SelectCandidatePairs(images, options);
   EXPECT_EQ(SelectCandidatePairs(images, options), reference);
-  for (const int threads : {2, 5}) {
-    options.num_threads = threads;
-    EXPECT_EQ(SelectCandidatePairs(images, options), reference) << threads << " threads";
+  for (const int threads : {1, 2, 5}) {
+    ThreadPool pool(threads);
+    EXPECT_EQ(SelectCandidatePairs(images, options, &pool), reference) << threads << " threads";
   }
 }
 
@@ -338,9 +339,6 @@ TEST(CandidatePairs, InvalidOptionsAndInputsAreRejected) {
   rejects(bad, "neighbors");
   bad.neighbors = internal::KdForest::kMaxNeighbors + 1;
   rejects(bad, "neighbors");
-  bad = {};
-  bad.num_threads = 0;
-  rejects(bad, "num_threads");
   bad = {};
   bad.kd_forest.checks = 0;
   rejects(bad, "kd_forest.checks");

@@ -35,4 +35,7 @@
 #include "convexstitch/stitching/alignment.h"
 #include "convexstitch/stitching/camera.h"
 #include "convexstitch/stitching/compose.h"
+#include "convexstitch/stitching/memory_plan.h"
+#include "convexstitch/stitching/pair_generator.h"
 #include "convexstitch/stitching/pipeline.h"
+#include "convexstitch/stitching/stages.h"

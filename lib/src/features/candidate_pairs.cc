@@ -5,9 +5,9 @@
 #include <limits>
 #include <numeric>
 
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/features/features.h"
 #include "features/kd_forest.h"
-#include "internal/parallel.h"
 
 namespace convexstitch {
 namespace {
@@ -47,8 +47,6 @@ bool CandidatePairOptions::Validate(std::string* why) const {
   } else if (neighbors < 1 || neighbors > internal::KdForest::kMaxNeighbors) {
     problem = "neighbors must be in [1, " + std::to_string(internal::KdForest::kMaxNeighbors) +
               "], got " + std::to_string(neighbors);
-  } else if (num_threads < 1) {
-    problem = "num_threads must be >= 1, got " + std::to_string(num_threads);
   } else {
     kd_forest.Validate(&problem);
   }
@@ -57,7 +55,9 @@ bool CandidatePairOptions::Validate(std::string* why) const {
 }
 
 std::vector<std::pair<int, int>> SelectCandidatePairs(
-    const std::vector<const ImageFeatures*>& images, const CandidatePairOptions& options) {
+    const std::vector<const ImageFeatures*>& images,
+    const CandidatePairOptions& options,
+    ThreadPool* thread_pool) {
   std::string why;
   CONVEXSTITCH_CHECK(options.Validate(&why), why);
   const int n = static_cast<int>(images.size());
@@ -100,8 +100,10 @@ std::vector<std::pair<int, int>> SelectCandidatePairs(
   const int k = options.neighbors;
   std::vector<int> neighbor_image(
       static_cast<std::size_t>(num_points) * static_cast<std::size_t>(k), -1);
-  const int blocks = std::min(num_points, options.num_threads * kBlocksPerThread);
-  internal::ParallelFor(blocks, options.num_threads, [&](int block) {
+  ThreadPool inline_pool(1);
+  ThreadPool& pool = thread_pool != nullptr ? *thread_pool : inline_pool;
+  const int blocks = std::min(num_points, pool.num_threads() * kBlocksPerThread);
+  pool.ParallelFor(blocks, [&](int block) {
     const int begin = static_cast<int>(static_cast<long long>(num_points) * block / blocks);
     const int end = static_cast<int>(static_cast<long long>(num_points) * (block + 1) / blocks);
     internal::KdForest::Scratch scratch;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "convexstitch/core/status.h"
+#include "convexstitch/core/thread_pool.h"
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/io/image.h"
 
@@ -178,8 +179,6 @@ struct CandidatePairOptions {
   // features of other images. Votes are a coarse overlap signal, so the default 64 checks
   // (not the pipeline matcher's 128) suffice.
   KdForestOptions kd_forest;
-  // Threads of the neighbour search; the result is identical for every value. Must be >= 1.
-  int num_threads = 1;
 
   bool Validate(std::string* why) const;
 };
@@ -195,10 +194,13 @@ struct CandidatePairOptions {
 // result has at most (number of images) x num_candidates pairs. Cost: O(n s log(n s)) for n
 // images of s voting features (the kd-forest build; the search is O(checks log) per feature)
 // and O(n s) memory, never quadratic in n. Deterministic: bit-identical for equal inputs and
-// options, for every num_threads. Fewer than two non-null images give no pairs. Throws
+// options, for every thread count. The neighbour search runs on `thread_pool` (null: on the
+// calling thread only). Fewer than two non-null images give no pairs. Throws
 // PreconditionError if options are invalid, a feature set is inconsistent or the descriptor
 // sizes differ.
 std::vector<std::pair<int, int>> SelectCandidatePairs(
-    const std::vector<const ImageFeatures*>& images, const CandidatePairOptions& options = {});
+    const std::vector<const ImageFeatures*>& images,
+    const CandidatePairOptions& options = {},
+    ThreadPool* thread_pool = nullptr);
 
 }  // namespace convexstitch

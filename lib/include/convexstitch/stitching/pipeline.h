@@ -1,4 +1,5 @@
-// The stitching pipeline: image files -> panoramas, with an honest report.
+// The stitching pipeline: image files -> panoramas, with an honest report. Stitch runs the
+// stages of stages.h in order; ToStageOptions gives the options it runs them with.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +18,9 @@
 #include "convexstitch/stitching/alignment.h"
 #include "convexstitch/stitching/camera.h"
 #include "convexstitch/stitching/compose.h"
+#include "convexstitch/stitching/memory_plan.h"
+#include "convexstitch/stitching/pair_generator.h"
+#include "convexstitch/stitching/stages.h"
 
 namespace convexstitch {
 
@@ -41,7 +45,8 @@ struct StitchOptions {
   std::vector<std::string> mask_paths;
   // The kd-forest (seeded per pair from `seed`) with 128 checks: ~99.9 % of the exact
   // ratio-test matches at 2000 features for about half the brute-force time (64 checks, 99.5 %,
-  // moved a synthetic planar set's frame error from < 1 px to 1.1 px).
+  // moved a synthetic planar set's frame error from < 1 px to 1.1 px). Its kd_forest.seed
+  // must stay at its default (Validate rejects other values).
   MatchOptions matching{.matcher = MatcherKind::kKdForest, .kd_forest = {.checks = 128}};
   // 0 = match all pairs; k > 0 = only pairs at most k apart in file order (long sequences).
   int match_neighbors = 0;
@@ -52,27 +57,35 @@ struct StitchOptions {
   // match_neighbors window if set: at most m x (loaded images) pairs, so no stage is quadratic
   // in the image count. Smaller sets match every pair as before. Must be >= 0.
   int match_candidates = 6;
-  // The candidate selection's other parameters. Its num_candidates (match_candidates),
-  // num_threads (num_threads) and kd_forest.seed (derived from seed) are overridden.
+  // The candidate selection's other parameters. Its num_candidates (set from
+  // match_candidates) and kd_forest.seed (derived from seed) must stay at their defaults
+  // (Validate rejects other values).
   CandidatePairOptions candidate_pairs;
-  HomographyEstimationOptions estimation;  // Pairwise geometry (default: M-estimator+ConvexDLT).
+  // Pairwise geometry (default: M-estimator+ConvexDLT). Its lo_ransac.seed (derived per pair
+  // from seed) and image1 (set per pair) must stay at their defaults (Validate rejects others).
+  HomographyEstimationOptions estimation;
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
   AlignmentOptions alignment;
   // Projection; unset = plane for the planar model, spherical for the rotation model.
   std::optional<ProjectionKind> projection;
+  // Compositing. Its num_threads (from num_threads) and memory_budget_mb (from
+  // memory_budget_mb, through the memory plan) must stay at their defaults (Validate rejects
+  // other values).
   ComposeOptions compose;
   // Canvas budget: a component whose canvas exceeds this many megapixels is not rendered.
   double max_megapixels = 250.0;
-  int num_threads = 1;  // Results are bit-identical for every value.
+  // Threads of the one ThreadPool that Stitch makes and hands to every stage. Results are
+  // bit-identical for every value.
+  int num_threads = 1;
   std::uint64_t seed = kDefaultSeed;
   // Memory for compositing, MB (>= 64). Up to a quarter (at most 512 MB) holds input pixels:
   // all inputs' decoded codes when they fit there (8/16-bit files; each file is then decoded
   // once), else a cache of the input rows one row of tiles needs (1.25 x 1024 rows per image);
   // a quarter bounds the registration images decoded and searched for features at once; the
-  // rest bounds the tiles rendered at once (ComposeOptions::memory_budget_mb, which this
-  // overrides) and picks the fine/coarse multi-band split. The registration copies and
-  // features are held in memory, and so is the output when no sink is given.
+  // rest bounds the tiles rendered at once and picks the fine/coarse multi-band split. The
+  // registration copies and features are held in memory, and so is the output when no sink is
+  // given. The shares are the MemoryPlan's (memory_plan.h, StitchResult::memory_plan).
   double memory_budget_mb = 1024.0;
   bool Validate(std::string* why) const;
 };
@@ -90,13 +103,7 @@ struct StitchInputReport {
   std::vector<std::string> warnings;
 };
 
-struct StitchPairReport {
-  int image_a = 0, image_b = 0;
-  int num_matches = 0, num_inliers = 0;
-  double confidence = 0.0;
-  bool accepted = false;
-  std::string reason;  // Rejection reason (guard, low confidence, estimator status).
-};
+// StitchPairReport: stages.h (MatchPairs).
 
 struct StitchPanorama {
   std::string name;         // "" for the first component, then ".1", ".2", ... suffixes.
@@ -108,6 +115,9 @@ struct StitchPanorama {
   // (inputs_kept) or the bound of the decoded-pixel cache that compositing reads them through.
   double inputs_mb = 0.0;
   bool inputs_kept = false;
+  // The memory plan's part for this panorama (inputs_mb and inputs_kept above are its
+  // inputs_mb and inputs_kept), set when it reached compositing.
+  PanoramaMemoryPlan memory;
   // MB of input pixels decoded from the files while compositing (0 with kept inputs): about
   // three passes' worth (seams, pass 1, pass 2) when the cache holds a row of tiles' strips;
   // more means strips were evicted and decoded again (a budget too small for the canvas).
@@ -134,14 +144,7 @@ struct StitchPanorama {
   bool rendered = false;
 };
 
-// How StitchResult::pairs were chosen (StitchOptions::match_candidates).
-enum class PairSelection {
-  kAllPairs,    // Every pair of loaded images (within match_neighbors if set).
-  kCandidates,  // SelectCandidatePairs (within match_neighbors if set).
-};
-std::string_view PairSelectionToString(PairSelection selection);  // "all-pairs", "candidates"
-// Parses the names above; returns false for anything else.
-bool PairSelectionFromString(std::string_view name, PairSelection* selection);
+// PairSelection (StitchResult::pair_selection): pair_generator.h.
 
 struct StitchStageTiming {
   std::string stage;
@@ -153,14 +156,21 @@ struct StitchResult {
   std::string message = "Stitch() was not called.";
   std::vector<StitchInputReport> inputs;
   std::vector<StitchPairReport> pairs;  // The pairs matched, in increasing (a, b) order.
+  // How `pairs` were chosen (StitchOptions::match_candidates).
   PairSelection pair_selection = PairSelection::kAllPairs;
   std::vector<StitchPanorama> panoramas;
   std::vector<StitchStageTiming> timings;
+  // How the memory budget was shared (computed once the inputs' headers are read; each
+  // panorama's part is StitchPanorama::memory).
+  MemoryPlan memory_plan;
+  // The alignment stages' plain value: per component its images, alignment, mapping, canvas
+  // and metadata (the same as in `panoramas`), and the inputs' paths and sizes. Everything
+  // compositing needs besides the pixels, e.g. to compose again later.
+  StitchAlignment alignment;
   bool ok() const { return status == Status::kOk; }
 };
 
-// Progress callback: stage name, items done, items total. Called from the calling thread.
-using StitchProgress = std::function<void(const std::string& stage, int done, int total)>;
+// StitchProgress: stages.h.
 
 // Destination of the panoramas: called once per component just before it is composed (with
 // its name, images and mapping filled in); returns the sink that receives its rows (owned by
@@ -176,5 +186,18 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
                     const StitchOptions& options = {},
                     const StitchProgress& progress = {},
                     const StitchSinkFactory& sinks = {});
+
+// The options of each stage as Stitch derives them from `options` (which should be valid):
+// the pair generators' from match_neighbors, match_candidates, candidate_pairs and seed, the
+// matcher's from matching, estimation, min_pair_confidence and seed.
+struct StitchStageOptions {
+  LoadOptions load;
+  PairSelectionOptions pairs;
+  MatchPairsOptions match;
+  AlignmentOptions alignment;
+  PlanPanoramaOptions plan;
+  ComposeOptions compose;
+};
+StitchStageOptions ToStageOptions(const StitchOptions& options);
 
 }  // namespace convexstitch

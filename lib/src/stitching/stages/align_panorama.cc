@@ -1,0 +1,92 @@
+// AlignPanorama: one component aligned, every warp guarded, failing images dropped, repeated.
+#include <algorithm>
+#include <chrono>
+#include <map>
+
+#include "convexstitch/core/status.h"
+#include "convexstitch/geometry/checks.h"
+#include "convexstitch/stitching/stages.h"
+
+namespace convexstitch {
+namespace {
+
+// Dropping an image whose warp fails the guard may disconnect the rest: at most this many
+// alignment runs per component.
+constexpr int kMaxAlignAttempts = 8;
+
+// Indices (into `sizes`) of the images whose planar warp is not plausible over their own frame.
+std::vector<int> ImplausibleWarps(const AlignmentResult& alignment,
+                                  const std::vector<ImageSize>& sizes) {
+  std::vector<int> dropped;
+  if (alignment.model != MotionModel::kPlanar) return dropped;
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    const auto corners = ImageCorners(sizes[i].width_px, sizes[i].height_px);
+    if (!MapsConvexPolygonToConvex(alignment.cameras[i].H_ref_from_image, corners)) {
+      dropped.push_back(static_cast<int>(i));
+    }
+  }
+  return dropped;
+}
+
+}  // namespace
+
+AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
+                                  const std::vector<ImageSize>& sizes,
+                                  const MatchPairsResult& matched,
+                                  const AlignmentOptions& options) {
+  CONVEXSTITCH_CHECK(matched.reports.size() == matched.matches.size(),
+                     "AlignPanorama: MatchPairsResult has " +
+                         std::to_string(matched.reports.size()) + " reports and " +
+                         std::to_string(matched.matches.size()) + " matches");
+  for (int i : component) {
+    CONVEXSTITCH_CHECK(i >= 0 && static_cast<size_t>(i) < sizes.size(),
+                       "AlignPanorama: image " + std::to_string(i) + " out of range");
+  }
+  using Clock = std::chrono::steady_clock;
+  AlignPanoramaResult result;
+  std::vector<int> members = component;
+  for (int attempt = 0; attempt < kMaxAlignAttempts && members.size() >= 2; ++attempt) {
+    const auto start = Clock::now();
+    std::map<int, int> local;
+    for (size_t i = 0; i < members.size(); ++i) local[members[i]] = static_cast<int>(i);
+    std::vector<ImageSize> member_sizes;
+    for (int i : members) member_sizes.push_back(sizes[i]);
+    std::vector<PairMatches> local_pairs;
+    for (size_t k = 0; k < matched.reports.size(); ++k) {
+      const StitchPairReport& report = matched.reports[k];
+      if (!report.accepted) continue;
+      const auto ia = local.find(report.image_a), ib = local.find(report.image_b);
+      if (ia == local.end() || ib == local.end()) continue;
+      PairMatches pm = matched.matches[k];
+      pm.image_a = ia->second;
+      pm.image_b = ib->second;
+      local_pairs.push_back(std::move(pm));
+    }
+    result.alignment = AlignImages(member_sizes, local_pairs, options);
+    result.attempt_seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+    if (!result.alignment.ok()) break;
+    // Every image's final warp must be plausible over its own frame.
+    const std::vector<int> dropped = ImplausibleWarps(result.alignment, member_sizes);
+    if (dropped.empty()) break;
+    std::vector<int> kept;
+    for (size_t i = 0; i < members.size(); ++i) {
+      if (std::find(dropped.begin(), dropped.end(), static_cast<int>(i)) != dropped.end()) {
+        result.dropped.push_back(
+            {members[i],
+             "dropped: its global warp maps its frame to a non-convex or flipped region"});
+      } else {
+        kept.push_back(members[i]);
+      }
+    }
+    members = kept;
+  }
+  result.images = members;
+  if (members.size() < 2) {
+    result.message = "fewer than 2 images left after the guard";
+  } else if (!result.alignment.ok()) {
+    result.message = "alignment failed: " + result.alignment.message;
+  }
+  return result;
+}
+
+}  // namespace convexstitch

@@ -1,0 +1,129 @@
+// MatchPairs: features matched, homography estimated and confidence computed per pair.
+#include <cstdint>
+#include <string>
+
+#include "convexstitch/core/rng.h"
+#include "convexstitch/core/status.h"
+#include "convexstitch/stitching/stages.h"
+
+namespace convexstitch {
+namespace {
+
+// Separates the matcher's per-pair seeds from the estimator's (both derive from the seed).
+constexpr std::uint64_t kMatcherSeedSalt = 0x6B64666F72657374ULL;  // "kdforest"
+
+// Pair (a, b) of `inputs`: its report, and its verified matches in *matches when accepted.
+StitchPairReport MatchPair(const LoadedInput& image_a,
+                           const LoadedInput& image_b,
+                           int a,
+                           int b,
+                           const MatchPairsOptions& options,
+                           PairMatches* accepted) {
+  StitchPairReport rep;
+  rep.image_a = a;
+  rep.image_b = b;
+  // The kd-forest's trees get a seed per pair, like the estimator: results do not depend
+  // on the order or thread the pairs run in.
+  MatchOptions matching = options.matching;
+  matching.kd_forest.seed =
+      DeriveSeed(options.seed ^ kMatcherSeedSalt, static_cast<std::uint64_t>(a),
+                 static_cast<std::uint64_t>(b));
+  const std::vector<FeatureMatch> matches =
+      MatchFeatures(image_a.features, image_b.features, matching);
+  rep.num_matches = static_cast<int>(matches.size());
+  Points2 src, dst;
+  src.reserve(matches.size());
+  dst.reserve(matches.size());
+  for (const FeatureMatch& m : matches) {
+    src.push_back(image_a.features.keypoints_px[m.index1]);
+    dst.push_back(image_b.features.keypoints_px[m.index2]);
+  }
+  HomographyEstimationOptions estimation = options.estimation;
+  // A seed per pair: results do not depend on the order or thread the pairs run in.
+  estimation.lo_ransac.seed =
+      DeriveSeed(options.seed, static_cast<std::uint64_t>(a), static_cast<std::uint64_t>(b));
+  estimation.image1 = image_a.size;
+  if (src.size() < 4) {
+    rep.reason = "too few matches (" + std::to_string(src.size()) + ")";
+    return rep;
+  }
+  const RobustHomographyResult h = EstimateHomography(src, dst, estimation);
+  rep.num_inliers = h.num_inliers;
+  // Brown & Lowe 2007, Sec. 3.2: confidence of a pair from its inlier count.
+  rep.confidence = h.num_inliers / (8.0 + 0.3 * rep.num_matches);
+  if (!h.ok()) {
+    rep.reason = h.message;
+  } else if (rep.confidence < options.min_pair_confidence) {
+    rep.reason = "confidence " + std::to_string(rep.confidence) + " below " +
+                 std::to_string(options.min_pair_confidence);
+  } else {
+    rep.accepted = true;
+    accepted->image_a = a;
+    accepted->image_b = b;
+    accepted->H_b_from_a = h.H_dst_from_src;
+    accepted->num_matches = rep.num_matches;
+    accepted->confidence = rep.confidence;
+    for (size_t i = 0; i < src.size(); ++i) {
+      if (!h.inlier_mask[i]) continue;
+      accepted->inliers_a.push_back(src[i]);
+      accepted->inliers_b.push_back(dst[i]);
+    }
+  }
+  return rep;
+}
+
+}  // namespace
+
+bool MatchPairsOptions::Validate(std::string* why) const {
+  const auto fail = [why](const char* text) {
+    if (why != nullptr) *why = text;
+    return false;
+  };
+  if (!(min_pair_confidence >= 0.0))
+    return fail("MatchPairsOptions::min_pair_confidence must be >= 0");
+  if (matching.kd_forest.seed != KdForestOptions{}.seed) {
+    return fail(
+        "MatchPairsOptions::matching.kd_forest.seed is derived per pair from "
+        "MatchPairsOptions::seed; leave it at its default");
+  }
+  if (estimation.lo_ransac.seed != LoRansacOptions{}.seed) {
+    return fail(
+        "MatchPairsOptions::estimation.lo_ransac.seed is derived per pair from "
+        "MatchPairsOptions::seed; leave it at its default");
+  }
+  if (estimation.image1) {
+    return fail(
+        "MatchPairsOptions::estimation.image1 is set per pair to its first image's "
+        "size; leave it unset");
+  }
+  return matching.Validate(why) && estimation.Validate(why);
+}
+
+MatchPairsResult MatchPairs(const std::vector<LoadedInput>& inputs,
+                            const std::vector<std::pair<int, int>>& pairs,
+                            const MatchPairsOptions& options,
+                            ThreadPool& pool,
+                            const StitchProgress& progress) {
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  const int n = static_cast<int>(inputs.size());
+  for (const auto& [a, b] : pairs) {
+    CONVEXSTITCH_CHECK(
+        a >= 0 && a < n && b >= 0 && b < n && a != b && inputs[a].ok() && inputs[b].ok(),
+        "MatchPairs: pair (" + std::to_string(a) + ", " + std::to_string(b) +
+            ") is not a pair of two loaded inputs");
+  }
+  const int num_pairs = static_cast<int>(pairs.size());
+  MatchPairsResult result;
+  result.reports.resize(num_pairs);
+  result.matches.resize(num_pairs);
+  if (progress) progress("match", 0, num_pairs);
+  pool.ParallelFor(num_pairs, [&](int k) {
+    const auto [a, b] = pairs[k];
+    result.reports[k] = MatchPair(inputs[a], inputs[b], a, b, options, &result.matches[k]);
+  });
+  if (progress) progress("match", num_pairs, num_pairs);
+  return result;
+}
+
+}  // namespace convexstitch
