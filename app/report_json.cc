@@ -77,6 +77,29 @@ Json TransformsJson(const StitchPanorama& pano) {
   return all;
 }
 
+// The memory plan: how --memory-budget is shared between the stages (memory_plan.h).
+Json MemoryPlanJson(const MemoryPlan& plan) {
+  return {{"budget_mb", plan.budget_mb},
+          {"load_share_mb", plan.load_share_mb},
+          {"largest_image_mb", plan.largest_image_mb},
+          {"images_in_flight", plan.images_in_flight},
+          {"decode_bound_mb", plan.decode_bound_mb},
+          {"all_codes_mb", plan.all_codes_mb},
+          {"keep_codes", plan.keep_codes},
+          {"all_previews_mb", plan.all_previews_mb},
+          {"keep_previews", plan.keep_previews},
+          {"max_cache_mb", plan.max_cache_mb}};
+}
+
+// A panorama's part of the plan: its inputs' memory, what that leaves compositing, and how
+// compositing spent it.
+Json PanoramaMemoryJson(const PanoramaMemoryPlan& memory) {
+  return {{"inputs_kept", memory.inputs_kept}, {"row_band_mb", memory.row_band_mb},
+          {"inputs_mb", memory.inputs_mb},     {"compose_mb", memory.compose_mb},
+          {"tile_px", memory.tile_px},         {"concurrent_tiles", memory.concurrent_tiles},
+          {"fine_levels", memory.fine_levels}, {"tiles_peak_mb", memory.tiles_peak_mb}};
+}
+
 void AddRendered(const StitchPanorama& pano, Json* pj) {
   const ComposeResult& c = pano.composed;
   (*pj)["width"] = c.canvas.width_px;
@@ -92,6 +115,7 @@ void AddRendered(const StitchPanorama& pano, Json* pj) {
   (*pj)["tile_px"] = c.tile_px;
   (*pj)["compose_timings_s"] = {
       {"seams", c.seams_s}, {"pass1", c.pass1_s}, {"coarse", c.coarse_s}, {"pass2", c.pass2_s}};
+  (*pj)["memory"] = PanoramaMemoryJson(pano.memory);
   if (!pano.images.empty()) (*pj)["transforms"] = TransformsJson(pano);
 }
 
@@ -124,6 +148,7 @@ Json ReportJson(const StitchResult& result, const std::vector<std::string>& writ
   j["status"] = StatusToString(result.status);
   j["message"] = result.message;
   AddInputsAndPairs(result, &j);
+  j["memory_plan"] = MemoryPlanJson(result.memory_plan);
   for (size_t k = 0; k < result.panoramas.size(); ++k) {
     j["panoramas"].push_back(
         PanoramaJson(result.panoramas[k], k < written.size() ? written[k] : ""));

@@ -207,31 +207,6 @@ Schedule TileScheduler::Pass2(int output_width_px,
   return Fit(layout->tile, (*overlap_writes ? 2.0 : 1.0) * band_mb(layout->tile) + level_mb_);
 }
 
-ComposeLayoutPlan PlanComposeLayout(const PanoramaMapping& mapping,
-                                    const CanvasBounds& canvas,
-                                    int channels,
-                                    const ComposeOptions& options,
-                                    double memory_budget_mb,
-                                    int num_threads,
-                                    int output_width_px,
-                                    std::size_t band_sample_bytes) {
-  ComposeLayoutPlan plan;
-  plan.layout = PlanLayout(canvas, channels, options, memory_budget_mb);
-  plan.pass1_tile_px = plan.layout.tile;
-  std::vector<cv::Rect> rois;
-  for (int i = 0; i < static_cast<int>(mapping.cameras.size()); ++i) {
-    rois.push_back(ImageRoi(mapping, canvas, i));
-  }
-  const TileScheduler scheduler(plan.layout, WarpDomains(rois, plan.layout), channels,
-                                memory_budget_mb, num_threads);
-  const Schedule pass1 = scheduler.Pass1(canvas);
-  const Schedule pass2 =
-      scheduler.Pass2(output_width_px, band_sample_bytes, &plan.layout, &plan.overlap_writes);
-  plan.concurrent_tiles = pass2.workers;
-  plan.estimated_peak_mb = std::max(pass1.peak_mb, pass2.peak_mb);
-  return plan;
-}
-
 }  // namespace internal::compose
 
 double ComposeRowBandMegabytes(const std::vector<const ImageSource*>& sources,

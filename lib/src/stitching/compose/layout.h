@@ -85,25 +85,4 @@ class TileScheduler {
   double level_mb_ = 0.0;
 };
 
-// What the pipeline's memory plan reports of a composition before it runs.
-struct ComposeLayoutPlan {
-  Layout layout;             // Pass 2's (its tile side after the budget's shrinking).
-  int pass1_tile_px = 0;     // Pass 1's tile side.
-  int concurrent_tiles = 0;  // Pass 2's tiles at once.
-  double estimated_peak_mb = 0.0;
-  bool overlap_writes = false;
-};
-// The layout Compose plans for these arguments (valid, as Compose checks them): `channels`
-// colour channels of the output, an output `output_width_px` wide (the canvas's width, or less
-// after cropping), a sink buffering `band_sample_bytes` per sample (4: float, 1 or 2:
-// quantized), `num_threads` >= 1.
-ComposeLayoutPlan PlanComposeLayout(const PanoramaMapping& mapping,
-                                    const CanvasBounds& canvas,
-                                    int channels,
-                                    const ComposeOptions& options,
-                                    double memory_budget_mb,
-                                    int num_threads,
-                                    int output_width_px,
-                                    std::size_t band_sample_bytes);
-
 }  // namespace convexstitch::internal::compose
