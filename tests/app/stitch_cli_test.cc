@@ -319,6 +319,13 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
     EXPECT_GE(t["seconds"].get<double>(), 0.0);
   }
   EXPECT_GT(j["peak_rss_mb"].get<double>(), 0.0);
+  // Small 8-bit inputs at the default budget: one image in flight, all codes and previews kept.
+  const nlohmann::json& plan = j["memory_plan"];
+  EXPECT_EQ(plan["budget_mb"].get<double>(), 1024.0);
+  EXPECT_EQ(plan["images_in_flight"].get<int>(), 1);
+  EXPECT_NEAR(plan["all_codes_mb"].get<double>(), 3 * 3.0 * kViewWidth * kViewHeight / 1e6, 1e-9);
+  EXPECT_TRUE(plan["keep_codes"].get<bool>());
+  EXPECT_TRUE(plan["keep_previews"].get<bool>());
 
   ASSERT_EQ(j["panoramas"].size(), 1u);
   const auto& pano = j["panoramas"][0];
@@ -428,6 +435,67 @@ TEST_F(StitchCliTest, MemoryBudgetBoundsThePeakRss) {
   constexpr double kInputReadingPasses = 3.0;
   EXPECT_LE(pano["inputs_decoded_mb"].get<double>(), kInputReadingPasses * codes_mb)
       << "cache " << pano["inputs_mb"] << " MB";
+  // The memory plan says so: the codes did not fit their eighth, the cache and compositing
+  // share the budget, and compositing's tiles fit what the cache left.
+  const nlohmann::json& plan = report["memory_plan"];
+  EXPECT_EQ(plan["budget_mb"].get<double>(), kBudgetMb);
+  EXPECT_EQ(plan["load_share_mb"].get<double>(), kBudgetMb / 4.0);
+  EXPECT_NEAR(plan["all_codes_mb"].get<double>(), codes_mb, 1e-9);
+  EXPECT_FALSE(plan["keep_codes"].get<bool>());
+  EXPECT_EQ(plan["max_cache_mb"].get<double>(), kBudgetMb / 4.0);
+  const nlohmann::json& memory = pano["memory"];
+  EXPECT_FALSE(memory["inputs_kept"].get<bool>());
+  EXPECT_GT(memory["row_band_mb"].get<double>(), 0.0);
+  EXPECT_EQ(memory["inputs_mb"], pano["inputs_mb"]);
+  EXPECT_DOUBLE_EQ(memory["inputs_mb"].get<double>() + memory["compose_mb"].get<double>(),
+                   kBudgetMb);
+  EXPECT_EQ(memory["tiles_peak_mb"], pano["estimated_compose_mb"]);
+  EXPECT_LE(memory["tiles_peak_mb"].get<double>(), memory["compose_mb"].get<double>());
+  EXPECT_EQ(memory["tile_px"], pano["tile_px"]);
+  EXPECT_EQ(memory["concurrent_tiles"], pano["concurrent_tiles"]);
+  EXPECT_EQ(memory["fine_levels"], pano["fine_levels"]);
+}
+
+// Grey inputs give a grey panorama; as JPEG (no alpha) it is one grey channel whose pixels are
+// the PNG output's grey where the images cover it, not an RGB image of (grey, alpha, 0).
+TEST_F(StitchCliTest, GreyInputsGiveAGreyJpeg) {
+  const test::PlanarViews truth =
+      test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 27);
+  std::vector<Image> grey;
+  for (const Image& view : truth.views) {
+    Image g = Image::Zeros(view.width_px, view.height_px, 1, view.source_format);
+    for (int y = 0; y < view.height_px; ++y) {
+      for (int x = 0; x < view.width_px; ++x) {
+        g.at(x, y, 0) = (view.at(x, y, 0) + view.at(x, y, 1) + view.at(x, y, 2)) / 3.0f;
+      }
+    }
+    grey.push_back(std::move(g));
+  }
+  WriteViews(in_, grey);
+  const RunResult jpeg = Run("stitch " + in_.string() + " -o " + Output("grey.jpg") + " --quiet");
+  ASSERT_EQ(jpeg.exit_code, 0) << jpeg.err;
+  const RunResult png = Run("stitch " + in_.string() + " -o " + Output("grey.png") + " --quiet");
+  ASSERT_EQ(png.exit_code, 0) << png.err;
+  const LoadImageResult j = LoadImage(Output("grey.jpg"));
+  const LoadImageResult p = LoadImage(Output("grey.png"));
+  ASSERT_TRUE(j.ok() && p.ok()) << j.message << p.message;
+  EXPECT_EQ(j.image.channels, 1);
+  ASSERT_EQ(p.image.channels, 2);  // Grey + coverage alpha.
+  ASSERT_EQ(j.image.width_px, p.image.width_px);
+  ASSERT_EQ(j.image.height_px, p.image.height_px);
+  // JPEG quality 95 of smooth synthetic views: within a few codes where covered.
+  constexpr float kMaxJpegMeanErrorCodes = 3.0f;
+  double sum = 0.0;
+  int covered = 0;
+  for (int y = 0; y < p.image.height_px; ++y) {
+    for (int x = 0; x < p.image.width_px; ++x) {
+      if (p.image.at(x, y, 1) < 1.0f) continue;
+      sum += std::abs(j.image.at(x, y, 0) - p.image.at(x, y, 0));
+      ++covered;
+    }
+  }
+  ASSERT_GT(covered, kViewWidth * kViewHeight);
+  EXPECT_LT(255.0 * sum / covered, kMaxJpegMeanErrorCodes);
 }
 
 TEST_F(StitchCliTest, SixteenBitInputsGiveSixteenBitOutput) {

@@ -482,6 +482,42 @@ TEST_F(ImageStreamTest, StreamedScanlineFilesEqualSaveImage) {
   EXPECT_EQ(DirEntries().size(), 2 * cases.size());  // No temporaries left.
 }
 
+// JPEG has no alpha: gray + alpha rows (a grey panorama) become a grey file holding exactly the
+// gray channel (OpenImageIO 2.4's writer alone made RGB = (gray, alpha, 0) of them), from
+// values and from codes alike.
+TEST_F(ImageStreamTest, GrayAlphaRowsWriteAGreyJpegOfTheGrayChannel) {
+  constexpr int kW = 97, kH = 61;
+  const Image gray = PhotoLikeImage(kW, kH, 1, 23);
+  Image gray_alpha = Image::Zeros(kW, kH, 2, PixelFormat::kUInt8);
+  std::vector<std::uint8_t> codes;
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      gray_alpha.at(x, y, 0) = gray.at(x, y, 0);
+      gray_alpha.at(x, y, 1) = (x + y) % 3 == 0 ? 0.0f : 1.0f;  // Alpha must not leak in.
+      codes.push_back(static_cast<std::uint8_t>(std::lround(gray.at(x, y, 0) * 255.0f)));
+      codes.push_back(static_cast<std::uint8_t>(std::lround(gray_alpha.at(x, y, 1) * 255.0f)));
+    }
+  }
+  ASSERT_TRUE(SaveImage(Path("gray.jpg"), gray).ok());
+  std::string message;
+  ASSERT_EQ(StreamImage(Path("values.jpg"), gray_alpha, {}, 17, 5, &message), Status::kOk)
+      << message;
+  ImageWriter::OpenResult opened =
+      ImageWriter::Open(Path("codes.jpg"), kW, kH, 2, PixelFormat::kUInt8);
+  ASSERT_TRUE(opened.ok()) << opened.message;
+  ASSERT_EQ(opened.writer->WriteCodeRows(0, kH, PixelFormat::kUInt8, codes.data(), &message),
+            Status::kOk)
+      << message;
+  ASSERT_EQ(opened.writer->Finish(&message), Status::kOk) << message;
+  const Image expected = Load(Path("gray.jpg"));
+  for (const char* name : {"values.jpg", "codes.jpg"}) {
+    SCOPED_TRACE(name);
+    const Image written = Load(Path(name));
+    EXPECT_EQ(written.channels, 1);
+    EXPECT_EQ(written.pixels, expected.pixels);  // The encoder saw the same samples.
+  }
+}
+
 TEST_F(ImageStreamTest, CodeRowsWriteTheSameFileAsTheirValues) {
   // WriteCodeRows(codes k) must give the bytes of WriteRows(values k / code_max): unchanged
   // codes for the file's own type, converted ones otherwise, scanline and tiled, with pyramid

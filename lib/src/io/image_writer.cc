@@ -190,7 +190,11 @@ struct ImageWriter::Impl {
   std::string format_name;
   int width_px = 0;
   int height_px = 0;
-  int channels = 0;
+  int channels = 0;  // Per pixel of the rows written.
+  // Per pixel of the file: `channels`, but without the alpha of gray + alpha in JPEG, which has
+  // no alpha (OpenImageIO 2.4's JPEG writer drops the alpha of RGBA itself, but writes gray +
+  // alpha as RGB = (gray, alpha, 0)). The rows' alpha is then skipped by the write's stride.
+  int file_channels = 0;
   PixelFormat written_format = PixelFormat::kUInt8;
   bool integer_samples = true;
   bool tiled = false;
@@ -245,6 +249,10 @@ struct ImageWriter::Impl {
                          const std::function<void(int, float*)>& row_values,
                          std::string* message);
   Status CloseAndVerify(std::string* message);
+  // Bytes from one pixel of the rows to the next, in samples of `type`.
+  OIIO::stride_t PixelStride(OIIO::TypeDesc type) const {
+    return static_cast<OIIO::stride_t>(static_cast<std::size_t>(channels) * type.size());
+  }
   void PlanLevels(PixelFormat format,
                   const ImageWriterOptions& options,
                   OIIO::ImageSpec* requested);
@@ -290,7 +298,8 @@ struct ImageWriter::Impl {
     return Status::kOk;
   }
   Status WriteScanlines(int y0, int rows, const float* data, std::string* message) {
-    if (!out->write_scanlines(spec.y + y0, spec.y + y0 + rows, 0, OIIO::TypeDesc::FLOAT, data)) {
+    if (!out->write_scanlines(spec.y + y0, spec.y + y0 + rows, 0, OIIO::TypeDesc::FLOAT, data,
+                              PixelStride(OIIO::TypeDesc::FLOAT))) {
       return OiioFail("cannot write image", message);
     }
     return Status::kOk;
@@ -532,12 +541,13 @@ ImageWriter::OpenResult ImageWriter::Open(const std::string& path,
   }
   OIIO::ImageOutput& out = *impl->out;
   impl->format_name = out.format_name();
+  impl->file_channels = impl->format_name == "jpeg" && channels == 2 ? 1 : channels;
   why = FormatOptionProblem(path, out, options);
   if (!why.empty()) return failure(Status::kInvalidOptions, why);
 
   const PixelFormat format = WrittenFormat(impl->format_name, source_format, options);
   OIIO::ImageSpec spec =
-      WriterSpec(width_px, height_px, channels, format, impl->format_name, options);
+      WriterSpec(width_px, height_px, impl->file_channels, format, impl->format_name, options);
   impl->PlanLevels(format, options, &spec);
 
   impl->temporary = internal::TemporaryPathFor(path);
@@ -686,7 +696,8 @@ Status ImageWriter::WriteCodeRows(
   };
   if (!impl.tiled) {
     if (type == impl.spec.format) {
-      if (!impl.out->write_scanlines(impl.spec.y + y0, impl.spec.y + y0 + rows, 0, type, codes)) {
+      if (!impl.out->write_scanlines(impl.spec.y + y0, impl.spec.y + y0 + rows, 0, type, codes,
+                                     impl.PixelStride(type))) {
         return impl.OiioFail("cannot write image", message);
       }
     } else {  // Another file type: through the values, as WriteRows converts them.
