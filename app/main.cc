@@ -57,9 +57,9 @@ const Command* FindCommand(const std::string& name) {
 // glibc gives each thread that allocates its own heap (arena), and an arena keeps its freed
 // blocks for reuse. The compositor's tile buffers are megabytes each, so with two worker
 // threads every arena retains its own high-water mark: measured on the 20 MP benchmark set
-// (docs/benchmarks.md), peak RSS 527 -> 461 MB at the default budget and 438 -> 318 MB at
-// --memory-budget 256, at the same wall time (the hot loops do not allocate, so sharing one
-// arena costs no contention).
+// (scripts/bench_large.sh mp20, commit 900adb3), peak RSS 527 -> 461 MB at the default budget
+// and 438 -> 318 MB at --memory-budget 256, at the same wall time (the hot loops do not
+// allocate, so sharing one arena costs no contention).
 // glibc also raises its mmap threshold to the size of each mmapped block freed (up to 32 MB):
 // once a full-resolution input (26 MB of codes for 8.6 MP) is freed, SIFT's ~10 MB pyramid
 // levels come from the heap instead, whose freed top it keeps, and the load stage's peak then

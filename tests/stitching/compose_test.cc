@@ -55,7 +55,7 @@ constexpr float kTiledTolerance = 1e-5f;
 // Different fine/coarse splits (K levels per tile): the same sums in another order.
 constexpr float kFineSplitTolerance = 1e-5f;
 // The decoded-pixel cache's eviction is not exactly least-recently-used: the pipeline's slack
-// over ComposeRowBandMegabytes (kCacheSlack in pipeline.cc).
+// over ComposeRowBandMegabytes (kCacheSlack in stitching/memory_plan.h).
 constexpr double kRowBandCacheSlack = 1.25;
 // Passes that read every input: seam images, pass 1 (coarse Gaussians), pass 2 (rendering).
 constexpr double kInputReadingPasses = 3.0;
