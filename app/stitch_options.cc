@@ -90,7 +90,7 @@ void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
                 "\nkdforest: approximate, ~2x faster at 2000 features, seeded per pair; "
                 "bruteforce: exact");
   t->Real("--memory-budget", &o->stitch.memory_budget_mb, AtLeast(64, " (MB)"), "MB",
-          "compositing memory, decoded-input cache included (default 1024)");
+          "memory of the whole stitch, shared by its stages (report: memory_plan; default 1024)");
   std::vector<std::string> depths;
   for (const DepthName& d : kDepthNames) depths.emplace_back(d.name);
   t->Choice(
