@@ -1,9 +1,21 @@
 find_package(CGAL 5.5 REQUIRED)
 
-# core: status codes. Header-mostly, no dependencies.
+# core: status codes, PRNG, thread pool, version. No dependencies.
+# The version source is generated: the project version and `git describe` of the checkout (empty
+# outside one), read when CMake configures.
+set(CONVEXSTITCH_GIT_DESCRIBE "")
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
+  execute_process(COMMAND "${GIT_EXECUTABLE}" describe --always --dirty --tags
+                  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+                  OUTPUT_VARIABLE CONVEXSTITCH_GIT_DESCRIBE
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+endif()
+configure_file(src/core/version.cc.in "${CMAKE_CURRENT_BINARY_DIR}/generated/version.cc" @ONLY)
 convexstitch_add_module(NAME core
   SOURCES src/core/status.cc
-          src/core/thread_pool.cc)
+          src/core/thread_pool.cc
+          "${CMAKE_CURRENT_BINARY_DIR}/generated/version.cc")
 
 # geometry: Eigen in the public headers; CGAL only inside the .cc files. CGAL is header-only, so
 # it is linked for the build only ($<BUILD_INTERFACE>): the installed static library carries

@@ -31,6 +31,8 @@ convexstitch_add_test(NAME core_rng_test MODULE core
   SOURCES core/rng_test.cc)
 convexstitch_add_test(NAME core_thread_pool_test MODULE core
   SOURCES core/thread_pool_test.cc)
+convexstitch_add_test(NAME core_version_test MODULE core
+  SOURCES core/version_test.cc)
 # Every public enum's ToString / FromString (all modules, through the umbrella header).
 convexstitch_add_test(NAME api_enum_names_test MODULE api
   SOURCES api/enum_names_test.cc)

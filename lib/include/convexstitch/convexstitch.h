@@ -8,6 +8,7 @@
 #include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/core/thread_pool.h"
+#include "convexstitch/core/version.h"
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/estimation/gnc.h"
 #include "convexstitch/estimation/guard.h"
