@@ -13,6 +13,8 @@ add_executable(convexstitch_cli
   stitch_job.cc
   file_sink.cc
   report_json.cc
+  project_json.cc
+  compose_command.cc
   run_outputs.cc
   stitch_command.cc
   batch_command.cc

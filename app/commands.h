@@ -16,6 +16,8 @@ int RunStitchCommand(const std::vector<std::string>& args);
 // `convexstitch batch ROOT -o OUTDIR [--jobs N] [--format EXT] [stitch options]`
 // (batch_command.cc).
 int RunBatchCommand(const std::vector<std::string>& args);
+// `convexstitch compose PROJECT -o OUTPUT [options]` (compose_command.cc).
+int RunComposeCommand(const std::vector<std::string>& args);
 // `convexstitch compare A B [options]` (compare_command.cc).
 int RunCompareCommand(const std::vector<std::string>& args);
 

@@ -31,6 +31,7 @@ const Command kCommands[] = {
      &convexstitch::cli::RunMatchCommand},
     {"stitch", "stitch images or a folder into panoramas", &convexstitch::cli::RunStitchCommand},
     {"batch", "stitch every subfolder of a folder", &convexstitch::cli::RunBatchCommand},
+    {"compose", "render a project file again", &convexstitch::cli::RunComposeCommand},
     {"compare", "compare two images (regression tests of mosaics; prints JSON)",
      &convexstitch::cli::RunCompareCommand},
 };

@@ -33,11 +33,17 @@ int RunStitchCommand(const std::vector<std::string>& args) {
   table.Text("-o,--output", &o.output, "FILE", "output panorama (required)");
   table.Text("--report", &o.report, "FILE",
              "write a JSON report (inputs, pairs, panoramas, transforms, timings)");
+  table.Text("--project", &o.project, "FILE",
+             "write the project (options, inputs, alignment) for `convexstitch compose`");
+  table.Flag("--align-only", &o.align_only,
+             "stop after alignment and planning: no output image (-o not needed), write "
+             "--project");
   AddStitchOptions(&table, &o);
   table.Positionals("INPUT", &o.inputs);
   if (table.PrintHelpIfAsked(args)) return kExitOk;
   table.Parse(args);
-  if (o.output.empty()) throw UsageError("missing -o OUTPUT");
+  if (o.output.empty() && !o.align_only) throw UsageError("missing -o OUTPUT");
+  if (o.align_only && o.project.empty()) throw UsageError("--align-only needs --project FILE");
   if (o.inputs.empty()) throw UsageError("missing INPUT");
   std::string summary;
   return StitchJob(o, std::cerr, &summary);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image_stream.h"
 #include "file_sink.h"
+#include "project_json.h"
 #include "report_json.h"
 #include "run_outputs.h"
 
@@ -205,10 +207,10 @@ struct StitchRun {
 
 // Stitches with every panorama streaming into its file while it is composed (never whole in
 // memory), then moves the finished files into place.
-StitchRun RunStitch(const StitchCliOptions& o,
-                    const std::vector<std::string>& images,
-                    const StitchOptions& stitch_options,
-                    std::ostream& log) {
+// Stitch or ComposeAlignment with the progress and sinks given.
+using StitchRunner = std::function<StitchResult(const StitchProgress&, const StitchSinkFactory&)>;
+
+StitchRun RunStitch(const StitchCliOptions& o, const StitchRunner& runner, std::ostream& log) {
   std::map<std::string, std::unique_ptr<FileSink>> sinks;  // By panorama name.
   const StitchSinkFactory factory = [&](const StitchPanorama& pano) -> PanoramaSink* {
     ImageWriterOptions writer = o.writer;
@@ -219,7 +221,7 @@ StitchRun RunStitch(const StitchCliOptions& o,
     return sink.get();
   };
   StitchRun run;
-  run.result = Stitch(images, stitch_options, MakeProgress(o, log), factory);
+  run.result = runner(MakeProgress(o, log), factory);
   const StitchResult& result = run.result;
   run.code = result.ok() ? kExitOk : (result.status == Status::kIoError ? kExitIo : kExitFailed);
   for (const StitchPanorama& pano : result.panoramas) {
@@ -269,6 +271,20 @@ bool WriteReport(const StitchCliOptions& o, const StitchRun& run, std::ostream& 
   return true;
 }
 
+// Writes the --project file if asked and a panorama was planned; false (logged) if it failed.
+bool WriteProject(const StitchCliOptions& o,
+                  const StitchRun& run,
+                  const StitchOptions& stitch_options,
+                  std::ostream& log) {
+  if (o.project.empty() || !run.result.ok()) return true;
+  std::string error;
+  if (!WriteProjectFile(o.project, run.result, stitch_options, o.writer, &error)) {
+    log << "convexstitch: " << error << '\n';
+    return false;
+  }
+  return true;
+}
+
 std::string Summarize(const StitchRun& run) {
   if (!run.result.ok()) return run.result.message;
   const size_t num_written = std::count_if(run.written.begin(), run.written.end(),
@@ -283,6 +299,7 @@ std::optional<JobFailure> PrepareJob(const StitchCliOptions& o,
                                      StitchOptions* stitch_options) {
   if (auto failure = CheckReportPath(o)) return failure;
   if (auto failure = CollectJobInputs(o, outputs, images, stitch_options)) return failure;
+  if (o.align_only) return std::nullopt;  // No output image.
   return CheckOutputFile(o);
 }
 
@@ -292,6 +309,7 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
   const RunOutputs outputs(o.output, o.report);
   std::vector<std::string> images;
   StitchOptions stitch_options = o.stitch;
+  stitch_options.align_only = o.align_only;
   if (const auto failure = PrepareJob(o, outputs, &images, &stitch_options)) {
     *summary = failure->why;
     log << "convexstitch: " << failure->why << '\n';
@@ -304,10 +322,34 @@ int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary
     log << "convexstitch: removed " << stale << " temporary file(s) of an earlier run that "
         << "did not finish\n";
   }
-  StitchRun run = RunStitch(o, images, stitch_options, log);
+  const StitchRunner stitch = [&](const StitchProgress& progress, const StitchSinkFactory& sinks) {
+    return Stitch(images, stitch_options, progress, sinks);
+  };
+  StitchRun run = RunStitch(o, stitch, log);
   LogWarnings(o, run.result, log);
   if (!WriteReport(o, run, log)) run.code = kExitIo;
+  if (!WriteProject(o, run, stitch_options, log)) run.code = kExitIo;
   *summary = Summarize(run);
+  return run.code;
+}
+
+}  // namespace convexstitch::cli
+
+namespace convexstitch::cli {
+
+int ComposeJob(const StitchCliOptions& o, const StitchAlignment& alignment, std::ostream& log) {
+  if (const auto failure = CheckOutputFile(o)) {
+    log << "convexstitch: " << failure->why << '\n';
+    return failure->code;
+  }
+  const RunOutputs outputs(o.output, o.report);
+  outputs.RemoveStaleTemporaries();
+  const StitchRunner compose = [&](const StitchProgress& progress, const StitchSinkFactory& sinks) {
+    return ComposeAlignment(alignment, o.stitch, progress, sinks);
+  };
+  StitchRun run = RunStitch(o, compose, log);
+  LogWarnings(o, run.result, log);
+  if (!WriteReport(o, run, log)) run.code = kExitIo;
   return run.code;
 }
 

@@ -5,6 +5,7 @@
 #include <ostream>
 #include <string>
 
+#include "convexstitch/stitching/stages.h"
 #include "stitch_options.h"
 
 namespace convexstitch::cli {
@@ -12,5 +13,9 @@ namespace convexstitch::cli {
 // Runs one stitch job; returns the exit code. `log` receives progress and messages (the notes
 // on skipped folder files go to stderr); *summary gets a one-line outcome for batch's table.
 int StitchJob(const StitchCliOptions& options, std::ostream& log, std::string* summary);
+
+// Renders `alignment` (a project's, ComposeAlignment) with o.stitch's options into o.output as
+// StitchJob does (output checks, streaming sinks, messages, --report); returns the exit code.
+int ComposeJob(const StitchCliOptions& o, const StitchAlignment& alignment, std::ostream& log);
 
 }  // namespace convexstitch::cli

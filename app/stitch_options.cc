@@ -80,17 +80,18 @@ void AddComposeOptions(OptionTable* t, StitchCliOptions* o) {
   t->Flag("--crop", &c.crop, "crop to the largest fully covered rectangle");
 }
 
-void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
-  ImageWriterOptions& w = o->writer;
+void AddQualityOptions(OptionTable* t, ImageWriterOptions& w) {
   t->Integer("--jpeg-quality", &w.jpeg_quality, Between(1, 100), "Q", "1..100 (default 95)");
   t->Integer("--deflate-level", &w.deflate_level, Between(1, 9), "N",
              "TIFF/PNG compression effort 1 (fastest) .. 9 (smallest) (default 4)");
-  t->EnumChoice("--matcher", &o->stitch.matching.matcher, &MatcherKindToString,
-                &MatcherKindFromString,
-                "\nkdforest: approximate, ~2x faster at 2000 features, seeded per pair; "
-                "bruteforce: exact");
+}
+
+void AddMemoryOption(OptionTable* t, StitchCliOptions* o) {
   t->Real("--memory-budget", &o->stitch.memory_budget_mb, AtLeast(64, " (MB)"), "MB",
           "memory of the whole stitch, shared by its stages (report: memory_plan; default 1024)");
+}
+
+void AddFormatOptions(OptionTable* t, ImageWriterOptions& w) {
   std::vector<std::string> depths;
   for (const DepthName& d : kDepthNames) depths.emplace_back(d.name);
   t->Choice(
@@ -107,6 +108,16 @@ void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
   t->Action(
       "--pyramid", [&w] { w.pyramid = w.tiled = true; },
       "tiled TIFF with reduced-resolution levels for viewers");
+}
+
+void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
+  AddQualityOptions(t, o->writer);
+  t->EnumChoice("--matcher", &o->stitch.matching.matcher, &MatcherKindToString,
+                &MatcherKindFromString,
+                "\nkdforest: approximate, ~2x faster at 2000 features, seeded per pair; "
+                "bruteforce: exact");
+  AddMemoryOption(t, o);
+  AddFormatOptions(t, o->writer);
   t->Text("--masks", &o->masks_dir, "DIR",
           "feature masks: DIR/<stem>.<image extension> for each input (where it exists) limits "
           "its features to where channel 0 > 0.5; it must have the image's size");
@@ -120,6 +131,16 @@ void AddStitchOptions(OptionTable* table, StitchCliOptions* options) {
   AddRegistrationOptions(table, &options->stitch);
   AddComposeOptions(table, options);
   AddOutputOptions(table, options);
+}
+
+void AddComposeCommandOptions(OptionTable* table, StitchCliOptions* options) {
+  table->Integer("--threads", &options->stitch.num_threads, AtLeast(1), "N",
+                 "worker threads (default: the project's); output is identical for every N");
+  AddComposeOptions(table, options);
+  AddQualityOptions(table, options->writer);
+  AddMemoryOption(table, options);
+  AddFormatOptions(table, options->writer);
+  table->Flag("--quiet", &options->quiet, "no progress output");
 }
 
 }  // namespace convexstitch::cli

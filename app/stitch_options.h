@@ -14,6 +14,8 @@ struct StitchCliOptions {
   std::vector<std::string> inputs;
   std::string output;
   std::string report;
+  std::string project;      // --project: write the project file (project_json.h) here.
+  bool align_only = false;  // --align-only: stop after planning (no output image).
   bool quiet = false;
   std::string masks_dir;      // --masks: folder of feature masks, by file stem.
   ImageWriterOptions writer;  // --depth, --tiled, --bigtiff, --pyramid, --jpeg-quality,
@@ -25,5 +27,9 @@ struct StitchCliOptions {
 // batch) to `table`; parsing writes them into *options, whose current values are the defaults
 // the help shows.
 void AddStitchOptions(OptionTable* table, StitchCliOptions* options);
+
+// The rows of `compose` (compose_command.cc): the compositing, output and memory options of
+// stitch, and --threads, --quiet; their defaults are the project's.
+void AddComposeCommandOptions(OptionTable* table, StitchCliOptions* options);
 
 }  // namespace convexstitch::cli

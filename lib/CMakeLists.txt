@@ -99,6 +99,7 @@ convexstitch_add_module(NAME stitching
           src/stitching/compose/warp.cc
           src/stitching/panorama_transforms.cc
           src/stitching/pipeline.cc
+          src/stitching/project.cc
           src/stitching/seam_graphcut.cc
           src/stitching/stages/memory_plan.cc
           src/stitching/stages/load_images.cc

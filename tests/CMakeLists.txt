@@ -56,6 +56,8 @@ convexstitch_add_test(NAME estimation_estimate_homography_test MODULE estimation
   SOURCES estimation/estimate_homography_test.cc)
 convexstitch_add_test(NAME stitching_alignment_test MODULE stitching
   SOURCES stitching/alignment_test.cc)
+convexstitch_add_test(NAME stitching_project_test MODULE stitching
+  SOURCES stitching/project_test.cc)
 convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
 # The pipeline's stages, each alone and called by hand in Stitch's order.

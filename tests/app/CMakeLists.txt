@@ -48,3 +48,21 @@ target_compile_definitions(app_metadata_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
 target_include_directories(app_metadata_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_metadata_cli_test convexstitch_cli)
+
+find_package(CLI11 CONFIG REQUIRED)
+
+# The project file: stitch --project / --align-only and compose.
+convexstitch_add_test(NAME app_project_cli_test MODULE app
+  SOURCES project_cli_test.cc
+  LINK nlohmann_json::nlohmann_json)
+target_compile_definitions(app_project_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+target_include_directories(app_project_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(app_project_cli_test convexstitch_cli)
+
+# The project file's JSON round trip (the app's reader and writer, linked in).
+convexstitch_add_test(NAME app_project_json_test MODULE app
+  SOURCES project_json_test.cc ${PROJECT_SOURCE_DIR}/app/project_json.cc
+          ${PROJECT_SOURCE_DIR}/app/cli_util.cc ${PROJECT_SOURCE_DIR}/app/option_table.cc
+  LINK nlohmann_json::nlohmann_json CLI11::CLI11)
+target_include_directories(app_project_json_test PRIVATE ${PROJECT_SOURCE_DIR}/app)

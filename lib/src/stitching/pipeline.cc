@@ -159,6 +159,27 @@ void ComposeComponent(int c,
   }
 }
 
+constexpr const char* kNotComposedMessage = "not composed (align_only)";
+
+// "" if every image of `images` is loaded with its size in `alignment`, else why not.
+std::string CheckLoaded(const std::vector<int>& images,
+                        const StitchAlignment& alignment,
+                        const LoadResult& load) {
+  for (int i : images) {
+    CONVEXSTITCH_CHECK(i >= 0 && static_cast<std::size_t>(i) < load.inputs.size(),
+                       "ComposeAlignment: image " + std::to_string(i) + " out of range");
+    const LoadedInput& in = load.inputs[i];
+    if (!in.ok()) return in.path + ": " + in.error;
+    const ImageSize& saved = alignment.inputs[i].size;
+    if (in.size.width_px != saved.width_px || in.size.height_px != saved.height_px) {
+      return in.path + " is " + std::to_string(in.size.width_px) + "x" +
+             std::to_string(in.size.height_px) + " px, the alignment's " +
+             std::to_string(saved.width_px) + "x" + std::to_string(saved.height_px) + " px";
+    }
+  }
+  return "";
+}
+
 // *result with its final status.
 StitchResult Finish(StitchResult result, Status status, std::string message) {
   result.status = status;
@@ -166,8 +187,13 @@ StitchResult Finish(StitchResult result, Status status, std::string message) {
   return result;
 }
 
-// Ok if a panorama was rendered, else why the first one was not.
-StitchResult FinishRendered(StitchResult result) {
+// Ok if a panorama was rendered (with align_only: planned), else why the first one was not.
+StitchResult FinishRendered(StitchResult result, bool align_only = false) {
+  if (align_only &&
+      std::any_of(result.alignment.panoramas.begin(), result.alignment.panoramas.end(),
+                  [](const PanoramaAlignment& p) { return p.planned; })) {
+    return Finish(std::move(result), Status::kOk, "ok");
+  }
   if (std::any_of(result.panoramas.begin(), result.panoramas.end(),
                   [](const StitchPanorama& p) { return p.rendered; })) {
     return Finish(std::move(result), Status::kOk, "ok");
@@ -303,10 +329,58 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
         static_cast<std::size_t>(c), components.components[c], load, matched, stages, &result));
     const PanoramaAlignment& aligned = result.alignment.panoramas.back();
     StitchPanorama pano = PanoramaReport(aligned);
-    if (aligned.planned) {
+    if (aligned.planned && options.align_only) {
+      pano.status_message = kNotComposedMessage;
+    } else if (aligned.planned) {
       ComposeComponent(c, count, aligned, load, stages.compose, pool, progress, sinks, &pano,
                        &result);
     }
+    result.panoramas.push_back(std::move(pano));
+  }
+  return FinishRendered(std::move(result), options.align_only);
+}
+
+StitchResult ComposeAlignment(const StitchAlignment& alignment,
+                              const StitchOptions& options,
+                              const StitchProgress& progress,
+                              const StitchSinkFactory& sinks) {
+  std::vector<std::string> paths;
+  for (const AlignmentInput& in : alignment.inputs) paths.push_back(in.path);
+  CheckArguments(paths, options);
+  StitchResult result = EmptyResult(paths);
+  if (alignment.panoramas.empty()) {
+    return Finish(std::move(result), Status::kInvalidInput, "the alignment has no panorama");
+  }
+  const StitchStageOptions stages = ToStageOptions(options);
+  ThreadPool pool(options.num_threads);
+  // The same stages as Stitch up to loading: the memory plan, kept codes and previews that
+  // compositing reads must be those of the stitch run for byte-identical output.
+  OpenedInputs files = OpenInputs(paths);
+  result.memory_plan =
+      PlanMemory(files.Headers(), options.memory_budget_mb, options.work_megapixels,
+                 options.max_input_megapixels, pool.num_threads());
+  LoadResult load =
+      LoadAndDetect(std::move(files), result.memory_plan, stages.load, pool, progress);
+  ReportInputs(load, &result);
+  const int count = static_cast<int>(alignment.panoramas.size());
+  for (int c = 0; c < count; ++c) {
+    PanoramaAlignment aligned = alignment.panoramas[c];
+    aligned.metadata = {};
+    const std::string missing = CheckLoaded(aligned.images, alignment, load);
+    if (!aligned.images.empty() && missing.empty()) {
+      aligned.metadata =
+          MakePanoramaMetadata(aligned.images, aligned.alignment.reference_image, load.inputs);
+    }
+    StitchPanorama pano = PanoramaReport(aligned);
+    if (!missing.empty() && aligned.planned) {
+      pano.status_message = "compositing failed: " + missing;
+      pano.composed.status = Status::kIoError;
+      pano.composed.message = missing;
+    } else if (aligned.planned) {
+      ComposeComponent(c, count, aligned, load, stages.compose, pool, progress, sinks, &pano,
+                       &result);
+    }
+    result.alignment.panoramas.push_back(std::move(aligned));
     result.panoramas.push_back(std::move(pano));
   }
   return FinishRendered(std::move(result));

@@ -88,6 +88,10 @@ struct StitchOptions {
   // rendered at once and picks the fine/coarse multi-band split. The registration copies and
   // features are held in memory, and so is the output when no sink is given.
   double memory_budget_mb = 1024.0;
+  // Stop after alignment and planning: no panorama is composed (StitchPanorama::rendered
+  // stays false, status_message "not composed (align_only)"); the result is ok when a panorama
+  // was planned. StitchResult::alignment then holds what ComposeAlignment needs to render it.
+  bool align_only = false;
   bool Validate(std::string* why) const;
 };
 
@@ -187,6 +191,18 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
                     const StitchOptions& options = {},
                     const StitchProgress& progress = {},
                     const StitchSinkFactory& sinks = {});
+
+// Composes the planned panoramas of `alignment` (e.g. read back from a project file) from its
+// inputs' files, without matching or aligning again: the inputs are opened, planned and loaded
+// as Stitch does with `options` (so that compositing gets the same kept codes, previews and
+// memory shares, and the output is byte-identical to Stitch's with the same compose options),
+// each panorama's metadata made again from its reference image. A panorama whose inputs are not
+// loaded, or not of the sizes in `alignment`, is not rendered (kIoError). Throws
+// PreconditionError for invalid options or an image index out of range.
+StitchResult ComposeAlignment(const StitchAlignment& alignment,
+                              const StitchOptions& options,
+                              const StitchProgress& progress = {},
+                              const StitchSinkFactory& sinks = {});
 
 // The options of each stage as Stitch derives them from `options` (which should be valid):
 // the pair generators' from match_neighbors, match_candidates, candidate_pairs and seed, the

@@ -1,0 +1,112 @@
+// StitchProject and ComposeAlignment: a run's alignment renders again, in memory, to the same
+// pixels; a compose option changes the render without aligning again.
+#include "convexstitch/stitching/project.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "convexstitch/io/image_io.h"
+#include "support/synthetic_panorama.h"
+
+namespace convexstitch {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ProjectTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("convexstitch_project_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::vector<std::string> WriteViews(const std::vector<Image>& views) {
+    std::vector<std::string> paths;
+    for (size_t i = 0; i < views.size(); ++i) {
+      const std::string path = (dir_ / ("view" + std::to_string(i) + ".png")).string();
+      EXPECT_TRUE(SaveImage(path, views[i]).ok());
+      paths.push_back(path);
+    }
+    return paths;
+  }
+  fs::path dir_;
+};
+
+TEST_F(ProjectTest, ComposeAlignmentRendersTheStitchedPixelsAgain) {
+  const std::vector<std::string> paths =
+      WriteViews(test::MakeRotationViews(3, 480, 360, 50.0, 20.0, 2.0, 12).views);
+  StitchOptions options;
+  options.alignment.auto_model = false;
+  options.alignment.model = MotionModel::kRotation;
+  const StitchResult stitched = Stitch(paths, options);
+  ASSERT_TRUE(stitched.ok()) << stitched.message;
+  const StitchProject project = MakeStitchProject(stitched, options);
+  EXPECT_EQ(project.format_version, kProjectFormatVersion);
+  EXPECT_FALSE(project.program_version.empty());
+  ASSERT_EQ(project.inputs.size(), 3u);
+  EXPECT_EQ(project.inputs[1].size.width_px, 480);
+  ASSERT_EQ(project.panoramas.size(), 1u);
+  EXPECT_EQ(project.panoramas[0].gains.size(), 3u);
+  for (const StitchPairReport& pair : project.pairs) EXPECT_TRUE(pair.accepted);
+
+  const StitchAlignment alignment = ToStitchAlignment(project, paths);
+  const StitchResult composed = ComposeAlignment(alignment, options);
+  ASSERT_TRUE(composed.ok()) << composed.message;
+  ASSERT_EQ(composed.panoramas.size(), 1u);
+  const Image& a = stitched.panoramas[0].composed.panorama;
+  const Image& b = composed.panoramas[0].composed.panorama;
+  EXPECT_EQ(a.width_px, b.width_px);
+  EXPECT_EQ(a.height_px, b.height_px);
+  EXPECT_EQ(a.pixels, b.pixels);
+  EXPECT_EQ(composed.panoramas[0].composed.gains, stitched.panoramas[0].composed.gains);
+  // The metadata is made again from the reference image.
+  EXPECT_EQ(composed.panoramas[0].metadata, stitched.panoramas[0].metadata);
+
+  // Another blend: the same canvas, other pixels.
+  StitchOptions feather = options;
+  feather.compose.blend = BlendMode::kFeather;
+  const StitchResult feathered = ComposeAlignment(alignment, feather);
+  ASSERT_TRUE(feathered.ok()) << feathered.message;
+  const Image& c = feathered.panoramas[0].composed.panorama;
+  EXPECT_EQ(c.width_px, a.width_px);
+  EXPECT_EQ(c.height_px, a.height_px);
+  EXPECT_NE(c.pixels, a.pixels);
+}
+
+TEST_F(ProjectTest, AlignOnlyPlansWithoutComposing) {
+  const std::vector<std::string> paths =
+      WriteViews(test::MakePlanarViews(2, 480, 360, 0.65, 23).views);
+  StitchOptions options;
+  options.align_only = true;
+  const StitchResult result = Stitch(paths, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.alignment.panoramas.size(), 1u);
+  EXPECT_TRUE(result.alignment.panoramas[0].planned);
+  EXPECT_FALSE(result.panoramas[0].rendered);
+  EXPECT_TRUE(result.panoramas[0].composed.panorama.empty());
+  EXPECT_TRUE(MakeStitchProject(result, options).panoramas[0].gains.empty());
+}
+
+TEST_F(ProjectTest, AnInputOfAnotherSizeIsNotRendered) {
+  const std::vector<std::string> paths =
+      WriteViews(test::MakePlanarViews(2, 480, 360, 0.65, 23).views);
+  StitchOptions options;
+  options.align_only = true;
+  const StitchResult result = Stitch(paths, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  StitchAlignment alignment = result.alignment;
+  alignment.inputs[1].size.width_px = 479;
+  options.align_only = false;
+  const StitchResult composed = ComposeAlignment(alignment, options);
+  EXPECT_FALSE(composed.ok());
+  EXPECT_FALSE(composed.panoramas[0].rendered);
+  EXPECT_NE(composed.panoramas[0].status_message.find("479x360"), std::string::npos)
+      << composed.panoramas[0].status_message;
+}
+
+}  // namespace
+}  // namespace convexstitch
