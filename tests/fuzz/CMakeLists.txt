@@ -36,3 +36,15 @@ convexstitch_add_fuzz_target(NAME correspondences
 convexstitch_add_fuzz_target(NAME image_load
   SOURCES image_load_fuzzer.cc
   LINK convexstitch::io)
+
+# The project-file reader (app/project_json.cc, compiled in): replay only (see the source), in
+# the builds that have the app.
+if(NOT CONVEXSTITCH_FUZZ AND CONVEXSTITCH_BUILD_APP)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  find_package(CLI11 CONFIG REQUIRED)
+  convexstitch_add_fuzz_target(NAME project
+    SOURCES project_fuzzer.cc ${PROJECT_SOURCE_DIR}/app/project_json.cc
+            ${PROJECT_SOURCE_DIR}/app/cli_util.cc ${PROJECT_SOURCE_DIR}/app/option_table.cc
+    LINK convexstitch::convexstitch nlohmann_json::nlohmann_json CLI11::CLI11
+    INCLUDE ${PROJECT_SOURCE_DIR}/app)
+endif()
