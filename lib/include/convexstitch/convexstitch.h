@@ -40,4 +40,5 @@
 #include "convexstitch/stitching/pair_generator.h"
 #include "convexstitch/stitching/panorama_transforms.h"
 #include "convexstitch/stitching/pipeline.h"
+#include "convexstitch/stitching/project.h"
 #include "convexstitch/stitching/stages.h"
