@@ -97,6 +97,7 @@ convexstitch_add_module(NAME stitching
           src/stitching/compose/seam_finder.cc
           src/stitching/compose/seam_grid.cc
           src/stitching/compose/warp.cc
+          src/stitching/hugin.cc
           src/stitching/panorama_transforms.cc
           src/stitching/pipeline.cc
           src/stitching/seam_graphcut.cc

@@ -14,6 +14,7 @@ packages=(
   libgtest-dev libgmock-dev  # unit tests
   libjpeg-dev libpng-dev   # tests: CMYK JPEGs and palette PNGs that OpenImageIO cannot write
   libbenchmark-dev         # benchmarks
+  hugin-tools              # tests: nona renders the Hugin export (stitching/hugin.h)
   libceres-dev             # (optional) nonlinear least squares
   clang-format clang-tidy  # style checks
   clang-14 libfuzzer-14-dev libclang-rt-14-dev  # fuzz targets (scripts/fuzz.sh): libFuzzer, ASan

@@ -58,6 +58,8 @@ convexstitch_add_test(NAME stitching_alignment_test MODULE stitching
   SOURCES stitching/alignment_test.cc)
 convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
+convexstitch_add_test(NAME stitching_hugin_test MODULE stitching
+  SOURCES stitching/hugin_test.cc)
 # The pipeline's stages, each alone and called by hand in Stitch's order.
 convexstitch_add_test(NAME stitching_stages_test MODULE stitching
   SOURCES stitching/stages_test.cc)

@@ -36,6 +36,7 @@
 #include "convexstitch/stitching/alignment.h"
 #include "convexstitch/stitching/camera.h"
 #include "convexstitch/stitching/compose.h"
+#include "convexstitch/stitching/hugin.h"
 #include "convexstitch/stitching/memory_plan.h"
 #include "convexstitch/stitching/pair_generator.h"
 #include "convexstitch/stitching/panorama_transforms.h"
