@@ -11,6 +11,7 @@ add_executable(convexstitch_cli
   match_command.cc
   stitch_options.cc
   stitch_job.cc
+  progress_printer.cc
   file_sink.cc
   report_json.cc
   run_outputs.cc

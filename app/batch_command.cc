@@ -10,6 +10,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "convexstitch/core/thread_pool.h"
+#include "convexstitch/core/version.h"
 #include "convexstitch/io/files.h"
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image_stream.h"
@@ -28,9 +29,10 @@ CommandText BatchText() {
       .description =
           R"(Stitches every subfolder of ROOT that contains images into OUTDIR/<subfolder>.<EXT> (default
 EXT png). One failing folder does not stop the others. Prints a summary table on stderr and
-writes OUTDIR/summary.json. --jobs runs that many folders at once (default 1). Accepts every
-option of 'convexstitch stitch' except -o and --report (each folder's report is written as
-OUTDIR/<subfolder>.json).)",
+writes OUTDIR/summary.json. --jobs runs that many folders at once (default 1), each with
+--threads threads (default all cores): J jobs use up to J x N threads, so with --jobs J pass
+--threads (cores / J). Accepts every option of 'convexstitch stitch' listed below except -o and
+--report (each folder's report is written as OUTDIR/<subfolder>.json).)",
       .footer = "exit codes: 0 only if every folder succeeded, 1 if any failed, 2 usage, 3 I/O."};
 }
 
@@ -155,6 +157,7 @@ int Summarize(const BatchOptions& b,
               const std::vector<std::string>& folders,
               const std::vector<FolderResult>& results) {
   nlohmann::ordered_json summary;
+  summary["version"] = FullVersion();
   summary["root"] = b.root();
   int failed = 0;
   std::cerr << "folder                           exit  seconds  result\n";

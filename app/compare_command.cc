@@ -1,8 +1,10 @@
 // `convexstitch compare`: two images sample by sample, one JSON object on stdout.
 #include <cmath>
+#include <iostream>
 
 #include "cli_util.h"
 #include "commands.h"
+#include "convexstitch/core/version.h"
 #include "convexstitch/io/compare.h"
 #include "convexstitch/io/image_io.h"
 #include "option_table.h"
@@ -17,8 +19,11 @@ CommandText CompareText() {
       .description =
           R"(Compares two images sample by sample (OpenImageIO; integer files are scaled to [0, 1]) and
 prints one JSON object. Exit 0 when they agree: same size and channels, at most P percent of
-samples differ by more than T, and none by more than H.)",
-      .footer = "exit codes: 0 agree, 1 differ, 2 usage, 3 I/O."};
+samples differ by more than T, and none by more than H. Images that agree but have more than
+--warnpercent percent of samples over --warn still exit 0, with "warn": true, "status": "warn"
+and a line on stderr (idiff's warn tier). JSON "status": "agree", "warn", "differ", or
+"io_error" / "usage" / "invalid_input".)",
+      .footer = "exit codes: 0 agree (also with a warning), 1 differ, 2 usage, 3 I/O."};
 }
 
 struct CompareCommandOptions {
@@ -35,6 +40,11 @@ CompareCommandOptions ParseCompare(const std::vector<std::string>& args, bool* h
              "allowed percentage of samples over T (default 0)");
   table.Real("--hardfail", &o.compare.hard_fail, {}, "H",
              "no sample may differ by more than H (default: no limit)");
+  table.Real("--warn", &o.compare.warn_threshold, AtLeast(0), "T",
+             "warn tier: per-sample threshold (default: no warn tier)");
+  table.Real("--warnpercent", &o.compare.warn_percent, Between(0, 100), "P",
+             "warn when more than P percent of the samples are over the --warn threshold "
+             "(default 0)");
   table.Text("--diff", &o.diff, "FILE", "write |A - B| to FILE");
   table.Positionals("FILES", &o.files);
   *help = table.PrintHelpIfAsked(args);
@@ -62,7 +72,16 @@ void AddErrors(const CompareResult& r, nlohmann::ordered_json* out) {
       std::isfinite(r.psnr_db) ? nlohmann::ordered_json(r.psnr_db) : nlohmann::ordered_json("inf");
   (*out)["failing_samples"] = r.num_failing;
   (*out)["failing_percent"] = r.failing_percent;
+  (*out)["warning_samples"] = r.num_warning;
+  (*out)["warning_percent"] = r.warning_percent;
   (*out)["max_error_at"] = {r.max_error_x, r.max_error_y, r.max_error_channel};
+}
+
+// The JSON "status": never "ok" for images that differ.
+std::string CompareStatus(const CompareResult& r) {
+  if (!r.ok()) return std::string(StatusToString(r.status));
+  if (!r.agree) return "differ";
+  return r.warn ? "warn" : "agree";
 }
 
 }  // namespace
@@ -75,15 +94,18 @@ int RunCompareCommand(const std::vector<std::string>& args) {
   LoadImageResult a = LoadImage(o.files[0]);
   LoadImageResult b = a.ok() ? LoadImage(o.files[1]) : LoadImageResult{};
   if (!a.ok() || !b.ok()) {
+    out["version"] = FullVersion();
     out["status"] = "io_error";
     out["message"] = !a.ok() ? a.message : b.message;
     PrintJson(out);
     return kExitIo;
   }
   const CompareResult r = CompareImages(a.image, b.image, o.compare);
-  out["status"] = StatusToString(r.status);
+  out["version"] = FullVersion();
+  out["status"] = CompareStatus(r);
   out["message"] = r.message;
   out["agree"] = r.agree;
+  out["warn"] = r.warn;
   out["same_size"] = r.same_size;
   out["a"] = ImageJson(o.files[0], a.image);
   out["b"] = ImageJson(o.files[1], b.image);
@@ -100,6 +122,7 @@ int RunCompareCommand(const std::vector<std::string>& args) {
     }
   }
   PrintJson(out);
+  if (r.warn) std::cerr << "convexstitch: warning: " << r.message << '\n';
   return r.agree ? kExitOk : kExitFailed;
 }
 

@@ -9,6 +9,7 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "option_table.h"
 
 namespace {
 
@@ -43,7 +44,8 @@ std::string Usage() {
     usage += "  " + name + c.summary + "\n";
   }
   return usage +
-         "\nRun 'convexstitch COMMAND --help' for the options of a command.\n"
+         "\nRun 'convexstitch COMMAND --help' for the options of a command, 'convexstitch "
+         "--version' for the version.\n"
          "exit codes: 0 ok, 1 failed, 2 usage error, 3 I/O error, 4 invalid input data.\n";
 }
 
@@ -83,6 +85,10 @@ int main(int argc, char** argv) {
   if (args.empty() || args[0] == "-h" || args[0] == "--help") {
     std::cout << Usage();
     return args.empty() ? kExitUsage : kExitOk;
+  }
+  if (args[0] == "--version") {
+    std::cout << VersionLine();
+    return kExitOk;
   }
   const std::string& name = args[0];
   const Command* command = FindCommand(name);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli_util.h"
+#include "convexstitch/core/version.h"
 
 namespace convexstitch::cli {
 namespace {
@@ -130,9 +131,14 @@ std::vector<std::string> SplitShortOptionValues(const std::vector<std::string>& 
 
 }  // namespace
 
+std::string VersionLine() { return "convexstitch " + FullVersion() + "\n"; }
+
 OptionTable::OptionTable(CommandText text)
     : app_(std::make_unique<CLI::App>("", "convexstitch " + text.name)) {
   app_->set_help_flag("-h,--help", "this help");
+  // Handled by PrintHelpIfAsked, like --help; the row is for the help and for Parse.
+  app_->add_flag_callback(
+      "--version", [] {}, "print the version (convexstitch VERSION) and exit");
   app_->allow_extras();  // Reported as "unknown option X" after parsing.
   app_->formatter(std::make_shared<HelpFormatter>(std::move(text)));
 }
@@ -247,6 +253,12 @@ void OptionTable::Positionals(const std::string& name, std::vector<std::string>*
 }
 
 bool OptionTable::PrintHelpIfAsked(const std::vector<std::string>& args) const {
+  const bool help = std::any_of(args.begin(), args.end(),
+                                [](const std::string& a) { return a == "-h" || a == "--help"; });
+  if (!help && std::find(args.begin(), args.end(), "--version") != args.end()) {
+    std::cout << VersionLine();
+    return true;
+  }
   if (std::none_of(args.begin(), args.end(),
                    [](const std::string& a) { return a == "-h" || a == "--help"; })) {
     return false;

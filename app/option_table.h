@@ -68,6 +68,9 @@ std::vector<std::string> EnumNames(std::string_view (*to_string)(Enum)) {
   }
 }
 
+// "convexstitch VERSION\n" (FullVersion: the release and `git describe`), for --version.
+std::string VersionLine();
+
 class OptionTable {
  public:
   explicit OptionTable(CommandText text);
@@ -131,7 +134,8 @@ class OptionTable {
   void Positionals(const std::string& name, std::vector<std::string>* values);
 
   // Prints the help on stdout if `args` has -h or --help anywhere (even as another option's
-  // value, as the hand-written parsers did) and returns true.
+  // value, as the hand-written parsers did) and returns true; likewise the version line
+  // (VersionLine) for --version.
   bool PrintHelpIfAsked(const std::vector<std::string>& args) const;
   // Parses and applies `args`; throws UsageError ("unknown option --x", "--seed: must be >= 0,
   // got '-1'", ...).

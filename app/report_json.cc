@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "cli_util.h"
+#include "convexstitch/core/version.h"
 #include "convexstitch/io/formats.h"
 #include "convexstitch/stitching/panorama_transforms.h"
 
@@ -145,6 +146,7 @@ Json PanoramaJson(const StitchPanorama& pano, const std::string& output) {
 
 Json ReportJson(const StitchResult& result, const std::vector<std::string>& written) {
   Json j;
+  j["version"] = FullVersion();
   j["status"] = StatusToString(result.status);
   j["message"] = result.message;
   AddInputsAndPairs(result, &j);

@@ -32,7 +32,8 @@ int RunStitchCommand(const std::vector<std::string>& args) {
   OptionTable table(StitchText());
   table.Text("-o,--output", &o.output, "FILE", "output panorama (required)");
   table.Text("--report", &o.report, "FILE",
-             "write a JSON report (inputs, pairs, panoramas, transforms, timings)");
+             "write a JSON report (version, inputs, pairs, panoramas, transforms, timings); "
+             "'-' writes it to stdout");
   AddStitchOptions(&table, &o);
   table.Positionals("INPUT", &o.inputs);
   if (table.PrintHelpIfAsked(args)) return kExitOk;

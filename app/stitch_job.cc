@@ -14,6 +14,7 @@
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image_stream.h"
 #include "file_sink.h"
+#include "progress_printer.h"
 #include "report_json.h"
 #include "run_outputs.h"
 
@@ -21,6 +22,14 @@ namespace convexstitch::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// --report -: the report goes to stdout (the CLI prints nothing else there).
+constexpr const char* kStdoutPath = "-";
+
+// The report file of the run ("" for none or stdout), for the paths the run writes.
+std::string ReportFile(const StitchCliOptions& o) {
+  return o.report == kStdoutPath ? std::string() : o.report;
+}
 
 // Why an input that the run would write over is refused (CollectInputs).
 std::string OverwrittenInputMessage(const std::string& path) {
@@ -134,7 +143,7 @@ struct JobFailure {
 
 // The report must not be one of the panorama files.
 std::optional<JobFailure> CheckReportPath(const StitchCliOptions& o) {
-  if (!o.report.empty() && RunOutputs(o.output, "").Contains(o.report)) {
+  if (!ReportFile(o).empty() && RunOutputs(o.output, "").Contains(o.report)) {
     return JobFailure{kExitUsage, "--report " + o.report +
                                       " is the panorama path (or one of its .N "
                                       "components); choose another report path"};
@@ -184,17 +193,11 @@ std::optional<JobFailure> CheckOutputFile(const StitchCliOptions& o) {
   return std::nullopt;
 }
 
-StitchProgress MakeProgress(const StitchCliOptions& o, std::ostream& log) {
-  if (o.quiet) return {};
+// The progress printer of the run (null with --quiet): one updating line on a terminal.
+std::shared_ptr<ProgressPrinter> MakeProgressPrinter(const StitchCliOptions& o, std::ostream& log) {
+  if (o.quiet) return nullptr;
   const bool tty = ::isatty(STDERR_FILENO) && &log == &std::cerr;
-  return [&log, tty](const std::string& stage, int done, int total) {
-    if (tty) {
-      log << "\r" << stage << " " << done << "/" << total << "      " << std::flush;
-      if (done == total) log << '\n';
-    } else if (done == 0 || done == total) {
-      log << "convexstitch: " << stage << " " << done << "/" << total << '\n';
-    }
-  };
+  return std::make_shared<ProgressPrinter>(log, tty);
 }
 
 struct StitchRun {
@@ -219,7 +222,15 @@ StitchRun RunStitch(const StitchCliOptions& o,
     return sink.get();
   };
   StitchRun run;
-  run.result = Stitch(images, stitch_options, MakeProgress(o, log), factory);
+  const std::shared_ptr<ProgressPrinter> printer = MakeProgressPrinter(o, log);
+  StitchProgress progress;
+  if (printer != nullptr) {
+    progress = [printer](const std::string& stage, int done, int total) {
+      printer->Report(stage, done, total);
+    };
+  }
+  run.result = Stitch(images, stitch_options, progress, factory);
+  if (printer != nullptr) printer->Finish();
   const StitchResult& result = run.result;
   run.code = result.ok() ? kExitOk : (result.status == Status::kIoError ? kExitIo : kExitFailed);
   for (const StitchPanorama& pano : result.panoramas) {
@@ -260,9 +271,13 @@ void LogWarnings(const StitchCliOptions& o, const StitchResult& result, std::ost
 // Writes the --report file if asked; returns false (after logging why) if it failed.
 bool WriteReport(const StitchCliOptions& o, const StitchRun& run, std::ostream& log) {
   if (o.report.empty()) return true;
+  const std::string text = ReportJson(run.result, run.written).dump(2) + "\n";
+  if (o.report == kStdoutPath) {
+    std::cout << text << std::flush;
+    return static_cast<bool>(std::cout);
+  }
   std::string error;
-  if (WriteFileAtomically(o.report, ReportJson(run.result, run.written).dump(2) + "\n", &error) !=
-      Status::kOk) {
+  if (WriteFileAtomically(o.report, text, &error) != Status::kOk) {
     log << "convexstitch: " << error << '\n';
     return false;
   }
@@ -289,9 +304,10 @@ std::optional<JobFailure> PrepareJob(const StitchCliOptions& o,
 }  // namespace
 
 int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary) {
-  const RunOutputs outputs(o.output, o.report);
+  const RunOutputs outputs(o.output, ReportFile(o));
   std::vector<std::string> images;
   StitchOptions stitch_options = o.stitch;
+  stitch_options.num_threads = ResolveThreads(o.stitch.num_threads);
   if (const auto failure = PrepareJob(o, outputs, &images, &stitch_options)) {
     *summary = failure->why;
     log << "convexstitch: " << failure->why << '\n';

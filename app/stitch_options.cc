@@ -1,6 +1,8 @@
 #include "stitch_options.h"
 
 #include <algorithm>
+#include <string>
+#include <thread>
 
 #include "cli_util.h"
 
@@ -51,8 +53,9 @@ void AddModelOptions(OptionTable* t, StitchOptions* s) {
 }
 
 void AddRegistrationOptions(OptionTable* t, StitchOptions* s) {
-  t->Integer("--threads", &s->num_threads, AtLeast(1), "N",
-             "worker threads (default 1); output is identical for every N");
+  t->Integer("--threads", &s->num_threads, AtLeast(0), "N",
+             "threads of this stitch (default 0 = all cores, " + std::to_string(AllCores()) +
+                 " here); output is identical for every N");
   t->Integer("--seed", &s->seed, AtLeast(0), "N",
              "seed of the randomized parts (default 1592639710)");
   t->Real("--max-megapixels", &s->max_megapixels, Above(0), "M",
@@ -115,7 +118,14 @@ void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
 
 }  // namespace
 
+int AllCores() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
+
+int ResolveThreads(int num_threads) { return num_threads == 0 ? AllCores() : num_threads; }
+
 void AddStitchOptions(OptionTable* table, StitchCliOptions* options) {
+  // The CLI uses every core by default, as OpenCV, enblend and oiiotool do (the library's
+  // default stays 1: an embedding application owns its threads); output does not depend on it.
+  options->stitch.num_threads = 0;
   AddModelOptions(table, &options->stitch);
   AddRegistrationOptions(table, &options->stitch);
   AddComposeOptions(table, options);

@@ -13,7 +13,7 @@ namespace convexstitch::cli {
 struct StitchCliOptions {
   std::vector<std::string> inputs;
   std::string output;
-  std::string report;
+  std::string report;  // "-": stdout.
   bool quiet = false;
   std::string masks_dir;      // --masks: folder of feature masks, by file stem.
   ImageWriterOptions writer;  // --depth, --tiled, --bigtiff, --pyramid, --jpeg-quality,
@@ -21,9 +21,14 @@ struct StitchCliOptions {
   StitchOptions stitch;
 };
 
+// std::thread::hardware_concurrency(), at least 1.
+int AllCores();
+// A --threads value for StitchOptions::num_threads: 0 (the CLI's default) is AllCores().
+int ResolveThreads(int num_threads);
+
 // Adds the rows of every stitch option except -o and --report (those differ between stitch and
 // batch) to `table`; parsing writes them into *options, whose current values are the defaults
-// the help shows.
+// the help shows. Sets options->stitch.num_threads to 0 (all cores; see ResolveThreads).
 void AddStitchOptions(OptionTable* table, StitchCliOptions* options);
 
 }  // namespace convexstitch::cli

@@ -92,6 +92,8 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
 convexstitch_add_test(NAME io_image_io_test MODULE io
   SOURCES io/image_io_test.cc
   LINK OpenImageIO::OpenImageIO)
+convexstitch_add_test(NAME io_compare_test MODULE io
+  SOURCES io/compare_test.cc)
 convexstitch_add_test(NAME io_bounded_decode_test MODULE io
   SOURCES io/bounded_decode_test.cc
   LINK OpenImageIO::OpenImageIO opencv_core opencv_imgproc)

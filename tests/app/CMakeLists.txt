@@ -48,3 +48,12 @@ target_compile_definitions(app_metadata_cli_test PRIVATE
   CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
 target_include_directories(app_metadata_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_metadata_cli_test convexstitch_cli)
+
+# The CLI conventions: --version, --threads, --report -, progress on a terminal (openpty).
+convexstitch_add_test(NAME app_conventions_cli_test MODULE app
+  SOURCES conventions_cli_test.cc
+  LINK nlohmann_json::nlohmann_json util)
+target_compile_definitions(app_conventions_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+target_include_directories(app_conventions_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(app_conventions_cli_test convexstitch_cli)

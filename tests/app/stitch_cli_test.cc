@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "app/cli_runner.h"
+#include "convexstitch/core/version.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_io.h"
 #include "support/synthetic_panorama.h"
@@ -288,7 +289,7 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
   WriteViews(in_, truth.views);
   const std::string report = (dir_ / "report.json").string();
   const RunResult r = Run("stitch " + in_.string() + " -o " + Output() +
-                          " --model planar --quiet --report " + report);
+                          " --model planar --quiet --threads 1 --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;  // --quiet.
   const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
@@ -296,6 +297,7 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["version"], FullVersion());
   ASSERT_EQ(j["inputs"].size(), 3u);
   for (const auto& in : j["inputs"]) {
     EXPECT_EQ(in["width"], kViewWidth);
@@ -319,7 +321,8 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
     EXPECT_GE(t["seconds"].get<double>(), 0.0);
   }
   EXPECT_GT(j["peak_rss_mb"].get<double>(), 0.0);
-  // Small 8-bit inputs at the default budget: one image in flight, all codes and previews kept.
+  // Small 8-bit inputs at the default budget and one thread: one image in flight, all codes and
+  // previews kept.
   const nlohmann::json& plan = j["memory_plan"];
   EXPECT_EQ(plan["budget_mb"].get<double>(), 1024.0);
   EXPECT_EQ(plan["images_in_flight"].get<int>(), 1);
@@ -385,10 +388,15 @@ TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
     ASSERT_EQ(Run(base + Output("a" + ext) + flags + " --threads 2").exit_code, 0);
     ASSERT_EQ(Run(base + Output("b" + ext) + flags + " --threads 2").exit_code, 0);
     ASSERT_EQ(Run(base + Output("c" + ext) + flags + " --threads 1").exit_code, 0);
+    // The default (all cores) and --threads 0 (the same) too.
+    ASSERT_EQ(Run(base + Output("d" + ext) + flags).exit_code, 0);
+    ASSERT_EQ(Run(base + Output("e" + ext) + flags + " --threads 0").exit_code, 0);
     const std::string a = ReadFile(Output("a" + ext));
     ASSERT_GT(a.size(), 1000u);
     EXPECT_TRUE(a == ReadFile(Output("b" + ext))) << "two runs differ";
     EXPECT_TRUE(a == ReadFile(Output("c" + ext))) << "--threads 1 and 2 differ";
+    EXPECT_TRUE(a == ReadFile(Output("d" + ext))) << "the default --threads and 2 differ";
+    EXPECT_TRUE(a == ReadFile(Output("e" + ext))) << "--threads 0 and 2 differ";
   }
   // And `compare` agrees at its strictest default.
   EXPECT_EQ(Run("compare " + Output("a.png") + " " + Output("c.png")).exit_code, 0);
@@ -617,6 +625,9 @@ TEST_F(StitchCliTest, CompareThresholdSemantics) {
     EXPECT_EQ(j["max_error"], 0.0);
     EXPECT_EQ(j["failing_samples"], 0);
     EXPECT_EQ(j["psnr_db"], "inf");
+    EXPECT_EQ(j["status"], "agree");
+    EXPECT_FALSE(j["warn"].get<bool>());
+    EXPECT_EQ(j["version"], FullVersion());
   }
 
   // A copy with one sample shifted by 0.1 (8-bit PNG: the stored shift is 25 or 26 / 255).
@@ -643,6 +654,38 @@ TEST_F(StitchCliTest, CompareThresholdSemantics) {
     EXPECT_NEAR(j["failing_percent"].get<double>(), one_sample_percent, 1e-9);
     EXPECT_NEAR(j["max_error"].get<double>(), kShift, kQuantization);
     EXPECT_EQ(j["max_error_at"], nlohmann::json({mx, my, mc}));
+    EXPECT_EQ(j["status"], "differ");  // Never "ok" for images that differ.
+    EXPECT_FALSE(j["warn"].get<bool>());
+  }
+  // The warn tier (idiff): within the fail limits but past the warn limits is exit 0 with
+  // "warn": true and a line on stderr; the warn tier never turns a failure into a warning.
+  struct WarnCase {
+    std::string options;
+    int exit_code;
+    bool warn;
+  };
+  {
+    const std::string above_shift = std::to_string(kShift + 2 * kQuantization);
+    const std::string half_shift = std::to_string(kShift / 2);
+    const std::string one_sample = std::to_string(2 * one_sample_percent);
+    for (const WarnCase& c : std::vector<WarnCase>{
+             {"--fail " + above_shift + " --warn " + half_shift, 0, true},
+             {"--fail " + above_shift + " --warn " + above_shift, 0, false},
+             {"--fail " + above_shift + " --warn " + half_shift + " --warnpercent " + one_sample, 0,
+              false},
+             {"--fail " + half_shift + " --warn " + half_shift, 1, false},
+         }) {
+      SCOPED_TRACE(c.options);
+      const RunResult r = Run("compare " + a + " " + b + " " + c.options);
+      EXPECT_EQ(r.exit_code, c.exit_code) << r.out;
+      const nlohmann::json j = nlohmann::json::parse(r.out);
+      EXPECT_EQ(j["warn"].get<bool>(), c.warn);
+      EXPECT_EQ(j["status"], c.exit_code != 0 ? "differ" : c.warn ? "warn" : "agree");
+      EXPECT_EQ(Contains(r.err, "warning"), c.warn) << r.err;
+      EXPECT_EQ(j["warning_samples"],
+                c.options.find("--warn " + half_shift) != std::string::npos ? 1 : 0);
+    }
+    EXPECT_EQ(Run("compare " + a + " " + b + " --warnpercent 101").exit_code, 2);
   }
   struct Case {
     std::string options;
@@ -726,6 +769,7 @@ TEST_F(StitchCliTest, BatchStitchesGoodFoldersDespiteABadOne) {
   ASSERT_EQ(summary["folders"].size(), 3u);
   EXPECT_EQ(summary["num_folders"], 3);
   EXPECT_EQ(summary["num_failed"], 1);
+  EXPECT_EQ(summary["version"], FullVersion());
   const std::vector<std::pair<std::string, bool>> expected = {
       {"alpha", true}, {"beta", true}, {"gamma", false}};
   for (size_t k = 0; k < expected.size(); ++k) {

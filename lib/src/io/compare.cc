@@ -16,13 +16,32 @@ OIIO::ImageBuf Wrap(const Image& image) {
   return OIIO::ImageBuf(spec, const_cast<float*>(image.pixels.data()));
 }
 
+// OIIO counts failing pixels; count failing (and warning) samples ourselves for an exact
+// percentage.
+void CountOverThresholds(const Image& a,
+                         const Image& b,
+                         const CompareOptions& options,
+                         CompareResult* result) {
+  long long failing = 0, warning = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    const double error = std::abs(double(a.pixels[i]) - double(b.pixels[i]));
+    failing += error > options.fail_threshold;
+    warning += error > options.warn_threshold;
+  }
+  result->num_failing = failing;
+  result->num_warning = warning;
+}
+
 }  // namespace
 
 bool CompareOptions::Validate(std::string* why) const {
   if (!(fail_threshold >= 0.0) || !(fail_percent >= 0.0 && fail_percent <= 100.0) ||
-      !(hard_fail >= 0.0)) {
+      !(hard_fail >= 0.0) || !(warn_threshold >= 0.0) ||
+      !(warn_percent >= 0.0 && warn_percent <= 100.0)) {
     if (why != nullptr) {
-      *why = "CompareOptions: fail_threshold and hard_fail must be >= 0, fail_percent in [0, 100]";
+      *why =
+          "CompareOptions: fail_threshold, hard_fail and warn_threshold must be >= 0, "
+          "fail_percent and warn_percent in [0, 100]";
     }
     return false;
   }
@@ -61,17 +80,15 @@ CompareResult CompareImages(const Image& a, const Image& b, const CompareOptions
   result.max_error_x = cmp.maxx;
   result.max_error_y = cmp.maxy;
   result.max_error_channel = cmp.maxc;
-  // OIIO counts failing pixels; count failing samples ourselves for an exact percentage.
-  long long failing = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i) {
-    failing += std::abs(double(a.pixels[i]) - double(b.pixels[i])) > options.fail_threshold;
-  }
-  result.num_failing = failing;
-  result.failing_percent = 100.0 * double(failing) / total;
+  CountOverThresholds(a, b, options, &result);
+  result.failing_percent = 100.0 * double(result.num_failing) / total;
+  result.warning_percent = 100.0 * double(result.num_warning) / total;
   result.agree =
       result.failing_percent <= options.fail_percent && result.max_error <= options.hard_fail;
-  result.message =
-      result.agree ? "images agree within the thresholds" : "images differ beyond the thresholds";
+  result.warn = result.agree && result.warning_percent > options.warn_percent;
+  result.message = !result.agree ? "images differ beyond the thresholds"
+                   : result.warn ? "images agree within the fail thresholds, past the warn ones"
+                                 : "images agree within the thresholds";
   return result;
 }
 

@@ -290,7 +290,30 @@ struct BundleOutcome {
   std::string message;
 };
 
-BundleOutcome RunSolver(const ceres::Solver::Options& options, ceres::Problem* problem) {
+// Reports every iteration to AlignImages' progress callback. Ceres calls it on the thread that
+// called Solve (the solver runs one thread), and it never stops the solver: no effect on the
+// result.
+class IterationProgress final : public ceres::IterationCallback {
+ public:
+  IterationProgress(const AlignmentProgress& progress, const char* stage, int max_iterations)
+      : progress_(progress), stage_(stage), max_iterations_(max_iterations) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    progress_(stage_, std::min(summary.iteration, max_iterations_), max_iterations_);
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const AlignmentProgress& progress_;
+  const char* stage_;
+  int max_iterations_;
+};
+
+BundleOutcome RunSolver(ceres::Solver::Options options,
+                        ceres::Problem* problem,
+                        const AlignmentProgress& progress,
+                        const char* stage) {
+  IterationProgress callback(progress, stage, options.max_num_iterations);
+  if (progress) options.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(options, problem, &summary);
   BundleOutcome outcome;
@@ -396,7 +419,8 @@ bool NormalizeDepthAtCentre(const Point2& centre, Eigen::Matrix3d* H) {
 ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
                    const std::vector<PairMatches>& pairs,
                    const MatchGraph& graph,
-                   const AlignmentOptions& options) {
+                   const AlignmentOptions& options,
+                   const AlignmentProgress& progress) {
   const int n = static_cast<int>(sizes.size());
   ModelFit fit;
   fit.cameras.resize(n);
@@ -460,8 +484,8 @@ ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
       problem.SetManifold(parameters[i].data(), new ceres::SphereManifold<9>());
     }
   }
-  const BundleOutcome outcome =
-      RunSolver(MakeSolverOptions(9 * (n - 1), options.max_iterations), &problem);
+  const BundleOutcome outcome = RunSolver(MakeSolverOptions(9 * (n - 1), options.max_iterations),
+                                          &problem, progress, "align planar");
   fit.iterations = outcome.iterations;
   if (!outcome.usable) {
     fit.status = Status::kNotConverged;
@@ -639,7 +663,8 @@ void FillInducedHomographies(int reference,
 ModelFit FitRotation(const std::vector<ImageSize>& sizes,
                      const std::vector<PairMatches>& pairs,
                      const MatchGraph& graph,
-                     const AlignmentOptions& options) {
+                     const AlignmentOptions& options,
+                     const AlignmentProgress& progress) {
   const int n = static_cast<int>(sizes.size());
   ModelFit fit;
   fit.cameras.resize(n);
@@ -708,8 +733,8 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
       }
     }
     problem.SetParameterBlockConstant(angle_axis[graph.reference].data());
-    const BundleOutcome outcome =
-        RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations), &problem);
+    const BundleOutcome outcome = RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations),
+                                            &problem, progress, "align rotation");
     fit.iterations = outcome.iterations;
     if (!outcome.usable) {
       fit.status = Status::kNotConverged;
@@ -813,7 +838,8 @@ std::string_view WaveCorrectionToString(WaveCorrection kind) {
 
 AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                             const std::vector<PairMatches>& pairs,
-                            const AlignmentOptions& options) {
+                            const AlignmentOptions& options,
+                            const AlignmentProgress& progress) {
   AlignmentResult result;
   const int n = static_cast<int>(image_sizes.size());
   for (const PairMatches& p : pairs) {
@@ -874,8 +900,8 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   const bool run_planar = options.auto_model || options.model == MotionModel::kPlanar;
   const bool run_rotation = options.auto_model || options.model == MotionModel::kRotation;
   ModelFit planar, rotation;
-  if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options);
-  if (run_rotation) rotation = FitRotation(image_sizes, pairs, graph, options);
+  if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options, progress);
+  if (run_rotation) rotation = FitRotation(image_sizes, pairs, graph, options, progress);
 
   const ModelFit* chosen = nullptr;
   if (!options.auto_model) {

@@ -295,6 +295,12 @@ class Composition {
   // 5. Pass 2 over the output, one row of tiles at a time, into the sink.
   bool Pass2();
   bool Pass2Row(const std::vector<cv::Rect>& row, int workers, RowWriter* writer);
+  // Progress between rows of tiles, on the calling thread (ComposeResources::progress).
+  void Report(const char* stage, int done, int total) const {
+    if (resources_.progress) resources_.progress(stage, done, total);
+  }
+  static constexpr const char* kPass1Stage = "compose pass 1";
+  static constexpr const char* kPass2Stage = "compose pass 2";
   int num_threads() const {
     return resources_.thread_pool != nullptr ? resources_.thread_pool->num_threads() : 1;
   }
@@ -429,7 +435,11 @@ bool Composition::Pass1() {
   // same input rows, which a row-band cache holds once, instead of two distant parts of the
   // canvas each (at small budgets the cache then re-decoded sequential files from the top).
   result_.num_tiles = 0;
-  for (const std::vector<cv::Rect>& row : TilesOver(layout_.domain, layout_.tile)) {
+  const std::vector<std::vector<cv::Rect>> rows = TilesOver(layout_.domain, layout_.tile);
+  const int num_rows = static_cast<int>(rows.size());
+  Report(kPass1Stage, 0, num_rows);
+  for (int r = 0; r < num_rows; ++r) {
+    const std::vector<cv::Rect>& row = rows[static_cast<std::size_t>(r)];
     result_.num_tiles += static_cast<int>(row.size());
     std::vector<std::string> errors(row.size());
     RunParallel(
@@ -442,6 +452,7 @@ bool Composition::Pass1() {
     for (const std::string& error : errors) {
       if (!error.empty()) return Fail(Status::kIoError, error);
     }
+    Report(kPass1Stage, r + 1, num_rows);
   }
   return true;
 }
@@ -506,9 +517,13 @@ bool Composition::Pass2() {
   result_.tile_px = layout_.tile;
   result_.concurrent_tiles = schedule.workers;
   result_.estimated_peak_mb = std::max(pass1_peak_mb_, schedule.peak_mb);
-  for (const std::vector<cv::Rect>& row : TilesOver(output_, layout_.tile)) {
-    if (row.empty()) continue;
-    if (!Pass2Row(row, schedule.workers, &writer)) return false;
+  const std::vector<std::vector<cv::Rect>> rows = TilesOver(output_, layout_.tile);
+  const int num_rows = static_cast<int>(rows.size());
+  Report(kPass2Stage, 0, num_rows);
+  for (int r = 0; r < num_rows; ++r) {
+    const std::vector<cv::Rect>& row = rows[static_cast<std::size_t>(r)];
+    if (!row.empty() && !Pass2Row(row, schedule.workers, &writer)) return false;
+    Report(kPass2Stage, r + 1, num_rows);
   }
   std::string why;
   if (!writer.FinishWrite(&why)) return Fail(Status::kIoError, why);

@@ -75,10 +75,12 @@ PanoramaAlignment AlignComponent(std::size_t c,
                                  const LoadResult& load,
                                  const MatchPairsResult& matched,
                                  const StitchStageOptions& stages,
+                                 const StitchProgress& progress,
                                  StitchResult* result) {
   PanoramaAlignment pano;
   if (c > 0) pano.name = std::string(".").append(std::to_string(c));  // "" for the first.
-  AlignPanoramaResult aligned = AlignPanorama(component, load.Sizes(), matched, stages.alignment);
+  AlignPanoramaResult aligned =
+      AlignPanorama(component, load.Sizes(), matched, stages.alignment, progress);
   for (double seconds : aligned.attempt_seconds) result->timings.push_back({"align", seconds});
   for (const InputRejection& drop : aligned.dropped) {
     result->inputs[drop.image].reason = drop.reason;
@@ -144,7 +146,7 @@ void ComposeComponent(int c,
   if (progress) progress("compose", c, count);
   PanoramaSink* sink = sinks ? sinks(*pano) : nullptr;
   ComposePanoramaResult composed =
-      ComposePanorama(inputs, aligned, pano->memory, options, pool, sink);
+      ComposePanorama(inputs, aligned, pano->memory, options, pool, sink, progress);
   pano->composed = std::move(composed.composed);
   pano->memory.tile_px = pano->composed.tile_px;
   pano->memory.concurrent_tiles = pano->composed.concurrent_tiles;
@@ -299,8 +301,9 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   }
   const int count = static_cast<int>(components.components.size());
   for (int c = 0; c < count; ++c) {
-    result.alignment.panoramas.push_back(AlignComponent(
-        static_cast<std::size_t>(c), components.components[c], load, matched, stages, &result));
+    result.alignment.panoramas.push_back(AlignComponent(static_cast<std::size_t>(c),
+                                                        components.components[c], load, matched,
+                                                        stages, progress, &result));
     const PanoramaAlignment& aligned = result.alignment.panoramas.back();
     StitchPanorama pano = PanoramaReport(aligned);
     if (aligned.planned) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -118,8 +119,14 @@ struct AlignmentResult {
 // valid focal, a non-positive focal after adjustment, an image centre mapped to infinity).
 // Pair indices out of range, a pair linking an image to itself and inliers_a/inliers_b of
 // different sizes throw PreconditionError.
+//
+// `progress` (optional) is called after every bundle-adjustment iteration with ("align planar"
+// or "align rotation", the iteration, AlignmentOptions::max_iterations), on the calling thread;
+// it does not change the result.
+using AlignmentProgress = std::function<void(const std::string& stage, int done, int total)>;
 AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                             const std::vector<PairMatches>& pairs,
-                            const AlignmentOptions& options = {});
+                            const AlignmentOptions& options = {},
+                            const AlignmentProgress& progress = {});
 
 }  // namespace convexstitch

@@ -1,6 +1,7 @@
 // Compositing: warping at full resolution, gain compensation, seams, multi-band blending.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -91,6 +92,11 @@ struct ComposeResources {
   // row of finished tiles would take more than half of it. When even that exceeds it,
   // compositing proceeds with one tile at a time and ComposeResult::estimated_peak_mb says so.
   double memory_budget_mb = 1024.0;
+  // Optional progress: ("compose pass 1", rows of tiles done, rows in pass 1), then the same
+  // for "compose pass 2" (rows of the output). Called on the calling thread only, between rows
+  // of tiles (the rows' tiles run on thread_pool), with done = 0 before the first row; it
+  // must not call back into the compositor. Null: no calls.
+  std::function<void(const std::string& stage, int done, int total)> progress;
   bool Validate(std::string* why) const;
 };
 

@@ -200,11 +200,12 @@ struct AlignPanoramaResult {
 // Aligns `component` (input indices) with the accepted pairs among them (`matched`, from
 // MatchPairs), then checks every image's final planar warp; images that fail are dropped and
 // the rest aligned again (dropping may disconnect it), at most 8 runs. `sizes` holds every
-// input's size (LoadResult::Sizes()).
+// input's size (LoadResult::Sizes()). `progress`: AlignImages' (bundle-adjustment iterations).
 AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const std::vector<ImageSize>& sizes,
                                   const MatchPairsResult& matched,
-                                  const AlignmentOptions& options);
+                                  const AlignmentOptions& options,
+                                  const StitchProgress& progress = {});
 
 // ---------------------------------------------------------------------------------------
 // The output's metadata.
@@ -315,13 +316,15 @@ struct ComposePanoramaResult {
 
 // Composes a planned panorama from `inputs` into `sink` (null: in memory), with the cache
 // bounded by memory.inputs_mb, the compositor by memory.compose_mb and the threads of `pool`.
-// `options` must leave num_threads and memory_budget_mb at their defaults. Throws
-// PreconditionError for a panorama that is not planned or inputs that do not match it.
+// `options` must leave num_threads and memory_budget_mb at their defaults. `progress` gets the
+// rows of tiles of both passes (ComposeResources::progress). Throws PreconditionError for a
+// panorama that is not planned or inputs that do not match it.
 ComposePanoramaResult ComposePanorama(const ComposeInputs& inputs,
                                       const PanoramaAlignment& panorama,
                                       const PanoramaMemoryPlan& memory,
                                       const ComposeOptions& options,
                                       ThreadPool& pool,
-                                      PanoramaSink* sink);
+                                      PanoramaSink* sink,
+                                      const StitchProgress& progress = {});
 
 }  // namespace convexstitch

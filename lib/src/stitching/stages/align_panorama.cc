@@ -33,7 +33,8 @@ std::vector<int> ImplausibleWarps(const AlignmentResult& alignment,
 AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const std::vector<ImageSize>& sizes,
                                   const MatchPairsResult& matched,
-                                  const AlignmentOptions& options) {
+                                  const AlignmentOptions& options,
+                                  const StitchProgress& progress) {
   CONVEXSTITCH_CHECK(matched.reports.size() == matched.matches.size(),
                      "AlignPanorama: MatchPairsResult has " +
                          std::to_string(matched.reports.size()) + " reports and " +
@@ -62,7 +63,7 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
       pm.image_b = ib->second;
       local_pairs.push_back(std::move(pm));
     }
-    result.alignment = AlignImages(member_sizes, local_pairs, options);
+    result.alignment = AlignImages(member_sizes, local_pairs, options, progress);
     result.attempt_seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count());
     if (!result.alignment.ok()) break;
     // Every image's final warp must be plausible over its own frame.

@@ -56,13 +56,15 @@ ComposePanoramaResult ComposePanorama(const ComposeInputs& inputs,
                                       const PanoramaMemoryPlan& memory,
                                       const ComposeOptions& options,
                                       ThreadPool& pool,
-                                      PanoramaSink* sink) {
+                                      PanoramaSink* sink,
+                                      const StitchProgress& progress) {
   CONVEXSTITCH_CHECK(panorama.planned,
                      "ComposePanorama: the panorama is not planned: " + panorama.status_message);
   CONVEXSTITCH_CHECK(inputs.ok() && inputs.cache != nullptr,
                      "ComposePanorama: no inputs: " + inputs.error);
   inputs.cache->SetMaxMegabytes(memory.inputs_mb);
-  const ComposeResources resources{.thread_pool = &pool, .memory_budget_mb = memory.compose_mb};
+  const ComposeResources resources{
+      .thread_pool = &pool, .memory_budget_mb = memory.compose_mb, .progress = progress};
   MemoryPanoramaSink in_memory;
   ComposePanoramaResult result;
   const double decoded_before_mb = inputs.cache->DecodedMegabytes();
