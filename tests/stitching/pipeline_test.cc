@@ -15,6 +15,7 @@
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/io/image_io.h"
 #include "support/synthetic_panorama.h"
+#include "support/temp_dir_test.h"
 
 namespace convexstitch {
 namespace {
@@ -32,28 +33,7 @@ constexpr double kMinPanoramaPsnrDb = 25.0;
 // rounding of the same pyramid sums in another order.
 constexpr float kFineSplitTolerance = 1e-5f;
 
-class PipelineTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("convexstitch_pipeline_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::vector<std::string> WriteViews(const std::vector<Image>& views) {
-    std::vector<std::string> paths;
-    for (size_t i = 0; i < views.size(); ++i) {
-      const std::string path = (dir_ / ("view" + std::to_string(i) + ".png")).string();
-      EXPECT_TRUE(SaveImage(path, views[i]).ok());
-      paths.push_back(path);
-    }
-    return paths;
-  }
-
-  fs::path dir_;
-};
+class PipelineTest : public test::TempDirTest {};
 
 double FrameRms(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, int w, int h) {
   double sum = 0.0;

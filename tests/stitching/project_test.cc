@@ -9,32 +9,14 @@
 
 #include "convexstitch/io/image_io.h"
 #include "support/synthetic_panorama.h"
+#include "support/temp_dir_test.h"
 
 namespace convexstitch {
 namespace {
 
 namespace fs = std::filesystem;
 
-class ProjectTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("convexstitch_project_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::vector<std::string> WriteViews(const std::vector<Image>& views) {
-    std::vector<std::string> paths;
-    for (size_t i = 0; i < views.size(); ++i) {
-      const std::string path = (dir_ / ("view" + std::to_string(i) + ".png")).string();
-      EXPECT_TRUE(SaveImage(path, views[i]).ok());
-      paths.push_back(path);
-    }
-    return paths;
-  }
-  fs::path dir_;
-};
+class ProjectTest : public test::TempDirTest {};
 
 TEST_F(ProjectTest, ComposeAlignmentRendersTheStitchedPixelsAgain) {
   const std::vector<std::string> paths =
