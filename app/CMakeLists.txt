@@ -16,6 +16,7 @@ add_executable(convexstitch_cli
   report_json.cc
   project_json.cc
   compose_command.cc
+  pto_command.cc
   run_outputs.cc
   stitch_command.cc
   batch_command.cc

@@ -18,6 +18,8 @@ int RunStitchCommand(const std::vector<std::string>& args);
 int RunBatchCommand(const std::vector<std::string>& args);
 // `convexstitch compose PROJECT -o OUTPUT [options]` (compose_command.cc).
 int RunComposeCommand(const std::vector<std::string>& args);
+// `convexstitch pto PROJECT -o FILE.pto [options]` (pto_command.cc).
+int RunPtoCommand(const std::vector<std::string>& args);
 // `convexstitch compare A B [options]` (compare_command.cc).
 int RunCompareCommand(const std::vector<std::string>& args);
 

@@ -1,8 +1,6 @@
 // `convexstitch compose`: renders a project file (stitch --project) again, without matching
 // or aligning: byte-identical to the stitch run's output unless compositing options change.
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "cli_util.h"
 #include "commands.h"
@@ -34,23 +32,6 @@ void AddRows(OptionTable* table, StitchCliOptions* o, std::vector<std::string>* 
   table->Text("--report", &o->report, "FILE", "write a JSON report, as stitch --report");
   AddComposeCommandOptions(table, o);
   table->Positionals("PROJECT", positionals);
-}
-
-// Reads the project file; false (message logged) if it cannot be read or is malformed.
-int ReadProjectFile(const std::string& path, StitchProject* project, ImageWriterOptions* writer) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    std::cerr << "convexstitch: " << path << ": cannot be read\n";
-    return kExitIo;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  std::string error;
-  if (!ProjectFromJson(text.str(), project, writer, &error)) {
-    std::cerr << "convexstitch: " << path << ": " << error << '\n';
-    return kExitInvalidInput;
-  }
-  return kExitOk;
 }
 
 // The inputs' paths (resolved against the project's folder), each with the content hash the
@@ -95,7 +76,9 @@ int RunComposeCommand(const std::vector<std::string>& args) {
   const std::string project_path = positionals.front();
   StitchProject project;
   StitchCliOptions o;
-  if (const int code = ReadProjectFile(project_path, &project, &o.writer)) return code;
+  if (const int code = ReadProjectFile(project_path, &project, &o.writer, std::cerr)) {
+    return code;
+  }
   // Second pass: the project's values, then the command line's over them.
   o.stitch = project.options;
   o.stitch.align_only = false;

@@ -33,6 +33,8 @@ const Command kCommands[] = {
     {"stitch", "stitch images or a folder into panoramas", &convexstitch::cli::RunStitchCommand},
     {"batch", "stitch every subfolder of a folder", &convexstitch::cli::RunBatchCommand},
     {"compose", "render a project file again", &convexstitch::cli::RunComposeCommand},
+    {"pto", "export a project's panorama as a Hugin project (.pto)",
+     &convexstitch::cli::RunPtoCommand},
     {"compare", "compare two images (regression tests of mosaics; prints JSON)",
      &convexstitch::cli::RunCompareCommand},
 };

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -315,7 +316,46 @@ std::vector<ProjectInput> ReadInputs(const json& root) {
   return result;
 }
 
-std::vector<StitchPairReport> ReadPairs(const json& root, int num_inputs) {
+// Whether `p` lies in an image of `size` (with a margin of a pixel for sub-pixel keypoints at
+// the border); any point for an image of unknown size (0 x 0).
+bool InsideImage(const Point2& p, const ImageSize& size) {
+  constexpr double kMarginPx = 1.0;
+  if (size.width_px <= 0 || size.height_px <= 0) return true;
+  return p.x() >= -kMarginPx && p.y() >= -kMarginPx && p.x() <= size.width_px - 1 + kMarginPx &&
+         p.y() <= size.height_px - 1 + kMarginPx;
+}
+
+// The optional "inliers" of pair `pair` ([[xa, ya, xb, yb], ...]; absent: none).
+ProjectPairInliers ReadInliers(const json& j,
+                               const std::string& f,
+                               const StitchPairReport& pair,
+                               const std::vector<ProjectInput>& inputs) {
+  ProjectPairInliers result;
+  if (!j.is_object() || !j.contains("inliers")) return result;
+  const json& inliers = ArrayAt(j, f, "inliers");
+  const ImageSize& size_a = inputs[pair.image_a].size;
+  const ImageSize& size_b = inputs[pair.image_b].size;
+  for (std::size_t k = 0; k < inliers.size(); ++k) {
+    const std::string name = Item(f + ".inliers", k);
+    const json& c = inliers[k];
+    if (!c.is_array() || c.size() != 4) Fail(name, "expected [xa, ya, xb, yb]");
+    const Point2 a(Number(c[0], Item(name, 0)), Number(c[1], Item(name, 1)));
+    const Point2 b(Number(c[2], Item(name, 2)), Number(c[3], Item(name, 3)));
+    if (!InsideImage(a, size_a) || !InsideImage(b, size_b)) {
+      Fail(name, "expected a point inside each image (" + std::to_string(size_a.width_px) + " x " +
+                     std::to_string(size_a.height_px) + " and " + std::to_string(size_b.width_px) +
+                     " x " + std::to_string(size_b.height_px) + " px)");
+    }
+    result.points_a.push_back(a);
+    result.points_b.push_back(b);
+  }
+  return result;
+}
+
+std::vector<StitchPairReport> ReadPairs(const json& root,
+                                        const std::vector<ProjectInput>& inputs,
+                                        std::vector<ProjectPairInliers>* pair_inliers) {
+  const int num_inputs = static_cast<int>(inputs.size());
   const json& pairs = ArrayAt(root, "", "pairs");
   std::vector<StitchPairReport> result;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -327,6 +367,7 @@ std::vector<StitchPairReport> ReadPairs(const json& root, int num_inputs) {
     p.num_inliers = IntAt(pairs[i], f, "num_inliers", 0, INT32_MAX);
     p.confidence = NumberAt(pairs[i], f, "confidence");
     p.accepted = true;
+    pair_inliers->push_back(ReadInliers(pairs[i], f, p, inputs));
     result.push_back(p);
   }
   return result;
@@ -461,7 +502,7 @@ void ReadProject(const json& root, StitchProject* project, ImageWriterOptions* w
       project->options.mask_paths.size() != project->inputs.size()) {
     Fail("options.mask_paths", "expected none or one per input");
   }
-  project->pairs = ReadPairs(root, static_cast<int>(project->inputs.size()));
+  project->pairs = ReadPairs(root, project->inputs, &project->pair_inliers);
   const json& panoramas = ArrayAt(root, "", "panoramas");
   if (panoramas.empty()) Fail("panoramas", "expected at least one panorama");
   for (std::size_t p = 0; p < panoramas.size(); ++p) {
@@ -481,12 +522,24 @@ nlohmann::json ProjectToJson(const StitchProject& project, const ImageWriterOpti
                       {"content_hash", in.content_hash}});
   }
   json pairs = json::array();
-  for (const StitchPairReport& p : project.pairs) {
-    pairs.push_back({{"image_a", p.image_a},
-                     {"image_b", p.image_b},
-                     {"num_matches", p.num_matches},
-                     {"num_inliers", p.num_inliers},
-                     {"confidence", p.confidence}});
+  const bool with_inliers = project.pair_inliers.size() == project.pairs.size();
+  for (std::size_t k = 0; k < project.pairs.size(); ++k) {
+    const StitchPairReport& p = project.pairs[k];
+    json pair = {{"image_a", p.image_a},
+                 {"image_b", p.image_b},
+                 {"num_matches", p.num_matches},
+                 {"num_inliers", p.num_inliers},
+                 {"confidence", p.confidence}};
+    if (with_inliers) {
+      const ProjectPairInliers& in = project.pair_inliers[k];
+      json points = json::array();
+      for (std::size_t i = 0; i < in.points_a.size() && i < in.points_b.size(); ++i) {
+        points.push_back(
+            {in.points_a[i].x(), in.points_a[i].y(), in.points_b[i].x(), in.points_b[i].y()});
+      }
+      pair["inliers"] = std::move(points);
+    }
+    pairs.push_back(std::move(pair));
   }
   json panoramas = json::array();
   for (const ProjectPanorama& p : project.panoramas) panoramas.push_back(PanoramaJson(p));
@@ -547,6 +600,25 @@ bool WriteProjectFile(const std::string& path,
   saved.metadata.clear();
   return WriteFileAtomically(path, ProjectToJson(project, saved).dump(2) + "\n", error) ==
          Status::kOk;
+}
+
+int ReadProjectFile(const std::string& path,
+                    StitchProject* project,
+                    ImageWriterOptions* writer,
+                    std::ostream& err) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    err << "convexstitch: " << path << ": cannot be read\n";
+    return kExitIo;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::string error;
+  if (!ProjectFromJson(text.str(), project, writer, &error)) {
+    err << "convexstitch: " << path << ": " << error << '\n';
+    return kExitInvalidInput;
+  }
+  return kExitOk;
 }
 
 std::string ResolveProjectPath(const std::string& project_path, const std::string& path) {

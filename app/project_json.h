@@ -2,6 +2,7 @@
 // output options as JSON, and back. Schema: docs/cli.md "Project file".
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <string_view>
 
@@ -23,6 +24,13 @@ bool ProjectFromJson(std::string_view text,
                      StitchProject* project,
                      ImageWriterOptions* writer,
                      std::string* error);
+
+// Reads the project file `path` (ProjectFromJson); on failure prints "convexstitch: PATH: why"
+// on `err` and returns kExitIo (cannot be read) or kExitInvalidInput (malformed), else kExitOk.
+int ReadProjectFile(const std::string& path,
+                    StitchProject* project,
+                    ImageWriterOptions* writer,
+                    std::ostream& err);
 
 // Writes the project of a Stitch run with `options` and `writer` to `path` atomically: input
 // paths relative to the project file's folder (absolute where no relative path exists), each

@@ -64,6 +64,7 @@ void ReportInputs(const LoadResult& load, StitchResult* result) {
     }
     in.size = loaded.size;
     in.num_features = loaded.features.size();
+    in.orientation = loaded.orientation;
     result->alignment.inputs[i].size = loaded.size;
   }
 }
@@ -315,6 +316,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   }
   const MatchPairsResult matched = MatchPairs(load.inputs, pairs, stages.match, pool, progress);
   result.pairs = matched.reports;
+  result.pair_matches = matched.matches;
   result.timings.push_back({"match+pairwise", SecondsSince(start)});
 
   const ComponentsResult components = FindComponents(load.Loaded(), matched.reports);

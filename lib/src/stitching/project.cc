@@ -1,25 +1,47 @@
 // StitchProject from a run, and back to the StitchAlignment that ComposeAlignment renders.
 #include "convexstitch/stitching/project.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/core/version.h"
 
 namespace convexstitch {
+namespace {
+
+// At most kProjectMaxInliersPerPair of the pair's inliers, evenly spaced over the list (the
+// estimator's order, so the choice is deterministic).
+ProjectPairInliers CappedInliers(const PairMatches& pair) {
+  ProjectPairInliers kept;
+  const std::size_t count = std::min(pair.inliers_a.size(), pair.inliers_b.size());
+  const std::size_t used = std::min(count, static_cast<std::size_t>(kProjectMaxInliersPerPair));
+  for (std::size_t k = 0; k < used; ++k) {
+    const std::size_t i = k * count / used;
+    kept.points_a.push_back(pair.inliers_a[i]);
+    kept.points_b.push_back(pair.inliers_b[i]);
+  }
+  return kept;
+}
+
+}  // namespace
 
 StitchProject MakeStitchProject(const StitchResult& result, const StitchOptions& options) {
   StitchProject project;
   project.program_version = FullVersion();
   project.options = options;
-  for (const AlignmentInput& in : result.alignment.inputs) {
+  for (std::size_t i = 0; i < result.alignment.inputs.size(); ++i) {
     ProjectInput input;
-    input.path = in.path;
-    input.size = in.size;
+    input.path = result.alignment.inputs[i].path;
+    input.size = result.alignment.inputs[i].size;
+    if (i < result.inputs.size()) input.orientation = result.inputs[i].orientation;
     project.inputs.push_back(std::move(input));
   }
-  for (const StitchPairReport& pair : result.pairs) {
-    if (pair.accepted) project.pairs.push_back(pair);
+  const bool with_matches = result.pair_matches.size() == result.pairs.size();
+  for (std::size_t k = 0; k < result.pairs.size(); ++k) {
+    if (!result.pairs[k].accepted) continue;
+    project.pairs.push_back(result.pairs[k]);
+    if (with_matches) project.pair_inliers.push_back(CappedInliers(result.pair_matches[k]));
   }
   for (std::size_t p = 0; p < result.alignment.panoramas.size(); ++p) {
     ProjectPanorama pano;

@@ -101,6 +101,7 @@ struct StitchInputReport {
   bool used = false;
   std::string reason;  // Why not used (unreadable, no accepted pair, dropped by the guard...).
   int num_features = 0;
+  int orientation = 0;  // LoadedInput::orientation: EXIF 1..8 applied; 0 = not loaded.
   // Decoded for registration in bounded strips (an input too large for its share of the
   // budget), not whole.
   bool decoded_in_strips = false;
@@ -161,6 +162,10 @@ struct StitchResult {
   std::string message = "Stitch() was not called.";
   std::vector<StitchInputReport> inputs;
   std::vector<StitchPairReport> pairs;  // The pairs matched, in increasing (a, b) order.
+  // One per entry of `pairs`: its verified matches (input indices, full-resolution upright
+  // pixels) where accepted, else empty (MatchPairsResult::matches); empty after
+  // ComposeAlignment.
+  std::vector<PairMatches> pair_matches;
   // How `pairs` were chosen (StitchOptions::match_candidates).
   PairSelection pair_selection = PairSelection::kAllPairs;
   std::vector<StitchPanorama> panoramas;

@@ -19,10 +19,24 @@ namespace convexstitch {
 inline constexpr int kProjectFormatVersion = 1;
 
 struct ProjectInput {
-  std::string path;          // As given to Stitch (a file format may store it relative to itself).
-  ImageSize size;            // Full resolution, upright; 0 x 0 where not loaded.
-  int orientation = 0;       // EXIF orientation 1..8 of the file; 0 = not known.
+  std::string path;  // As given to Stitch (a file format may store it relative to itself).
+  ImageSize size;    // Full resolution, upright; 0 x 0 where not loaded.
+  // EXIF orientation 1..8 of the file (StitchInputReport::orientation: size and every pixel
+  // coordinate of the project are of the upright image); 0 = not known.
+  int orientation = 0;
   std::string content_hash;  // Of the file's bytes (the writer's choice, e.g. FNV-1a hex); "".
+};
+
+// A project keeps at most this many of an accepted pair's inliers (evenly spaced over the
+// estimator's list, so deterministic): enough control points for Hugin's optimizer (a few
+// dozen per pair), while a project of 100 pairs stays a few MB of JSON.
+inline constexpr int kProjectMaxInliersPerPair = 100;
+
+// Inlier correspondences of an accepted pair, in full-resolution upright pixels of each image
+// (PairMatches::inliers_a / inliers_b): the control points of a Hugin export.
+struct ProjectPairInliers {
+  Points2 points_a;  // points_a[k] in image_a matches points_b[k] in image_b.
+  Points2 points_b;
 };
 
 struct ProjectPanorama {
@@ -40,13 +54,18 @@ struct StitchProject {
   // Every option of the run (Validate()d by the reader), so that a render is reproducible from
   // the project alone. num_threads does not change the result.
   StitchOptions options;
-  std::vector<ProjectInput> inputs;        // Every input, in input order.
-  std::vector<StitchPairReport> pairs;     // The accepted pairs (reason empty).
+  std::vector<ProjectInput> inputs;     // Every input, in input order.
+  std::vector<StitchPairReport> pairs;  // The accepted pairs (reason empty).
+  // One per entry of `pairs` (at most kProjectMaxInliersPerPair each), or empty: a project
+  // without them (files written before they were stored) has no control points.
+  std::vector<ProjectPairInliers> pair_inliers;
   std::vector<ProjectPanorama> panoramas;  // One per component, as StitchResult::alignment.
 };
 
-// The project of a finished (or align_only) Stitch run with `options`; content hashes and
-// orientations are left for the caller (the library does not read the files again).
+// The project of a finished (or align_only) Stitch run with `options`: the inputs' paths,
+// sizes and orientations, the accepted pairs with their inliers (StitchResult::pair_matches,
+// capped at kProjectMaxInliersPerPair), the panoramas. Content hashes are left for the caller
+// (the library does not read the files again).
 StitchProject MakeStitchProject(const StitchResult& result, const StitchOptions& options);
 
 // The alignment that ComposeAlignment renders: inputs with `paths` (one per project input,

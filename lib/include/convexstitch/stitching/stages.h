@@ -78,6 +78,9 @@ struct LoadedInput {
   std::string path;
   std::string error;  // Why it was not loaded (the loader's or the mask's message); "" = loaded.
   ImageSize size;     // Full resolution, upright.
+  // The file's EXIF orientation 1..8 that made it upright (LoadImageResult::file_orientation;
+  // 1 without a tag); 0 where not loaded.
+  int orientation = 0;
   // Detected on the registration copy, keypoints in full-resolution pixels.
   ImageFeatures features;
   // Runtime handles: the full-resolution codes kept for compositing (MemoryPlan::keep_codes)

@@ -157,6 +157,7 @@ void LoadOne(const std::string& path,
   for (Point2& p : detected.features.keypoints_px) p = ToFullResolution(p, sx, sy);
   in->features = std::move(detected.features);
   in->size = full_size;
+  in->orientation = loaded.file_orientation;
   if (plan.keep_previews && !in->preview) in->preview = MakePreview(work);
 }
 
