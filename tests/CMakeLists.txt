@@ -4,9 +4,11 @@ include(GoogleTest)
 # Test support: synthetic scenes with known ground truth.
 add_library(convexstitch_test_support STATIC support/synthetic_scene.cc
                                              support/synthetic_panorama.cc
-                                             support/hostile_files.cc)
+                                             support/hostile_files.cc
+                                             support/hugin_check.cc)
 target_include_directories(convexstitch_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(convexstitch_test_support PUBLIC convexstitch::convexstitch)
+# GTest: the Hugin checks report nona's failures as test failures.
+target_link_libraries(convexstitch_test_support PUBLIC convexstitch::convexstitch GTest::gtest)
 convexstitch_set_warnings(convexstitch_test_support)
 
 # convexstitch_add_test(NAME <module>_<name> SOURCES ... LINK ...)

@@ -60,6 +60,15 @@ target_compile_definitions(app_project_cli_test PRIVATE
 target_include_directories(app_project_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_project_cli_test convexstitch_cli)
 
+# The Hugin export: pto PROJECT -o FILE.pto, rendered with nona (hugin-tools) where installed.
+convexstitch_add_test(NAME app_pto_cli_test MODULE app
+  SOURCES pto_cli_test.cc
+  LINK nlohmann_json::nlohmann_json)
+target_compile_definitions(app_pto_cli_test PRIVATE
+  CONVEXSTITCH_CLI_PATH="$<TARGET_FILE:convexstitch_cli>")
+target_include_directories(app_pto_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(app_pto_cli_test convexstitch_cli)
+
 # The project file's JSON round trip (the app's reader and writer, linked in).
 convexstitch_add_test(NAME app_project_json_test MODULE app
   SOURCES project_json_test.cc ${PROJECT_SOURCE_DIR}/app/project_json.cc

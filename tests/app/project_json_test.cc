@@ -38,6 +38,8 @@ StitchProject SampleProject() {
                      .num_inliers = 150,
                      .confidence = 2.0 / 3.0,
                      .accepted = true});
+  p.pair_inliers.push_back({.points_a = {Point2(1.0 / 3.0, 2.5), Point2(-0.25, 359.0)},
+                            .points_b = {Point2(480.5, 0.0), Point2(17.0, 1e-3)}});
   for (const MotionModel model : {MotionModel::kPlanar, MotionModel::kRotation}) {
     ProjectPanorama pano;
     PanoramaAlignment& a = pano.alignment;
@@ -140,6 +142,9 @@ TEST(ProjectJsonTest, RoundTripKeepsEveryValue) {
   ASSERT_EQ(q.pairs.size(), 1u);
   EXPECT_EQ(q.pairs[0].num_inliers, 150);
   EXPECT_EQ(q.pairs[0].confidence, p.pairs[0].confidence);
+  ASSERT_EQ(q.pair_inliers.size(), 1u);
+  EXPECT_EQ(q.pair_inliers[0].points_a, p.pair_inliers[0].points_a);
+  EXPECT_EQ(q.pair_inliers[0].points_b, p.pair_inliers[0].points_b);
   ASSERT_EQ(q.panoramas.size(), p.panoramas.size());
   for (std::size_t k = 0; k < p.panoramas.size(); ++k) {
     ExpectPanoramasEqual(p.panoramas[k], q.panoramas[k]);
@@ -159,6 +164,42 @@ TEST(ProjectJsonTest, NewerFormatAndGarbageAreRefusedWithoutThrowing) {
   for (const char* text : {"", "[]", "{", "null", "{\"format\": 1}", "\xff\xfe"}) {
     EXPECT_FALSE(ProjectFromJson(text, &q, &w, &error)) << text;
     EXPECT_FALSE(error.empty());
+  }
+}
+
+// The inliers are optional (files written before them still read, without control points);
+// a malformed one is an error naming it.
+TEST(ProjectJsonTest, PairInliersAreOptionalAndCheckedField) {
+  const nlohmann::json sample = ProjectToJson(SampleProject(), {});
+  StitchProject q;
+  ImageWriterOptions w;
+  std::string error;
+  nlohmann::json old = sample;
+  old["pairs"][0].erase("inliers");
+  ASSERT_TRUE(ProjectFromJson(old.dump(), &q, &w, &error)) << error;
+  ASSERT_EQ(q.pair_inliers.size(), 1u);
+  EXPECT_TRUE(q.pair_inliers[0].points_a.empty());
+
+  const struct {
+    nlohmann::json value;
+    std::string error;
+  } cases[] = {
+      {"none", "pairs[0].inliers: expected an array"},
+      {{{1, 2, 3}}, "pairs[0].inliers[0]: expected [xa, ya, xb, yb]"},
+      {{{1, 2, 3, "4"}}, "pairs[0].inliers[0][3]: expected a number"},
+      {{{1, 2, 3, 4}, {1, 2, 3, nullptr}}, "pairs[0].inliers[1][3]: expected a number"},
+      {{{1, 2, 3, 4}, 5}, "pairs[0].inliers[1]: expected [xa, ya, xb, yb]"},
+      // Image 0 is 480 x 360, image 1 481 x 360 (a pixel of margin).
+      {{{480.5, 2, 3, 4}},
+       "pairs[0].inliers[0]: expected a point inside each image (480 x 360 and 481 x 360 px)"},
+      {{{1, 2, 3, -1.5}},
+       "pairs[0].inliers[0]: expected a point inside each image (480 x 360 and 481 x 360 px)"},
+  };
+  for (const auto& c : cases) {
+    nlohmann::json j = sample;
+    j["pairs"][0]["inliers"] = c.value;
+    EXPECT_FALSE(ProjectFromJson(j.dump(), &q, &w, &error)) << c.value.dump();
+    EXPECT_EQ(error, c.error) << c.value.dump();
   }
 }
 

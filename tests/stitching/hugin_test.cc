@@ -8,53 +8,25 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
-#include <sstream>
 
-#include "convexstitch/features/features.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/stitching/pipeline.h"
+#include "support/hugin_check.h"
 #include "support/synthetic_panorama.h"
 
 namespace convexstitch {
 namespace {
 
 namespace fs = std::filesystem;
+using test::AngleDeg;
+using test::MedianFeatureOffsetPx;
+using test::NonaAvailable;
+using test::ParseImageAngles;
 
 constexpr double kMaxRelativeRotationDeg = 0.05;  // The bound.
 constexpr double kMaxLayerOffsetPx = 1.0;         // Median feature offset between layers.
-
-bool NonaAvailable() { return std::system("command -v nona > /dev/null 2>&1") == 0; }
-
-double AngleDeg(const Eigen::Matrix3d& R) {
-  return Eigen::AngleAxisd(R).angle() * 180.0 / std::numbers::pi;
-}
-
-// Hugin's angles of every i line of a .pto text, in order.
-std::vector<HuginAngles> ParseImageAngles(const std::string& pto) {
-  std::vector<HuginAngles> angles;
-  std::istringstream lines(pto);
-  std::string line;
-  while (std::getline(lines, line)) {
-    if (line.rfind("i ", 0) != 0) continue;
-    HuginAngles a;
-    std::istringstream fields(line.substr(2));
-    std::string f;
-    while (fields >> f) {
-      if (f.size() < 2 || f[0] == 'n') continue;
-      const bool number = std::isdigit(static_cast<unsigned char>(f[1])) || f[1] == '-';
-      if (!number) continue;
-      if (f[0] == 'y') a.yaw_deg = std::stod(f.substr(1));
-      if (f[0] == 'p') a.pitch_deg = std::stod(f.substr(1));
-      if (f[0] == 'r') a.roll_deg = std::stod(f.substr(1));
-    }
-    angles.push_back(a);
-  }
-  return angles;
-}
 
 // Control points of a pair from the mapping itself (a grid of image a mapped into image b):
 // nona does not read them, and the test needs no matching stage.
@@ -76,36 +48,6 @@ PairMatches GridPair(const PanoramaMapping& mapping, int a, int b) {
   return pair;
 }
 
-// The layer's colours where `alpha` (and the other layer's, if given) is full, black elsewhere.
-Image MaskedRgb(const Image& layer, const Image* other) {
-  Image out = Image::Zeros(layer.width_px, layer.height_px, 3);
-  for (int y = 0; y < layer.height_px; ++y) {
-    for (int x = 0; x < layer.width_px; ++x) {
-      const bool in = layer.at(x, y, 3) > 0.99f && (!other || other->at(x, y, 3) > 0.99f);
-      for (int c = 0; c < 3; ++c) out.at(x, y, c) = in ? layer.at(x, y, c) : 0.0f;
-    }
-  }
-  return out;
-}
-
-// Median distance between the positions of SIFT features of `a` matched to those of `b` (both
-// in the same canvas frame), over the common full-alpha region; -1 with too few matches.
-double MedianFeatureOffsetPx(const Image& a, const Image& b, bool common_alpha) {
-  const DetectFeaturesResult fa = DetectFeatures(MaskedRgb(a, common_alpha ? &b : nullptr));
-  const DetectFeaturesResult fb = DetectFeatures(MaskedRgb(b, common_alpha ? &a : nullptr));
-  if (!fa.ok() || !fb.ok()) return -1.0;
-  const std::vector<FeatureMatch> matches =
-      MatchFeatures(fa.features, fb.features, {.mutual = true});
-  std::vector<double> offsets;
-  for (const FeatureMatch& m : matches) {
-    offsets.push_back(
-        (fa.features.keypoints_px[m.index1] - fb.features.keypoints_px[m.index2]).norm());
-  }
-  if (offsets.size() < 10) return -1.0;
-  std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
-  return offsets[offsets.size() / 2];
-}
-
 class HuginTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -120,20 +62,7 @@ class HuginTest : public ::testing::Test {
   std::vector<Image> RenderWithNona(const std::string& pto, const std::string& name, int n) {
     const fs::path file = dir_ / (name + ".pto");
     std::ofstream(file) << pto;
-    const std::string prefix = (dir_ / name).string();
-    const std::string command =
-        "nona -m TIFF_m -o '" + prefix + "' '" + file.string() + "' > /dev/null 2>&1";
-    EXPECT_EQ(std::system(command.c_str()), 0) << command;
-    std::vector<Image> layers;
-    for (int k = 0; k < n; ++k) {
-      char suffix[16];
-      std::snprintf(suffix, sizeof(suffix), "%04d.tif", k);
-      const LoadImageResult loaded = LoadImage(prefix + suffix);
-      EXPECT_TRUE(loaded.ok()) << loaded.message;
-      if (!loaded.ok() || loaded.image.channels != 4) return {};
-      layers.push_back(loaded.image);
-    }
-    return layers;
+    return test::RenderWithNona(file, (dir_ / name).string(), n);
   }
 
   fs::path dir_;
@@ -213,13 +142,12 @@ TEST_F(HuginTest, NonaRendersTheExportInAlignment) {
   // (a) The relative rotations read back from the .pto against the truth.
   const std::vector<HuginAngles> angles = ParseImageAngles(exported.pto);
   ASSERT_EQ(angles.size(), 3u);
+  EXPECT_LT(test::MaxRelativeRotationErrorDeg(angles, s.truth.R_camera_from_world),
+            kMaxRelativeRotationDeg);
   for (int i = 0; i < 3; ++i) {
     for (int j = i + 1; j < 3; ++j) {
       const Eigen::Matrix3d rel =
           RotationFromHuginAngles(angles[j]) * RotationFromHuginAngles(angles[i]).transpose();
-      const Eigen::Matrix3d rel_truth =
-          s.truth.R_camera_from_world[j] * s.truth.R_camera_from_world[i].transpose();
-      EXPECT_LT(AngleDeg(rel * rel_truth.transpose()), kMaxRelativeRotationDeg) << i << "-" << j;
       // The export itself is exact: the angles give back the mapping's rotations.
       const Eigen::Matrix3d rel_mapping =
           mapping.cameras[j].R_camera_from_ref * mapping.cameras[i].R_camera_from_ref.transpose();
@@ -234,11 +162,7 @@ TEST_F(HuginTest, NonaRendersTheExportInAlignment) {
     EXPECT_EQ(layers[k].width_px, pano.composed.canvas.width_px);
     EXPECT_EQ(layers[k].height_px, pano.composed.canvas.height_px);
   }
-  for (int i = 0; i + 1 < 3; ++i) {
-    const double offset = MedianFeatureOffsetPx(layers[i], layers[i + 1], true);
-    EXPECT_GE(offset, 0.0) << "too few matches " << i;
-    EXPECT_LT(offset, kMaxLayerOffsetPx) << "layers " << i << ", " << i + 1;
-  }
+  test::ExpectNeighbouringLayersAgree(layers, kMaxLayerOffsetPx);
   Image composed_rgba = pano.composed.panorama;
   for (int k = 0; k < 3; ++k) {
     const double offset = MedianFeatureOffsetPx(layers[k], composed_rgba, true);
@@ -270,11 +194,7 @@ TEST_F(HuginTest, NonaAgreesInATiltedFrame) {
   ASSERT_TRUE(exported.ok()) << exported.message;
   const std::vector<Image> layers = RenderWithNona(exported.pto, "tilted", 3);
   ASSERT_EQ(layers.size(), 3u);
-  for (int i = 0; i + 1 < 3; ++i) {
-    const double offset = MedianFeatureOffsetPx(layers[i], layers[i + 1], true);
-    EXPECT_GE(offset, 0.0) << "too few matches " << i;
-    EXPECT_LT(offset, kMaxLayerOffsetPx) << "layers " << i << ", " << i + 1;
-  }
+  test::ExpectNeighbouringLayersAgree(layers, kMaxLayerOffsetPx);
 }
 
 }  // namespace

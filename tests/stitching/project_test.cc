@@ -34,6 +34,33 @@ TEST_F(ProjectTest, ComposeAlignmentRendersTheStitchedPixelsAgain) {
   ASSERT_EQ(project.panoramas.size(), 1u);
   EXPECT_EQ(project.panoramas[0].gains.size(), 3u);
   for (const StitchPairReport& pair : project.pairs) EXPECT_TRUE(pair.accepted);
+  // Files without an orientation tag: 1 (upright). Per pair its inliers, capped, each a match
+  // of the run's verified ones (the same points in full-resolution pixels).
+  for (const ProjectInput& in : project.inputs) EXPECT_EQ(in.orientation, 1);
+  ASSERT_EQ(project.pair_inliers.size(), project.pairs.size());
+  ASSERT_EQ(stitched.pair_matches.size(), stitched.pairs.size());
+  for (std::size_t k = 0; k < project.pairs.size(); ++k) {
+    const ProjectPairInliers& kept = project.pair_inliers[k];
+    ASSERT_EQ(kept.points_a.size(), kept.points_b.size());
+    EXPECT_GT(kept.points_a.size(), 0u);
+    EXPECT_LE(kept.points_a.size(), static_cast<std::size_t>(kProjectMaxInliersPerPair));
+    EXPECT_LE(static_cast<int>(kept.points_a.size()), project.pairs[k].num_inliers);
+    const PairMatches* run = nullptr;
+    for (const PairMatches& m : stitched.pair_matches) {
+      if (m.image_a == project.pairs[k].image_a && m.image_b == project.pairs[k].image_b &&
+          !m.inliers_a.empty()) {
+        run = &m;
+      }
+    }
+    ASSERT_NE(run, nullptr);
+    for (std::size_t i = 0; i < kept.points_a.size(); ++i) {
+      bool found = false;
+      for (std::size_t j = 0; j < run->inliers_a.size() && !found; ++j) {
+        found = run->inliers_a[j] == kept.points_a[i] && run->inliers_b[j] == kept.points_b[i];
+      }
+      EXPECT_TRUE(found) << k << ": " << i;
+    }
+  }
 
   const StitchAlignment alignment = ToStitchAlignment(project, paths);
   const StitchResult composed = ComposeAlignment(alignment, options);

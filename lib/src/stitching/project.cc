@@ -2,6 +2,8 @@
 #include "convexstitch/stitching/project.h"
 
 #include <algorithm>
+#include <array>
+#include <set>
 #include <utility>
 
 #include "convexstitch/core/status.h"
@@ -10,14 +12,23 @@
 namespace convexstitch {
 namespace {
 
-// At most kProjectMaxInliersPerPair of the pair's inliers, evenly spaced over the list (the
-// estimator's order, so the choice is deterministic).
+// At most kProjectMaxInliersPerPair of the pair's distinct inliers, evenly spaced over the
+// list (the estimator's order, so the choice is deterministic). SIFT gives a keypoint of
+// several orientations one descriptor each, so the same correspondence can appear more than
+// once; a control point counts once.
 ProjectPairInliers CappedInliers(const PairMatches& pair) {
+  std::vector<std::size_t> distinct;
+  std::set<std::array<double, 4>> seen;
+  for (std::size_t i = 0; i < std::min(pair.inliers_a.size(), pair.inliers_b.size()); ++i) {
+    const Point2& a = pair.inliers_a[i];
+    const Point2& b = pair.inliers_b[i];
+    if (seen.insert({a.x(), a.y(), b.x(), b.y()}).second) distinct.push_back(i);
+  }
   ProjectPairInliers kept;
-  const std::size_t count = std::min(pair.inliers_a.size(), pair.inliers_b.size());
+  const std::size_t count = distinct.size();
   const std::size_t used = std::min(count, static_cast<std::size_t>(kProjectMaxInliersPerPair));
   for (std::size_t k = 0; k < used; ++k) {
-    const std::size_t i = k * count / used;
+    const std::size_t i = distinct[k * count / used];
     kept.points_a.push_back(pair.inliers_a[i]);
     kept.points_b.push_back(pair.inliers_b[i]);
   }
