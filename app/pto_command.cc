@@ -30,7 +30,7 @@ paths are written relative to the .pto's folder where possible; the control poin
 inliers the project stores per accepted pair.)",
       .footer =
           R"(exit codes: 0 ok, 2 usage, 3 I/O (an unreadable project, an unwritable output), 4 invalid
-input (a malformed or newer project, a planar or unaligned panorama, an image path that Hugin
+input (a malformed or newer project, a planar or unplanned panorama, an image path that Hugin
 cannot hold, a mirrored EXIF orientation).)"};
 }
 
@@ -132,15 +132,16 @@ int RunPtoCommand(const std::vector<std::string>& args) {
   }
   const std::string field = "panoramas[" + std::to_string(o.panorama) + "]";
   const PanoramaAlignment& pano = project.panoramas[o.panorama].alignment;
+  // Not planned first: a component whose alignment failed has no model to speak of.
+  if (!pano.planned || pano.mapping.cameras.size() != pano.images.size()) {
+    return Fail(project_path + ": " + field + " has no planned alignment (" + pano.status_message +
+                    "): nothing to export",
+                kExitInvalidInput);
+  }
   if (pano.mapping.model != MotionModel::kRotation) {
     return Fail(project_path + ": " + field +
                     ": Hugin export needs the rotation model (this panorama is planar: stitch "
                     "again with --model rotation)",
-                kExitInvalidInput);
-  }
-  if (!pano.planned || pano.mapping.cameras.size() != pano.images.size()) {
-    return Fail(project_path + ": " + field + " was not aligned (" + pano.status_message +
-                    "): nothing to export",
                 kExitInvalidInput);
   }
 

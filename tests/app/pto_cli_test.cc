@@ -262,6 +262,15 @@ TEST_F(PtoCliTest, ClearErrorsAndNoPartialOutput) {
   run = Run("pto " + Out("Q.json") + " -o " + Out("X.pto"));
   EXPECT_EQ(run.exit_code, 4);
   EXPECT_TRUE(Contains(run.err, "inputs[0] (in/view0.png): EXIF orientation 5 mirrors")) << run.err;
+  // A component that was not planned (alignment failed, canvas over budget): nothing to export.
+  json unplanned = project;
+  unplanned["panoramas"][0]["planned"] = false;
+  unplanned["panoramas"][0]["status_message"] = "canvas over budget";
+  write(unplanned);
+  run = Run("pto " + Out("Q.json") + " -o " + Out("X.pto"));
+  EXPECT_EQ(run.exit_code, 4);
+  EXPECT_TRUE(Contains(run.err, "panoramas[0] has no planned alignment (canvas over budget)"))
+      << run.err;
   // A malformed inlier: exit 4 naming the field.
   json bad = project;
   bad["pairs"][0]["inliers"][0] = {1, 2, 3};

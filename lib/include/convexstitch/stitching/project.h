@@ -27,9 +27,9 @@ struct ProjectInput {
   std::string content_hash;  // Of the file's bytes (the writer's choice, e.g. FNV-1a hex); "".
 };
 
-// A project keeps at most this many of an accepted pair's inliers (evenly spaced over the
-// estimator's list, so deterministic): enough control points for Hugin's optimizer (a few
-// dozen per pair), while a project of 100 pairs stays a few MB of JSON.
+// A project keeps at most this many of an accepted pair's distinct inliers (evenly spaced over
+// the estimator's list, so deterministic): enough control points for Hugin's optimizer (a few
+// dozen per pair) at about 14 kB of the CLI's indented JSON per pair.
 inline constexpr int kProjectMaxInliersPerPair = 100;
 
 // Inlier correspondences of an accepted pair, in full-resolution upright pixels of each image
