@@ -27,6 +27,16 @@ if(CONVEXSTITCH_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# In the fuzz build, compiles `target` without the fuzzer's coverage and the sanitizers, and at
+# -O0 without debug information: for libraries that a fuzz target only links (fast to compile,
+# see tests/fuzz/CMakeLists.txt). Code that calls them stays instrumented; ASan still checks
+# their heap blocks through its malloc and free.
+function(convexstitch_fuzz_uninstrumented target)
+  set_property(TARGET ${target} PROPERTY COMPILE_OPTIONS "")
+  target_compile_options(${target} PRIVATE -O0 -g0)
+  convexstitch_set_warnings(${target})
+endfunction()
+
 # convexstitch_add_module(NAME <module> SOURCES ... PUBLIC_LINK ... PRIVATE_LINK ...)
 # Creates convexstitch_<module> with the alias convexstitch::<module>.
 function(convexstitch_add_module)

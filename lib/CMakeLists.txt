@@ -62,12 +62,6 @@ convexstitch_add_module(NAME io
   PUBLIC_LINK convexstitch::core
   PRIVATE_LINK OpenImageIO::OpenImageIO opencv_core opencv_imgproc)
 
-# The fuzz build (CONVEXSTITCH_FUZZ, tests/fuzz) needs only core and io: scripts/fuzz.sh builds
-# the fuzz targets alone, so geometry and estimation above are configured but never compiled.
-if(CONVEXSTITCH_FUZZ)
-  return()
-endif()
-
 # features: SIFT detection and matching. OpenCV only inside the .cc files.
 convexstitch_add_module(NAME features
   SOURCES src/features/features.cc
@@ -116,6 +110,16 @@ convexstitch_add_module(NAME stitching
   PUBLIC_LINK convexstitch::estimation convexstitch::geometry convexstitch::io
               convexstitch::features
   PRIVATE_LINK Ceres::ceres opencv_core opencv_imgproc opencv_stitching)
+
+# The fuzz build (CONVEXSTITCH_FUZZ, scripts/fuzz.sh) compiles these modules only for the
+# project-file target (tests/fuzz/project_fuzzer.cc), which links them for the enum names and
+# the options' Validate(); it fuzzes app/project_json.cc, not them. They are compiled without
+# instrumentation (tests/fuzz/CMakeLists.txt says why and what it costs).
+if(CONVEXSTITCH_FUZZ)
+  foreach(module geometry estimation features stitching)
+    convexstitch_fuzz_uninstrumented(convexstitch_${module})
+  endforeach()
+endif()
 
 # Umbrella target.
 add_library(convexstitch INTERFACE)

@@ -15,7 +15,7 @@ root=$PWD
 bash scripts/setup.sh
 
 seconds=${1:-${FUZZ_SECONDS:-60}}
-targets=${FUZZ_TARGETS:-"correspondences image_load"}
+targets=${FUZZ_TARGETS:-"correspondences image_load project"}
 # A fixed seed makes a run repeat the same mutations (a shorter or slower run does a prefix of
 # them), so CI does not fail at random on an input that a longer run with this seed has already
 # been cleared of; exploring runs set FUZZ_SEED=0 (libFuzzer then picks one and prints it).

@@ -37,14 +37,21 @@ convexstitch_add_fuzz_target(NAME image_load
   SOURCES image_load_fuzzer.cc
   LINK convexstitch::io)
 
-# The project-file reader (app/project_json.cc, compiled in): replay only (see the source), in
-# the builds that have the app.
-if(NOT CONVEXSTITCH_FUZZ AND CONVEXSTITCH_BUILD_APP)
+# The project-file reader (app/project_json.cc and the solver names of app/cli_util.cc, compiled
+# in). It needs every library for their enum names and StitchOptions::Validate(), so the fuzz
+# build compiles geometry, estimation, features and stitching too, but uninstrumented, at -O0
+# and without debug information (lib/CMakeLists.txt, convexstitch_fuzz_uninstrumented): the
+# parsing and the checks of the project are in project_json.cc, which keeps the coverage and the
+# sanitizers; the libraries only name enums and compare numbers for it. Measured on 2 idle cores
+# (clean build-fuzz/, scripts/fuzz.sh): MEASURE_UNINSTRUMENTED for this target on top of the
+# others, against MEASURE_INSTRUMENTED with the libraries instrumented like core and io (CGAL,
+# Ceres and OpenCV headers under ASan at -O2 -g). Splitting the option checks out of the
+# libraries would spread the options' validation over two places in each module.
+if(CONVEXSTITCH_FUZZ OR CONVEXSTITCH_BUILD_APP)
   find_package(nlohmann_json 3.10 REQUIRED)
-  find_package(CLI11 CONFIG REQUIRED)
   convexstitch_add_fuzz_target(NAME project
     SOURCES project_fuzzer.cc ${PROJECT_SOURCE_DIR}/app/project_json.cc
-            ${PROJECT_SOURCE_DIR}/app/cli_util.cc ${PROJECT_SOURCE_DIR}/app/option_table.cc
-    LINK convexstitch::convexstitch nlohmann_json::nlohmann_json CLI11::CLI11
+            ${PROJECT_SOURCE_DIR}/app/cli_util.cc
+    LINK convexstitch::convexstitch nlohmann_json::nlohmann_json
     INCLUDE ${PROJECT_SOURCE_DIR}/app)
 endif()

@@ -4,9 +4,9 @@
 //              (ProjectToJson) and read back, the project gives the same text (the reader is
 //              a function of the values, doubles exact).
 //   not ok  => a non-empty message.
-// Only the replay test (fuzz/project_replay: corpus/project, regressions/project) is built:
-// the reader needs the stitching libraries (their enum names, StitchOptions::Validate), which
-// the clang fuzz build (core and io only, scripts/fuzz.sh) does not compile.
+// The reader needs every library (their enum names, StitchOptions::Validate): the fuzz build
+// links them uninstrumented (tests/fuzz/CMakeLists.txt), so the coverage that guides libFuzzer
+// is that of the reader (app/project_json.cc, app/cli_util.cc) and of this file.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
