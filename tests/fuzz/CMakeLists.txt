@@ -42,11 +42,13 @@ convexstitch_add_fuzz_target(NAME image_load
 # build compiles geometry, estimation, features and stitching too, but uninstrumented, at -O0
 # and without debug information (lib/CMakeLists.txt, convexstitch_fuzz_uninstrumented): the
 # parsing and the checks of the project are in project_json.cc, which keeps the coverage and the
-# sanitizers; the libraries only name enums and compare numbers for it. Measured on 2 idle cores
-# (clean build-fuzz/, scripts/fuzz.sh): MEASURE_UNINSTRUMENTED for this target on top of the
-# others, against MEASURE_INSTRUMENTED with the libraries instrumented like core and io (CGAL,
-# Ceres and OpenCV headers under ASan at -O2 -g). Splitting the option checks out of the
-# libraries would spread the options' validation over two places in each module.
+# sanitizers; the libraries only name enums and compare numbers for it. Cost in CPU time on a
+# clean build-fuzz/ (2026-12-17, clang 14): this target on top of the other two, 204 s (the four
+# libraries ~150 s of it, project_json.cc and cli_util.cc instrumented ~45 s), i.e. ~1.7 min on
+# 2 cores plus its 60 s run; with the libraries instrumented like core and io (coverage, ASan,
+# UBSan, -O2 -g) their files took 2.8 times as long (4 sampled: 24 s -> 68 s), ~4 min of build
+# on 2 cores, over the ~4 min that CI can spare. Splitting the option checks and enum names out
+# of the libraries would split each module's options in two to save ~1 min (150 s CPU).
 if(CONVEXSTITCH_FUZZ OR CONVEXSTITCH_BUILD_APP)
   find_package(nlohmann_json 3.10 REQUIRED)
   convexstitch_add_fuzz_target(NAME project
