@@ -8,7 +8,8 @@ option(CONVEXSTITCH_BUILD_BENCH "Build the benchmarks in bench/ (needs Google Be
 option(CONVEXSTITCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CONVEXSTITCH_WERROR "Treat compiler warnings as errors" OFF)
 # Fuzz build (scripts/fuzz.sh): clang only; builds the libFuzzer targets of tests/fuzz and the
-# two libraries they need (core, io), instrumented for coverage, ASan and UBSan; nothing else.
+# libraries: core and io instrumented for coverage, ASan and UBSan, the others plainly (only the
+# project-file target links them, lib/CMakeLists.txt); nothing else.
 option(CONVEXSTITCH_FUZZ "Build only the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -38,7 +39,7 @@ endif()
 add_subdirectory(lib)
 if(CONVEXSTITCH_FUZZ)
   # Neither the app, the tests nor the install rules: the fuzz build exists to run the fuzzers,
-  # and building the rest (CGAL, Ceres, the stitching code) would only add CI time.
+  # and building the rest would only add CI time.
   add_subdirectory(tests/fuzz)
   return()
 endif()
