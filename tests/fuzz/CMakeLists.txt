@@ -37,14 +37,23 @@ convexstitch_add_fuzz_target(NAME image_load
   SOURCES image_load_fuzzer.cc
   LINK convexstitch::io)
 
-# The project-file reader (app/project_json.cc, compiled in): replay only (see the source), in
-# the builds that have the app.
-if(NOT CONVEXSTITCH_FUZZ AND CONVEXSTITCH_BUILD_APP)
+# The project-file reader (app/project_json.cc and the solver names of app/cli_util.cc, compiled
+# in). It needs every library for their enum names and StitchOptions::Validate(), so the fuzz
+# build compiles geometry, estimation, features and stitching too, but uninstrumented, at -O0
+# and without debug information (lib/CMakeLists.txt, convexstitch_fuzz_uninstrumented): the
+# parsing and the checks of the project are in project_json.cc, which keeps the coverage and the
+# sanitizers; the libraries only name enums and compare numbers for it. Cost in CPU time on a
+# clean build-fuzz/ (2026-12-17, clang 14): this target on top of the other two, 204 s (the four
+# libraries ~150 s of it, project_json.cc and cli_util.cc instrumented ~45 s), i.e. ~1.7 min on
+# 2 cores plus its 60 s run; with the libraries instrumented like core and io (coverage, ASan,
+# UBSan, -O2 -g) their files took 2.8 times as long (4 sampled: 24 s -> 68 s), ~4 min of build
+# on 2 cores, over the ~4 min that CI can spare. Splitting the option checks and enum names out
+# of the libraries would split each module's options in two to save ~1 min (150 s CPU).
+if(CONVEXSTITCH_FUZZ OR CONVEXSTITCH_BUILD_APP)
   find_package(nlohmann_json 3.10 REQUIRED)
-  find_package(CLI11 CONFIG REQUIRED)
   convexstitch_add_fuzz_target(NAME project
     SOURCES project_fuzzer.cc ${PROJECT_SOURCE_DIR}/app/project_json.cc
-            ${PROJECT_SOURCE_DIR}/app/cli_util.cc ${PROJECT_SOURCE_DIR}/app/option_table.cc
-    LINK convexstitch::convexstitch nlohmann_json::nlohmann_json CLI11::CLI11
+            ${PROJECT_SOURCE_DIR}/app/cli_util.cc
+    LINK convexstitch::convexstitch nlohmann_json::nlohmann_json
     INCLUDE ${PROJECT_SOURCE_DIR}/app)
 endif()
