@@ -150,6 +150,27 @@ void OptionTable::Flag(const std::string& names, bool* value, const std::string&
       names, [value] { *value = true; }, description);
 }
 
+void OptionTable::Switch(const std::string& on,
+                         const std::string& off,
+                         std::function<void(bool)> apply,
+                         const std::string& description) {
+  SwitchRow row;
+  row.value = std::make_shared<bool>(false);
+  // One CLI11 flag with a negated name: its results are "true" / "false" in command-line
+  // order, and the bool takes the last (MultiOptionPolicy::TakeLast).
+  row.option = app_->add_flag(on + ",!" + off, *row.value, description);
+  row.apply = std::move(apply);
+  switches_.push_back(std::move(row));
+}
+
+void OptionTable::Switch(const std::string& on,
+                         const std::string& off,
+                         bool* value,
+                         const std::string& description) {
+  Switch(
+      on, off, [value](bool v) { *value = v; }, description);
+}
+
 void OptionTable::Action(const std::string& names,
                          std::function<void()> apply,
                          const std::string& description) {
@@ -248,6 +269,16 @@ void OptionTable::Choice(const std::string& names,
   Custom(names, check, value_name, listed + description);
 }
 
+void OptionTable::List(const std::string& names,
+                       std::vector<std::string>* values,
+                       const std::string& value_name,
+                       const std::string& description) {
+  app_->add_option(names, *values, description)
+      ->expected(1, CLI::detail::expected_max_vector_size)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->type_name(value_name);
+}
+
 void OptionTable::Positionals(const std::string& name, std::vector<std::string>* values) {
   app_->add_option(name, *values, "");
 }
@@ -278,6 +309,9 @@ void OptionTable::Parse(const std::vector<std::string>& args) {
   const std::vector<std::string> unknown = app_->remaining();
   if (!unknown.empty())
     throw UsageError("unknown option " + unknown[0].substr(0, unknown[0].find('=')));
+  for (const SwitchRow& row : switches_) {
+    if (row.option->count() > 0) row.apply(*row.value);
+  }
 }
 
 std::string OptionTable::Help() const { return app_->help(); }

@@ -15,7 +15,8 @@
 
 namespace CLI {
 class App;
-}
+class Option;
+}  // namespace CLI
 
 namespace convexstitch::cli {
 
@@ -81,6 +82,18 @@ class OptionTable {
   // Rows. `names` is "--name" or "-o,--output"; `description` is the help text ('\n' breaks a
   // line; long lines are wrapped). A repeated option is applied each time: the last one wins.
   void Flag(const std::string& names, bool* value, const std::string& description);
+  // An on/off pair ("--crop" and "--no-crop"): the last of them on the command line wins and
+  // `apply` gets true for `on`, false for `off` (after every other row is applied), so a
+  // default taken from elsewhere (a project file) can be switched either way. The help shows
+  // both names on one row.
+  void Switch(const std::string& on,
+              const std::string& off,
+              std::function<void(bool)> apply,
+              const std::string& description);
+  void Switch(const std::string& on,
+              const std::string& off,
+              bool* value,
+              const std::string& description);
   void Action(const std::string& names,
               std::function<void()> apply,
               const std::string& description);
@@ -130,6 +143,12 @@ class OptionTable {
         names, EnumNames(to_string), std::string(to_string(*value)),
         [value, from_string](const std::string& name) { from_string(name, value); }, description);
   }
+  // An option with one or more values: every argument after it up to the next option
+  // (--name A B C); repeated, the values add up.
+  void List(const std::string& names,
+            std::vector<std::string>* values,
+            const std::string& value_name,
+            const std::string& description);
   // The positional arguments, in order (they may come between options).
   void Positionals(const std::string& name, std::vector<std::string>* values);
 
@@ -150,7 +169,14 @@ class OptionTable {
                   const std::string& value_name,
                   const std::string& description);
 
+  struct SwitchRow {
+    CLI::Option* option = nullptr;
+    std::shared_ptr<bool> value;  // What CLI11 parsed: the last of on (true) / off (false).
+    std::function<void(bool)> apply;
+  };
+
   std::unique_ptr<CLI::App> app_;
+  std::vector<SwitchRow> switches_;
 };
 
 }  // namespace convexstitch::cli

@@ -40,10 +40,8 @@ std::string OverwrittenInputMessage(const std::string& path) {
          "OUTPUT.N): it would be overwritten; choose another output path";
 }
 
-// Expands folders into their image files (sorted by name); warns about skipped files. A
-// folder's files that this run writes (the panoramas, the report, their temporaries) are never
-// inputs, so a second run into the same folder sees the same inputs; an explicit input that the
-// run would overwrite is a usage error (*usage set).
+}  // namespace
+
 bool CollectInputs(const std::vector<std::string>& inputs,
                    const RunOutputs& outputs,
                    std::vector<std::string>* images,
@@ -95,6 +93,8 @@ bool CollectInputs(const std::vector<std::string>& inputs,
   }
   return true;
 }
+
+namespace {
 
 // The feature mask of every image: the image file in `dir` with the image's stem (the first
 // by name if several extensions exist; never the image itself), or "" when there is none.

@@ -4,11 +4,26 @@
 
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "convexstitch/stitching/stages.h"
 #include "stitch_options.h"
 
 namespace convexstitch::cli {
+
+class RunOutputs;
+
+// Expands folders into their image files (sorted by name); warns about skipped files (unless
+// `quiet`). A folder's files that this run writes (the panoramas, the report, their
+// temporaries) are never inputs, so a second run into the same folder sees the same inputs; an
+// explicit input that the run would overwrite is a usage error (*usage set). False with *error
+// for a missing input or an unreadable folder.
+bool CollectInputs(const std::vector<std::string>& inputs,
+                   const RunOutputs& outputs,
+                   std::vector<std::string>* images,
+                   std::string* error,
+                   bool* usage,
+                   bool quiet);
 
 // Runs one stitch job; returns the exit code. `log` receives progress and messages (the notes
 // on skipped folder files go to stderr); *summary gets a one-line outcome for batch's table.

@@ -78,9 +78,10 @@ void AddComposeOptions(OptionTable* t, StitchCliOptions* o) {
   ComposeOptions& c = o->stitch.compose;
   t->EnumChoice("--blend", &c.blend, &BlendModeToString, &BlendModeFromString, "");
   t->EnumChoice("--seam", &c.seam, &SeamModeToString, &SeamModeFromString, "");
-  t->Action(
-      "--no-gain", [&c] { c.gain_compensation = false; }, "disable gain compensation");
-  t->Flag("--crop", &c.crop, "crop to the largest fully covered rectangle");
+  t->Switch("--gain", "--no-gain", &c.gain_compensation,
+            "gain compensation on (the default) or off");
+  t->Switch("--crop", "--no-crop", &c.crop,
+            "crop to the largest fully covered rectangle, or not (the default)");
 }
 
 void AddQualityOptions(OptionTable* t, ImageWriterOptions& w) {
@@ -105,12 +106,20 @@ void AddFormatOptions(OptionTable* t, ImageWriterOptions& w) {
         }
       },
       ": auto is the inputs' highest");
-  t->Flag("--tiled", &w.tiled,
-          "tiled TIFF/EXR output (256 px tiles); BigTIFF is automatic past 4 GB");
-  t->Flag("--bigtiff", &w.bigtiff, "force BigTIFF (TIFF output)");
-  t->Action(
-      "--pyramid", [&w] { w.pyramid = w.tiled = true; },
-      "tiled TIFF with reduced-resolution levels for viewers");
+  t->Switch("--tiled", "--no-tiled", &w.tiled,
+            "tiled TIFF/EXR output (256 px tiles), or not (the default); BigTIFF is automatic "
+            "past 4 GB");
+  t->Switch("--bigtiff", "--no-bigtiff", &w.bigtiff,
+            "force BigTIFF (TIFF output), or not (the default)");
+  // Applied after --tiled / --no-tiled (rows are applied in order): a pyramid is always tiled.
+  t->Switch(
+      "--pyramid", "--no-pyramid",
+      [&w](bool on) {
+        w.pyramid = on;
+        if (on) w.tiled = true;
+      },
+      "tiled TIFF with reduced-resolution levels for viewers (implies --tiled), or not (the "
+      "default)");
 }
 
 void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {

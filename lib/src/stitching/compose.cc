@@ -198,6 +198,28 @@ bool OutputFormat(const std::vector<const ImageSource*>& sources,
   return true;
 }
 
+// False (kInvalidInput) unless `gains` is empty or has one gain per colour channel of each image.
+bool CheckFixedGains(const std::vector<std::vector<double>>& gains,
+                     std::size_t num_images,
+                     int channels,
+                     ComposeResult* result) {
+  if (gains.empty()) return true;
+  if (gains.size() != num_images) {
+    result->message = "fixed_gains has " + std::to_string(gains.size()) + " images' gains for " +
+                      std::to_string(num_images) + " images";
+    return false;
+  }
+  for (std::size_t i = 0; i < gains.size(); ++i) {
+    if (gains[i].size() != static_cast<std::size_t>(channels)) {
+      result->message = "fixed_gains[" + std::to_string(i) + "] has " +
+                        std::to_string(gains[i].size()) + " gains, the panorama " +
+                        std::to_string(channels) + " colour channels";
+      return false;
+    }
+  }
+  return true;
+}
+
 // Throws PreconditionError when the sources or previews do not match the mapping.
 void CheckSources(const std::vector<const ImageSource*>& sources,
                   const PanoramaMapping& mapping,
@@ -397,7 +419,11 @@ bool Composition::FindSeams() {
                   "image " + std::to_string(i) + ": " + errors[static_cast<std::size_t>(i)]);
     }
   }
-  result_.gains = MakeExposureCompensator(options_)->Gains(seams, channels_);
+  if (options_.fixed_gains.empty()) {
+    result_.gains = MakeExposureCompensator(options_)->Gains(seams, channels_);
+  } else {
+    result_.gains = options_.fixed_gains;  // Checked against n and channels_ by Compose.
+  }
   MakeSeamFinder(options_.seam)->Find(&seams, channels_);
   for (int i = 0; i < n; ++i) {
     ImagePlan& plan = plans_[static_cast<std::size_t>(i)];
@@ -565,6 +591,13 @@ bool ComposeOptions::Validate(std::string* why) const {
   if (!(std::isfinite(gain_sigma_gain) && gain_sigma_gain > 0.0)) {
     return fail("gain_sigma_gain must be positive and finite");
   }
+  for (std::size_t i = 0; i < fixed_gains.size(); ++i) {
+    for (const double gain : fixed_gains[i]) {
+      if (!(std::isfinite(gain) && gain > 0.0)) {
+        return fail("fixed_gains[" + std::to_string(i) + "] must be positive and finite");
+      }
+    }
+  }
   if (tile_px != 0 && (tile_px < 64 || tile_px > 8192 || tile_px % 64 != 0)) {
     return fail("tile_px must be 0 (auto) or a multiple of 64 in [64, 8192], got " +
                 std::to_string(tile_px));
@@ -639,6 +672,7 @@ ComposeResult Compose(const std::vector<const ImageSource*>& sources,
   int channels = 0;
   PixelFormat format = PixelFormat::kUInt8;
   if (!OutputFormat(sources, &channels, &format, &result)) return result;
+  if (!CheckFixedGains(options.fixed_gains, sources.size(), channels, &result)) return result;
   return Composition(sources, mapping, canvas, options, resources, sink, previews, channels, format)
       .Run();
 }

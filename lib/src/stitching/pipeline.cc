@@ -243,6 +243,11 @@ bool StitchOptions::Validate(std::string* why) const {
   if (match_candidates > 0 && !ToStageOptions(*this).pairs.candidates->Validate(why)) return false;
   if (!(min_pair_confidence >= 0.0)) return fail("StitchOptions::min_pair_confidence must be >= 0");
   if (!(max_megapixels > 0.0)) return fail("StitchOptions::max_megapixels must be > 0");
+  if (!compose.fixed_gains.empty()) {
+    return fail(
+        "StitchOptions::compose.fixed_gains must be empty (gains are per panorama: "
+        "PanoramaAlignment::fixed_gains)");
+  }
   if (num_threads < 1) return fail("StitchOptions::num_threads must be >= 1");
   if (!(memory_budget_mb >= kMinMemoryBudgetMb)) {
     return fail("StitchOptions::memory_budget_mb must be >= 64");

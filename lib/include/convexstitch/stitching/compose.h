@@ -65,6 +65,12 @@ struct ComposeOptions {
   // (1.0 leaves < 0.5 %).
   double gain_sigma_noise = 10.0 / 255.0;
   double gain_sigma_gain = 0.1;
+  // Gains to apply instead of estimating them: empty = estimate (or all 1 without
+  // gain_compensation); else per image, per colour channel of the panorama (ComposeResult::
+  // gains' layout, e.g. those of an earlier render of the same rig), each finite and > 0, and
+  // then gain_compensation is not consulted. A count that does not match the images or the
+  // panorama's colour channels is kInvalidInput.
+  std::vector<std::vector<double>> fixed_gains;
   // kMultiband: 0 = derived like OpenCV's blend strength 5: blend_width = 5 % of
   // sqrt(canvas area), bands = max(1, ceil(log2(blend_width)) - 1); else the number of bands
   // (pyramid levels below full resolution), in [0, 24]. Either way it is reduced so that the

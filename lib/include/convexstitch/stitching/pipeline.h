@@ -71,7 +71,8 @@ struct StitchOptions {
   std::optional<ProjectionKind> projection;
   // Compositing choices (blend, seams, gains, crop, tiles). Its threads and memory are not
   // options: Stitch lends compositing its ThreadPool and the memory plan's compose share
-  // (ComposeResources).
+  // (ComposeResources). Its fixed_gains must stay empty: fixed gains are per panorama
+  // (PanoramaAlignment::fixed_gains, for ComposeAlignment).
   ComposeOptions compose;
   // Canvas budget: a component whose canvas exceeds this many megapixels is not rendered.
   double max_megapixels = 250.0;

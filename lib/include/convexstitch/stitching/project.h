@@ -30,7 +30,8 @@ struct ProjectPanorama {
   // part of a project (ComposeAlignment makes it again from the reference image's file).
   PanoramaAlignment alignment;
   // Per image, per channel: the gains of the stitch run's compositing (empty if not composed).
-  // Compositing estimates them again; they are kept for the record.
+  // Compositing estimates them again unless they are copied into alignment.fixed_gains (compose
+  // --keep-gains).
   std::vector<std::vector<double>> gains;
 };
 

@@ -237,6 +237,10 @@ struct PlanPanoramaOptions {
   std::optional<ProjectionKind> projection;
   // A canvas of more megapixels than this is not rendered. > 0.
   double max_megapixels = 250.0;
+  // Render scale, finite and > 0: the surface scale (output px per surface unit) is this times
+  // the model's (1 for planar, the median focal length for rotation), so the panorama is about
+  // `scale` times as wide and high, of the same geometry (compose --scale).
+  double scale = 1.0;
   bool Validate(std::string* why) const;
 };
 
@@ -249,7 +253,8 @@ struct PlanPanoramaResult {
 
 // The mapping of an aligned panorama (`image_sizes`: its images', in the order of
 // alignment.cameras): plane at scale 1 for the planar model, else the projection at the median
-// focal length; then its canvas (ComputeCanvas) and the canvas budget.
+// focal length (either times options.scale); then its canvas (ComputeCanvas) and the canvas
+// budget.
 PlanPanoramaResult PlanPanorama(const AlignmentResult& alignment,
                                 const std::vector<ImageSize>& image_sizes,
                                 const PlanPanoramaOptions& options);
@@ -272,7 +277,17 @@ struct PanoramaAlignment {
   PanoramaMetadata metadata;
   bool planned = false;        // Aligned, mapped and within the canvas budget: composable.
   std::string status_message;  // Why not planned ("" when planned).
+  // Gains that ComposePanorama applies instead of estimating them (ComposeOptions::
+  // fixed_gains: per image of `images`, per colour channel), e.g. a project's saved gains for
+  // new frames of the same rig; empty (what Stitch leaves) = as the compose options say.
+  std::vector<std::vector<double>> fixed_gains;
 };
+
+// `panorama` (aligned, e.g. read from a project) planned again with `options` (another
+// projection, a render scale; PlanPanorama on its alignment and mapping.image_sizes): its
+// mapping, canvas, planned and status_message replaced, the rest kept. Throws
+// PreconditionError for invalid options or a panorama whose alignment failed.
+PanoramaAlignment ReplanPanorama(PanoramaAlignment panorama, const PlanPanoramaOptions& options);
 
 struct StitchAlignment {
   std::vector<AlignmentInput> inputs;        // Every input, in input order.
@@ -315,7 +330,8 @@ struct ComposePanoramaResult {
 };
 
 // Composes a planned panorama from `inputs` into `sink` (null: in memory), with the cache
-// bounded by memory.inputs_mb, the compositor by memory.compose_mb and the threads of `pool`.
+// bounded by memory.inputs_mb, the compositor by memory.compose_mb and the threads of `pool`,
+// and the panorama's fixed_gains if it has any (over options.fixed_gains).
 // `options` must leave num_threads and memory_budget_mb at their defaults. `progress` gets the
 // rows of tiles of both passes (ComposeResources::progress). Throws PreconditionError for a
 // panorama that is not planned or inputs that do not match it.

@@ -68,7 +68,9 @@ ComposePanoramaResult ComposePanorama(const ComposeInputs& inputs,
   MemoryPanoramaSink in_memory;
   ComposePanoramaResult result;
   const double decoded_before_mb = inputs.cache->DecodedMegabytes();
-  result.composed = Compose(inputs.sources, panorama.mapping, panorama.canvas, options, resources,
+  ComposeOptions effective = options;
+  if (!panorama.fixed_gains.empty()) effective.fixed_gains = panorama.fixed_gains;
+  result.composed = Compose(inputs.sources, panorama.mapping, panorama.canvas, effective, resources,
                             sink ? sink : &in_memory, inputs.previews);
   result.inputs_decoded_mb = inputs.cache->DecodedMegabytes() - decoded_before_mb;
   if (sink == nullptr && result.composed.ok()) {

@@ -1,6 +1,8 @@
 // PlanPanorama: an aligned panorama's projection, mapping and canvas, within the canvas budget.
 #include <algorithm>
+#include <cmath>
 #include <string>
+#include <utility>
 
 #include "convexstitch/core/status.h"
 #include "convexstitch/stitching/stages.h"
@@ -10,6 +12,10 @@ namespace convexstitch {
 bool PlanPanoramaOptions::Validate(std::string* why) const {
   if (!(max_megapixels > 0.0)) {
     if (why != nullptr) *why = "PlanPanoramaOptions::max_megapixels must be > 0";
+    return false;
+  }
+  if (!(std::isfinite(scale) && scale > 0.0)) {
+    if (why != nullptr) *why = "PlanPanoramaOptions::scale must be finite and > 0";
     return false;
   }
   return true;
@@ -36,6 +42,7 @@ PlanPanoramaResult PlanPanorama(const AlignmentResult& alignment,
     std::nth_element(focals.begin(), focals.begin() + focals.size() / 2, focals.end());
     mapping.scale = focals[focals.size() / 2];
   }
+  mapping.scale *= options.scale;
   if (options.projection && mapping.model == MotionModel::kPlanar &&
       *options.projection != ProjectionKind::kPlane) {
     result.message = "the planar model supports only the plane projection";
@@ -56,6 +63,16 @@ PlanPanoramaResult PlanPanorama(const AlignmentResult& alignment,
   result.ok = true;
   result.canvas = canvas.bounds;
   return result;
+}
+
+PanoramaAlignment ReplanPanorama(PanoramaAlignment panorama, const PlanPanoramaOptions& options) {
+  PlanPanoramaResult planned =
+      PlanPanorama(panorama.alignment, panorama.mapping.image_sizes, options);
+  panorama.mapping = std::move(planned.mapping);
+  panorama.canvas = planned.canvas;
+  panorama.planned = planned.ok;
+  panorama.status_message = planned.message;
+  return panorama;
 }
 
 }  // namespace convexstitch
