@@ -57,14 +57,7 @@ void AddRows(OptionTable* table,
               "apply the project's saved gains instead of estimating them on the frames");
   table->Real("--scale", &c->scale, Above(0), "S",
               "render S times as wide and high, of the same geometry (default 1)");
-  table->Choice(
-      "--projection", EnumNames(&ProjectionKindToString), "",
-      [c](const std::string& name) {
-        ProjectionKind kind;
-        ProjectionKindFromString(name, &kind);
-        c->projection = kind;
-      },
-      " (default: the project's; rotation model only)");
+  AddProjectionOption(table, &c->projection, " (default: the project's; rotation model only)");
   AddComposeCommandOptions(table, o);
   table->Positionals("PROJECT", positionals);
 }

@@ -30,14 +30,7 @@ void AddModelOptions(OptionTable* t, StitchOptions* s) {
         if (!s->alignment.auto_model) MotionModelFromString(name, &s->alignment.model);
       },
       "");
-  t->Choice(
-      "--projection", EnumNames(&ProjectionKindToString), "",
-      [s](const std::string& name) {
-        ProjectionKind kind;
-        ProjectionKindFromString(name, &kind);
-        s->projection = kind;
-      },
-      " (default: plane for planar, spherical for rotation)");
+  AddProjectionOption(t, &s->projection, " (default: plane for planar, spherical for rotation)");
   // Stitching always needs a robust estimator: "none" is not offered.
   std::vector<std::string> estimators = EnumNames(&RobustMethodToString);
   estimators.erase(std::remove(estimators.begin(), estimators.end(),
@@ -137,6 +130,19 @@ void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
 }
 
 }  // namespace
+
+void AddProjectionOption(OptionTable* table,
+                         std::optional<ProjectionKind>* projection,
+                         const std::string& description) {
+  table->Choice(
+      "--projection", EnumNames(&ProjectionKindToString), "",
+      [projection](const std::string& name) {
+        ProjectionKind kind;
+        ProjectionKindFromString(name, &kind);
+        *projection = kind;
+      },
+      description);
+}
 
 int AllCores() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
 

@@ -1,6 +1,7 @@
 // The options of `stitch`, shared by `batch` (which runs one stitch per folder).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,12 @@ struct StitchCliOptions {
                               // --deflate-level.
   StitchOptions stitch;
 };
+
+// The --projection row (plane | cylindrical | spherical), setting *projection; `description`
+// follows the names (" (default: ...)").
+void AddProjectionOption(OptionTable* table,
+                         std::optional<ProjectionKind>* projection,
+                         const std::string& description);
 
 // std::thread::hardware_concurrency(), at least 1.
 int AllCores();

@@ -54,46 +54,18 @@ PanoramaMapping ReportMapping(const json& pano) {
   return mapping;
 }
 
-// PSNR (peak 1) of the colour channels of `out` (a rotation panorama with alpha, as its
-// report `pano` describes it) against the texture of `truth`, over the pixels covered with a
-// 4 px margin: the report's mapping takes each to a pixel of a view, and the TRUE camera of
-// that view gives the world ray whose texture value the panorama should show.
+// The PSNR of `out` (a rotation panorama, as its report `pano` describes it) against the
+// texture of `truth` (test::RotationPanoramaPsnr).
 double PsnrAgainstTruth(const Image& out, const json& pano, const test::RotationViews& truth) {
-  const PanoramaMapping mapping = ReportMapping(pano);
-  const Eigen::Vector2d origin(pano["transforms"][0]["surface_origin"][0].get<double>(),
-                               pano["transforms"][0]["surface_origin"][1].get<double>());
-  Eigen::Matrix3d K;
-  K << truth.focal_px, 0, 239.5, 0, truth.focal_px, 179.5, 0, 0, 1;
-  const int alpha = out.channels - 1;
-  double sum_sq = 0.0;
-  long long count = 0;
-  for (int y = 4; y < out.height_px - 4; y += 2) {
-    for (int x = 4; x < out.width_px - 4; x += 2) {
-      if (out.at(x, y, alpha) < 1.0f || out.at(x - 4, y, alpha) < 1.0f ||
-          out.at(x + 4, y, alpha) < 1.0f || out.at(x, y - 4, alpha) < 1.0f ||
-          out.at(x, y + 4, alpha) < 1.0f) {
-        continue;
-      }
-      for (std::size_t k = 0; k < mapping.cameras.size(); ++k) {
-        const std::optional<Point2> pixel =
-            mapping.SurfaceToImage(static_cast<int>(k), Point2(x, y) + origin);
-        if (!pixel || pixel->x() < 2 || pixel->y() < 2 || pixel->x() > 477 || pixel->y() > 357) {
-          continue;
-        }
-        const int image = pano["transforms"][k]["image"].get<int>();
-        const Eigen::Vector3d d =
-            truth.R_camera_from_world[image].transpose() * (K.inverse() * pixel->homogeneous());
-        for (int c = 0; c < alpha; ++c) {
-          const double diff = out.at(x, y, c) - test::SampleTextureAlongRay(truth, d, c);
-          sum_sq += diff * diff;
-          ++count;
-        }
-        break;
-      }
-    }
-  }
-  EXPECT_GT(count, 50000);
-  return 10.0 * std::log10(static_cast<double>(count) / sum_sq);
+  const json& transforms = pano["transforms"];
+  std::vector<int> images;
+  for (const json& t : transforms) images.push_back(t["image"].get<int>());
+  const Eigen::Vector2d origin(transforms[0]["surface_origin"][0].get<double>(),
+                               transforms[0]["surface_origin"][1].get<double>());
+  const test::TruthPsnr psnr =
+      test::RotationPanoramaPsnr(out, ReportMapping(pano), images, origin, truth);
+  EXPECT_GT(psnr.num_samples, 50000);
+  return psnr.psnr_db;
 }
 
 class ProjectCliTest : public test::CliTest {
@@ -375,7 +347,7 @@ TEST_F(ProjectCliTest, RigFramesOfAnotherCountOrSizeAreRefusedBeforeWork) {
 // New frames with another exposure: compositing estimates their gains again, unless
 // --keep-gains applies the project's.
 TEST_F(ProjectCliTest, KeepGainsAppliesTheSavedGainsInsteadOfNewOnes) {
-  constexpr double kExposure = 0.75;  // Of the new frames' middle view.
+  constexpr float kExposure = 0.75f;  // Of the new frames' middle view.
   constexpr double kGainTolerance = 1e-12;
   test::RotationViews frames = MakeRig(12);
   WriteViews(frames.views);

@@ -140,43 +140,14 @@ TEST_F(PipelineTest, RotatingCameraRecoversFocalAndRotations) {
         Eigen::AngleAxisd(rel * rel_truth.transpose()).angle() * 180.0 / 3.14159265358979;
     EXPECT_LT(angle_deg, kMaxRelativeRotationDeg) << "pair " << i << "-" << j;
   }
-  // The spherical panorama against the texture: for each covered canvas pixel, the recovered
-  // mapping gives a pixel of some view, and the TRUE camera of that view gives the world ray
-  // whose texture value the panorama should show there.
-  const Image& out = pano.composed.panorama;
+  // The spherical panorama against the texture (through the recovered mapping and the true
+  // cameras).
   const CanvasBounds& canvas = pano.composed.canvas;
-  const int channels = out.channels - 1;
-  double sum_sq = 0.0;
-  long long count = 0;
-  for (int y = 4; y < out.height_px - 4; y += 2) {
-    for (int x = 4; x < out.width_px - 4; x += 2) {
-      if (out.at(x, y, channels) < 1.0f || out.at(x - 4, y, channels) < 1.0f ||
-          out.at(x + 4, y, channels) < 1.0f || out.at(x, y - 4, channels) < 1.0f ||
-          out.at(x, y + 4, channels) < 1.0f) {
-        continue;
-      }
-      const Point2 surface(canvas.x0 + x, canvas.y0 + y);
-      for (size_t k = 0; k < pano.images.size(); ++k) {
-        const std::optional<Point2> pixel =
-            pano.mapping.SurfaceToImage(static_cast<int>(k), surface);
-        if (!pixel || pixel->x() < 2 || pixel->y() < 2 || pixel->x() > 477 || pixel->y() > 357) {
-          continue;
-        }
-        Eigen::Matrix3d K;
-        K << truth.focal_px, 0, 239.5, 0, truth.focal_px, 179.5, 0, 0, 1;
-        const Eigen::Vector3d d = truth.R_camera_from_world[pano.images[k]].transpose() *
-                                  (K.inverse() * pixel->homogeneous());
-        for (int c = 0; c < channels; ++c) {
-          const double diff = out.at(x, y, c) - test::SampleTextureAlongRay(truth, d, c);
-          sum_sq += diff * diff;
-          ++count;
-        }
-        break;
-      }
-    }
-  }
-  ASSERT_GT(count, 50000);
-  EXPECT_GT(10.0 * std::log10(static_cast<double>(count) / sum_sq), kMinPanoramaPsnrDb);
+  const test::TruthPsnr truth_psnr =
+      test::RotationPanoramaPsnr(pano.composed.panorama, pano.mapping, pano.images,
+                                 Eigen::Vector2d(canvas.x0, canvas.y0), truth);
+  ASSERT_GT(truth_psnr.num_samples, 50000);
+  EXPECT_GT(truth_psnr.psnr_db, kMinPanoramaPsnrDb);
 }
 
 TEST_F(PipelineTest, OutputIsBitIdenticalAcrossRunsAndThreadCounts) {

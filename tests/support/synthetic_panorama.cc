@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <optional>
 
 #include "convexstitch/core/rng.h"
 
@@ -186,6 +187,47 @@ RotationViews MakeRotationViews(int num_views,
     out.views.push_back(std::move(view));
   }
   return out;
+}
+
+TruthPsnr RotationPanoramaPsnr(const Image& out,
+                               const PanoramaMapping& mapping,
+                               const std::vector<int>& images,
+                               const Eigen::Vector2d& surface_of_pixel0,
+                               const RotationViews& truth) {
+  const int alpha = out.channels - 1;
+  double sum_sq = 0.0;
+  TruthPsnr result;
+  for (int y = 4; y < out.height_px - 4; y += 2) {
+    for (int x = 4; x < out.width_px - 4; x += 2) {
+      if (out.at(x, y, alpha) < 1.0f || out.at(x - 4, y, alpha) < 1.0f ||
+          out.at(x + 4, y, alpha) < 1.0f || out.at(x, y - 4, alpha) < 1.0f ||
+          out.at(x, y + 4, alpha) < 1.0f) {
+        continue;
+      }
+      const Point2 surface = Point2(x, y) + surface_of_pixel0;
+      for (std::size_t k = 0; k < images.size(); ++k) {
+        const std::optional<Point2> pixel = mapping.SurfaceToImage(static_cast<int>(k), surface);
+        const Image& view = truth.views[images[k]];
+        if (!pixel || pixel->x() < 2 || pixel->y() < 2 || pixel->x() > view.width_px - 3 ||
+            pixel->y() > view.height_px - 3) {
+          continue;
+        }
+        Eigen::Matrix3d K;
+        K << truth.focal_px, 0, 0.5 * (view.width_px - 1), 0, truth.focal_px,
+            0.5 * (view.height_px - 1), 0, 0, 1;
+        const Eigen::Vector3d d =
+            truth.R_camera_from_world[images[k]].transpose() * (K.inverse() * pixel->homogeneous());
+        for (int c = 0; c < alpha; ++c) {
+          const double diff = out.at(x, y, c) - SampleTextureAlongRay(truth, d, c);
+          sum_sq += diff * diff;
+          ++result.num_samples;
+        }
+        break;
+      }
+    }
+  }
+  result.psnr_db = 10.0 * std::log10(static_cast<double>(result.num_samples) / sum_sq);
+  return result;
 }
 
 }  // namespace convexstitch::test

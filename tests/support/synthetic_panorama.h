@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "convexstitch/io/image.h"
+#include "convexstitch/stitching/camera.h"
 
 namespace convexstitch::test {
 
@@ -54,5 +55,21 @@ RotationViews MakeRotationViews(int num_views,
                                 double yaw_step_deg,
                                 double pitch_deg,
                                 std::uint64_t seed);
+
+struct TruthPsnr {
+  double psnr_db = 0.0;
+  long long num_samples = 0;
+};
+
+// PSNR (peak 1) of the colour channels of a rendered rotation panorama `out` (with alpha)
+// against the texture of `truth`, at every second pixel covered with a 4 px margin: the
+// recovered `mapping` (cameras of truth's views `images`, in order) takes output pixel p, at
+// surface point p + surface_of_pixel0, to a pixel of a view (2 px inside it), and the TRUE
+// camera of that view gives the world ray whose texture value the panorama should show there.
+TruthPsnr RotationPanoramaPsnr(const Image& out,
+                               const PanoramaMapping& mapping,
+                               const std::vector<int>& images,
+                               const Eigen::Vector2d& surface_of_pixel0,
+                               const RotationViews& truth);
 
 }  // namespace convexstitch::test
