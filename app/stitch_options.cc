@@ -30,14 +30,7 @@ void AddModelOptions(OptionTable* t, StitchOptions* s) {
         if (!s->alignment.auto_model) MotionModelFromString(name, &s->alignment.model);
       },
       "");
-  t->Choice(
-      "--projection", EnumNames(&ProjectionKindToString), "",
-      [s](const std::string& name) {
-        ProjectionKind kind;
-        ProjectionKindFromString(name, &kind);
-        s->projection = kind;
-      },
-      " (default: plane for planar, spherical for rotation)");
+  AddProjectionOption(t, &s->projection, " (default: plane for planar, spherical for rotation)");
   // Stitching always needs a robust estimator: "none" is not offered.
   std::vector<std::string> estimators = EnumNames(&RobustMethodToString);
   estimators.erase(std::remove(estimators.begin(), estimators.end(),
@@ -78,9 +71,10 @@ void AddComposeOptions(OptionTable* t, StitchCliOptions* o) {
   ComposeOptions& c = o->stitch.compose;
   t->EnumChoice("--blend", &c.blend, &BlendModeToString, &BlendModeFromString, "");
   t->EnumChoice("--seam", &c.seam, &SeamModeToString, &SeamModeFromString, "");
-  t->Action(
-      "--no-gain", [&c] { c.gain_compensation = false; }, "disable gain compensation");
-  t->Flag("--crop", &c.crop, "crop to the largest fully covered rectangle");
+  t->Switch("--gain", "--no-gain", &c.gain_compensation,
+            "gain compensation on (the default) or off");
+  t->Switch("--crop", "--no-crop", &c.crop,
+            "crop to the largest fully covered rectangle, or not (the default)");
 }
 
 void AddQualityOptions(OptionTable* t, ImageWriterOptions& w) {
@@ -105,12 +99,20 @@ void AddFormatOptions(OptionTable* t, ImageWriterOptions& w) {
         }
       },
       ": auto is the inputs' highest");
-  t->Flag("--tiled", &w.tiled,
-          "tiled TIFF/EXR output (256 px tiles); BigTIFF is automatic past 4 GB");
-  t->Flag("--bigtiff", &w.bigtiff, "force BigTIFF (TIFF output)");
-  t->Action(
-      "--pyramid", [&w] { w.pyramid = w.tiled = true; },
-      "tiled TIFF with reduced-resolution levels for viewers");
+  t->Switch("--tiled", "--no-tiled", &w.tiled,
+            "tiled TIFF/EXR output (256 px tiles), or not (the default); BigTIFF is automatic "
+            "past 4 GB");
+  t->Switch("--bigtiff", "--no-bigtiff", &w.bigtiff,
+            "force BigTIFF (TIFF output), or not (the default)");
+  // Applied after --tiled / --no-tiled (rows are applied in order): a pyramid is always tiled.
+  t->Switch(
+      "--pyramid", "--no-pyramid",
+      [&w](bool on) {
+        w.pyramid = on;
+        if (on) w.tiled = true;
+      },
+      "tiled TIFF with reduced-resolution levels for viewers (implies --tiled), or not (the "
+      "default)");
 }
 
 void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
@@ -128,6 +130,19 @@ void AddOutputOptions(OptionTable* t, StitchCliOptions* o) {
 }
 
 }  // namespace
+
+void AddProjectionOption(OptionTable* table,
+                         std::optional<ProjectionKind>* projection,
+                         const std::string& description) {
+  table->Choice(
+      "--projection", EnumNames(&ProjectionKindToString), "",
+      [projection](const std::string& name) {
+        ProjectionKind kind;
+        ProjectionKindFromString(name, &kind);
+        *projection = kind;
+      },
+      description);
+}
 
 int AllCores() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
 
