@@ -80,7 +80,8 @@ TEST_F(ConventionsCliTest, VersionIsPrintedByTheProgramAndEveryCommand) {
   for (const std::string& args :
        {std::string("--version"), std::string("stitch --version"), std::string("batch --version"),
         std::string("compare --version"), std::string("match --version"),
-        std::string("homography --version")}) {
+        std::string("homography --version"), std::string("compose --version"),
+        std::string("pto --version")}) {
     SCOPED_TRACE(args);
     const test::CliRun r = Run(args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
