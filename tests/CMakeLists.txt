@@ -60,6 +60,8 @@ convexstitch_add_test(NAME stitching_project_test MODULE stitching
   SOURCES stitching/project_test.cc)
 convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
+convexstitch_add_test(NAME stitching_pipeline_memory_test MODULE stitching
+  SOURCES stitching/pipeline_memory_test.cc)
 convexstitch_add_test(NAME stitching_hugin_test MODULE stitching
   SOURCES stitching/hugin_test.cc)
 # The pipeline's stages, each alone and called by hand in Stitch's order.

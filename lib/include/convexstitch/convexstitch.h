@@ -5,6 +5,7 @@
 #pragma once
 
 #include "convexstitch/core/image_size.h"
+#include "convexstitch/core/progress.h"
 #include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/core/thread_pool.h"

@@ -68,6 +68,43 @@ bool Image::IsConsistent() const {
          pixels.size() == num_pixels() * static_cast<std::size_t>(channels);
 }
 
+std::size_t ImageView::stride_bytes() const {
+  if (row_stride_bytes > 0) return static_cast<std::size_t>(row_stride_bytes);
+  return static_cast<std::size_t>(std::max(width_px, 0)) *
+         static_cast<std::size_t>(std::max(channels, 0)) * BytesPerSample(format);
+}
+
+bool ImageView::Validate(std::string* why) const {
+  const auto fail = [why](std::string text) {
+    if (why != nullptr) *why = std::move(text);
+    return false;
+  };
+  if (format != PixelFormat::kUInt8 && format != PixelFormat::kUInt16 &&
+      format != PixelFormat::kFloat32) {
+    return fail("ImageView::format is not a PixelFormat value");
+  }
+  if (data == nullptr) return fail("ImageView::data is null");
+  if (width_px < 1 || height_px < 1) {
+    return fail("ImageView is " + std::to_string(width_px) + "x" + std::to_string(height_px) +
+                " px; both sides must be >= 1");
+  }
+  if (channels < 1 || channels > 4) {
+    return fail("ImageView::channels must be 1, 2, 3 or 4, got " + std::to_string(channels));
+  }
+  const std::size_t sample = BytesPerSample(format);
+  const std::size_t packed = static_cast<std::size_t>(width_px) * channels * sample;
+  if (row_stride_bytes < 0 ||
+      (row_stride_bytes > 0 && (static_cast<std::size_t>(row_stride_bytes) < packed ||
+                                static_cast<std::size_t>(row_stride_bytes) % sample != 0))) {
+    return fail("ImageView::row_stride_bytes must be 0 or a multiple of " + std::to_string(sample) +
+                " >= " + std::to_string(packed) + ", got " + std::to_string(row_stride_bytes));
+  }
+  if (orientation < 1 || orientation > 8) {
+    return fail("ImageView::orientation must be in [1, 8], got " + std::to_string(orientation));
+  }
+  return true;
+}
+
 Image ToGray(const Image& image) {
   CONVEXSTITCH_CHECK(image.IsConsistent(), "pixel buffer does not match the image shape");
   Image gray = Image::Zeros(image.width_px, image.height_px, 1, image.source_format);

@@ -370,6 +370,66 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
   return LoadFailure(Status::kIoError, path + ": cannot read image: " + e.what());
 }
 
+LoadImageResult LoadImageView(const ImageView& view, const LoadImageOptions& options) {
+  std::string why;
+  if (!options.Validate(&why)) return LoadFailure(Status::kInvalidOptions, why);
+  if (!view.Validate(&why)) return LoadFailure(Status::kInvalidInput, why);
+  const double megapixels =
+      static_cast<double>(view.width_px) * static_cast<double>(view.height_px) / 1e6;
+  if (options.max_input_megapixels > 0.0 && megapixels > options.max_input_megapixels) {
+    return LoadFailure(Status::kInvalidInput,
+                       "the image is " + std::to_string(view.width_px) + " x " +
+                           std::to_string(view.height_px) +
+                           " px, more than the input limit (max_input_megapixels)");
+  }
+  ImageView stored = view;
+  if (!options.apply_orientation) stored.orientation = 1;
+  // Upright: in place for orientation 1, else one reoriented copy (as LoadImage's).
+  const ImageViewSource upright_source(stored);
+  const ImageView& upright = upright_source.upright();
+  LoadImageResult result;
+  result.format_name = "memory";
+  result.file_width_px = view.width_px;
+  result.file_height_px = view.height_px;
+  result.file_orientation = view.orientation;
+  result.full_size = ImageSize{upright.width_px, upright.height_px};
+  const ImageSize size =
+      options.max_megapixels > 0.0
+          ? SizeForMegapixels(upright.width_px, upright.height_px, options.max_megapixels)
+          : result.full_size;
+  const int depth = upright.format == PixelFormat::kUInt8    ? CV_8U
+                    : upright.format == PixelFormat::kUInt16 ? CV_16U
+                                                             : CV_32F;
+  // A header over the caller's rows (cv::Mat takes the stride): no copy.
+  const cv::Mat whole(upright.height_px, upright.width_px, CV_MAKETYPE(depth, upright.channels),
+                      const_cast<void*>(upright.data), upright.stride_bytes());
+  Image image = Image::Zeros(size.width_px, size.height_px, upright.channels, upright.format);
+  cv::Mat as_float(size.height_px, size.width_px, CV_32FC(upright.channels), image.pixels.data());
+  const double scale = depth == CV_8U ? 1.0 / 255.0 : depth == CV_16U ? 1.0 / 65535.0 : 1.0;
+  if (size.width_px != whole.cols || size.height_px != whole.rows) {
+    // As LoadImage: averaged in the sample type (integer averages rounded to codes), then
+    // scaled.
+    cv::Mat small;
+    cv::resize(whole, small, cv::Size(size.width_px, size.height_px), 0.0, 0.0, cv::INTER_AREA);
+    small.convertTo(as_float, CV_32F, scale);
+  } else if (depth == CV_32F) {
+    whole.copyTo(as_float);
+  } else {
+    // Full resolution: the library's one code-to-value conversion (CodesToValues).
+    for (int y = 0; y < whole.rows; ++y) {
+      CodesToValues(upright.format, whole.ptr(y),
+                    static_cast<std::size_t>(whole.cols) * upright.channels,
+                    as_float.ptr<float>(y));
+    }
+  }
+  CONVEXSTITCH_CHECK(as_float.data == reinterpret_cast<uchar*>(image.pixels.data()),
+                     "cv::Mat::convertTo reallocated its output");
+  result.image = std::move(image);
+  result.status = Status::kOk;
+  result.message = "ok";
+  return result;
+}
+
 SaveImageResult SaveImage(const std::string& path,
                           const Image& image,
                           const SaveImageOptions& options) {

@@ -274,6 +274,68 @@ Status CodedImageSource::ReadRegionNative(
   return Status::kOk;
 }
 
+ImageViewSource::ImageViewSource(const ImageView& view) : upright_(view) {
+  std::string why;
+  CONVEXSTITCH_CHECK(view.Validate(&why), why);
+  if (view.orientation == 1) return;
+  const bool swapped = internal::OrientationSwapsAxes(view.orientation);
+  const std::size_t pixel_bytes =
+      static_cast<std::size_t>(view.channels) * BytesPerSample(view.format);
+  upright_.width_px = swapped ? view.height_px : view.width_px;
+  upright_.height_px = swapped ? view.width_px : view.height_px;
+  upright_.row_stride_bytes = 0;
+  upright_.orientation = 1;
+  owned_.resize(static_cast<std::size_t>(upright_.width_px) * upright_.height_px * pixel_bytes);
+  const auto* stored = static_cast<const unsigned char*>(view.data);
+  const std::size_t stride = view.stride_bytes();
+  // The index map LoadImage and FileImageSource use, so a view and a file with the same tag
+  // give the same upright pixels.
+  unsigned char* dst = owned_.data();
+  for (int v = 0; v < upright_.height_px; ++v) {
+    for (int u = 0; u < upright_.width_px; ++u, dst += pixel_bytes) {
+      const FilePixel p = FilePixelOfUpright(view.orientation, view.width_px, view.height_px, u, v);
+      const unsigned char* src =
+          stored + static_cast<std::size_t>(p.y) * stride + p.x * pixel_bytes;
+      std::copy(src, src + pixel_bytes, dst);
+    }
+  }
+  upright_.data = owned_.data();
+}
+
+Status ImageViewSource::ReadRegion(
+    int x0, int y0, int w, int h, float* out, std::string* message) const {
+  CheckRegion(*this, x0, y0, w, h, out);
+  const OIIO::TypeDesc type = TypeDescFromPixelFormat(upright_.format);
+  const std::size_t row_samples = SampleCount(w, 1, upright_.channels);
+  const auto* base = static_cast<const unsigned char*>(upright_.data);
+  for (int y = y0; y < y0 + h; ++y) {
+    const unsigned char* src = base + static_cast<std::size_t>(y) * upright_.stride_bytes() +
+                               SampleCount(x0, 1, upright_.channels) * type.size();
+    // As CodedImageSource::ReadRegion (the conversion of OpenImageIO's cache).
+    OIIO::convert_pixel_values(type, src, OIIO::TypeDesc::FLOAT,
+                               out + static_cast<std::size_t>(y - y0) * row_samples,
+                               static_cast<int>(row_samples));
+  }
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
+Status ImageViewSource::ReadRegionNative(
+    int x0, int y0, int w, int h, void* out, std::string* message) const {
+  CheckRegion(*this, x0, y0, w, h, out);
+  const std::size_t sample_bytes = BytesPerSample(upright_.format);
+  const std::size_t row_bytes = SampleCount(w, 1, upright_.channels) * sample_bytes;
+  const auto* base = static_cast<const unsigned char*>(upright_.data);
+  auto* dst = static_cast<unsigned char*>(out);
+  for (int y = y0; y < y0 + h; ++y) {
+    const unsigned char* src = base + static_cast<std::size_t>(y) * upright_.stride_bytes() +
+                               SampleCount(x0, 1, upright_.channels) * sample_bytes;
+    std::copy(src, src + row_bytes, dst + static_cast<std::size_t>(y - y0) * row_bytes);
+  }
+  if (message != nullptr) *message = "ok";
+  return Status::kOk;
+}
+
 MemoryImageSource::MemoryImageSource(const Image& image) : image_(&image) {
   CONVEXSTITCH_CHECK(image.IsConsistent(), "pixel buffer does not match the image shape");
 }

@@ -291,15 +291,17 @@ struct BundleOutcome {
 };
 
 // Reports every iteration to AlignImages' progress callback. Ceres calls it on the thread that
-// called Solve (the solver runs one thread), and it never stops the solver: no effect on the
+// called Solve (the solver runs one thread). It stops the solver only when the callback
+// cancels (SOLVER_ABORT; AlignImages then returns kCancelled), else it has no effect on the
 // result.
 class IterationProgress final : public ceres::IterationCallback {
  public:
   IterationProgress(const AlignmentProgress& progress, const char* stage, int max_iterations)
       : progress_(progress), stage_(stage), max_iterations_(max_iterations) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
-    progress_(stage_, std::min(summary.iteration, max_iterations_), max_iterations_);
-    return ceres::SOLVER_CONTINUE;
+    const bool go_on =
+        progress_(stage_, std::min(summary.iteration, max_iterations_), max_iterations_);
+    return go_on ? ceres::SOLVER_CONTINUE : ceres::SOLVER_ABORT;
   }
 
  private:
@@ -901,7 +903,14 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   const bool run_rotation = options.auto_model || options.model == MotionModel::kRotation;
   ModelFit planar, rotation;
   if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options, progress);
-  if (run_rotation) rotation = FitRotation(image_sizes, pairs, graph, options, progress);
+  if (run_rotation && !progress.cancelled()) {
+    rotation = FitRotation(image_sizes, pairs, graph, options, progress);
+  }
+  if (progress.cancelled()) {
+    result.status = Status::kCancelled;
+    result.message = "cancelled by the progress callback during bundle adjustment";
+    return result;
+  }
 
   const ModelFit* chosen = nullptr;
   if (!options.auto_model) {

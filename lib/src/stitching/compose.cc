@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -296,8 +297,10 @@ class Composition {
   bool Pass2();
   bool Pass2Row(const std::vector<cv::Rect>& row, int workers, RowWriter* writer);
   // Progress between rows of tiles, on the calling thread (ComposeResources::progress).
-  void Report(const char* stage, int done, int total) const {
-    if (resources_.progress) resources_.progress(stage, done, total);
+  // False (and the result kCancelled) when the callback cancels.
+  bool Report(const char* stage, int done, int total) {
+    if (resources_.progress(stage, done, total)) return true;
+    return Fail(Status::kCancelled, std::string("cancelled by the progress callback in ") + stage);
   }
   static constexpr const char* kPass1Stage = "compose pass 1";
   static constexpr const char* kPass2Stage = "compose pass 2";
@@ -437,7 +440,7 @@ bool Composition::Pass1() {
   result_.num_tiles = 0;
   const std::vector<std::vector<cv::Rect>> rows = TilesOver(layout_.domain, layout_.tile);
   const int num_rows = static_cast<int>(rows.size());
-  Report(kPass1Stage, 0, num_rows);
+  if (!Report(kPass1Stage, 0, num_rows)) return false;
   for (int r = 0; r < num_rows; ++r) {
     const std::vector<cv::Rect>& row = rows[static_cast<std::size_t>(r)];
     result_.num_tiles += static_cast<int>(row.size());
@@ -452,7 +455,7 @@ bool Composition::Pass1() {
     for (const std::string& error : errors) {
       if (!error.empty()) return Fail(Status::kIoError, error);
     }
-    Report(kPass1Stage, r + 1, num_rows);
+    if (!Report(kPass1Stage, r + 1, num_rows)) return false;
   }
   return true;
 }
@@ -519,11 +522,11 @@ bool Composition::Pass2() {
   result_.estimated_peak_mb = std::max(pass1_peak_mb_, schedule.peak_mb);
   const std::vector<std::vector<cv::Rect>> rows = TilesOver(output_, layout_.tile);
   const int num_rows = static_cast<int>(rows.size());
-  Report(kPass2Stage, 0, num_rows);
+  if (!Report(kPass2Stage, 0, num_rows)) return false;
   for (int r = 0; r < num_rows; ++r) {
     const std::vector<cv::Rect>& row = rows[static_cast<std::size_t>(r)];
     if (!row.empty() && !Pass2Row(row, schedule.workers, &writer)) return false;
-    Report(kPass2Stage, r + 1, num_rows);
+    if (!Report(kPass2Stage, r + 1, num_rows)) return false;
   }
   std::string why;
   if (!writer.FinishWrite(&why)) return Fail(Status::kIoError, why);
@@ -613,6 +616,68 @@ Status PanoramaSink::WriteCodeRows(int y0,
     const Status status = WriteRows(y0 + r0, chunk, message);
     if (status != Status::kOk) return status;
   }
+  return Status::kOk;
+}
+
+Status CodedPanoramaSink::Begin(const CanvasBounds& canvas,
+                                int num_channels,
+                                PixelFormat source_format,
+                                std::string* /*message*/) {
+  width_px = canvas.width_px;
+  height_px = canvas.height_px;
+  channels = num_channels;
+  format = depth_.value_or(source_format);
+  samples.assign(static_cast<std::size_t>(width_px) * height_px * channels * BytesPerSample(format),
+                 0);
+  return Status::kOk;
+}
+
+std::optional<PixelFormat> CodedPanoramaSink::quantized_format() const {
+  if (format == PixelFormat::kFloat32) return std::nullopt;
+  return format;
+}
+
+Status CodedPanoramaSink::WriteRows(int y0, const Image& rows, std::string* /*message*/) {
+  CONVEXSTITCH_CHECK(rows.width_px == width_px && rows.channels == channels && y0 >= 0 &&
+                         y0 + rows.height_px <= height_px,
+                     "rows do not fit the panorama");
+  const std::size_t first = static_cast<std::size_t>(y0) * width_px * channels;
+  if (format == PixelFormat::kFloat32) {
+    std::memcpy(samples.data() + first * sizeof(float), rows.pixels.data(),
+                rows.pixels.size() * sizeof(float));
+  } else {
+    // Clamped first, as RowWriter::Store before its ToCodes.
+    std::vector<float> clamped(rows.pixels.size());
+    for (std::size_t k = 0; k < clamped.size(); ++k) {
+      clamped[k] = std::clamp(rows.pixels[k], 0.0f, 1.0f);
+    }
+    if (format == PixelFormat::kUInt8) {
+      ToCodes(clamped.data(), clamped.size(), 255.0f, samples.data() + first);
+    } else {
+      ToCodes(clamped.data(), clamped.size(), 65535.0f,
+              reinterpret_cast<std::uint16_t*>(samples.data()) + first);
+    }
+  }
+  return Status::kOk;
+}
+
+Status CodedPanoramaSink::WriteCodeRows(int y0,
+                                        int width,
+                                        int rows,
+                                        int num_channels,
+                                        PixelFormat codes_format,
+                                        const void* codes,
+                                        std::string* message) {
+  if (codes_format != format) {
+    return PanoramaSink::WriteCodeRows(y0, width, rows, num_channels, codes_format, codes, message);
+  }
+  CONVEXSTITCH_CHECK(
+      width == width_px && num_channels == channels && y0 >= 0 && y0 + rows <= height_px,
+      "rows do not fit the panorama");
+  const std::size_t row_bytes =
+      static_cast<std::size_t>(width_px) * channels * BytesPerSample(format);
+  std::memcpy(samples.data() + static_cast<std::size_t>(y0) * row_bytes, codes,
+              static_cast<std::size_t>(rows) * row_bytes);
   return Status::kOk;
 }
 

@@ -204,6 +204,21 @@ StitchResult FinishRendered(StitchResult result, bool align_only = false) {
   return Finish(std::move(result), Status::kNoConsensus, "no panorama could be rendered: " + first);
 }
 
+// The result of a run whose progress callback cancelled: kCancelled, nothing rendered (the
+// caller's sinks are not finished, so no file is left), the panoramas' messages say so.
+StitchResult Cancelled(StitchResult result) {
+  for (StitchPanorama& pano : result.panoramas) {
+    pano.rendered = false;
+    pano.status_message = "cancelled";
+    if (pano.composed.ok()) {
+      pano.composed.status = Status::kCancelled;
+      pano.composed.message = "cancelled";
+      pano.composed.panorama = Image();
+    }
+  }
+  return Finish(std::move(result), Status::kCancelled, "cancelled by the progress callback");
+}
+
 // Stitch's preconditions.
 void CheckArguments(const std::vector<std::string>& image_paths, const StitchOptions& options) {
   std::string why;
@@ -279,6 +294,18 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
                     const StitchOptions& options,
                     const StitchProgress& progress,
                     const StitchSinkFactory& sinks) {
+  std::vector<StitchInput> inputs;
+  inputs.reserve(image_paths.size());
+  for (const std::string& path : image_paths) inputs.push_back({.path = path, .view = {}});
+  return Stitch(inputs, options, progress, sinks);
+}
+
+StitchResult Stitch(const std::vector<StitchInput>& inputs,
+                    const StitchOptions& options,
+                    const StitchProgress& progress,
+                    const StitchSinkFactory& sinks) {
+  OpenedInputs files = OpenInputs(inputs);
+  const std::vector<std::string> image_paths = files.paths;  // Views named "memory:<i>".
   CheckArguments(image_paths, options);
   StitchResult result = EmptyResult(image_paths);
   const int n = static_cast<int>(image_paths.size());
@@ -290,7 +317,6 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   ThreadPool pool(options.num_threads);
 
   auto start = Clock::now();
-  OpenedInputs files = OpenInputs(image_paths);
   result.memory_plan =
       PlanMemory(files.Headers(), options.memory_budget_mb, options.work_megapixels,
                  options.max_input_megapixels, pool.num_threads());
@@ -298,6 +324,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       LoadAndDetect(std::move(files), result.memory_plan, stages.load, pool, progress);
   ReportInputs(load, &result);
   result.timings.push_back({"load+features", SecondsSince(start)});
+  if (progress.cancelled()) return Cancelled(std::move(result));
   if (load.NumLoaded() < 2) {
     return Finish(std::move(result), Status::kIoError,
                   "fewer than 2 readable images (" + std::to_string(load.NumLoaded()) + " of " +
@@ -316,6 +343,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
   const MatchPairsResult matched = MatchPairs(load.inputs, pairs, stages.match, pool, progress);
   result.pairs = matched.reports;
   result.timings.push_back({"match+pairwise", SecondsSince(start)});
+  if (progress.cancelled()) return Cancelled(std::move(result));
 
   const ComponentsResult components = FindComponents(load.Loaded(), matched.reports);
   for (const InputRejection& alone : components.isolated) {
@@ -332,6 +360,10 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
                                                         stages, progress, &result));
     const PanoramaAlignment& aligned = result.alignment.panoramas.back();
     StitchPanorama pano = PanoramaReport(aligned);
+    if (progress.cancelled()) {
+      result.panoramas.push_back(std::move(pano));
+      return Cancelled(std::move(result));
+    }
     if (aligned.planned && options.align_only) {
       pano.status_message = kNotComposedMessage;
     } else if (aligned.planned) {
@@ -339,6 +371,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
                        &result);
     }
     result.panoramas.push_back(std::move(pano));
+    if (progress.cancelled()) return Cancelled(std::move(result));
   }
   return FinishRendered(std::move(result), options.align_only);
 }
@@ -385,6 +418,7 @@ StitchResult ComposeAlignment(const StitchAlignment& alignment,
     }
     result.alignment.panoramas.push_back(std::move(aligned));
     result.panoramas.push_back(std::move(pano));
+    if (progress.cancelled()) return Cancelled(std::move(result));
   }
   return FinishRendered(std::move(result));
 }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -68,6 +69,30 @@ struct Image {
   float at(int x, int y, int c = 0) const { return pixels[Index(x, y, c)]; }
   // True if the dimensions are non-negative and pixels.size() == width * height * channels.
   bool IsConsistent() const;
+};
+
+// Pixels in the caller's memory, described, not owned: interleaved samples of `format`
+// (integer codes unscaled, or float values), `channels` per pixel (1 grey, 2 grey + alpha,
+// 3 RGB, 4 RGBA), rows `row_stride_bytes` apart (0 = packed: width_px * channels * the
+// sample's bytes; a positive stride at least that, a multiple of the sample size). width_px
+// and height_px are as stored; `orientation` is an EXIF orientation 1..8 (io/image_io.h,
+// LoadImageOptions::apply_orientation) that turns the stored pixels upright, as a file's tag
+// would. The memory must stay valid and unchanged while anything reads through the view
+// (e.g. for the whole of a Stitch call).
+struct ImageView {
+  const void* data = nullptr;
+  int width_px = 0;
+  int height_px = 0;
+  int channels = 0;
+  PixelFormat format = PixelFormat::kUInt8;
+  std::ptrdiff_t row_stride_bytes = 0;
+  int orientation = 1;
+
+  // The stride in bytes (row_stride_bytes, or the packed stride when it is 0).
+  std::size_t stride_bytes() const;
+  // A non-null `data`, a positive size, channels in [1, 4], a valid format, a stride as above
+  // and orientation in [1, 8].
+  bool Validate(std::string* why) const;
 };
 
 // Rec. 601 luma Y = 0.299 R + 0.587 G + 0.114 B of the first three channels, applied to the

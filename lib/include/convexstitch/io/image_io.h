@@ -129,6 +129,16 @@ inline constexpr int kMaxChannels = 64;
 // stay 1 and 2 channels (Y, A), which the stitching pipeline takes as grey.
 LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& options = {});
 
+// As LoadImage, for pixels in the caller's memory (io/image.h): the same registration copy
+// (max_megapixels: area averaging in the view's sample type, then scaled to [0, 1] as for a
+// file of those codes), so a view and a file of the same pixels load identically.
+// apply_orientation applies view.orientation. The view is read in place (never copied; with an
+// orientation, once into the reoriented copy); keep_full_resolution and max_decode_megabytes
+// are ignored (the view is its own full-resolution source: ImageViewSource). There are no
+// metadata nor attributes; format_name is "memory". An invalid view (ImageView::Validate)
+// gives kInvalidInput; views over max_input_megapixels likewise.
+LoadImageResult LoadImageView(const ImageView& view, const LoadImageOptions& options = {});
+
 struct SaveImageOptions {
   // Sample type to write. Unset: image.source_format if the file format can store it, else the
   // nearest one it can (JPEG: uint8; PNG: uint8/uint16; EXR: float; TIFF: all three). A format

@@ -72,6 +72,30 @@ class CodedImageSource final : public ImageSource {
   std::vector<unsigned char> codes_;
 };
 
+// An ImageSource over pixels in the caller's memory (an ImageView): native reads copy the
+// codes, float reads convert them exactly as CodedImageSource does, so a view and a file of the
+// same codes read the same values. Upright views (orientation 1) are read in place, not
+// copied (the memory must outlive the source); another orientation is turned upright once, into
+// a buffer the source owns. Throws PreconditionError for an invalid view (ImageView::Validate).
+class ImageViewSource final : public ImageSource {
+ public:
+  explicit ImageViewSource(const ImageView& view);
+  int width_px() const override { return upright_.width_px; }
+  int height_px() const override { return upright_.height_px; }
+  int channels() const override { return upright_.channels; }
+  PixelFormat format() const override { return upright_.format; }
+  Status ReadRegion(int x0, int y0, int w, int h, float* out, std::string* message) const override;
+  bool has_native_samples() const override { return true; }
+  Status ReadRegionNative(
+      int x0, int y0, int w, int h, void* out, std::string* message) const override;
+  // The upright pixels: the caller's view, or the source's own upright copy (orientation 1).
+  const ImageView& upright() const { return upright_; }
+
+ private:
+  std::vector<unsigned char> owned_;  // The upright copy, for orientations other than 1.
+  ImageView upright_;
+};
+
 // An ImageSource over an Image in memory (not copied: `image` must outlive the source).
 class MemoryImageSource final : public ImageSource {
  public:

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "convexstitch/core/image_size.h"
+#include "convexstitch/core/progress.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/stitching/camera.h"
@@ -122,8 +123,9 @@ struct AlignmentResult {
 //
 // `progress` (optional) is called after every bundle-adjustment iteration with ("align planar"
 // or "align rotation", the iteration, AlignmentOptions::max_iterations), on the calling thread;
-// it does not change the result.
-using AlignmentProgress = std::function<void(const std::string& stage, int done, int total)>;
+// it does not change the result, unless it cancels (returns false, core/progress.h): the
+// solver then stops and AlignImages returns kCancelled.
+using AlignmentProgress = ProgressCallback;
 AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                             const std::vector<PairMatches>& pairs,
                             const AlignmentOptions& options = {},

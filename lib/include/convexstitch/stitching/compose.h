@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "convexstitch/core/progress.h"
 #include "convexstitch/core/status.h"
 #include "convexstitch/core/thread_pool.h"
 #include "convexstitch/io/image.h"
@@ -95,8 +96,9 @@ struct ComposeResources {
   // Optional progress: ("compose pass 1", rows of tiles done, rows in pass 1), then the same
   // for "compose pass 2" (rows of the output). Called on the calling thread only, between rows
   // of tiles (the rows' tiles run on thread_pool), with done = 0 before the first row; it
-  // must not call back into the compositor. Null: no calls.
-  std::function<void(const std::string& stage, int done, int total)> progress;
+  // must not call back into the compositor. Null: no calls. When it cancels (returns false,
+  // core/progress.h), Compose stops before the next row of tiles with kCancelled.
+  ProgressCallback progress;
   bool Validate(std::string* why) const;
 };
 
@@ -200,6 +202,41 @@ class MemoryPanoramaSink final : public PanoramaSink {
                std::string* message) override;
   Status WriteRows(int y0, const Image& rows, std::string* message) override;
   Image image;  // The panorama after a successful Compose.
+};
+
+// A sink that keeps the panorama in memory at a sample depth, as a file of that depth would
+// store it: for 8- and 16-bit, the very codes Compose hands a file writer (quantized_format),
+// so the pixels equal those of a PNG or TIFF written from the same run; for float, the values.
+// Unset depth: the inputs' highest sample format (what Begin is given; the depth a file
+// format that stores it gets, `--depth auto`).
+class CodedPanoramaSink final : public PanoramaSink {
+ public:
+  explicit CodedPanoramaSink(std::optional<PixelFormat> depth = std::nullopt) : depth_(depth) {}
+  Status Begin(const CanvasBounds& canvas,
+               int channels,
+               PixelFormat format,
+               std::string* message) override;
+  Status WriteRows(int y0, const Image& rows, std::string* message) override;
+  std::optional<PixelFormat> quantized_format() const override;
+  Status WriteCodeRows(int y0,
+                       int width_px,
+                       int rows,
+                       int channels,
+                       PixelFormat format,
+                       const void* codes,
+                       std::string* message) override;
+
+  // After a successful Compose: the panorama, width_px x height_px x channels interleaved
+  // samples of `format` (native byte order), row-major and packed; channels is the colour
+  // channels + alpha.
+  int width_px = 0;
+  int height_px = 0;
+  int channels = 0;
+  PixelFormat format = PixelFormat::kUInt8;
+  std::vector<unsigned char> samples;
+
+ private:
+  std::optional<PixelFormat> depth_;
 };
 
 // Renders the panorama of `sources` (same order as mapping.cameras) on `canvas` into `sink`:

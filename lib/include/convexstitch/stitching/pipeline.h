@@ -187,7 +187,22 @@ using StitchSinkFactory = std::function<PanoramaSink*(const StitchPanorama& pano
 // Loads, matches, aligns and composes `image_paths`. Every connected component of two or more
 // images becomes a panorama. Expected failures (unreadable files, no overlap, canvas over
 // budget) are statuses with messages; partial success keeps the panoramas that worked.
+// `progress` may cancel (stages.h, core/progress.h): the stages stop at their next check
+// (between images, pairs, bundle-adjustment iterations and rows of tiles, so within a fraction
+// of a second), nothing is rendered, the sinks are left unfinished (a file sink then removes
+// its temporary: no file) and the status is kCancelled.
 StitchResult Stitch(const std::vector<std::string>& image_paths,
+                    const StitchOptions& options = {},
+                    const StitchProgress& progress = {},
+                    const StitchSinkFactory& sinks = {});
+
+// The same for inputs that are files or pixels in the caller's memory (StitchInput, stages.h;
+// e.g. arrays from Python). A view is read in place, never copied (except once to turn it
+// upright when its orientation is not 1), and gives the same panorama as a file of the same
+// pixels (the same registration copy, memory plan and compositing reads). The views' memory
+// must stay valid until Stitch returns. Their report paths are StitchInput::path, or
+// "memory:<index>".
+StitchResult Stitch(const std::vector<StitchInput>& inputs,
                     const StitchOptions& options = {},
                     const StitchProgress& progress = {},
                     const StitchSinkFactory& sinks = {});

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "convexstitch/core/image_size.h"
+#include "convexstitch/core/progress.h"
 #include "convexstitch/core/thread_pool.h"
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/features/features.h"
@@ -41,8 +42,11 @@
 
 namespace convexstitch {
 
-// Progress callback: stage name, items done, items total. Called from the calling thread.
-using StitchProgress = std::function<void(const std::string& stage, int done, int total)>;
+// Progress callback: stage name, items done, items total. Called from the calling thread. It
+// may cancel (return false, or ProgressCallback::Cancel from any thread; core/progress.h):
+// every stage checks between its items (images, pairs, bundle-adjustment iterations, rows of
+// tiles) and stops; Stitch then returns Status::kCancelled and renders nothing.
+using StitchProgress = ProgressCallback;
 
 // ---------------------------------------------------------------------------------------
 // Loading and feature detection.
@@ -67,11 +71,26 @@ struct OpenedInputs {
   // The decoded-pixel cache, bound kMinCacheMb until compositing sizes it per panorama.
   std::unique_ptr<ImageSourceCache> cache;
   std::vector<ImageSourceCache::OpenResult> sources;  // One per path.
+  // One per path, or empty (all files): true for an input given as a view (StitchInput).
+  std::vector<bool> from_view;
   // One per path: what PlanMemory needs.
   std::vector<InputHeader> Headers() const;
 };
 // Opens every path (unreadable files are reported by LoadAndDetect).
 OpenedInputs OpenInputs(const std::vector<std::string>& paths);
+
+// One input of the pipeline: an image file, or pixels in the caller's memory.
+struct StitchInput {
+  // The file; for a view, only its name in the report and messages ("" = "memory:<index>").
+  std::string path;
+  // Set: the pixels are read from here (ImageViewSource: in place when upright, never through
+  // a file or the cache), and no file is opened. The memory must stay valid until Stitch
+  // returns. Views have no metadata; their panorama gets only {"Software", "convexstitch"}.
+  std::optional<ImageView> view;
+};
+// As above, for files and views; a view's source is an ImageViewSource, and an invalid view
+// is reported by LoadAndDetect as an input that could not be loaded (its reason says why).
+OpenedInputs OpenInputs(const std::vector<StitchInput>& inputs);
 
 // One input after loading.
 struct LoadedInput {
@@ -110,13 +129,18 @@ struct LoadResult {
 // registration size in the file's sample type, at most plan.images_in_flight at once on
 // `pool`, each within plan.decode_bound_mb; features detected (within its mask, if any);
 // codes and previews kept as the plan says. Reports "load+features" (0 and n of n) through
-// `progress`, and returns the freed heap to the system. Throws PreconditionError for invalid
+// `progress`, and returns the freed heap to the system. Inputs opened from views load from
+// memory (LoadImageView). When `progress` is cancelled, the images not begun are left out
+// (reason "cancelled"). Throws PreconditionError for invalid
 // options or a mask list of the wrong size.
 LoadResult LoadAndDetect(OpenedInputs files,
                          const MemoryPlan& plan,
                          const LoadOptions& options,
                          ThreadPool& pool,
                          const StitchProgress& progress = {});
+
+// The reason of inputs and pairs left out because the progress callback cancelled.
+inline constexpr const char* kCancelledReason = "cancelled";
 
 // ---------------------------------------------------------------------------------------
 // Pairwise matching and estimation (the pairs come from a PairGenerator, pair_generator.h).
@@ -150,7 +174,8 @@ struct MatchPairsResult {
 
 // Matches the features of each pair (a, b) of `inputs` (both loaded), estimates its
 // homography and confidence; the pairs run in parallel on `pool`, each with seeds of its own
-// (results do not depend on the order or thread). Reports "match" (0 and n of n pairs).
+// (results do not depend on the order or thread). Reports "match" (0 and n of n pairs). When
+// `progress` is cancelled, the pairs not begun are reported rejected with reason "cancelled".
 // Throws PreconditionError for invalid options or a pair of unloaded or out-of-range images.
 MatchPairsResult MatchPairs(const std::vector<LoadedInput>& inputs,
                             const std::vector<std::pair<int, int>>& pairs,

@@ -107,8 +107,9 @@ Image LoadWorkMask(const std::string& mask_path,
   return ResizeImage(channel0, work.width_px, work.height_px);
 }
 
-// Loads input `path` into *in (its slot of the result).
+// Loads input `path` (or `view`, when it is not null) into *in (its slot of the result).
 void LoadOne(const std::string& path,
+             const ImageViewSource* view,
              const std::string& mask_path,
              const MemoryPlan& plan,
              const LoadOptions& options,
@@ -121,7 +122,8 @@ void LoadOne(const std::string& path,
   load.keep_full_resolution = plan.keep_codes;
   load.max_input_megapixels = options.max_input_megapixels;
   load.max_decode_megabytes = plan.decode_bound_mb;
-  LoadImageResult loaded = LoadImage(path, load);
+  LoadImageResult loaded =
+      view != nullptr ? LoadImageView(view->upright(), load) : LoadImage(path, load);
   if (!loaded.ok()) {
     in->error = loaded.message;
     return;
@@ -196,6 +198,33 @@ OpenedInputs OpenInputs(const std::vector<std::string>& paths) {
   return files;
 }
 
+OpenedInputs OpenInputs(const std::vector<StitchInput>& inputs) {
+  OpenedInputs files;
+  files.cache = std::make_unique<ImageSourceCache>(kMinCacheMb);
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const StitchInput& input = inputs[i];
+    files.from_view.push_back(input.view.has_value());
+    if (!input.view) {
+      files.paths.push_back(input.path);
+      files.sources.push_back(files.cache->Open(input.path));
+      continue;
+    }
+    files.paths.push_back(input.path.empty() ? "memory:" + std::to_string(i) : input.path);
+    ImageSourceCache::OpenResult opened;
+    std::string why;
+    if (input.view->Validate(&why)) {
+      opened.status = Status::kOk;
+      opened.message = "ok";
+      opened.source = std::make_unique<ImageViewSource>(*input.view);
+    } else {
+      opened.status = Status::kInvalidInput;
+      opened.message = files.paths.back() + ": " + why;
+    }
+    files.sources.push_back(std::move(opened));
+  }
+  return files;
+}
+
 int LoadResult::NumLoaded() const {
   return static_cast<int>(
       std::count_if(inputs.begin(), inputs.end(), [](const LoadedInput& in) { return in.ok(); }));
@@ -246,8 +275,18 @@ LoadResult LoadAndDetect(OpenedInputs files,
       [&](int i) {
         LoadedInput& in = result.inputs[i];
         in.path = files.paths[i];
-        LoadOne(in.path, options.mask_paths.empty() ? "" : options.mask_paths[i], plan, options,
-                &in);
+        if (progress.cancelled()) {
+          in.error = kCancelledReason;
+          return;
+        }
+        const ImageSourceCache::OpenResult& opened = files.sources[i];
+        const auto* view = dynamic_cast<const ImageViewSource*>(opened.source.get());
+        if (view == nullptr && !files.from_view.empty() && files.from_view[i]) {
+          in.error = opened.message;  // An invalid view (OpenInputs).
+          return;
+        }
+        LoadOne(in.path, view, options.mask_paths.empty() ? "" : options.mask_paths[i], plan,
+                options, &in);
       },
       plan.images_in_flight);
   report(n, n);

@@ -120,6 +120,10 @@ MatchPairsResult MatchPairs(const std::vector<LoadedInput>& inputs,
   if (progress) progress("match", 0, num_pairs);
   pool.ParallelFor(num_pairs, [&](int k) {
     const auto [a, b] = pairs[k];
+    if (progress.cancelled()) {  // Thread-safe; the pairs not begun are left out.
+      result.reports[k] = {.image_a = a, .image_b = b, .reason = kCancelledReason};
+      return;
+    }
     result.reports[k] = MatchPair(inputs[a], inputs[b], a, b, options, &result.matches[k]);
   });
   if (progress) progress("match", num_pairs, num_pairs);
