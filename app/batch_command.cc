@@ -1,144 +1,16 @@
-// `convexstitch batch`: one stitch job per subfolder, on a convexstitch::ThreadPool.
+// `convexstitch batch`: one stitch job per subfolder, on a convexstitch::ThreadPool (the
+// pieces are in batch_job.h, shared with the Python package).
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <optional>
-#include <sstream>
 
+#include "batch_job.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "convexstitch/core/thread_pool.h"
-#include "convexstitch/core/version.h"
-#include "convexstitch/io/files.h"
-#include "convexstitch/io/formats.h"
-#include "convexstitch/io/image_stream.h"
-#include "stitch_job.h"
 
 namespace convexstitch::cli {
 namespace {
-
-namespace fs = std::filesystem;
-
-CommandText BatchText() {
-  return {
-      .name = "batch",
-      .usage =
-          "usage: convexstitch batch ROOT -o OUTDIR [--jobs N] [--format EXT] [stitch options]",
-      .description =
-          R"(Stitches every subfolder of ROOT that contains images into OUTDIR/<subfolder>.<EXT> (default
-EXT png). One failing folder does not stop the others. Prints a summary table on stderr and
-writes OUTDIR/summary.json. --jobs runs that many folders at once (default 1), each with
---threads threads (default all cores): J jobs use up to J x N threads, so with --jobs J pass
---threads (cores / J). Accepts every option of 'convexstitch stitch' listed below except -o and
---report (each folder's report is written as OUTDIR/<subfolder>.json).)",
-      .footer = "exit codes: 0 only if every folder succeeded, 1 if any failed, 2 usage, 3 I/O."};
-}
-
-struct BatchOptions {
-  StitchCliOptions base;  // inputs = {ROOT}, output = OUTDIR.
-  int jobs = 1;
-  std::string format = "png";
-  const std::string& root() const { return base.inputs[0]; }
-  const std::string& outdir() const { return base.output; }
-};
-
-BatchOptions ParseBatch(const std::vector<std::string>& args, bool* help) {
-  BatchOptions b;
-  OptionTable table(BatchText());
-  table.Text("-o,--output", &b.base.output, "OUTDIR", "output folder (required; created)");
-  table.Integer("--jobs", &b.jobs, AtLeast(1), "N", "folders stitched at once (default 1)");
-  table.Text("--format", &b.format, "EXT", "panorama file extension (default png)");
-  AddStitchOptions(&table, &b.base);
-  table.Positionals("ROOT", &b.base.inputs);
-  *help = table.PrintHelpIfAsked(args);
-  if (*help) return b;
-  table.Parse(args);
-  if (b.base.output.empty()) throw UsageError("missing -o OUTDIR");
-  if (b.base.inputs.empty()) throw UsageError("missing ROOT");
-  if (b.base.inputs.size() != 1) throw UsageError("batch takes exactly one ROOT folder");
-  std::string why;
-  if (b.format.empty() || b.format.find_first_of("/\\.") != std::string::npos ||
-      !CanWriteImageFile("panorama." + b.format, &why)) {
-    throw UsageError("--format '" + b.format + "': no image writer for that extension");
-  }
-  return b;
-}
-
-// ROOT exists, OUTDIR is made, and the format takes every output option, before any folder is
-// stitched (see StitchJob). Returns the exit code of a failure (after printing it).
-std::optional<int> PrepareBatch(const BatchOptions& b) {
-  std::error_code ec;
-  if (!fs::is_directory(b.root(), ec)) {
-    std::cerr << "convexstitch: " << b.root() << ": no such folder\n";
-    return kExitIo;
-  }
-  fs::create_directories(b.outdir(), ec);
-  if (!fs::is_directory(b.outdir(), ec)) {
-    std::cerr << "convexstitch: " << b.outdir() << ": cannot create the output folder\n";
-    return kExitIo;
-  }
-  std::string why;
-  const std::string probe_path = (fs::path(b.outdir()) / ("panorama." + b.format)).string();
-  const Status probed = ImageWriter::Probe(probe_path, 4, PixelFormat::kUInt8, b.base.writer, &why);
-  if (probed != Status::kOk) {
-    std::cerr << "convexstitch: " << why << " (checked before any work)\n";
-    return probed == Status::kInvalidOptions ? kExitUsage : kExitIo;
-  }
-  return std::nullopt;
-}
-
-bool HasImageFile(const fs::path& folder) {
-  std::error_code ec;
-  for (const auto& f : fs::directory_iterator(folder, ec)) {
-    if (f.is_regular_file() && HasImageFileExtension(f.path().string())) return true;
-  }
-  return false;
-}
-
-// The subfolders of ROOT with images, sorted by name.
-std::vector<std::string> FindFolders(const BatchOptions& b) {
-  std::vector<std::string> folders;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(b.root(), ec)) {
-    if (!entry.is_directory()) continue;
-    // An OUTDIR inside ROOT holds this batch's panoramas: never a folder to stitch.
-    std::error_code same_ec;
-    if (fs::equivalent(entry.path(), b.outdir(), same_ec)) continue;
-    if (HasImageFile(entry.path())) folders.push_back(entry.path().string());
-  }
-  std::sort(folders.begin(), folders.end());
-  return folders;
-}
-
-struct FolderResult {
-  int code = 0;
-  std::string summary;
-  std::string log;
-  double seconds = 0.0;
-};
-
-FolderResult StitchFolder(const BatchOptions& b, const std::string& folder) {
-  StitchCliOptions o = b.base;
-  const std::string name = fs::path(folder).filename().string();
-  o.inputs = {folder};
-  o.output = (fs::path(b.outdir()) / (name + "." + b.format)).string();
-  o.report = (fs::path(b.outdir()) / (name + ".json")).string();
-  o.quiet = true;
-  FolderResult r;
-  std::ostringstream log;
-  const auto start = std::chrono::steady_clock::now();
-  try {
-    r.code = StitchJob(o, log, &r.summary);
-  } catch (const std::exception& e) {
-    r.code = kExitFailed;
-    r.summary = std::string("internal error: ") + e.what();
-  }
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  r.log = log.str();
-  return r;
-}
 
 // One result slot per folder: --jobs folders at a time, each job's output in its own slot.
 std::vector<FolderResult> StitchFolders(const BatchOptions& b,
@@ -152,54 +24,19 @@ std::vector<FolderResult> StitchFolders(const BatchOptions& b,
   return results;
 }
 
-// Prints the table on stderr and writes OUTDIR/summary.json; returns the exit code.
-int Summarize(const BatchOptions& b,
-              const std::vector<std::string>& folders,
-              const std::vector<FolderResult>& results) {
-  nlohmann::ordered_json summary;
-  summary["version"] = FullVersion();
-  summary["root"] = b.root();
-  int failed = 0;
-  std::cerr << "folder                           exit  seconds  result\n";
-  for (size_t k = 0; k < folders.size(); ++k) {
-    const std::string name = fs::path(folders[k]).filename().string();
-    const FolderResult& r = results[k];
-    failed += r.code != 0;
-    char line[512];
-    std::snprintf(line, sizeof(line), "%-32s %4d %8.2f  %s\n", name.c_str(), r.code, r.seconds,
-                  r.summary.c_str());
-    std::cerr << line;
-    summary["folders"].push_back({{"folder", name},
-                                  {"exit_code", r.code},
-                                  {"ok", r.code == 0},
-                                  {"seconds", r.seconds},
-                                  {"summary", r.summary},
-                                  {"log", r.log}});
-  }
-  summary["num_folders"] = folders.size();
-  summary["num_failed"] = failed;
-  std::string error;
-  if (WriteFileAtomically((fs::path(b.outdir()) / "summary.json").string(), summary.dump(2) + "\n",
-                          &error) != Status::kOk) {
-    std::cerr << "convexstitch: " << error << '\n';
-    return kExitIo;
-  }
-  if (folders.empty()) {
-    std::cerr << "convexstitch: no subfolder of " << b.root() << " contains images\n";
-    return kExitInvalidInput;
-  }
-  return failed == 0 ? kExitOk : kExitFailed;
-}
-
 }  // namespace
 
 int RunBatchCommand(const std::vector<std::string>& args) {
   bool help = false;
   const BatchOptions b = ParseBatch(args, &help);
   if (help) return kExitOk;
-  if (const std::optional<int> failed = PrepareBatch(b)) return *failed;
+  std::string error;
+  if (const std::optional<int> failed = PrepareBatch(b, &error)) {
+    std::cerr << "convexstitch: " << error << '\n';
+    return *failed;
+  }
   const std::vector<std::string> folders = FindFolders(b);
-  return Summarize(b, folders, StitchFolders(b, folders));
+  return Summarize(b, folders, StitchFolders(b, folders), &std::cerr);
 }
 
 }  // namespace convexstitch::cli

@@ -11,22 +11,12 @@
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/ellipse_fit.h"
 #include "correspondences.h"
+#include "homography_job.h"
 #include "option_table.h"
 
 namespace convexstitch::cli {
 
 namespace {
-
-struct HomographyCommandOptions {
-  std::string solver = "convexdlt-minrect";
-  std::string robust = "mestimator";
-  std::string input;
-  double threshold_px = 5.0;
-  std::uint64_t seed = kDefaultSeed;
-  int image_width_px = 0;
-  int image_height_px = 0;
-  HomographyEstimationOptions estimation;  // Solver and method, from --solver and --robust.
-};
 
 CommandText HomographyText() {
   return {
@@ -101,8 +91,11 @@ void AddHomographyOptions(OptionTable* t, HomographyCommandOptions* o) {
       "frame (without it, only the convex hull of the inliers)");
 }
 
-// Parses `argv`; false if the help was printed instead.
-bool ParseArgs(const std::vector<std::string>& argv, HomographyCommandOptions* options) {
+}  // namespace
+
+bool ParseHomographyArgs(const std::vector<std::string>& argv,
+                         bool require_input,
+                         HomographyCommandOptions* options) {
   OptionTable table(HomographyText());
   AddHomographyOptions(&table, options);
   std::vector<std::string> inputs;
@@ -112,32 +105,41 @@ bool ParseArgs(const std::vector<std::string>& argv, HomographyCommandOptions* o
   if (inputs.size() > 1) {
     throw UsageError("more than one INPUT given ('" + inputs[0] + "', '" + inputs[1] + "')");
   }
-  if (inputs.empty()) throw UsageError("missing INPUT (a file, or - for stdin)");
-  options->input = inputs[0];
+  if (require_input && inputs.empty()) {
+    throw UsageError("missing INPUT (a file, or - for stdin)");
+  }
+  if (!inputs.empty()) options->input = inputs[0];
   ApplySolverName(options->solver, &options->estimation);
   RobustMethodFromString(options->robust, &options->estimation.method);
   return true;
 }
 
-}  // namespace
-
 int RunHomographyCommand(const std::vector<std::string>& argv) {
   HomographyCommandOptions options;
-  if (!ParseArgs(argv, &options)) return kExitOk;
+  if (!ParseHomographyArgs(argv, true, &options)) return kExitOk;
+  const ReadCorrespondencesResult read = ReadCorrespondences(options.input);
+  if (!read.ok()) {
+    nlohmann::ordered_json out;
+    out["status"] = StatusToString(read.status);
+    out["message"] = read.message;
+    out["solver"] = options.solver;
+    out["robust"] = options.robust;
+    PrintJson(out);
+    return ExitCodeForStatus(read.status);
+  }
+  int code = kExitOk;
+  PrintJson(HomographyJson(options, read.correspondences, &code));
+  return code;
+}
+
+nlohmann::ordered_json HomographyJson(const HomographyCommandOptions& options,
+                                      const Correspondences& data,
+                                      int* exit_code) {
   nlohmann::ordered_json out;
   out["status"] = "ok";
   out["message"] = "ok";
   out["solver"] = options.solver;
   out["robust"] = options.robust;
-
-  const ReadCorrespondencesResult read = ReadCorrespondences(options.input);
-  if (!read.ok()) {
-    out["status"] = StatusToString(read.status);
-    out["message"] = read.message;
-    PrintJson(out);
-    return ExitCodeForStatus(read.status);
-  }
-  const Correspondences& data = read.correspondences;
   out["num_points"] = data.src.size();
 
   HomographyEstimationOptions estimation = options.estimation;
@@ -169,8 +171,8 @@ int RunHomographyCommand(const std::vector<std::string>& argv) {
   if (!has_model) {
     out["status"] = StatusToString(status);
     out["message"] = is_robust ? robust.message : plain.message;
-    PrintJson(out);
-    return ExitCodeForStatus(status);
+    *exit_code = ExitCodeForStatus(status);
+    return out;
   }
   const Eigen::Matrix3d& H = is_robust ? robust.H_dst_from_src : plain.H_dst_from_src;
   out["status"] = StatusToString(status);
@@ -215,12 +217,8 @@ int RunHomographyCommand(const std::vector<std::string>& argv) {
                     {"reason", robust.guard.reason}};
   }
   out["time_ms"] = time_ms;
-  if (status != Status::kOk) {
-    PrintJson(out);
-    return ExitCodeForStatus(status);
-  }
-  PrintJson(out);
-  return kExitOk;
+  *exit_code = status != Status::kOk ? ExitCodeForStatus(status) : kExitOk;
+  return out;
 }
 
 }  // namespace convexstitch::cli

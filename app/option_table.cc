@@ -282,4 +282,15 @@ void OptionTable::Parse(const std::vector<std::string>& args) {
 
 std::string OptionTable::Help() const { return app_->help(); }
 
+std::vector<OptionTable::LongOption> OptionTable::LongOptions() const {
+  std::vector<LongOption> options;
+  for (const CLI::Option* option : app_->get_options()) {
+    for (const std::string& name : option->get_lnames()) {
+      if (name == "help" || name == "version") continue;
+      options.push_back({"--" + name, option->get_type_size() != 0});
+    }
+  }
+  return options;
+}
+
 }  // namespace convexstitch::cli

@@ -142,6 +142,15 @@ class OptionTable {
   void Parse(const std::vector<std::string>& args);
   std::string Help() const;
 
+  // The rows' long options ("--blend"), in the order they were added, and whether each takes a
+  // value (false for flags); without --help and --version. For callers that build a command
+  // line from other names (the Python package's keyword options).
+  struct LongOption {
+    std::string name;
+    bool takes_value = true;
+  };
+  std::vector<LongOption> LongOptions() const;
+
  private:
   void IntegerRow(const std::string& names,
                   std::function<void(long long)> apply,

@@ -213,9 +213,19 @@ struct StitchRun {
 // Stitch or ComposeAlignment with the progress and sinks given.
 using StitchRunner = std::function<StitchResult(const StitchProgress&, const StitchSinkFactory&)>;
 
-StitchRun RunStitch(const StitchCliOptions& o, const StitchRunner& runner, std::ostream& log) {
-  std::map<std::string, std::unique_ptr<FileSink>> sinks;  // By panorama name.
+StitchRun RunStitch(const StitchCliOptions& o,
+                    const StitchRunner& runner,
+                    std::ostream& log,
+                    StitchJobHooks* hooks = nullptr) {
+  std::map<std::string, std::unique_ptr<FileSink>> sinks;               // By panorama name.
+  std::map<std::string, std::unique_ptr<CodedPanoramaSink>> in_memory;  // Hooks, no output.
+  const bool keep_in_memory = hooks != nullptr && o.output.empty();
   const StitchSinkFactory factory = [&](const StitchPanorama& pano) -> PanoramaSink* {
+    if (keep_in_memory) {
+      auto& sink = in_memory[pano.name];
+      sink = std::make_unique<CodedPanoramaSink>(o.writer.format);
+      return sink.get();
+    }
     ImageWriterOptions writer = o.writer;
     writer.attributes = pano.attributes;
     writer.metadata = pano.metadata;
@@ -226,9 +236,11 @@ StitchRun RunStitch(const StitchCliOptions& o, const StitchRunner& runner, std::
   StitchRun run;
   const std::shared_ptr<ProgressPrinter> printer = MakeProgressPrinter(o, log);
   StitchProgress progress;
-  if (printer != nullptr) {
-    progress = [printer](const std::string& stage, int done, int total) {
-      printer->Report(stage, done, total);
+  const StitchProgress extra = hooks != nullptr ? hooks->progress : StitchProgress();
+  if (printer != nullptr || extra) {
+    progress = [printer, extra](const std::string& stage, int done, int total) {
+      if (printer != nullptr) printer->Report(stage, done, total);
+      return extra(stage, done, total);
     };
   }
   run.result = runner(progress, factory);
@@ -242,6 +254,11 @@ StitchRun RunStitch(const StitchCliOptions& o, const StitchRunner& runner, std::
     if (!pano.rendered) {
       if (!o.quiet) log << "convexstitch: panorama not rendered: " << pano.status_message << '\n';
       if (pano.composed.status == Status::kIoError) run.code = kExitIo;
+      continue;
+    }
+    if (keep_in_memory) {
+      const auto kept = in_memory.find(pano.name);
+      if (kept != in_memory.end()) hooks->panoramas.push_back(std::move(kept->second));
       continue;
     }
     std::string finish_error;
@@ -320,32 +337,57 @@ std::optional<JobFailure> PrepareJob(const StitchCliOptions& o,
 
 }  // namespace
 
-int StitchJob(const StitchCliOptions& o, std::ostream& log, std::string* summary) {
+int StitchJob(const StitchCliOptions& o,
+              std::ostream& log,
+              std::string* summary,
+              StitchJobHooks* hooks) {
   const RunOutputs outputs(o.output, ReportFile(o));
   std::vector<std::string> images;
   StitchOptions stitch_options = o.stitch;
   stitch_options.align_only = o.align_only;
   stitch_options.num_threads = ResolveThreads(o.stitch.num_threads);
-  if (const auto failure = PrepareJob(o, outputs, &images, &stitch_options)) {
+  const bool views = hooks != nullptr && !hooks->views.empty();
+  const bool in_memory = hooks != nullptr && o.output.empty();
+  std::optional<JobFailure> failure;
+  if (views || in_memory) {
+    // The checks of PrepareJob that apply: no files to collect for views, no output file to
+    // probe when the panoramas stay in memory.
+    failure = CheckReportPath(o);
+    if (!failure && !views) failure = CollectJobInputs(o, outputs, &images, &stitch_options);
+    if (!failure && !in_memory && !o.align_only) failure = CheckOutputFile(o);
+  } else {
+    failure = PrepareJob(o, outputs, &images, &stitch_options);
+  }
+  if (failure) {
     *summary = failure->why;
     log << "convexstitch: " << failure->why << '\n';
+    if (hooks != nullptr) {
+      hooks->status = failure->code == kExitIo ? Status::kIoError : Status::kInvalidInput;
+      hooks->message = failure->why;
+    }
     return failure->code;
   }
   // A run killed with SIGKILL cannot remove its temporaries: the next run on the same output
   // does, for the processes that are gone.
-  const int stale = outputs.RemoveStaleTemporaries();
+  const int stale = o.output.empty() ? 0 : outputs.RemoveStaleTemporaries();
   if (stale > 0 && !o.quiet) {
     log << "convexstitch: removed " << stale << " temporary file(s) of an earlier run that "
         << "did not finish\n";
   }
   const StitchRunner stitch = [&](const StitchProgress& progress, const StitchSinkFactory& sinks) {
+    if (views) return Stitch(hooks->views, stitch_options, progress, sinks);
     return Stitch(images, stitch_options, progress, sinks);
   };
-  StitchRun run = RunStitch(o, stitch, log);
+  StitchRun run = RunStitch(o, stitch, log, hooks);
   LogWarnings(o, run.result, log);
   if (!WriteReport(o, run, log)) run.code = kExitIo;
   if (!WriteProject(o, run, stitch_options, log)) run.code = kExitIo;
   *summary = Summarize(run);
+  if (hooks != nullptr) {
+    hooks->status = run.result.status;
+    hooks->message = run.result.message;
+    hooks->report = ReportJson(run.result, run.written);
+  }
   return run.code;
 }
 

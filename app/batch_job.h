@@ -1,0 +1,58 @@
+// The pieces of `convexstitch batch`, shared by the CLI (batch_command.cc) and the Python
+// package (python/convexstitch_ext.cc, whose batch runs one folder per Dask task): parse the
+// options, prepare OUTDIR, find the folders, stitch one folder, write the summary. Every
+// folder's files come from StitchFolder alone, so any scheduler gives the same files.
+#pragma once
+
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "option_table.h"
+#include "stitch_options.h"
+
+namespace convexstitch::cli {
+
+CommandText BatchText();
+
+struct BatchOptions {
+  StitchCliOptions base;  // inputs = {ROOT}, output = OUTDIR.
+  int jobs = 1;
+  std::string format = "png";
+  const std::string& root() const { return base.inputs[0]; }
+  const std::string& outdir() const { return base.output; }
+};
+
+// Adds batch's rows (-o, --jobs, --format, the stitch options, ROOT) to `table`.
+void AddBatchOptions(OptionTable* table, BatchOptions* b);
+// Parses batch's arguments (without the command name); throws UsageError. *help: --help or
+// --version was given and printed (nothing else is done then).
+BatchOptions ParseBatch(const std::vector<std::string>& args, bool* help);
+
+// ROOT exists, OUTDIR is made, and the format takes every output option, before any folder is
+// stitched (see StitchJob). Returns the exit code of a failure, with *error saying why.
+std::optional<int> PrepareBatch(const BatchOptions& b, std::string* error);
+
+// The subfolders of ROOT with images, sorted by name (never OUTDIR).
+std::vector<std::string> FindFolders(const BatchOptions& b);
+
+struct FolderResult {
+  int code = 0;
+  std::string summary;
+  std::string log;
+  double seconds = 0.0;
+};
+
+// Stitches `folder` into OUTDIR/<name>.<format> with its report OUTDIR/<name>.json, quietly
+// (StitchJob); never throws (an internal error is a failed result).
+FolderResult StitchFolder(const BatchOptions& b, const std::string& folder);
+
+// Writes OUTDIR/summary.json for `results` (one per folder, in the order of `folders`) and, if
+// `table` is not null, the summary table; returns batch's exit code.
+int Summarize(const BatchOptions& b,
+              const std::vector<std::string>& folders,
+              const std::vector<FolderResult>& results,
+              std::ostream* table);
+
+}  // namespace convexstitch::cli

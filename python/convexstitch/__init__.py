@@ -1,0 +1,286 @@
+"""convexstitch: panoramas and plausible homographies (ConvexDLT) from Python.
+
+Three functions, with keyword options that mirror the command line's long options with
+underscores (``memory_budget=512`` is ``--memory-budget 512``); an unknown option or value raises
+ValueError naming the valid ones:
+
+- ``estimate_homography(src, dst, ...)``: a robust homography from (N, 2) point arrays;
+- ``stitch(inputs, output=None, progress=None, **options)``: a folder, paths or arrays -> panoramas;
+- ``batch(root, outdir, client=None, format="png", **options)``: every subfolder -> a panorama,
+  the same files as ``convexstitch batch``, one Dask task per folder with a ``client``.
+
+The C++ work runs without the GIL, so threads (and Dask's threaded workers) run in parallel.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Optional, Sequence
+
+import numpy as np
+
+from . import _convexstitch as _ext
+
+__version__ = _ext.__version__
+__all__ = [
+    "HomographyResult",
+    "StitchResult",
+    "batch",
+    "estimate_homography",
+    "read_image",
+    "stitch",
+]
+
+_DEFAULT_SEED = 0x5EEDC0DE  # kDefaultSeed (estimation/lo_ransac.h), the CLI's --seed default.
+
+
+@dataclass
+class HomographyResult:
+    """The homography command's result (docs/cli.md): ``H`` maps src to dst (x_dst ~ H x_src),
+    unit Frobenius norm with H[2, 2] >= 0; ``inliers`` has one flag per point."""
+
+    ok: bool
+    status: str
+    message: str
+    H: Optional[np.ndarray]
+    inliers: np.ndarray
+    num_inliers: int
+    rms_transfer_error_px: float
+    details: dict = field(default_factory=dict)  # The CLI's whole JSON object.
+
+
+@dataclass
+class StitchResult:
+    """``panoramas``: without ``output``, one (H, W, C) array per panorama (RGBA or grey + alpha,
+    of the output depth: uint8, uint16 or float32); with ``output``, the files written.
+    ``report`` is the report (the same content as the CLI's ``--report``)."""
+
+    ok: bool
+    status: str
+    message: str
+    exit_code: int
+    report: dict
+    panoramas: list
+    files: list
+    log: str = ""
+
+
+def read_image(path) -> np.ndarray:
+    """An image file's samples as an (H, W, C) array of the file's own type (uint8, uint16 or
+    float32), upright (EXIF orientation applied): what stitch() reads from that file."""
+    return _ext.read_image(os.fspath(path))
+
+
+def _points(name: str, value: Any) -> np.ndarray:
+    try:
+        array = np.asarray(value)
+    except Exception as e:  # e.g. ragged lists
+        raise ValueError(f"{name}: not an array of points: {e}") from None
+    if array.dtype.kind not in "fiu":
+        raise ValueError(f"{name}: dtype must be a real number type, got {array.dtype}")
+    if array.ndim != 2 or array.shape[1] != 2:
+        raise ValueError(f"{name}: shape must be (N, 2), got {array.shape}")
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    if not np.all(np.isfinite(array)):
+        bad = int(np.argwhere(~np.isfinite(array))[0][0])
+        raise ValueError(f"{name}: point {bad} is not finite (NaN or infinity)")
+    return array
+
+
+def estimate_homography(
+    src,
+    dst,
+    *,
+    robust: str = "mestimator",
+    solver: str = "convexdlt-minrect",
+    threshold: float = 5.0,
+    seed: int = _DEFAULT_SEED,
+    image_size: Optional[Sequence[int]] = None,
+) -> HomographyResult:
+    """Robust homography x_dst ~ H x_src from (N, 2) arrays, as ``convexstitch homography``.
+
+    ``robust``: mestimator | lo-ransac | none; ``solver``: dlt | convexdlt-bbox |
+    convexdlt-minrect | convexdlt-minquad; ``threshold``: inlier threshold in pixels;
+    ``image_size``: (width, height) of the src image, which enables the frame guard."""
+    src_points = _points("src", src)
+    dst_points = _points("dst", dst)
+    if src_points.shape[0] != dst_points.shape[0]:
+        raise ValueError(
+            f"src and dst must have the same number of points "
+            f"({src_points.shape[0]} and {dst_points.shape[0]})"
+        )
+    args = ["--robust", str(robust), "--solver", str(solver), "--threshold", repr(float(threshold)),
+            "--seed", str(int(seed))]
+    if image_size is not None:
+        try:
+            width, height = (int(v) for v in image_size)
+        except Exception:
+            raise ValueError(f"image_size must be (width, height), got {image_size!r}") from None
+        args += ["--image-size", f"{width}x{height}"]
+    out = json.loads(_ext.estimate_homography(src_points, dst_points, args))
+    n = src_points.shape[0]
+    H = np.array(out["H"], dtype=np.float64) if "H" in out else None
+    if "inliers" in out:
+        inliers = np.array(out["inliers"], dtype=bool)
+    else:  # robust="none": every point is used.
+        inliers = np.full(n, H is not None, dtype=bool)
+    return HomographyResult(
+        ok=out["status"] == "ok",
+        status=out["status"],
+        message=out["message"],
+        H=H,
+        inliers=inliers,
+        num_inliers=int(out.get("num_inliers", int(inliers.sum()))),
+        rms_transfer_error_px=float(out.get("rms_transfer_error_px", float("nan"))),
+        details=out,
+    )
+
+
+def _option_table(names) -> dict:
+    return {name[2:].replace("-", "_"): takes_value for name, takes_value in names}
+
+
+_STITCH_OPTIONS = _option_table(_ext.stitch_option_names())
+_BATCH_OPTIONS = _option_table(_ext.batch_option_names())
+
+
+def _option_args(options: dict, table: dict, what: str) -> list:
+    """Keyword options -> the CLI's arguments (``memory_budget=512`` -> --memory-budget 512)."""
+    args = []
+    for key, value in options.items():
+        if key not in table:
+            valid = ", ".join(sorted(table))
+            raise ValueError(f"{what}: unknown option {key!r}; valid options: {valid}")
+        name = "--" + key.replace("_", "-")
+        if not table[key]:  # A flag.
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{what}: {key} is a flag: pass True or False, got {value!r}")
+            if value:
+                args.append(name)
+            continue
+        if value is None:
+            continue
+        if isinstance(value, bool):
+            raise ValueError(f"{what}: {key} takes a value, not {value!r}")
+        if isinstance(value, float):
+            value = repr(value)
+        args += [name, str(value)]
+    return args
+
+
+def _image_arrays(inputs) -> Optional[list]:
+    """The arrays of ``inputs`` if it is a list of arrays, None if it is a folder or paths."""
+    if isinstance(inputs, np.ndarray):
+        raise ValueError("inputs: pass a list of arrays (one per image), not one array")
+    if isinstance(inputs, (str, os.PathLike)):
+        return None
+    items = list(inputs)
+    for x in items:
+        if not isinstance(x, (str, os.PathLike, np.ndarray)):
+            raise ValueError(f"inputs: expected paths or numpy arrays, got {type(x).__name__}")
+    if items and all(isinstance(x, np.ndarray) for x in items):
+        return items
+    if any(isinstance(x, np.ndarray) for x in items):
+        raise ValueError("inputs: a list of arrays or a list of paths, not both")
+    return None
+
+
+def stitch(
+    inputs,
+    output: Optional[os.PathLike] = None,
+    *,
+    progress: Optional[Callable[[str, int, int], Optional[bool]]] = None,
+    **options,
+) -> StitchResult:
+    """Stitches ``inputs`` (a folder, a list of image paths, or a list of arrays: (H, W) grey,
+    (H, W, 3) RGB, (H, W, 4) RGBA; uint8, uint16 or float32; read in place, not copied).
+
+    With ``output`` the panoramas are written as ``convexstitch stitch -o output`` writes them;
+    without it they come back as arrays in ``.panoramas`` (RGBA, of the output ``depth``).
+    ``progress(stage, done, total)`` is called from the calling thread while stitching; returning
+    False cancels (status "cancelled", no file left). ``options``: the CLI's stitch options with
+    underscores (``model="auto"``, ``projection``, ``threads``, ``memory_budget``, ``blend``,
+    ``seed``, ``depth``, ...)."""
+    arrays = _image_arrays(inputs)
+    args = []
+    if arrays is None:
+        paths = [os.fspath(inputs)] if isinstance(inputs, (str, os.PathLike)) else [
+            os.fspath(p) for p in inputs
+        ]
+        if not paths:
+            raise ValueError("inputs: no images given")
+        args += paths
+    if output is not None:
+        args += ["-o", os.fspath(output)]
+    args += _option_args(options, _STITCH_OPTIONS, "stitch")
+    if progress is not None and not callable(progress):
+        raise ValueError("progress must be a callable progress(stage, done, total)")
+    code, status, message, report, panoramas, log = _ext.stitch(args, arrays or [], progress)
+    report_dict = json.loads(report) if report else {}
+    files = [p["output"] for p in report_dict.get("panoramas", []) if p.get("output")]
+    return StitchResult(
+        ok=status == "ok" and code == 0,
+        status=status,
+        message=message,
+        exit_code=code,
+        report=report_dict,
+        panoramas=list(panoramas) if output is None else files,
+        files=files,
+        log=log,
+    )
+
+
+def _batch_task(args: list, folder: str) -> dict:
+    """One folder of a batch (a Dask task): the CLI's per-folder job."""
+    return _ext.batch_folder(args, folder)
+
+
+def _failed_row(folder: str, error: BaseException) -> dict:
+    return {
+        "folder": os.path.basename(folder),
+        "exit_code": 1,
+        "ok": False,
+        "seconds": 0.0,
+        "summary": f"task failed: {type(error).__name__}: {error}",
+        "log": "",
+    }
+
+
+def batch(root, outdir, *, client=None, format: str = "png", **options) -> list:
+    """Stitches every subfolder of ``root`` with images into ``outdir/<name>.<format>`` and its
+    report ``outdir/<name>.json``, byte for byte as ``convexstitch batch`` does, then writes
+    ``outdir/summary.json``; returns the summary rows (dicts: folder, exit_code, ok, seconds,
+    summary, log), in folder order.
+
+    ``client``: a ``dask.distributed.Client``: one task per folder on its workers (paths must be
+    readable and writable by the workers: shared storage, docs/distributed.md); results are
+    gathered as they finish; a failing folder (or task) is a failed row, not an exception.
+    Without a client, ``jobs`` folders run at once on threads of this process (default 1)."""
+    args = [os.fspath(root), "-o", os.fspath(outdir), "--format", str(format)]
+    args += _option_args(options, _BATCH_OPTIONS, "batch")
+    folders = _ext.batch_prepare(args)
+    rows: dict = {}
+    if client is None:
+        jobs = max(1, int(options.get("jobs", 1)))
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            for folder, row in zip(folders, pool.map(lambda f: _batch_task(args, f), folders)):
+                rows[folder] = row
+    else:
+        from dask.distributed import as_completed
+
+        futures = {
+            client.submit(_batch_task, args, folder, pure=False, key=f"convexstitch-{os.path.basename(folder)}-{os.urandom(4).hex()}"): folder
+            for folder in folders
+        }
+        for future in as_completed(list(futures)):
+            folder = futures[future]
+            try:
+                rows[folder] = future.result()
+            except Exception as error:  # A worker lost, an import error on the worker...
+                rows[folder] = _failed_row(folder, error)
+    ordered = [rows[f] for f in folders]
+    _ext.batch_summarize(args, folders, ordered)
+    return ordered
