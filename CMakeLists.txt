@@ -2,6 +2,11 @@ cmake_minimum_required(VERSION 3.20)
 project(convexstitch VERSION 0.1.0 LANGUAGES CXX)
 
 # Options (documented in README.md and docs/architecture.md).
+# `pip install .` (scikit-build-core, which defines SKBUILD) builds only what the package needs,
+# unless the build folder is one with tests already (scripts/test.sh shares build/ with pip).
+if(DEFINED SKBUILD AND NOT DEFINED CACHE{BUILD_TESTING})
+  set(BUILD_TESTING OFF CACHE BOOL "Build the tests")
+endif()
 include(CTest)  # provides BUILD_TESTING (default ON)
 option(CONVEXSTITCH_BUILD_APP "Build the convexstitch command-line application" ON)
 # The Python extension (python/; pip install . sets it through pyproject.toml). It links the
