@@ -154,8 +154,11 @@ nb::object PanoramaArray(std::unique_ptr<CodedPanoramaSink> sink) {
 // ---------------------------------------------------------------------------------------
 // Progress: the Python callable, called with the GIL; False cancels, an exception cancels and
 // is raised again when Stitch returns.
+// The callable is borrowed (a handle, no reference count of its own): StitchPy's argument
+// keeps it alive, and the copies of this object that the job makes and destroys while the GIL
+// is released then touch no Python object.
 struct PythonProgress {
-  nb::object callable;
+  nb::handle callable;
   std::shared_ptr<std::exception_ptr> error = std::make_shared<std::exception_ptr>();
   bool operator()(const std::string& stage, int done, int total) const {
     nb::gil_scoped_acquire gil;

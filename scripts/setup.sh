@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package that convexstitch's build, tests and benchmarks need.
-# Safe to run twice: apt-get skips what is already installed. Run as root (or with sudo).
+# Installs every Debian 12 package that convexstitch's build, tests and benchmarks need, then
+# the virtual environment build-venv/ (gitignored) with the Python package's build and test
+# dependencies from PyPI (nanobind, scikit-build-core, numpy, dask[distributed], pytest).
+# Safe to run twice: apt-get and pip skip what is already installed. Run as root (or with sudo).
 set -euo pipefail
 
 packages=(
@@ -19,6 +21,8 @@ packages=(
   clang-format clang-tidy  # style checks
   clang-14 libfuzzer-14-dev libclang-rt-14-dev  # fuzz targets (scripts/fuzz.sh): libFuzzer, ASan
   python3 python3-matplotlib python3-numpy  # benchmark plots
+  python3-dev python3-venv  # the Python package (python/): headers, build-venv/
+  ccache                    # compiler cache (scripts/test.sh uses it when present)
 )
 
 SUDO=""
@@ -30,9 +34,25 @@ for p in "${packages[@]}"; do
 done
 if [ "${#missing[@]}" -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-echo "setup: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+# The Python package's environment: build-venv/ at the repository root.
+cd "$(dirname "$0")/.."
+venv=build-venv
+if [ ! -x "$venv/bin/python" ]; then
+  echo "setup: creating $venv"
+  python3 -m venv "$venv"
+fi
+python_deps=("nanobind>=2.0" "scikit-build-core>=0.10" "numpy>=1.21" "dask[distributed]>=2023.1"
+             "pytest>=7")
+if ! "$venv/bin/python" -c "import nanobind, scikit_build_core, numpy, dask.distributed, pytest" \
+    2>/dev/null; then
+  echo "setup: installing ${python_deps[*]} into $venv"
+  "$venv/bin/python" -m pip install -q --upgrade pip
+  "$venv/bin/python" -m pip install -q "${python_deps[@]}"
+fi

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds convexstitch and runs the whole test suite (the README's second Quick-start command).
-#   scripts/test.sh              Release build in build/, all tests (ctest).
+#   scripts/test.sh              Release build in build/, all tests (ctest), then the Python
+#                                package installed into build-venv/ and its tests (pytest).
 #   scripts/test.sh --sanitize   AddressSanitizer + UBSan build in build-sanitize/, library unit tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,7 +28,19 @@ if [ "${1:-}" = "--sanitize" ]; then
     ctest --test-dir "$build" --output-on-failure --timeout 900 -R "${truncated_png_tests}"
 else
   build=build
-  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  venv=build-venv  # Made by scripts/setup.sh.
+  launcher=()
+  if command -v ccache >/dev/null; then
+    launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  fi
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" \
+    -DCONVEXSTITCH_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PWD/$venv/bin/python"
   cmake --build "$build" -j "$(nproc)"
   ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900
+  # The Python package: `pip install .` into build-venv/ with the C++ build's folder as its
+  # build folder (the same configuration: pip compiles nothing that is built already), then
+  # its tests (tests/python), which compare against the CLI just built.
+  SKBUILD_BUILD_DIR="$build" CMAKE_GENERATOR=Ninja CMAKE_ARGS="${launcher[*]}" \
+    "$venv/bin/python" -m pip install -q --no-build-isolation .
+  CONVEXSTITCH_CLI="$PWD/$build/app/convexstitch" "$venv/bin/python" -m pytest -q tests/python
 fi
