@@ -142,7 +142,7 @@ if(CLANG_FORMAT_EXECUTABLE)
        ${PROJECT_SOURCE_DIR}/lib/*.cc ${PROJECT_SOURCE_DIR}/lib/*.h
        ${PROJECT_SOURCE_DIR}/app/*.cc ${PROJECT_SOURCE_DIR}/app/*.h
        ${PROJECT_SOURCE_DIR}/tests/*.cc ${PROJECT_SOURCE_DIR}/tests/*.h
-       ${PROJECT_SOURCE_DIR}/bench/*.cc)
+       ${PROJECT_SOURCE_DIR}/bench/*.cc ${PROJECT_SOURCE_DIR}/python/*.cc)
   add_test(NAME style/clang_format
            COMMAND ${CLANG_FORMAT_EXECUTABLE} --dry-run --Werror ${convexstitch_style_sources})
 endif()
