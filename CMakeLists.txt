@@ -2,8 +2,16 @@ cmake_minimum_required(VERSION 3.20)
 project(convexstitch VERSION 0.1.0 LANGUAGES CXX)
 
 # Options (documented in README.md and docs/architecture.md).
+# `pip install .` (scikit-build-core, which defines SKBUILD) builds only what the package needs,
+# unless the build folder is one with tests already (scripts/test.sh shares build/ with pip).
+if(DEFINED SKBUILD AND NOT DEFINED CACHE{BUILD_TESTING})
+  set(BUILD_TESTING OFF CACHE BOOL "Build the tests")
+endif()
 include(CTest)  # provides BUILD_TESTING (default ON)
 option(CONVEXSTITCH_BUILD_APP "Build the convexstitch command-line application" ON)
+# The Python extension (python/; pip install . sets it through pyproject.toml). It links the
+# CLI's jobs, so it needs CONVEXSTITCH_BUILD_APP.
+option(CONVEXSTITCH_BUILD_PYTHON "Build the Python extension (needs nanobind)" OFF)
 option(CONVEXSTITCH_BUILD_BENCH "Build the benchmarks in bench/ (needs Google Benchmark)" OFF)
 option(CONVEXSTITCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CONVEXSTITCH_WERROR "Treat compiler warnings as errors" OFF)
@@ -43,8 +51,11 @@ if(CONVEXSTITCH_FUZZ)
   add_subdirectory(tests/fuzz)
   return()
 endif()
-if(CONVEXSTITCH_BUILD_APP)
+if(CONVEXSTITCH_BUILD_APP OR CONVEXSTITCH_BUILD_PYTHON)
   add_subdirectory(app)
+endif()
+if(CONVEXSTITCH_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(BUILD_TESTING)
   add_subdirectory(tests)

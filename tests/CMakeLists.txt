@@ -62,6 +62,8 @@ convexstitch_add_test(NAME stitching_project_test MODULE stitching
   SOURCES stitching/project_test.cc)
 convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching
   SOURCES stitching/pipeline_test.cc)
+convexstitch_add_test(NAME stitching_pipeline_memory_test MODULE stitching
+  SOURCES stitching/pipeline_memory_test.cc)
 convexstitch_add_test(NAME stitching_hugin_test MODULE stitching
   SOURCES stitching/hugin_test.cc)
 # The pipeline's stages, each alone and called by hand in Stitch's order.
@@ -142,7 +144,7 @@ if(CLANG_FORMAT_EXECUTABLE)
        ${PROJECT_SOURCE_DIR}/lib/*.cc ${PROJECT_SOURCE_DIR}/lib/*.h
        ${PROJECT_SOURCE_DIR}/app/*.cc ${PROJECT_SOURCE_DIR}/app/*.h
        ${PROJECT_SOURCE_DIR}/tests/*.cc ${PROJECT_SOURCE_DIR}/tests/*.h
-       ${PROJECT_SOURCE_DIR}/bench/*.cc)
+       ${PROJECT_SOURCE_DIR}/bench/*.cc ${PROJECT_SOURCE_DIR}/python/*.cc)
   add_test(NAME style/clang_format
            COMMAND ${CLANG_FORMAT_EXECUTABLE} --dry-run --Werror ${convexstitch_style_sources})
 endif()
