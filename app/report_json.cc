@@ -129,6 +129,11 @@ Json PanoramaJson(const StitchPanorama& pano, const std::string& output) {
   pj["model"] = MotionModelToString(pano.alignment.model);
   pj["model_reason"] = pano.alignment.model_reason;
   pj["projection"] = ProjectionKindToString(pano.mapping.projection);
+  // Rotation model: per image of `images`, where its initial focal length came from.
+  pj["focal_sources"] = Json::array();
+  for (FocalSource source : pano.alignment.focal_sources) {
+    pj["focal_sources"].push_back(FocalSourceToString(source));
+  }
   pj["reference_image"] =
       pano.images.empty()
           ? -1

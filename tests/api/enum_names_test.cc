@@ -57,10 +57,15 @@ std::set<std::string> CheckRoundTrip(EnumNames<Enum> names, int count) {
 using Names = std::set<std::string>;
 
 TEST(EnumNames, Status) {
-  EXPECT_EQ(CheckRoundTrip<Status>({&StatusToString, &StatusFromString}, 10),
+  EXPECT_EQ(CheckRoundTrip<Status>({&StatusToString, &StatusFromString}, 11),
             (Names{"ok", "invalid_options", "invalid_input", "too_few_points",
                    "degenerate_configuration", "no_positive_eigenvalue", "no_consensus",
-                   "implausible_warp", "io_error", "not_converged"}));
+                   "implausible_warp", "io_error", "not_converged", "over_budget"}));
+}
+
+TEST(EnumNames, FocalSource) {
+  EXPECT_EQ(CheckRoundTrip<FocalSource>({&FocalSourceToString, &FocalSourceFromString}, 3),
+            (Names{"none", "homography", "default"}));
 }
 
 TEST(EnumNames, PixelFormat) {

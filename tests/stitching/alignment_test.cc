@@ -486,6 +486,113 @@ TEST(AlignAuto, PicksPlanarForPlanarScenes) {
   }
 }
 
+// Issue 16, item 2: two images of a camera turning about its centre, auto picks rotation and
+// recovers the focal. And when no pairwise homography gives a focal (here: the pair's H made
+// affine, which leaves the formulas undetermined, as noise can for a pure pan), the rotation
+// model starts from the default focal (w + h), which the bundle adjustment refines to the truth;
+// it used to fail ("no pairwise homography yields a valid focal length").
+TEST(AlignAuto, TwoImageSetsPickRotationAndRecoverTheFocal) {
+  for (int trial = 0; trial < 3; ++trial) {
+    const std::uint64_t seed = test::CaseSeed(4303, trial);
+    SCOPED_TRACE(test::SeedTrace(seed));
+    const Scene scene = MakeRotationScene(2, 25.0 + 5.0 * trial, 0.0, 2.0, kMatchesPerPair, seed);
+    ASSERT_EQ(scene.pairs.size(), 1u);
+    const AlignmentResult result = AlignImages(scene.sizes, scene.pairs);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.model, MotionModel::kRotation) << result.model_reason;
+    ASSERT_EQ(result.focal_sources.size(), 2u);
+    EXPECT_EQ(result.focal_sources[0], FocalSource::kHomography);
+    ExpectRotationTruth(scene, result);
+    EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
+
+    Scene affine = scene;
+    affine.pairs[0].H_b_from_a.row(2) << 0.0, 0.0, affine.pairs[0].H_b_from_a(2, 2);
+    const AlignmentResult from_default =
+        AlignImages(affine.sizes, affine.pairs, Requested(MotionModel::kRotation));
+    ASSERT_TRUE(from_default.ok()) << from_default.message;
+    ASSERT_EQ(from_default.focal_sources.size(), 2u);
+    EXPECT_EQ(from_default.focal_sources[0], FocalSource::kDefault);
+    ExpectRotationTruth(affine, from_default);
+    EXPECT_LT(from_default.rms_error_final_px, kMaxFinalRmsPx);
+    std::printf("[ reason   ] yaw %.0f deg: %s; from the default: focal %.1f px\n",
+                25.0 + 5.0 * trial, result.model_reason.c_str(), from_default.cameras[0].focal_px);
+  }
+}
+
+// A camera turning about its centre (yaw steps of `yaw_step_deg`, f = 800 px, 1000 x 700) whose
+// pixels are not those the rotation model assumes: principal point off the image centre by
+// `offset` and a skew `skew` (as a rolling shutter gives a panning camera). The planar model's
+// 8 dof per image absorb both exactly; the rotation model's 3 + 1 cannot.
+Scene MakeSkewedRotationScene(
+    int num_images, double yaw_step_deg, const Point2& offset, double skew, std::uint64_t seed) {
+  Rng rng(seed);
+  Scene scene;
+  scene.focal_px = 800.0;
+  const ImageSize size{1000, 700};
+  for (int i = 0; i < num_images; ++i) {
+    const double yaw = (i - num_images / 2) * yaw_step_deg * kDegToRad;
+    const double pitch = rng.Uniform(-1.0, 1.0) * kDegToRad;
+    scene.sizes.push_back(size);
+    scene.R_camera_from_world.push_back((Ry(yaw) * Rx(pitch)).transpose());
+  }
+  Eigen::Matrix3d K = Intrinsics(scene.focal_px, size);
+  K.topRightCorner<2, 1>() += offset;
+  K(0, 1) = skew * scene.focal_px;
+  auto transfer = [&scene, K](int i, int j, const Point2& x) -> std::optional<Point2> {
+    const Eigen::Vector3d d = scene.R_camera_from_world[j] *
+                              scene.R_camera_from_world[i].transpose() * K.inverse() *
+                              x.homogeneous();
+    if (d.z() <= 0.1) return std::nullopt;
+    return Point2((K * d).hnormalized());
+  };
+  MakePairs(&scene, transfer, kMatchesPerPair, DeriveSeed(seed, 1));
+  return scene;
+}
+
+// Issue 16, item 1: a wide rotating sweep whose pixels the planar model fits better (the RMS
+// test alone picks it: 1.02 px against 4.03 px) but whose planar canvas is 11.7 x the inputs'
+// area with a stretch of 6.8; the rotation model's error is small next to the image (<= 0.5 %
+// of the diagonal, 6.1 px), so auto picks rotation. Twice the offset (rotation RMS 7.7 px)
+// is beyond that and planar stays.
+TEST(AlignAuto, PrefersRotationWhenThePlanarCanvasIsStronglyDistorted) {
+  const std::uint64_t seed = test::CaseSeed(4304, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  // 5 images, 96 deg of yaw; principal point off by (40, 24) px, skew 0.03.
+  const Scene scene = MakeSkewedRotationScene(5, 24.0, Point2(40.0, 24.0), 0.03, seed);
+  const AlignmentResult planar =
+      AlignImages(scene.sizes, scene.pairs, Requested(MotionModel::kPlanar));
+  const AlignmentResult rotation =
+      AlignImages(scene.sizes, scene.pairs, Requested(MotionModel::kRotation));
+  ASSERT_TRUE(planar.ok() && rotation.ok()) << planar.message << rotation.message;
+  std::printf("[ rms      ] planar %.3f px, rotation %.3f px\n", planar.rms_error_final_px,
+              rotation.rms_error_final_px);
+  // The old rule's condition for planar holds, so this exercises the canvas test.
+  ASSERT_GT(rotation.rms_error_final_px, 1.5 * planar.rms_error_final_px + 0.5);
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.model, MotionModel::kRotation) << result.model_reason;
+  EXPECT_NE(result.model_reason.find("distorts strongly"), std::string::npos)
+      << result.model_reason;
+  std::printf("[ reason   ] %s\n", result.model_reason.c_str());
+  const AlignmentResult beyond = AlignImages(
+      scene.sizes, MakeSkewedRotationScene(5, 24.0, Point2(80.0, 48.0), 0.03, seed).pairs);
+  EXPECT_EQ(beyond.model, MotionModel::kPlanar) << beyond.model_reason;
+  // The alignment error stays within the acceptable RMS, and the camera is recovered up to
+  // the bias of the model mismatch (the principal point the model puts at the centre): focal
+  // within 10 %, rotations relative to the reference within 2 deg (of up to 48 deg).
+  EXPECT_LT(result.rms_error_final_px, 0.005 * std::hypot(1000.0, 700.0));
+  for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+    EXPECT_NEAR(result.cameras[i].focal_px, scene.focal_px, 0.1 * scene.focal_px);
+    const Eigen::Matrix3d relative_est =
+        result.cameras[i].R_camera_from_ref *
+        result.cameras[result.reference_image].R_camera_from_ref.transpose();
+    const Eigen::Matrix3d relative_true =
+        scene.R_camera_from_world[i] *
+        scene.R_camera_from_world[result.reference_image].transpose();
+    EXPECT_LT(AngleDeg(relative_est * relative_true.transpose()), 2.0) << "image " << i;
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // (d) Mappings.
 

@@ -255,6 +255,120 @@ TEST_F(PipelineTest, CanvasOverBudgetIsNotRendered) {
   ASSERT_EQ(result.panoramas.size(), 1u);
   EXPECT_FALSE(result.panoramas[0].rendered);
   EXPECT_NE(result.panoramas[0].status_message.find("budget"), std::string::npos);
+  // Issue 16: a budget status, not no_consensus; the other model was tried and both attempts
+  // are named; every image of the panorama says why it was left out.
+  EXPECT_EQ(result.status, Status::kOverBudget) << result.message;
+  EXPECT_NE(result.message.find("planar model"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find("then the rotation model"), std::string::npos) << result.message;
+  for (const StitchInputReport& in : result.inputs) {
+    EXPECT_FALSE(in.used);
+    EXPECT_NE(in.reason.find("was not rendered"), std::string::npos) << in.reason;
+    EXPECT_NE(in.reason.find("budget"), std::string::npos) << in.reason;
+  }
+}
+
+// Views of MakeRotationViews (480 x 360, principal point at the centre) cut out of views
+// rendered larger, at their top-left corner: the principal point is then `offset_px` (and
+// 0.75 of it vertically) right of and below the image centre, which the rotation model
+// assumes; the planar model's homographies absorb it.
+std::vector<Image> OffCentreRotationViews(
+    int num_views, double yaw_step_deg, int offset_px, std::uint64_t seed, double* focal_px) {
+  const int offset_y = offset_px * 3 / 4;
+  const test::RotationViews rendered = test::MakeRotationViews(
+      num_views, 480 + 2 * offset_px, 360 + 2 * offset_y, 60.0, yaw_step_deg, 1.0, seed);
+  *focal_px = rendered.focal_px;
+  std::vector<Image> views;
+  for (const Image& big : rendered.views) {
+    Image view = Image::Zeros(480, 360, big.channels, big.source_format);
+    for (int y = 0; y < 360; ++y) {
+      for (int x = 0; x < 480; ++x) {
+        for (int c = 0; c < big.channels; ++c) view.at(x, y, c) = big.at(x, y, c);
+      }
+    }
+    views.push_back(std::move(view));
+  }
+  return views;
+}
+
+// The spherical canvas of a yaw sweep: (span + hfov) f wide, about vfov f high.
+void ExpectSphericalCanvas(const StitchPanorama& pano,
+                           int num_views,
+                           double yaw_step_deg,
+                           double focal_px) {
+  // The off-centre principal point biases the focal by up to 6 %; the views' pitch jitter of
+  // +-1 deg adds up to 2 deg of height.
+  constexpr double kMaxCanvasRelativeError = 0.1;
+  const double pitch_slack_px = 2.0 * focal_px * M_PI / 180.0;
+  const double hfov = 2.0 * std::atan(240.0 / focal_px);
+  const double vfov = 2.0 * std::atan(180.0 / focal_px);
+  const double width = focal_px * ((num_views - 1) * yaw_step_deg * M_PI / 180.0 + hfov);
+  EXPECT_NEAR(pano.composed.canvas.width_px, width, kMaxCanvasRelativeError * width);
+  EXPECT_NEAR(pano.composed.canvas.height_px, focal_px * vfov,
+              kMaxCanvasRelativeError * focal_px * vfov + pitch_slack_px);
+}
+
+// Issue 16: rotating sets whose principal point is off the centre (the planar model fits them
+// better: cut-out views, as handheld photos' lenses are never quite centred), of 5 and 2
+// images, and one whose planar canvas is strongly distorted: auto picks rotation and renders,
+// with a canvas of the true sweep's size and an alignment error small next to the image.
+TEST_F(PipelineTest, RotatingSetsPickRotation) {
+  struct Case {
+    int num_views;
+    double yaw_step_deg;
+    int offset_px;
+    const char* reason;  // In the model reason.
+  };
+  // The third: the rotation RMS is over 1.5 x the planar one + 0.5 px, but the planar canvas
+  // is 2.35 x the inputs' area with a stretch of 2.72.
+  for (const Case& c :
+       {Case{5, 30.0, 12, "auto: rotation (RMS"}, Case{2, 30.0, 12, "auto: rotation (RMS"},
+        Case{5, 20.0, 48, "planar model distorts strongly"}}) {
+    const int num_views = c.num_views;
+    SCOPED_TRACE(std::to_string(num_views) + " views");
+    double focal_px = 0.0;
+    const std::vector<Image> views =
+        OffCentreRotationViews(num_views, c.yaw_step_deg, c.offset_px, 61, &focal_px);
+    const StitchResult result = Stitch(WriteViews(views));
+    ASSERT_TRUE(result.ok()) << result.message;
+    const StitchPanorama& pano = result.panoramas[0];
+    ASSERT_TRUE(pano.rendered) << pano.status_message;
+    EXPECT_EQ(pano.images.size(), static_cast<size_t>(num_views));
+    EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
+    EXPECT_NE(pano.alignment.model_reason.find(c.reason), std::string::npos)
+        << pano.alignment.model_reason;
+    EXPECT_LT(pano.alignment.rms_error_final_px, 0.005 * 600.0);
+    ExpectSphericalCanvas(pano, num_views, c.yaw_step_deg, focal_px);
+    std::printf("[ reason   ] %s; canvas %d x %d, RMS %.2f px\n",
+                pano.alignment.model_reason.c_str(), pano.composed.canvas.width_px,
+                pano.composed.canvas.height_px, pano.alignment.rms_error_final_px);
+  }
+}
+
+// Issue 16, item 1: when the model auto chooses cannot be rendered within the budget, the
+// other one is: a rotating set with a principal point far off the centre (rotation RMS beyond
+// 0.5 % of the diagonal, so auto picks planar) whose planar canvas (1498 x 621 px) exceeds
+// the budget that the rotation model's (about 970 x 370 px) fits.
+TEST_F(PipelineTest, FallsBackToTheOtherModelWhenTheCanvasExceedsTheBudget) {
+  double focal_px = 0.0;
+  const std::vector<Image> views = OffCentreRotationViews(5, 30.0, 48, 62, &focal_px);
+  StitchOptions options;
+  options.max_megapixels = 0.7;
+  const StitchResult result = Stitch(WriteViews(views), options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  const StitchPanorama& pano = result.panoramas[0];
+  ASSERT_TRUE(pano.rendered) << pano.status_message;
+  // Three consecutive views overlap enough to be matched (the cut-outs narrow the overlaps).
+  ASSERT_EQ(pano.images.size(), 3u);
+  EXPECT_EQ(pano.images[2] - pano.images[0], 2);
+  EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
+  EXPECT_NE(pano.alignment.model_reason.find("because the planar model cannot be rendered"),
+            std::string::npos)
+      << pano.alignment.model_reason;
+  EXPECT_NE(pano.alignment.model_reason.find("budget"), std::string::npos);
+  ExpectSphericalCanvas(pano, 3, 30.0, focal_px);
+  std::printf("[ reason   ] %s; canvas %d x %d, RMS %.2f px\n", pano.alignment.model_reason.c_str(),
+              pano.composed.canvas.width_px, pano.composed.canvas.height_px,
+              pano.alignment.rms_error_final_px);
 }
 
 TEST_F(PipelineTest, FeatureMasksLimitDetectionAndBadMasksLeaveTheirImageOut) {

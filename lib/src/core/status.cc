@@ -26,6 +26,8 @@ std::string_view StatusToString(Status status) {
       return "io_error";
     case Status::kNotConverged:
       return "not_converged";
+    case Status::kOverBudget:
+      return "over_budget";
   }
   return "unknown";
 }
@@ -35,7 +37,7 @@ bool StatusFromString(std::string_view name, Status* status) {
       name,
       {Status::kOk, Status::kInvalidOptions, Status::kInvalidInput, Status::kTooFewPoints,
        Status::kDegenerateConfiguration, Status::kNoPositiveEigenvalue, Status::kNoConsensus,
-       Status::kImplausibleWarp, Status::kIoError, Status::kNotConverged},
+       Status::kImplausibleWarp, Status::kIoError, Status::kNotConverged, Status::kOverBudget},
       &StatusToString, status);
 }
 

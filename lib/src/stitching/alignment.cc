@@ -43,6 +43,23 @@ constexpr double kAutoMaxFocalSpread = 2.0;
 // camera translating over a plane, extreme telephoto) is no evidence of rotation: planar. A
 // rotation of theta gives s tan(theta) / f, e.g. 0.2 for 18 deg at f = 800 px, s = 500 px.
 constexpr double kAutoMinPerspective = 0.01;
+// Planar distortion (the auto choice weighs what the planar model does to the canvas): the
+// planar canvas (the bounding box of every image's warped border) over the summed input
+// areas, and the largest anisotropic stretch (ratio of the singular values of the warp's
+// Jacobian) at any image's corners. A rotating camera seen through the plane projection gives
+// a canvas of 2x the inputs and a stretch of 2 at about 60 deg off the reference's axis; a
+// mosaic of a plane with moderate perspective stays near 1. Beyond either limit the planar
+// model "distorts strongly" (issue 16: a 54906 x 19604 canvas for six 10 MP photos, bow-ties
+// and wedges of 3-4 times the rotation model's canvas).
+constexpr double kAutoMaxPlanarAreaRatio = 2.0;
+constexpr double kAutoMaxPlanarStretch = 2.5;
+// When the planar model distorts strongly, the rotation model is still preferred if its RMS
+// is acceptable: at most this fraction of the median image diagonal (10 MP: about 23 px;
+// 320 x 240: 2 px): small next to the image, whatever the planar model's extra freedom absorbs
+// (moving objects, lens distortion).
+constexpr double kAutoAcceptableRmsFraction = 0.005;
+// Border samples per image side for the planar canvas.
+constexpr int kDistortionSamplesPerSide = 8;
 // Homogeneous depths below this are treated as infinity.
 constexpr double kMinDepth = 1e-12;
 // Wave correction is skipped when the camera x axes do not span a plane (their moment's
@@ -397,6 +414,8 @@ ceres::LossFunction* MakeLoss(double loss_scale_px) {
 // ---------------------------------------------------------------------------------------
 // The two models.
 
+double Median(std::vector<double> values);
+
 struct ModelFit {
   Status status = Status::kOk;
   std::string message;
@@ -406,7 +425,75 @@ struct ModelFit {
   int iterations = 0;
   WaveCorrection wave_correction_applied = WaveCorrection::kNone;
   double median_focal_px = 0.0;
+  FocalSource focal_source = FocalSource::kNone;  // Rotation: where the initial focal came from.
 };
+
+// What the planar model does to the canvas (kAutoMaxPlanarAreaRatio, kAutoMaxPlanarStretch).
+struct PlanarDistortion {
+  bool bounded = true;      // Every image's border stays in front of the reference plane.
+  double area_ratio = 0.0;  // Canvas bounding box / summed input areas.
+  double max_stretch = 1.0;
+  bool Strong() const {
+    return !bounded || area_ratio > kAutoMaxPlanarAreaRatio || max_stretch > kAutoMaxPlanarStretch;
+  }
+};
+
+// The Jacobian of x -> pi(H x) at x: its singular values' ratio (>= 1), infinity at the
+// horizon.
+double AnisotropicStretch(const Eigen::Matrix3d& H, const Point2& x) {
+  const Eigen::Vector3d q = H * x.homogeneous();
+  if (!(q.z() > kMinDepth * H.norm())) return std::numeric_limits<double>::infinity();
+  Eigen::Matrix2d J;
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 2; ++c) J(r, c) = (H(r, c) * q.z() - q(r) * H(2, c)) / (q.z() * q.z());
+  }
+  const Eigen::Vector2d sv = Eigen::JacobiSVD<Eigen::Matrix2d>(J).singularValues();
+  if (!(sv(1) > 0.0)) return std::numeric_limits<double>::infinity();
+  return sv(0) / sv(1);
+}
+
+PlanarDistortion MeasurePlanarDistortion(const std::vector<ImageCamera>& cameras,
+                                         const std::vector<ImageSize>& sizes) {
+  PlanarDistortion d;
+  double input_area = 0.0;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    const Eigen::Matrix3d& H = cameras[i].H_ref_from_image;
+    const double w = sizes[i].width_px, h = sizes[i].height_px;
+    input_area += w * h;
+    const std::array<Point2, 4> corners = {Point2(0, 0), Point2(w, 0), Point2(w, h), Point2(0, h)};
+    for (int side = 0; side < 4; ++side) {
+      const Point2& a = corners[side];
+      const Point2& b = corners[(side + 1) % 4];
+      d.max_stretch = std::max(d.max_stretch, AnisotropicStretch(H, a));
+      for (int k = 0; k < kDistortionSamplesPerSide; ++k) {
+        const Point2 x = a + (b - a) * (static_cast<double>(k) / kDistortionSamplesPerSide);
+        const Eigen::Vector3d q = H * x.homogeneous();
+        if (!(q.z() > kMinDepth * H.norm())) {
+          d.bounded = false;
+          continue;
+        }
+        const Eigen::Vector2d p = q.hnormalized();
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    }
+  }
+  if (d.bounded && input_area > 0.0) {
+    d.area_ratio = (hi.x() - lo.x()) * (hi.y() - lo.y()) / input_area;
+  }
+  if (!std::isfinite(d.area_ratio)) d.bounded = false;
+  if (!std::isfinite(d.max_stretch)) d.bounded = false;
+  return d;
+}
+
+double MedianDiagonalPx(const std::vector<ImageSize>& sizes) {
+  std::vector<double> diagonals;
+  for (const ImageSize& size : sizes)
+    diagonals.push_back(std::hypot(size.width_px, size.height_px));
+  return Median(diagonals);
+}
 
 // Scales H so that the image centre has homogeneous depth +1 (see camera.h).
 bool NormalizeDepthAtCentre(const Point2& centre, Eigen::Matrix3d* H) {
@@ -683,10 +770,16 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
       focals.push_back(std::sqrt(f_a * f_b));
     }
   }
+  // No pairwise homography gives a focal length (e.g. a pure pan, where h31 h32 ~ 0 leaves
+  // the formulas undetermined, common with two images): the default of OpenCV's
+  // HomographyBasedEstimator, the mean of width + height over the images (a horizontal field
+  // of view of about 53 deg for 4:3 images), which the bundle adjustment then refines.
+  fit.focal_source = FocalSource::kHomography;
   if (focals.empty()) {
-    fit.status = Status::kDegenerateConfiguration;
-    fit.message = "rotation: no pairwise homography yields a valid focal length";
-    return fit;
+    double sum = 0.0;
+    for (const ImageSize& size : sizes) sum += size.width_px + size.height_px;
+    focals.push_back(sum / n);
+    fit.focal_source = FocalSource::kDefault;
   }
   const double f0 = Median(focals);
   for (ImageCamera& c : fit.cameras) c.focal_px = f0;
@@ -766,15 +859,31 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
 }
 
 // Why the rotation fit is not acceptable in auto mode, or nullopt if it is.
+// *distorted is set when the rotation model is preferred only because the planar model
+// distorts strongly.
 std::optional<std::string> RotationRejection(const ModelFit& rotation,
                                              const ModelFit& planar,
                                              const std::vector<ImageSize>& sizes,
-                                             const std::vector<PairMatches>& pairs) {
+                                             const std::vector<PairMatches>& pairs,
+                                             std::optional<PlanarDistortion>* distorted) {
   if (rotation.status != Status::kOk) return "the rotation model failed (" + rotation.message + ")";
   const double limit = kAutoRmsRatio * planar.rms_final_px + kAutoRmsSlackPx;
   if (!(rotation.rms_final_px <= limit)) {
-    return Format("rotation RMS %.3g px > %.3g x planar RMS %.3g px + %.3g px",
-                  rotation.rms_final_px, kAutoRmsRatio, planar.rms_final_px, kAutoRmsSlackPx);
+    // The planar model's extra freedom explains the matches better; it wins unless it distorts
+    // the canvas strongly while the rotation model's error is still small next to the images.
+    const double acceptable_px = kAutoAcceptableRmsFraction * MedianDiagonalPx(sizes);
+    const PlanarDistortion distortion = MeasurePlanarDistortion(planar.cameras, sizes);
+    if (!distortion.Strong() || !(rotation.rms_final_px <= acceptable_px)) {
+      return Format("rotation RMS %.3g px > %.3g x planar RMS %.3g px + %.3g px",
+                    rotation.rms_final_px, kAutoRmsRatio, planar.rms_final_px, kAutoRmsSlackPx) +
+             (distortion.Strong()
+                  ? Format(" and > %.3g px (%.3g %% of the image diagonal)", acceptable_px,
+                           100.0 * kAutoAcceptableRmsFraction)
+                  : Format(", and the planar canvas is not distorted (%.3g x the input area, "
+                           "stretch %.3g)",
+                           distortion.area_ratio, distortion.max_stretch));
+    }
+    *distorted = distortion;
   }
   const double median = rotation.median_focal_px;
   for (size_t i = 0; i < rotation.cameras.size(); ++i) {
@@ -904,6 +1013,7 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   if (run_rotation) rotation = FitRotation(image_sizes, pairs, graph, options, progress);
 
   const ModelFit* chosen = nullptr;
+  std::optional<PlanarDistortion> distorted;
   if (!options.auto_model) {
     result.model = options.model;
     result.model_reason = "requested";
@@ -915,10 +1025,24 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
     result.model_reason = "auto: the planar model failed (" + planar.message + ")";
     chosen = &rotation;
   } else if (std::optional<std::string> rejection =
-                 RotationRejection(rotation, planar, image_sizes, pairs)) {
+                 RotationRejection(rotation, planar, image_sizes, pairs, &distorted)) {
     result.model = MotionModel::kPlanar;
     result.model_reason = "auto: planar, because " + *rejection;
     chosen = &planar;
+  } else if (distorted) {
+    result.model = MotionModel::kRotation;
+    result.model_reason =
+        (distorted->bounded
+             ? Format("auto: rotation, because the planar model distorts strongly (canvas "
+                      "%.3g x the input area, stretch %.3g)",
+                      distorted->area_ratio, distorted->max_stretch)
+             : std::string("auto: rotation, because the planar model sends an image beyond "
+                           "the horizon")) +
+        Format(" and the rotation RMS %.3g px is acceptable (<= %.3g px; planar RMS %.3g px, ",
+               rotation.rms_final_px, kAutoAcceptableRmsFraction * MedianDiagonalPx(image_sizes),
+               planar.rms_final_px) +
+        Format("median focal %.4g px)", rotation.median_focal_px);
+    chosen = &rotation;
   } else {
     result.model = MotionModel::kRotation;
     result.model_reason =
@@ -933,7 +1057,28 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   result.rms_error_final_px = chosen->rms_final_px;
   result.iterations = chosen->iterations;
   result.wave_correction_applied = chosen->wave_correction_applied;
+  if (result.model == MotionModel::kRotation) {
+    result.focal_sources.assign(result.cameras.size(), chosen->focal_source);
+  }
   return result;
+}
+
+std::string_view FocalSourceToString(FocalSource source) {
+  switch (source) {
+    case FocalSource::kNone:
+      return "none";
+    case FocalSource::kHomography:
+      return "homography";
+    case FocalSource::kDefault:
+      return "default";
+  }
+  return "unknown";
+}
+
+bool FocalSourceFromString(std::string_view name, FocalSource* source) {
+  return internal::EnumFromName(
+      name, {FocalSource::kNone, FocalSource::kHomography, FocalSource::kDefault},
+      &FocalSourceToString, source);
 }
 
 bool WaveCorrectionFromString(std::string_view name, WaveCorrection* kind) {

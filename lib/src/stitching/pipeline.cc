@@ -69,23 +69,22 @@ void ReportInputs(const LoadResult& load, StitchResult* result) {
   }
 }
 
-// Component `c`: aligned (the guard's drops and the timings go to *result), its metadata, and
-// planned.
-PanoramaAlignment AlignComponent(std::size_t c,
-                                 const std::vector<int>& component,
-                                 const LoadResult& load,
-                                 const MatchPairsResult& matched,
-                                 const StitchStageOptions& stages,
-                                 const StitchProgress& progress,
-                                 StitchResult* result) {
+// One alignment of component `c` with `options`, its metadata, and planned; the guard's drops
+// in *dropped.
+PanoramaAlignment AlignAndPlan(std::size_t c,
+                               const std::vector<int>& component,
+                               const LoadResult& load,
+                               const MatchPairsResult& matched,
+                               const AlignmentOptions& options,
+                               const PlanPanoramaOptions& plan,
+                               const StitchProgress& progress,
+                               std::vector<InputRejection>* dropped,
+                               StitchResult* result) {
   PanoramaAlignment pano;
   if (c > 0) pano.name = std::string(".").append(std::to_string(c));  // "" for the first.
-  AlignPanoramaResult aligned =
-      AlignPanorama(component, load.Sizes(), matched, stages.alignment, progress);
+  AlignPanoramaResult aligned = AlignPanorama(component, load.Sizes(), matched, options, progress);
   for (double seconds : aligned.attempt_seconds) result->timings.push_back({"align", seconds});
-  for (const InputRejection& drop : aligned.dropped) {
-    result->inputs[drop.image].reason = drop.reason;
-  }
+  *dropped = aligned.dropped;
   pano.images = aligned.images;
   pano.alignment = std::move(aligned.alignment);
   if (!pano.images.empty()) {
@@ -93,15 +92,62 @@ PanoramaAlignment AlignComponent(std::size_t c,
   }
   if (!aligned.ok()) {
     pano.status_message = aligned.message;
+    pano.plan_status = Status::kNoConsensus;
     return pano;
   }
   std::vector<ImageSize> sizes;
   for (int i : pano.images) sizes.push_back(load.inputs[i].size);
-  PlanPanoramaResult planned = PlanPanorama(pano.alignment, sizes, stages.plan);
+  PlanPanoramaResult planned = PlanPanorama(pano.alignment, sizes, plan);
   pano.mapping = std::move(planned.mapping);
   pano.canvas = planned.canvas;
   pano.planned = planned.ok;
   pano.status_message = planned.message;
+  pano.plan_status = planned.status;
+  return pano;
+}
+
+MotionModel OtherModel(MotionModel model) {
+  return model == MotionModel::kPlanar ? MotionModel::kRotation : MotionModel::kPlanar;
+}
+
+// Component `c`: aligned (the guard's drops and the timings go to *result), its metadata, and
+// planned. With the automatic model, a panorama that cannot be planned with the model chosen
+// (a canvas over the budget, an alignment the guard left too few images of) is aligned again
+// with the other model; only when that fails too is it not planned, with both attempts in
+// status_message.
+PanoramaAlignment AlignComponent(std::size_t c,
+                                 const std::vector<int>& component,
+                                 const LoadResult& load,
+                                 const MatchPairsResult& matched,
+                                 const StitchStageOptions& stages,
+                                 const StitchProgress& progress,
+                                 StitchResult* result) {
+  std::vector<InputRejection> dropped;
+  PanoramaAlignment pano = AlignAndPlan(c, component, load, matched, stages.alignment, stages.plan,
+                                        progress, &dropped, result);
+  if (!pano.planned && stages.alignment.auto_model) {
+    const MotionModel first = pano.alignment.model;
+    AlignmentOptions other = stages.alignment;
+    other.auto_model = false;
+    other.model = OtherModel(first);
+    std::vector<InputRejection> other_dropped;
+    PanoramaAlignment second = AlignAndPlan(c, component, load, matched, other, stages.plan,
+                                            progress, &other_dropped, result);
+    const std::string first_name(MotionModelToString(first));
+    const std::string second_name(MotionModelToString(other.model));
+    if (second.planned) {
+      second.alignment.model_reason = "auto: " + second_name + ", because the " + first_name +
+                                      " model cannot be rendered (" + pano.status_message + "; " +
+                                      pano.alignment.model_reason + ")";
+      pano = std::move(second);
+      dropped = std::move(other_dropped);
+    } else {
+      pano.status_message = first_name + " model (" + pano.alignment.model_reason +
+                            "): " + pano.status_message + "; then the " + second_name +
+                            " model: " + second.status_message;
+    }
+  }
+  for (const InputRejection& drop : dropped) result->inputs[drop.image].reason = drop.reason;
   return pano;
 }
 
@@ -190,7 +236,21 @@ StitchResult Finish(StitchResult result, Status status, std::string message) {
   return result;
 }
 
-// Ok if a panorama was rendered (with align_only: planned), else why the first one was not.
+// The images of a panorama that was not rendered get its status message as their reason
+// (unless they have one already, e.g. the guard's).
+void ReportNotRendered(const StitchPanorama& pano, StitchResult* result) {
+  if (pano.rendered) return;
+  for (int i : pano.images) {
+    StitchInputReport& in = result->inputs[i];
+    if (in.reason.empty()) {
+      in.reason = "its panorama" + (pano.name.empty() ? std::string() : " " + pano.name) +
+                  " was not rendered: " + pano.status_message;
+    }
+  }
+}
+
+// Ok if a panorama was rendered (with align_only: planned), else why the first one was not:
+// kOverBudget if its canvas exceeds the budget (with every model tried), else kNoConsensus.
 StitchResult FinishRendered(StitchResult result, bool align_only = false) {
   if (align_only &&
       std::any_of(result.alignment.panoramas.begin(), result.alignment.panoramas.end(),
@@ -202,7 +262,11 @@ StitchResult FinishRendered(StitchResult result, bool align_only = false) {
     return Finish(std::move(result), Status::kOk, "ok");
   }
   const std::string first = result.panoramas.front().status_message;
-  return Finish(std::move(result), Status::kNoConsensus, "no panorama could be rendered: " + first);
+  const Status status = result.alignment.panoramas.empty()
+                            ? Status::kNoConsensus
+                            : result.alignment.panoramas.front().plan_status;
+  return Finish(std::move(result), status == Status::kOverBudget ? status : Status::kNoConsensus,
+                "no panorama could be rendered: " + first);
 }
 
 // Stitch's preconditions.
@@ -340,6 +404,7 @@ StitchResult Stitch(const std::vector<std::string>& image_paths,
       ComposeComponent(c, count, aligned, load, stages.compose, pool, progress, sinks, &pano,
                        &result);
     }
+    ReportNotRendered(pano, &result);
     result.panoramas.push_back(std::move(pano));
   }
   return FinishRendered(std::move(result), options.align_only);
@@ -385,6 +450,7 @@ StitchResult ComposeAlignment(const StitchAlignment& alignment,
       ComposeComponent(c, count, aligned, load, stages.compose, pool, progress, sinks, &pano,
                        &result);
     }
+    ReportNotRendered(pano, &result);
     result.alignment.panoramas.push_back(std::move(aligned));
     result.panoramas.push_back(std::move(pano));
   }

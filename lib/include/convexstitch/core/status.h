@@ -23,6 +23,7 @@ enum class Status {
   kImplausibleWarp,          // The guard rejected the model (non-convex, flipped, cheirality).
   kIoError,                  // File could not be read or written.
   kNotConverged,             // An iterative method did not converge.
+  kOverBudget,               // A result exceeds its size budget (a canvas over max_megapixels).
 };
 
 // Stable lower_snake_case name, used in JSON output ("ok", "too_few_points", ...).

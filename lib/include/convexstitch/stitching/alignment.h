@@ -45,6 +45,17 @@ std::string_view WaveCorrectionToString(WaveCorrection kind);  // "none", "horiz
 // Parses the names above; returns false for anything else.
 bool WaveCorrectionFromString(std::string_view name, WaveCorrection* kind);
 
+// Where the rotation model's initial focal length of an image came from (the bundle
+// adjustment refines it):
+//   kNone:       not the rotation model.
+//   kHomography: the median of the pairwise homographies' focal lengths.
+//   kDefault:    no homography gave one: the mean of width + height over the images
+//                (OpenCV's HomographyBasedEstimator default).
+enum class FocalSource { kNone, kHomography, kDefault };
+std::string_view FocalSourceToString(FocalSource source);  // "none", "homography", "default"
+// Parses the names above; returns false for anything else.
+bool FocalSourceFromString(std::string_view name, FocalSource* source);
+
 struct AlignmentOptions {
   // kPlanar, kRotation, or (auto = true) both, choosing per component (see AlignmentResult).
   bool auto_model = true;
@@ -78,6 +89,8 @@ struct AlignmentResult {
   int iterations = 0;  // Bundle adjustment steps (accepted or rejected) of the chosen model.
   // Rotation model: the wave correction actually applied (kAuto resolved; kNone if skipped).
   WaveCorrection wave_correction_applied = WaveCorrection::kNone;
+  // Rotation model: per camera, where its initial focal length came from; empty for planar.
+  std::vector<FocalSource> focal_sources;
   bool ok() const { return status == Status::kOk; }
 };
 
@@ -94,8 +107,9 @@ struct AlignmentResult {
 //
 // Rotation: focal lengths from each pairwise homography after shifting the principal points to
 // the image centres (Szeliski & Shum 1997, as OpenCV's focalsFromHomography), their median
-// over the pairs as the initial focal of every image; rotations R_b_from_a = the nearest
-// rotation to K_b^-1 H_b_from_a K_a, chained over the tree; bundle adjustment of one focal
+// over the pairs as the initial focal of every image (when no pair gives one, e.g. two images
+// of a pure pan: the mean of width + height, FocalSource::kDefault); rotations R_b_from_a = the
+// nearest rotation to K_b^-1 H_b_from_a K_a, chained over the tree; bundle adjustment of one focal
 // and one rotation (angle-axis) per image (reference rotation fixed, principal points at the
 // image centres) on the same symmetric transfer error in pixels, i.e. the reprojection
 // x_b vs K_b R_b R_a^T K_a^-1 x_a (like OpenCV's BundleAdjusterReproj rather than its ray
@@ -107,7 +121,10 @@ struct AlignmentResult {
 // errors are over ALL inliers.
 //
 // Auto: both models; the rotation model is chosen if it succeeded, its final RMS <= 1.5 x the
-// planar one + 0.5 px, every focal is within a factor 2 of the median focal, and at least one
+// planar one + 0.5 px -- or, when the planar model distorts the canvas strongly (its bounding
+// box over 2 x the summed input areas, an anisotropic stretch over 2.5 at an image corner, or
+// an image beyond the horizon), <= 0.5 % of the median image diagonal --, every focal is
+// within a factor 2 of the median focal, and at least one
 // pairwise homography has perspective (its homogeneous depth varies by >= 1 % between the
 // image centre and border; otherwise every pair is affine -- scans, a camera translating over
 // a plane -- and tiny rotations at a huge focal would merely mimic shifts); else planar.
@@ -115,8 +132,8 @@ struct AlignmentResult {
 //
 // Statuses: kInvalidOptions; kInvalidInput (fewer than 2 images, no pairs, not connected, an
 // empty image, a pair with < 4 inliers, non-finite data or a singular pairwise H);
-// kNotConverged (Ceres failed; the chained cameras are returned); kDegenerateConfiguration (no
-// valid focal, a non-positive focal after adjustment, an image centre mapped to infinity).
+// kNotConverged (Ceres failed; the chained cameras are returned); kDegenerateConfiguration (a
+// non-positive focal after adjustment, an image centre mapped to infinity).
 // Pair indices out of range, a pair linking an image to itself and inliers_a/inliers_b of
 // different sizes throw PreconditionError.
 //

@@ -245,6 +245,9 @@ struct PlanPanoramaOptions {
 
 struct PlanPanoramaResult {
   bool ok = false;
+  // kOk; kOverBudget for a canvas over max_megapixels; the canvas' status when it could not
+  // be computed; kInvalidOptions for a projection the model does not support.
+  Status status = Status::kInvalidInput;
   std::string message;      // Why not ok.
   PanoramaMapping mapping;  // Filled unless the alignment failed.
   CanvasBounds canvas;      // Set when ok.
@@ -275,6 +278,10 @@ struct PanoramaAlignment {
   PanoramaMetadata metadata;
   bool planned = false;        // Aligned, mapped and within the canvas budget: composable.
   std::string status_message;  // Why not planned ("" when planned).
+  // Why not planned, as a status: of the model chosen first (kOverBudget for a canvas over the
+  // budget, kNoConsensus for an alignment that failed; Stitch then tried the other model, see
+  // StitchOptions::alignment); kOk when planned. Not stored in a project.
+  Status plan_status = Status::kOk;
 };
 
 struct StitchAlignment {

@@ -38,11 +38,13 @@ PlanPanoramaResult PlanPanorama(const AlignmentResult& alignment,
   }
   if (options.projection && mapping.model == MotionModel::kPlanar &&
       *options.projection != ProjectionKind::kPlane) {
+    result.status = Status::kInvalidOptions;
     result.message = "the planar model supports only the plane projection";
     return result;
   }
   const CanvasResult canvas = ComputeCanvas(mapping);
   if (!canvas.ok()) {
+    result.status = canvas.status;
     result.message = "canvas: " + canvas.message;
     return result;
   }
@@ -51,9 +53,11 @@ PlanPanoramaResult PlanPanorama(const AlignmentResult& alignment,
     result.message = "canvas of " + std::to_string(canvas.bounds.width_px) + " x " +
                      std::to_string(canvas.bounds.height_px) + " px (" + std::to_string(canvas_mp) +
                      " MP) exceeds the budget of " + std::to_string(options.max_megapixels) + " MP";
+    result.status = Status::kOverBudget;
     return result;
   }
   result.ok = true;
+  result.status = Status::kOk;
   result.canvas = canvas.bounds;
   return result;
 }
