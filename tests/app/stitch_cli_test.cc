@@ -274,10 +274,20 @@ TEST_F(StitchCliTest, CanvasOverTheBudgetFails) {
   const test::PlanarViews truth =
       test::MakePlanarViews(2, kViewWidth, kViewHeight, kPairOverlap, 19);
   WriteViews(in_, truth.views);
-  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() + " --max-megapixels 0.01");
+  const std::string report = (dir_ / "report.json").string();
+  const RunResult r = Run("stitch " + in_.string() + " -o " + Output() +
+                          " --max-megapixels 0.01 --report " + report);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(Contains(r.err, "budget")) << r.err;
   ExpectNoOutput();
+  // Issue 16: the status says budget, and every image left out says why.
+  EXPECT_FALSE(Contains(r.err, ": \n")) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
+  EXPECT_EQ(j["status"], "over_budget") << j["message"];
+  for (const auto& in : j["inputs"]) {
+    EXPECT_FALSE(in["used"].get<bool>());
+    EXPECT_TRUE(Contains(in["reason"].get<std::string>(), "budget")) << in;
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
