@@ -28,6 +28,8 @@ std::string_view StatusToString(Status status) {
       return "not_converged";
     case Status::kCancelled:
       return "cancelled";
+    case Status::kOverBudget:
+      return "over_budget";
   }
   return "unknown";
 }
@@ -37,7 +39,8 @@ bool StatusFromString(std::string_view name, Status* status) {
       name,
       {Status::kOk, Status::kInvalidOptions, Status::kInvalidInput, Status::kTooFewPoints,
        Status::kDegenerateConfiguration, Status::kNoPositiveEigenvalue, Status::kNoConsensus,
-       Status::kImplausibleWarp, Status::kIoError, Status::kNotConverged, Status::kCancelled},
+       Status::kImplausibleWarp, Status::kIoError, Status::kNotConverged, Status::kCancelled,
+       Status::kOverBudget},
       &StatusToString, status);
 }
 

@@ -24,6 +24,7 @@ enum class Status {
   kIoError,                  // File could not be read or written.
   kNotConverged,             // An iterative method did not converge.
   kCancelled,                // The caller's progress callback asked to stop (core/progress.h).
+  kOverBudget,               // A result exceeds its size budget (a canvas over max_megapixels).
 };
 
 // Stable lower_snake_case name, used in JSON output ("ok", "too_few_points", ...).

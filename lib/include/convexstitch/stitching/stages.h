@@ -274,6 +274,9 @@ struct PlanPanoramaOptions {
 
 struct PlanPanoramaResult {
   bool ok = false;
+  // kOk; kOverBudget for a canvas over max_megapixels; the canvas' status when it could not
+  // be computed; kInvalidOptions for a projection the model does not support.
+  Status status = Status::kInvalidInput;
   std::string message;      // Why not ok.
   PanoramaMapping mapping;  // Filled unless the alignment failed.
   CanvasBounds canvas;      // Set when ok.
@@ -309,6 +312,10 @@ struct PanoramaAlignment {
   // fixed_gains: per image of `images`, per colour channel), e.g. a project's saved gains for
   // new frames of the same rig; empty (what Stitch leaves) = as the compose options say.
   std::vector<std::vector<double>> fixed_gains;
+  // Why not planned, as a status: of the model chosen first (kOverBudget for a canvas over the
+  // budget, kNoConsensus for an alignment that failed; Stitch then tried the other model, see
+  // StitchOptions::alignment); kOk when planned. Not stored in a project.
+  Status plan_status = Status::kOk;
 };
 
 // `panorama` (aligned, e.g. read from a project) planned again with `options` (another
