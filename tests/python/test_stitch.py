@@ -56,6 +56,11 @@ def test_progress_is_called_in_stage_order(roofs):
         assert stage in stages
     assert stages.index("load+features") < stages.index("match") < stages.index("compose pass 2")
     assert all(0 <= done <= total for _, done, total in calls)
+    # Loading and matching report each image and each pair as it finishes: a bar moves by one.
+    for stage in ("load+features", "match"):
+        done = [d for s, d, _ in calls if s == stage]
+        total = next(t for s, _, t in calls if s == stage)
+        assert done == list(range(total + 1)), (stage, done)
 
 
 @pytest.mark.parametrize("stop_at", ["load+features", "match", "compose pass 1", "compose pass 2"])

@@ -342,8 +342,12 @@ TEST_F(StagesTest, LoadReportsEveryInputAndMatchingDoesNotDependOnOrderOrThreads
   const LoadResult load = LoadAndDetect(
       std::move(files), plan, {}, three,
       [&progress](const std::string& stage, int done, int) { progress.emplace_back(stage, done); });
-  EXPECT_EQ(progress,
-            (std::vector<std::pair<std::string, int>>{{"load+features", 0}, {"load+features", 4}}));
+  // One call per input (the missing one too), done rising by one from 0 to 4.
+  EXPECT_EQ(progress, (std::vector<std::pair<std::string, int>>{{"load+features", 0},
+                                                                {"load+features", 1},
+                                                                {"load+features", 2},
+                                                                {"load+features", 3},
+                                                                {"load+features", 4}}));
   ASSERT_EQ(load.inputs.size(), 4u);
   EXPECT_EQ(load.NumLoaded(), 3);
   EXPECT_EQ(load.Loaded(), (std::vector<bool>{true, true, true, false}));

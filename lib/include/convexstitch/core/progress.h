@@ -6,13 +6,16 @@
 #include <concepts>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <type_traits>
 #include <utility>
 
 namespace convexstitch {
 
-// Called as progress(stage, done, total) on the calling thread of the stage. The function it
+// Called as progress(stage, done, total), never twice at once: on the calling thread of the
+// stage, or, for the stages that work on several items in parallel (loading, matching), on the
+// worker thread that finished an item, serialized by StageProgress. The function it
 // wraps may return bool: false asks the work to stop (cancel); a function returning void never
 // cancels (so every existing void callback still converts). Cancellation is sticky and shared
 // by every copy: once the function returned false (or Cancel() was called, from any thread),
@@ -50,7 +53,7 @@ class ProgressCallback {
   // Cancel()).
   explicit operator bool() const { return state_ != nullptr && static_cast<bool>(state_->fn); }
   // Reports progress; false if the work should stop (now or earlier). Not thread-safe with
-  // itself: the stages call it from one thread.
+  // itself: the stages never call it twice at once (StageProgress).
   bool operator()(const std::string& stage, int done, int total) const {
     if (state_ == nullptr) return true;
     if (state_->cancelled.load(std::memory_order_relaxed)) return false;
@@ -83,6 +86,31 @@ class ProgressCallback {
     std::atomic<bool> cancelled{false};
   };
   std::shared_ptr<State> state_;
+};
+
+// The progress of a stage over `total` items done in parallel: reports (stage, 0, total) when
+// made, then (stage, k, total) with k = 1, 2, ..., total as ItemDone() is called from any
+// thread, one call at a time (so the callback needs no locking of its own, and done only
+// rises). Reporting does not cancel by itself: the items check callback.cancelled().
+class StageProgress {
+ public:
+  StageProgress(const ProgressCallback& callback, std::string stage, int total)
+      : callback_(callback), stage_(std::move(stage)), total_(total) {
+    if (callback_) callback_(stage_, 0, total_);
+  }
+  // Thread-safe.
+  void ItemDone() {
+    if (!callback_) return;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    callback_(stage_, ++done_, total_);
+  }
+
+ private:
+  const ProgressCallback& callback_;
+  const std::string stage_;
+  const int total_;
+  std::mutex mutex_;
+  int done_ = 0;
 };
 
 }  // namespace convexstitch

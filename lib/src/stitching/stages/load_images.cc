@@ -265,12 +265,11 @@ LoadResult LoadAndDetect(OpenedInputs files,
                      "LoadOptions::mask_paths must be empty or have one entry per image (" +
                          std::to_string(options.mask_paths.size()) + " for " + std::to_string(n) +
                          " images)");
-  const auto report = [&progress](int done, int total) {
-    if (progress) progress("load+features", done, total);
-  };
   LoadResult result;
   result.inputs.resize(n);
-  report(0, n);
+  // One call per input as it finishes (in the order they finish), serialized so that the
+  // callback sees done rise by one each time and never runs on two threads at once.
+  StageProgress report(progress, "load+features", n);
   pool.ParallelFor(
       n,
       [&](int i) {
@@ -278,19 +277,19 @@ LoadResult LoadAndDetect(OpenedInputs files,
         in.path = files.paths[i];
         if (progress.cancelled()) {
           in.error = kCancelledReason;
-          return;
+        } else {
+          const ImageSourceCache::OpenResult& opened = files.sources[i];
+          const auto* view = dynamic_cast<const ImageViewSource*>(opened.source.get());
+          if (view == nullptr && !files.from_view.empty() && files.from_view[i]) {
+            in.error = opened.message;  // An invalid view (OpenInputs).
+          } else {
+            LoadOne(in.path, view, options.mask_paths.empty() ? "" : options.mask_paths[i], plan,
+                    options, &in);
+          }
         }
-        const ImageSourceCache::OpenResult& opened = files.sources[i];
-        const auto* view = dynamic_cast<const ImageViewSource*>(opened.source.get());
-        if (view == nullptr && !files.from_view.empty() && files.from_view[i]) {
-          in.error = opened.message;  // An invalid view (OpenInputs).
-          return;
-        }
-        LoadOne(in.path, view, options.mask_paths.empty() ? "" : options.mask_paths[i], plan,
-                options, &in);
+        report.ItemDone();
       },
       plan.images_in_flight);
-  report(n, n);
   ReleaseFreedMemory();
   result.files = std::move(files);
   return result;

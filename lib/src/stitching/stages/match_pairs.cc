@@ -117,16 +117,16 @@ MatchPairsResult MatchPairs(const std::vector<LoadedInput>& inputs,
   MatchPairsResult result;
   result.reports.resize(num_pairs);
   result.matches.resize(num_pairs);
-  if (progress) progress("match", 0, num_pairs);
+  StageProgress report(progress, "match", num_pairs);  // One call per pair as it finishes.
   pool.ParallelFor(num_pairs, [&](int k) {
     const auto [a, b] = pairs[k];
     if (progress.cancelled()) {  // Thread-safe; the pairs not begun are left out.
       result.reports[k] = {.image_a = a, .image_b = b, .reason = kCancelledReason};
-      return;
+    } else {
+      result.reports[k] = MatchPair(inputs[a], inputs[b], a, b, options, &result.matches[k]);
     }
-    result.reports[k] = MatchPair(inputs[a], inputs[b], a, b, options, &result.matches[k]);
+    report.ItemDone();
   });
-  if (progress) progress("match", num_pairs, num_pairs);
   return result;
 }
 
