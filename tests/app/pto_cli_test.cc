@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -41,40 +42,13 @@ struct ControlPoint {
 
 std::vector<ControlPoint> ParseControlPoints(const std::string& pto) {
   std::vector<ControlPoint> points;
-  std::istringstream lines(pto);
-  std::string line;
-  while (std::getline(lines, line)) {
-    if (line.rfind("c ", 0) != 0) continue;
-    ControlPoint c;
-    std::istringstream fields(line.substr(2));
-    std::string f;
-    while (fields >> f) {
-      if (f.size() < 2) continue;
-      const double v = std::stod(f.substr(1));
-      switch (f[0]) {
-        case 'n':
-          c.image_a = static_cast<int>(v);
-          break;
-        case 'N':
-          c.image_b = static_cast<int>(v);
-          break;
-        case 'x':
-          c.xa = v;
-          break;
-        case 'y':
-          c.ya = v;
-          break;
-        case 'X':
-          c.xb = v;
-          break;
-        case 'Y':
-          c.yb = v;
-          break;
-        default:
-          break;
-      }
-    }
-    points.push_back(c);
+  for (std::map<char, double>& f : test::ParsePtoLineFields(pto, 'c')) {
+    points.push_back({.image_a = static_cast<int>(f.count('n') ? f['n'] : -1),
+                      .image_b = static_cast<int>(f.count('N') ? f['N'] : -1),
+                      .xa = f['x'],
+                      .ya = f['y'],
+                      .xb = f['X'],
+                      .yb = f['Y']});
   }
   return points;
 }

@@ -186,6 +186,18 @@ Scene MakeTranslatingScene(double tilt_deg, std::uint64_t seed) {
   return scene;
 }
 
+// The transfer of a point of image i into image j for cameras of intrinsics K that turn about
+// their centre (x_j = K R_j R_i^T K^-1 x_i); none for a point behind camera j.
+auto RotationTransfer(const Scene& scene, const Eigen::Matrix3d& K) {
+  return [&scene, K](int i, int j, const Point2& x) -> std::optional<Point2> {
+    const Eigen::Vector3d d = scene.R_camera_from_world[j] *
+                              scene.R_camera_from_world[i].transpose() * K.inverse() *
+                              x.homogeneous();
+    if (d.z() <= 0.1) return std::nullopt;
+    return Point2((K * d).hnormalized());
+  };
+}
+
 // (b) A camera (f = 800 px, 1000 x 700) turning about its centre: yaw steps of `yaw_step_deg`,
 // small per-image pitch and roll, the whole rig pitched by `rig_pitch_deg`. The middle camera
 // has zero yaw, so with wave correction the recovered world frame equals the truth's.
@@ -213,13 +225,7 @@ Scene MakeRotationScene(int num_images,
     scene.R_camera_from_world.push_back(R_world_from_camera.transpose());
   }
   const Eigen::Matrix3d K = Intrinsics(scene.focal_px, size);
-  auto transfer = [&scene, K](int i, int j, const Point2& x) -> std::optional<Point2> {
-    const Eigen::Vector3d d = scene.R_camera_from_world[j] *
-                              scene.R_camera_from_world[i].transpose() * K.inverse() *
-                              x.homogeneous();
-    if (d.z() <= 0.1) return std::nullopt;
-    return Point2((K * d).hnormalized());
-  };
+  const auto transfer = RotationTransfer(scene, K);
   MakePairs(&scene, transfer, matches_per_pair, DeriveSeed(seed, 1));
   return scene;
 }
@@ -538,13 +544,7 @@ Scene MakeSkewedRotationScene(
   Eigen::Matrix3d K = Intrinsics(scene.focal_px, size);
   K.topRightCorner<2, 1>() += offset;
   K(0, 1) = skew * scene.focal_px;
-  auto transfer = [&scene, K](int i, int j, const Point2& x) -> std::optional<Point2> {
-    const Eigen::Vector3d d = scene.R_camera_from_world[j] *
-                              scene.R_camera_from_world[i].transpose() * K.inverse() *
-                              x.homogeneous();
-    if (d.z() <= 0.1) return std::nullopt;
-    return Point2((K * d).hnormalized());
-  };
+  const auto transfer = RotationTransfer(scene, K);
   MakePairs(&scene, transfer, kMatchesPerPair, DeriveSeed(seed, 1));
   return scene;
 }

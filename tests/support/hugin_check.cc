@@ -38,24 +38,28 @@ std::string Quote(const std::string& s) {
 
 bool NonaAvailable() { return std::system("command -v nona > /dev/null 2>&1") == 0; }
 
-std::vector<HuginAngles> ParseImageAngles(const std::string& pto) {
-  std::vector<HuginAngles> angles;
+std::vector<std::map<char, double>> ParsePtoLineFields(const std::string& pto, char kind) {
+  std::vector<std::map<char, double>> result;
   std::istringstream lines(pto);
   std::string line;
   while (std::getline(lines, line)) {
-    if (line.rfind("i ", 0) != 0) continue;
-    HuginAngles a;
-    std::istringstream fields(line.substr(2));
+    if (line.size() < 2 || line[0] != kind || line[1] != ' ') continue;
+    std::map<char, double>& fields = result.emplace_back();
+    std::istringstream words(line.substr(2));
     std::string f;
-    while (fields >> f) {
-      if (f.size() < 2 || f[0] == 'n') continue;
+    while (words >> f) {
+      if (f.size() < 2) continue;
       const bool number = std::isdigit(static_cast<unsigned char>(f[1])) || f[1] == '-';
-      if (!number) continue;
-      if (f[0] == 'y') a.yaw_deg = std::stod(f.substr(1));
-      if (f[0] == 'p') a.pitch_deg = std::stod(f.substr(1));
-      if (f[0] == 'r') a.roll_deg = std::stod(f.substr(1));
+      if (number) fields[f[0]] = std::stod(f.substr(1));
     }
-    angles.push_back(a);
+  }
+  return result;
+}
+
+std::vector<HuginAngles> ParseImageAngles(const std::string& pto) {
+  std::vector<HuginAngles> angles;
+  for (std::map<char, double>& f : ParsePtoLineFields(pto, 'i')) {
+    angles.push_back({.yaw_deg = f['y'], .pitch_deg = f['p'], .roll_deg = f['r']});
   }
   return angles;
 }

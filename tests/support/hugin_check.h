@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,11 @@ bool NonaAvailable();
 
 // Hugin's angles of every i line of a .pto text, in order.
 std::vector<HuginAngles> ParseImageAngles(const std::string& pto);
+
+// The numeric fields of each line of `pto` that starts with `kind` and a space ('i', 'c'), in
+// file order, keyed by their first letter ("y12.5" -> 'y': 12.5); fields whose value is not a
+// number (n"path", Eev0, TrX0) are left out.
+std::vector<std::map<char, double>> ParsePtoLineFields(const std::string& pto, char kind);
 
 // Renders the .pto file `pto` with `nona -m TIFF_m -o PREFIX` and loads the layers
 // PREFIX0000.tif ... (RGBA), one per image; empty (with a gtest failure) if nona fails or a
