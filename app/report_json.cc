@@ -29,6 +29,8 @@ void AddInputsAndPairs(const StitchResult& result, Json* j) {
                               {"features", in.num_features},
                               {"reason", in.reason},
                               {"decoded_in_strips", in.decoded_in_strips},
+                              {"exif_focal_px", in.exif_focal_px},
+                              {"exif_focal", in.exif_focal_note},
                               {"warnings", in.warnings}});
   }
   (*j)["pair_selection"] = PairSelectionToString(result.pair_selection);

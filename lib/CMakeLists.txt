@@ -52,6 +52,7 @@ convexstitch_add_module(NAME io
           src/io/image_io.cc
           src/io/area_reducer.cc
           src/io/image_attribute.cc
+          src/io/exif_focal.cc
           src/io/oiio_attributes.cc
           src/io/declared_lengths.cc
           src/io/image_source.cc

@@ -100,6 +100,9 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
 convexstitch_add_test(NAME io_image_io_test MODULE io
   SOURCES io/image_io_test.cc
   LINK OpenImageIO::OpenImageIO)
+# The focal length from EXIF tags, and LoadImage reading it from JPEG files.
+convexstitch_add_test(NAME io_exif_focal_test MODULE io
+  SOURCES io/exif_focal_test.cc)
 convexstitch_add_test(NAME io_compare_test MODULE io
   SOURCES io/compare_test.cc)
 convexstitch_add_test(NAME io_bounded_decode_test MODULE io

@@ -64,8 +64,8 @@ TEST(EnumNames, Status) {
 }
 
 TEST(EnumNames, FocalSource) {
-  EXPECT_EQ(CheckRoundTrip<FocalSource>({&FocalSourceToString, &FocalSourceFromString}, 3),
-            (Names{"none", "homography", "default"}));
+  EXPECT_EQ(CheckRoundTrip<FocalSource>({&FocalSourceToString, &FocalSourceFromString}, 4),
+            (Names{"none", "homography", "default", "exif"}));
 }
 
 TEST(EnumNames, PixelFormat) {

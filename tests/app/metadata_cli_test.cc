@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -214,6 +215,56 @@ TEST_F(MetadataCliTest, DifferentProfilesGiveAWarningAndAReportField) {
   EXPECT_TRUE(plain["icc_profile"].is_null()) << plain.dump();
   EXPECT_FALSE(plain["icc_profiles_differ"].get<bool>());
   EXPECT_FALSE(Contains(run.err, "warning")) << run.err;
+}
+
+// The EXIF focal in the report: per input (exif_focal_px and how it was derived, or why not)
+// and per panorama image (focal_sources "exif"), for two rotating views whose tags give a
+// 35 mm equivalent, and a focal length without a sensor size that is noted and not used.
+TEST_F(MetadataCliTest, ReportsTheExifFocal) {
+  const test::RotationViews truth =
+      test::MakeRotationViews(2, kViewWidth, kViewHeight, 50.0, 25.0, 1.0, 63);
+  for (int i = 0; i < 2; ++i) {
+    SaveImageOptions save;
+    save.attributes = {Typed<float>("Exif:FocalLength", "float", {24.0f}),
+                       Typed<std::uint16_t>("Exif:FocalLengthIn35mmFilm", "uint16", {37})};
+    const std::string path = (in_ / ("view" + std::to_string(i) + ".jpg")).string();
+    ASSERT_TRUE(SaveImage(path, truth.views[static_cast<std::size_t>(i)], save).ok());
+  }
+  const std::string report = (dir_ / "report.json").string();
+  RunResult run =
+      Run("stitch " + in_.string() + " -o " + Output("pano.jpg") + " --report " + report);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  nlohmann::json j = nlohmann::json::parse(ReadFile(report), nullptr, false);
+  ASSERT_FALSE(j.is_discarded());
+  const double expected_px = 37.0 * std::hypot(kViewWidth, kViewHeight) / kFullFrameDiagonalMm;
+  for (const nlohmann::json& in : j["inputs"]) {
+    EXPECT_NEAR(in["exif_focal_px"].get<double>(), expected_px, 1e-6 * expected_px) << in.dump();
+    EXPECT_TRUE(Contains(in["exif_focal"].get<std::string>(), "35 mm equivalent 37 mm"))
+        << in.dump();
+  }
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  EXPECT_EQ(j["panoramas"][0]["model"], "rotation") << j["panoramas"][0].dump();
+  EXPECT_EQ(j["panoramas"][0]["focal_sources"], nlohmann::json::array({"exif", "exif"}));
+
+  for (int i = 0; i < 2; ++i) {
+    SaveImageOptions save;
+    save.attributes = {Typed<float>("Exif:FocalLength", "float", {24.0f})};
+    const std::string path = (in_ / ("view" + std::to_string(i) + ".jpg")).string();
+    ASSERT_TRUE(SaveImage(path, truth.views[static_cast<std::size_t>(i)], save).ok());
+  }
+  run = Run("stitch " + in_.string() + " -o " + Output("pano.jpg") + " --report " + report);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  j = nlohmann::json::parse(ReadFile(report), nullptr, false);
+  ASSERT_FALSE(j.is_discarded());
+  for (const nlohmann::json& in : j["inputs"]) {
+    EXPECT_EQ(in["exif_focal_px"].get<double>(), 0.0) << in.dump();
+    EXPECT_TRUE(Contains(in["exif_focal"].get<std::string>(), "the sensor size is unknown"))
+        << in.dump();
+  }
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  for (const nlohmann::json& source : j["panoramas"][0]["focal_sources"]) {
+    EXPECT_NE(source, "exif");
+  }
 }
 
 // Inputs OpenImageIO converts (CMYK JPEG -> RGB, palette PNG -> RGB) or keeps as grey (1 or 2

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -49,6 +50,8 @@ constexpr double kRoundTripTolerancePx = 1e-7;
 // Matches per pair in the accuracy scenes and in the timing scene (the brief's 200).
 constexpr int kMatchesPerPair = 150;
 constexpr int kTimingMatchesPerPair = 200;
+// Bundle adjustments of the same problem from different starts: Ceres' convergence tolerances.
+constexpr double kSameOptimumRelative = 1e-4;
 // A pair needs this many sampled matches to be included (a real overlap).
 constexpr int kMinMatchesForPair = 40;
 
@@ -517,6 +520,69 @@ TEST(AlignAuto, TwoImageSetsPickRotationAndRecoverTheFocal) {
     std::printf("[ reason   ] yaw %.0f deg: %s; from the default: focal %.1f px\n",
                 25.0 + 5.0 * trial, result.model_reason.c_str(), from_default.cameras[0].focal_px);
   }
+}
+
+// Issue 16, item 2: EXIF focal priors start the rotation model (FocalSource::kExif), before
+// the homographies' focal; exact or wrong but plausible (+15 %, -13 %), the bundle adjustment
+// ends at the truth. The pair made affine (no homography gives a focal) starts from the prior
+// too; an image without a prior takes the pooled focal (homography or default).
+TEST(AlignAuto, FocalPriorsStartTheRotationModel) {
+  // The scene of TwoImageSetsPickRotationAndRecoverTheFocal's second trial: every start ends
+  // at the same optimum as without priors.
+  const std::uint64_t seed = test::CaseSeed(4303, 1);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  const Scene scene = MakeRotationScene(2, 30.0, 0.0, 2.0, kMatchesPerPair, seed);
+  ASSERT_EQ(scene.pairs.size(), 1u);
+  const AlignmentResult without = AlignImages(scene.sizes, scene.pairs);
+  ASSERT_TRUE(without.ok()) << without.message;
+  Scene affine = scene;
+  affine.pairs[0].H_b_from_a.row(2) << 0.0, 0.0, affine.pairs[0].H_b_from_a(2, 2);
+  const std::vector<FocalSource> both_exif = {FocalSource::kExif, FocalSource::kExif};
+  for (const double factor : {1.0, 1.15, 0.87}) {
+    SCOPED_TRACE("prior " + std::to_string(factor) + " x the truth");
+    const std::vector<double> priors(2, factor * scene.focal_px);
+    const AlignmentResult result = AlignImages(scene.sizes, scene.pairs, priors);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.model, MotionModel::kRotation) << result.model_reason;
+    EXPECT_EQ(result.focal_sources, both_exif);
+    ExpectRotationTruth(scene, result);
+    EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(result.cameras[i].focal_px, without.cameras[i].focal_px,
+                  kSameOptimumRelative * scene.focal_px);
+    }
+    const AlignmentResult from_prior =
+        AlignImages(affine.sizes, affine.pairs, priors, Requested(MotionModel::kRotation));
+    ASSERT_TRUE(from_prior.ok()) << from_prior.message;
+    EXPECT_EQ(from_prior.focal_sources, both_exif);
+    ExpectRotationTruth(affine, from_prior);
+  }
+  const std::vector<double> first_only = {1.1 * scene.focal_px, 0.0};
+  const AlignmentResult mixed = AlignImages(scene.sizes, scene.pairs, first_only);
+  ASSERT_TRUE(mixed.ok()) << mixed.message;
+  EXPECT_EQ(mixed.focal_sources,
+            (std::vector<FocalSource>{FocalSource::kExif, FocalSource::kHomography}));
+  ExpectRotationTruth(scene, mixed);
+  const AlignmentResult mixed_default =
+      AlignImages(affine.sizes, affine.pairs, first_only, Requested(MotionModel::kRotation));
+  ASSERT_TRUE(mixed_default.ok()) << mixed_default.message;
+  EXPECT_EQ(mixed_default.focal_sources,
+            (std::vector<FocalSource>{FocalSource::kExif, FocalSource::kDefault}));
+  // The planar model has no focal sources; the priors change nothing for it.
+  const AlignmentResult planar =
+      AlignImages(scene.sizes, scene.pairs, first_only, Requested(MotionModel::kPlanar));
+  ASSERT_TRUE(planar.ok()) << planar.message;
+  EXPECT_TRUE(planar.focal_sources.empty());
+  EXPECT_EQ(
+      planar.rms_error_final_px,
+      AlignImages(scene.sizes, scene.pairs, Requested(MotionModel::kPlanar)).rms_error_final_px);
+  // Bad priors.
+  for (const double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    EXPECT_EQ(AlignImages(scene.sizes, scene.pairs, std::vector<double>{bad, 0.0}).status,
+              Status::kInvalidInput);
+  }
+  EXPECT_THROW(AlignImages(scene.sizes, scene.pairs, std::vector<double>{800.0}),
+               PreconditionError);
 }
 
 // A camera turning about its centre (yaw steps of `yaw_step_deg`, f = 800 px, 1000 x 700) whose

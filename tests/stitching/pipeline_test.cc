@@ -8,6 +8,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <set>
 #include <utility>
@@ -312,6 +314,76 @@ TEST_F(PipelineTest, RotatingSetsPickRotation) {
     std::printf("[ reason   ] %s; canvas %d x %d, RMS %.2f px\n",
                 pano.alignment.model_reason.c_str(), pano.composed.canvas.width_px,
                 pano.composed.canvas.height_px, pano.alignment.rms_error_final_px);
+  }
+}
+
+// Issue 16, item 2: a two-image set of JPEGs whose EXIF tags give the true focal (35 mm
+// equivalent, rounded to whole mm as EXIF stores it, or focal length and focal plane
+// resolution), or one 15 % too long but plausible: focal_sources says exif, auto picks
+// rotation, the bundle adjustment ends within 1 % of the true focal and the canvas is the
+// true sweep's.
+TEST_F(PipelineTest, TwoImageSetStartsFromTheExifFocal) {
+  constexpr double kMaxFocalRelativeError = 0.01;
+  constexpr double kYawStepDeg = 25.0;
+  const test::RotationViews truth =
+      test::MakeRotationViews(2, 480, 360, 50.0, kYawStepDeg, 1.0, 63);
+  const double diagonal_px = std::hypot(480.0, 360.0);
+  struct Case {
+    const char* name;
+    double factor;     // EXIF focal / true focal.
+    bool focal_plane;  // Else the 35 mm equivalent.
+  };
+  for (const Case& c :
+       {Case{"35 mm equivalent", 1.0, false}, Case{"focal plane resolution", 1.0, true},
+        Case{"15 % too long", 1.15, true}}) {
+    SCOPED_TRACE(c.name);
+    double exif_px = c.factor * truth.focal_px;
+    SaveImageOptions save;
+    if (c.focal_plane) {
+      const float focal_mm = 5.0f;
+      const float px_per_mm = static_cast<float>(exif_px / focal_mm);
+      const std::uint16_t mm_unit = 4;
+      save.attributes = {
+          {"Exif:FocalLength", "float", std::vector<unsigned char>(4)},
+          {"Exif:FocalPlaneXResolution", "float", std::vector<unsigned char>(4)},
+          {"Exif:FocalPlaneResolutionUnit", "uint16", std::vector<unsigned char>(2)}};
+      std::memcpy(save.attributes[0].value.data(), &focal_mm, 4);
+      std::memcpy(save.attributes[1].value.data(), &px_per_mm, 4);
+      std::memcpy(save.attributes[2].value.data(), &mm_unit, 2);
+    } else {
+      const auto f35 =
+          static_cast<std::uint16_t>(std::lround(exif_px * kFullFrameDiagonalMm / diagonal_px));
+      exif_px = f35 * diagonal_px / kFullFrameDiagonalMm;
+      save.attributes = {{"Exif:FocalLengthIn35mmFilm", "uint16", std::vector<unsigned char>(2)}};
+      std::memcpy(save.attributes[0].value.data(), &f35, 2);
+    }
+    std::vector<std::string> paths;
+    for (size_t i = 0; i < truth.views.size(); ++i) {
+      paths.push_back((dir_ / (std::string(c.focal_plane ? "plane" : "equivalent") +
+                               std::to_string(static_cast<int>(100 * c.factor)) + "_" +
+                               std::to_string(i) + ".jpg"))
+                          .string());
+      ASSERT_TRUE(SaveImage(paths.back(), truth.views[i], save).ok());
+    }
+    const StitchResult result = Stitch(paths);
+    ASSERT_TRUE(result.ok()) << result.message;
+    for (const StitchInputReport& in : result.inputs) {
+      EXPECT_NEAR(in.exif_focal_px, exif_px, 1e-4 * exif_px) << in.exif_focal_note;
+    }
+    ASSERT_EQ(result.panoramas.size(), 1u);
+    const StitchPanorama& pano = result.panoramas[0];
+    ASSERT_TRUE(pano.rendered) << pano.status_message;
+    EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
+    EXPECT_EQ(pano.alignment.focal_sources,
+              (std::vector<FocalSource>{FocalSource::kExif, FocalSource::kExif}));
+    for (const ImageCamera& cam : pano.mapping.cameras) {
+      EXPECT_NEAR(cam.focal_px / truth.focal_px, 1.0, kMaxFocalRelativeError);
+    }
+    ExpectSphericalCanvas(pano, 2, kYawStepDeg, truth.focal_px);
+    std::printf("[ exif     ] %s: EXIF %.1f px, final %.1f px (truth %.1f); %s; canvas %d x %d\n",
+                c.name, exif_px, pano.mapping.cameras[0].focal_px, truth.focal_px,
+                pano.alignment.model_reason.c_str(), pano.composed.canvas.width_px,
+                pano.composed.canvas.height_px);
   }
 }
 

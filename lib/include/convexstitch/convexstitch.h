@@ -28,6 +28,7 @@
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/geometry/normalization.h"
 #include "convexstitch/io/compare.h"
+#include "convexstitch/io/exif_focal.h"
 #include "convexstitch/io/files.h"
 #include "convexstitch/io/formats.h"
 #include "convexstitch/io/image.h"

@@ -274,6 +274,12 @@ LoadImageResult LoadImage(const std::string& path, const LoadImageOptions& optio
                              ? SizeForMegapixels(result.full_size.width_px,
                                                  result.full_size.height_px, options.max_megapixels)
                              : result.full_size;
+  ExifFocalTags focal_tags = ExifFocalTagsOf(result.attributes);
+  // Not among the carried attributes (they describe the input file), but the focal plane
+  // resolution refers to them.
+  focal_tags.pixel_x_dimension = std::max(0, spec.get_int_attribute("Exif:PixelXDimension", 0));
+  focal_tags.pixel_y_dimension = std::max(0, spec.get_int_attribute("Exif:PixelYDimension", 0));
+  result.exif_focal = FocalFromExif(focal_tags, result.full_size);
   // The whole file at once: its samples, and as much again for the reoriented copy.
   const double whole_decode_mb = static_cast<double>(spec.width) * spec.height * spec.nchannels *
                                  static_cast<double>(read_type.size()) *

@@ -427,7 +427,8 @@ struct ModelFit {
   int iterations = 0;
   WaveCorrection wave_correction_applied = WaveCorrection::kNone;
   double median_focal_px = 0.0;
-  FocalSource focal_source = FocalSource::kNone;  // Rotation: where the initial focal came from.
+  // Rotation: per image, where its initial focal came from.
+  std::vector<FocalSource> focal_sources;
 };
 
 // What the planar model does to the canvas (kAutoMaxPlanarAreaRatio, kAutoMaxPlanarStretch).
@@ -751,6 +752,7 @@ void FillInducedHomographies(int reference,
 
 ModelFit FitRotation(const std::vector<ImageSize>& sizes,
                      const std::vector<PairMatches>& pairs,
+                     const std::vector<double>& focal_priors_px,
                      const MatchGraph& graph,
                      const AlignmentOptions& options,
                      const AlignmentProgress& progress) {
@@ -759,8 +761,8 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
   fit.cameras.resize(n);
   for (int i = 0; i < n; ++i) fit.cameras[i].principal_point_px = ImageCentre(sizes[i]);
 
-  // Initial focal: median over the pairs of sqrt(f_a f_b), from the homographies between
-  // centred coordinates.
+  // Initial focal: the image's EXIF prior where it has one; else the median over the pairs of
+  // sqrt(f_a f_b), from the homographies between centred coordinates.
   std::vector<double> focals;
   for (const PairMatches& p : pairs) {
     Eigen::Matrix3d shift_a = Eigen::Matrix3d::Identity();
@@ -776,15 +778,20 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
   // the formulas undetermined, common with two images): the default of OpenCV's
   // HomographyBasedEstimator, the mean of width + height over the images (a horizontal field
   // of view of about 53 deg for 4:3 images), which the bundle adjustment then refines.
-  fit.focal_source = FocalSource::kHomography;
+  FocalSource pooled_source = FocalSource::kHomography;
   if (focals.empty()) {
     double sum = 0.0;
     for (const ImageSize& size : sizes) sum += size.width_px + size.height_px;
     focals.push_back(sum / n);
-    fit.focal_source = FocalSource::kDefault;
+    pooled_source = FocalSource::kDefault;
   }
   const double f0 = Median(focals);
-  for (ImageCamera& c : fit.cameras) c.focal_px = f0;
+  fit.focal_sources.assign(n, pooled_source);
+  for (int i = 0; i < n; ++i) {
+    const bool has_prior = !focal_priors_px.empty() && focal_priors_px[i] > 0.0;
+    fit.cameras[i].focal_px = has_prior ? focal_priors_px[i] : f0;
+    if (has_prior) fit.focal_sources[i] = FocalSource::kExif;
+  }
 
   // Chain the rotations: R_b_from_a = nearest rotation to K_b^-1 H_b_from_a K_a.
   for (int i : graph.order) {
@@ -805,7 +812,8 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
     // Angle-axis of R_camera_from_ref and the focal per image; the reference rotation is fixed
     // (gauge), all focals are free; principal points stay at the image centres.
     std::vector<Eigen::Vector3d> angle_axis(n);
-    std::vector<double> focal(n, f0);
+    std::vector<double> focal(n);
+    for (int i = 0; i < n; ++i) focal[i] = fit.cameras[i].focal_px;
     for (int i = 0; i < n; ++i) angle_axis[i] = AngleAxisOf(fit.cameras[i].R_camera_from_ref);
     ceres::Problem problem;
     ceres::LossFunction* loss = MakeLoss(options.loss_scale_px);
@@ -951,8 +959,20 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                             const std::vector<PairMatches>& pairs,
                             const AlignmentOptions& options,
                             const AlignmentProgress& progress) {
+  return AlignImages(image_sizes, pairs, std::vector<double>(), options, progress);
+}
+
+AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
+                            const std::vector<PairMatches>& pairs,
+                            const std::vector<double>& focal_priors_px,
+                            const AlignmentOptions& options,
+                            const AlignmentProgress& progress) {
   AlignmentResult result;
   const int n = static_cast<int>(image_sizes.size());
+  CONVEXSTITCH_CHECK(focal_priors_px.empty() || focal_priors_px.size() == image_sizes.size(),
+                     "focal_priors_px must be empty or have one entry per image (" +
+                         std::to_string(focal_priors_px.size()) + " for " + std::to_string(n) +
+                         " images)");
   for (const PairMatches& p : pairs) {
     CONVEXSTITCH_CHECK(p.image_a >= 0 && p.image_a < n && p.image_b >= 0 && p.image_b < n,
                        "pair image index out of range");
@@ -978,6 +998,12 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   for (int i = 0; i < n; ++i) {
     if (image_sizes[i].width_px <= 0 || image_sizes[i].height_px <= 0) {
       result.message = "image " + std::to_string(i) + " has an empty size";
+      return result;
+    }
+    if (!focal_priors_px.empty() &&
+        !(std::isfinite(focal_priors_px[i]) && focal_priors_px[i] >= 0.0)) {
+      result.message =
+          "image " + std::to_string(i) + " has a negative or non-finite focal prior (0 = none)";
       return result;
     }
   }
@@ -1013,7 +1039,7 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   ModelFit planar, rotation;
   if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options, progress);
   if (run_rotation && !progress.cancelled()) {
-    rotation = FitRotation(image_sizes, pairs, graph, options, progress);
+    rotation = FitRotation(image_sizes, pairs, focal_priors_px, graph, options, progress);
   }
   if (progress.cancelled()) {
     result.status = Status::kCancelled;
@@ -1067,7 +1093,7 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   result.iterations = chosen->iterations;
   result.wave_correction_applied = chosen->wave_correction_applied;
   if (result.model == MotionModel::kRotation) {
-    result.focal_sources.assign(result.cameras.size(), chosen->focal_source);
+    result.focal_sources = chosen->focal_sources;
   }
   return result;
 }
@@ -1080,13 +1106,16 @@ std::string_view FocalSourceToString(FocalSource source) {
       return "homography";
     case FocalSource::kDefault:
       return "default";
+    case FocalSource::kExif:
+      return "exif";
   }
   return "unknown";
 }
 
 bool FocalSourceFromString(std::string_view name, FocalSource* source) {
   return internal::EnumFromName(
-      name, {FocalSource::kNone, FocalSource::kHomography, FocalSource::kDefault},
+      name,
+      {FocalSource::kNone, FocalSource::kHomography, FocalSource::kDefault, FocalSource::kExif},
       &FocalSourceToString, source);
 }
 

@@ -65,6 +65,8 @@ void ReportInputs(const LoadResult& load, StitchResult* result) {
     in.size = loaded.size;
     in.num_features = loaded.features.size();
     in.orientation = loaded.orientation;
+    in.exif_focal_px = loaded.exif_focal.focal_px;
+    in.exif_focal_note = loaded.exif_focal.note;
     result->alignment.inputs[i].size = loaded.size;
   }
 }
@@ -82,7 +84,8 @@ PanoramaAlignment AlignAndPlan(std::size_t c,
                                StitchResult* result) {
   PanoramaAlignment pano;
   if (c > 0) pano.name = std::string(".").append(std::to_string(c));  // "" for the first.
-  AlignPanoramaResult aligned = AlignPanorama(component, load.Sizes(), matched, options, progress);
+  AlignPanoramaResult aligned =
+      AlignPanorama(component, load.Sizes(), load.ExifFocalsPx(), matched, options, progress);
   for (double seconds : aligned.attempt_seconds) result->timings.push_back({"align", seconds});
   *dropped = aligned.dropped;
   pano.images = aligned.images;

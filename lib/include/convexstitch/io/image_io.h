@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "convexstitch/core/status.h"
+#include "convexstitch/io/exif_focal.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/io/image_attribute.h"
 #include "convexstitch/io/image_stream.h"
@@ -100,6 +101,10 @@ struct LoadImageResult {
   // RGB; e.g. the CMYK profile of a CMYK JPEG), is left out with a warning. String arrays are
   // left out. Write them with SaveImageOptions::attributes.
   std::vector<ImageAttribute> attributes;
+  // The focal length that the file's EXIF tags imply (io/exif_focal.h: FocalFromExif, with
+  // PixelX/YDimension read from the file), in pixels of the full-resolution returned image
+  // (full_size); none for views and files without the tags.
+  ExifFocal exif_focal;
 
   bool ok() const { return status == Status::kOk; }
 };

@@ -52,8 +52,11 @@ bool WaveCorrectionFromString(std::string_view name, WaveCorrection* kind);
 //   kHomography: the median of the pairwise homographies' focal lengths.
 //   kDefault:    no homography gave one: the mean of width + height over the images
 //                (OpenCV's HomographyBasedEstimator default).
-enum class FocalSource { kNone, kHomography, kDefault };
-std::string_view FocalSourceToString(FocalSource source);  // "none", "homography", "default"
+//   kExif:       the image's own focal length from its EXIF tags (io/exif_focal.h), given
+//                to AlignImages as a prior; it takes precedence over the other two.
+enum class FocalSource { kNone, kHomography, kDefault, kExif };
+// "none", "homography", "default", "exif".
+std::string_view FocalSourceToString(FocalSource source);
 // Parses the names above; returns false for anything else.
 bool FocalSourceFromString(std::string_view name, FocalSource* source);
 
@@ -108,8 +111,9 @@ struct AlignmentResult {
 //
 // Rotation: focal lengths from each pairwise homography after shifting the principal points to
 // the image centres (Szeliski & Shum 1997, as OpenCV's focalsFromHomography), their median
-// over the pairs as the initial focal of every image (when no pair gives one, e.g. two images
-// of a pure pan: the mean of width + height, FocalSource::kDefault); rotations R_b_from_a = the
+// over the pairs as the initial focal of every image without a focal prior (the overload
+// below; FocalSource::kExif) (when no pair gives one, e.g. two images of a pure pan: the mean
+// of width + height, FocalSource::kDefault); rotations R_b_from_a = the
 // nearest rotation to K_b^-1 H_b_from_a K_a, chained over the tree; bundle adjustment of one focal
 // and one rotation (angle-axis) per image (reference rotation fixed, principal points at the
 // image centres) on the same symmetric transfer error in pixels, i.e. the reprojection
@@ -145,6 +149,22 @@ struct AlignmentResult {
 using AlignmentProgress = ProgressCallback;
 AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                             const std::vector<PairMatches>& pairs,
+                            const AlignmentOptions& options = {},
+                            const AlignmentProgress& progress = {});
+
+// As above, with focal-length priors: focal_priors_px[i] > 0 is image i's focal length in
+// pixels of image_sizes[i] from its metadata (EXIF: LoadImageResult::exif_focal), 0 = none;
+// empty = none for every image. The rotation model starts image i from its prior
+// (FocalSource::kExif) instead of the homographies' median or the default, which then serve
+// only the images without one; the bundle adjustment refines every focal as before. (EXIF
+// first, as Hugin, which takes the EXIF focal and optimises it only when asked; OpenCV reads
+// no metadata. The camera's own record beats a focal derived from noisy pairwise
+// homographies, which a pure pan leaves undetermined.) The planar model ignores them.
+// A vector of another size than image_sizes throws PreconditionError; a negative or
+// non-finite prior gives kInvalidInput.
+AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
+                            const std::vector<PairMatches>& pairs,
+                            const std::vector<double>& focal_priors_px,
                             const AlignmentOptions& options = {},
                             const AlignmentProgress& progress = {});
 

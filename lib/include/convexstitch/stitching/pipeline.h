@@ -106,6 +106,11 @@ struct StitchInputReport {
   // Decoded for registration in bounded strips (an input too large for its share of the
   // budget), not whole.
   bool decoded_in_strips = false;
+  // LoadedInput::exif_focal: the EXIF focal length in pixels of the upright full-resolution
+  // image (0 = none), the rotation model's prior; how it was derived or why the tags were
+  // ignored ("" = no focal tags).
+  double exif_focal_px = 0.0;
+  std::string exif_focal_note;
   // Problems that did not stop its use (LoadImageResult::warnings).
   std::vector<std::string> warnings;
 };

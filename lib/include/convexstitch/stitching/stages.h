@@ -31,6 +31,7 @@
 #include "convexstitch/core/thread_pool.h"
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/features/features.h"
+#include "convexstitch/io/exif_focal.h"
 #include "convexstitch/io/image_attribute.h"
 #include "convexstitch/io/image_io.h"
 #include "convexstitch/io/image_stream.h"
@@ -115,6 +116,9 @@ struct LoadedInput {
   int channels = 0;
   bool decoded_in_strips = false;     // LoadImageResult::decoded_in_strips.
   std::vector<std::string> warnings;  // LoadImageResult::warnings.
+  // LoadImageResult::exif_focal: the EXIF focal length in full-resolution pixels of the
+  // upright image (`size`), the rotation model's prior (AlignPanorama).
+  ExifFocal exif_focal;
   bool ok() const { return error.empty(); }
 };
 
@@ -126,6 +130,8 @@ struct LoadResult {
   // Per input: its features, null where not loaded (PairGenerator's input).
   std::vector<const ImageFeatures*> Features() const;
   std::vector<ImageSize> Sizes() const;  // Per input (0 x 0 where not loaded).
+  // Per input: exif_focal.focal_px, 0 where none or not loaded (AlignPanorama's priors).
+  std::vector<double> ExifFocalsPx() const;
 };
 
 // Loads every input with `plan` (PlanMemory of files.Headers()): decoded and downscaled to the
@@ -231,6 +237,14 @@ struct AlignPanoramaResult {
 // input's size (LoadResult::Sizes()). `progress`: AlignImages' (bundle-adjustment iterations).
 AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const std::vector<ImageSize>& sizes,
+                                  const MatchPairsResult& matched,
+                                  const AlignmentOptions& options,
+                                  const StitchProgress& progress = {});
+// As above, with every input's focal-length prior in pixels (LoadResult::ExifFocalsPx(); 0 =
+// none; empty = none), passed to AlignImages for the images aligned.
+AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
+                                  const std::vector<ImageSize>& sizes,
+                                  const std::vector<double>& focal_priors_px,
                                   const MatchPairsResult& matched,
                                   const AlignmentOptions& options,
                                   const StitchProgress& progress = {});

@@ -35,6 +35,18 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const MatchPairsResult& matched,
                                   const AlignmentOptions& options,
                                   const StitchProgress& progress) {
+  return AlignPanorama(component, sizes, std::vector<double>(), matched, options, progress);
+}
+
+AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
+                                  const std::vector<ImageSize>& sizes,
+                                  const std::vector<double>& focal_priors_px,
+                                  const MatchPairsResult& matched,
+                                  const AlignmentOptions& options,
+                                  const StitchProgress& progress) {
+  CONVEXSTITCH_CHECK(focal_priors_px.empty() || focal_priors_px.size() == sizes.size(),
+                     "AlignPanorama: " + std::to_string(focal_priors_px.size()) +
+                         " focal priors for " + std::to_string(sizes.size()) + " inputs");
   CONVEXSTITCH_CHECK(matched.reports.size() == matched.matches.size(),
                      "AlignPanorama: MatchPairsResult has " +
                          std::to_string(matched.reports.size()) + " reports and " +
@@ -51,7 +63,11 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
     std::map<int, int> local;
     for (size_t i = 0; i < members.size(); ++i) local[members[i]] = static_cast<int>(i);
     std::vector<ImageSize> member_sizes;
-    for (int i : members) member_sizes.push_back(sizes[i]);
+    std::vector<double> member_priors;
+    for (int i : members) {
+      member_sizes.push_back(sizes[i]);
+      if (!focal_priors_px.empty()) member_priors.push_back(focal_priors_px[i]);
+    }
     std::vector<PairMatches> local_pairs;
     for (size_t k = 0; k < matched.reports.size(); ++k) {
       const StitchPairReport& report = matched.reports[k];
@@ -63,7 +79,7 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
       pm.image_b = ib->second;
       local_pairs.push_back(std::move(pm));
     }
-    result.alignment = AlignImages(member_sizes, local_pairs, options, progress);
+    result.alignment = AlignImages(member_sizes, local_pairs, member_priors, options, progress);
     result.attempt_seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count());
     if (!result.alignment.ok()) break;
     // Every image's final warp must be plausible over its own frame.

@@ -160,6 +160,7 @@ void LoadOne(const std::string& path,
   in->features = std::move(detected.features);
   in->size = full_size;
   in->orientation = loaded.file_orientation;
+  in->exif_focal = std::move(loaded.exif_focal);
   if (plan.keep_previews && !in->preview) in->preview = MakePreview(work);
 }
 
@@ -249,6 +250,14 @@ std::vector<ImageSize> LoadResult::Sizes() const {
   std::vector<ImageSize> sizes(inputs.size());
   for (std::size_t i = 0; i < inputs.size(); ++i) sizes[i] = inputs[i].size;
   return sizes;
+}
+
+std::vector<double> LoadResult::ExifFocalsPx() const {
+  std::vector<double> focals(inputs.size(), 0.0);
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    if (inputs[i].ok()) focals[i] = inputs[i].exif_focal.focal_px;
+  }
+  return focals;
 }
 
 LoadResult LoadAndDetect(OpenedInputs files,
