@@ -45,3 +45,14 @@ add_executable(bench_make_synthetic_set make_synthetic_set.cc
 target_include_directories(bench_make_synthetic_set PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(bench_make_synthetic_set PRIVATE convexstitch::convexstitch)
 convexstitch_set_warnings(bench_make_synthetic_set)
+
+# ---------------------------------------------------------------------------------------------
+# bench_align_scaling: AlignImages time against image count, next to cv::Stitcher's camera
+# estimation (HomographyBasedEstimator/AffineBasedEstimator + bundle adjusters) on the same
+# synthetic matches (tests/support/alignment_sets.cc, compiled in).
+add_executable(bench_align_scaling align_scaling.cc
+                                   ${PROJECT_SOURCE_DIR}/tests/support/alignment_sets.cc)
+target_include_directories(bench_align_scaling PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(bench_align_scaling PRIVATE convexstitch::convexstitch opencv_core
+                                                  opencv_calib3d opencv_stitching)
+convexstitch_set_warnings(bench_align_scaling)

@@ -5,7 +5,8 @@ include(GoogleTest)
 add_library(convexstitch_test_support STATIC support/synthetic_scene.cc
                                              support/synthetic_panorama.cc
                                              support/hostile_files.cc
-                                             support/hugin_check.cc)
+                                             support/hugin_check.cc
+                                             support/alignment_sets.cc)
 target_include_directories(convexstitch_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # GTest: the Hugin checks report nona's failures as test failures.
 target_link_libraries(convexstitch_test_support PUBLIC convexstitch::convexstitch GTest::gtest)
@@ -58,6 +59,10 @@ convexstitch_add_test(NAME estimation_estimate_homography_test MODULE estimation
   SOURCES estimation/estimate_homography_test.cc)
 convexstitch_add_test(NAME stitching_alignment_test MODULE stitching
   SOURCES stitching/alignment_test.cc)
+# Alignment of many images (issue 16 item 3): accuracy with the sparse solver and the match
+# budget, auto's early stop and the other model's reuse.
+convexstitch_add_test(NAME stitching_alignment_scaling_test MODULE stitching
+  SOURCES stitching/alignment_scaling_test.cc)
 convexstitch_add_test(NAME stitching_project_test MODULE stitching
   SOURCES stitching/project_test.cc)
 convexstitch_add_test(NAME stitching_pipeline_test MODULE stitching

@@ -408,6 +408,11 @@ TEST_F(PipelineTest, FallsBackToTheOtherModelWhenTheCanvasExceedsTheBudget) {
             std::string::npos)
       << pano.alignment.model_reason;
   EXPECT_NE(pano.alignment.model_reason.find("budget"), std::string::npos);
+  // The rotation fit comes from the auto run (AlignmentResult::other_model): one alignment run
+  // per panorama (the two views left over form another), none for the fallback.
+  EXPECT_EQ(std::count_if(result.timings.begin(), result.timings.end(),
+                          [](const StitchStageTiming& t) { return t.stage == "align"; }),
+            static_cast<std::ptrdiff_t>(result.panoramas.size()));
   ExpectSphericalCanvas(pano, 3, 30.0, focal_px);
   std::printf("[ reason   ] %s; canvas %d x %d, RMS %.2f px\n", pano.alignment.model_reason.c_str(),
               pano.composed.canvas.width_px, pano.composed.canvas.height_px,

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -29,6 +30,25 @@ constexpr int kMinInliersPerPair = 4;
 // The bundle adjustments use at most this many (evenly spaced) inliers of each pair: enough
 // to constrain 8 dof many times over while bounding the time for dense image sets.
 constexpr int kMaxBundleMatchesPerPair = 200;
+// ... and about this many in all, but never fewer than kMinBundleMatchesPerPair per pair: the
+// time of an iteration grows with the residuals (the Jacobian's evaluation dominates once the
+// solver is sparse), while 60 spread matches already pin a pair's 8 dof to a fraction of the
+// noise. Sets of up to 30 pairs keep 200 per pair (the results of small sets are unchanged).
+constexpr int kMaxBundleMatches = 6000;
+constexpr int kMinBundleMatchesPerPair = 60;
+// Problems with more free parameters than this use the sparse normal Cholesky solver: a dense
+// Jacobian costs rows x parameters^2 per iteration to form J^T J (30 planar images, 20000
+// residual blocks x 261 parameters: 3.7 s of 5 s), a sparse one 18^2 per row. Up to about 40
+// parameters (5 planar or 10 rotation images) both take the same time (bench_align_scaling).
+constexpr int kMaxDenseParameters = 40;
+// Auto mode stops the rotation model's bundle adjustment early when it cannot win: its RMS
+// over all inliers is above this factor times the largest RMS auto could accept (limit, from
+// the planar fit), and the relative cost decrease r of the last accepted step, kept up over
+// the remaining iterations, could not bring the RMS under the limit (remaining r <
+// 2 ln(RMS / limit): the cost goes with the RMS squared). A fit that crawls like that is
+// rejected anyway. (A rotation model of a planar scene crawls towards an ever longer focal:
+// it used up all 100 iterations, most of auto's time on planar sets.)
+constexpr double kHopelessRmsFactor = 2.0;
 // Auto selection (Brown & Lowe's rotation model is preferred when it explains the data about
 // as well as the more flexible planar model): rotation RMS <= ratio * planar RMS + slack.
 constexpr double kAutoRmsRatio = 1.5;
@@ -227,11 +247,15 @@ std::optional<std::string> BuildMatchGraph(int num_images,
   return std::nullopt;
 }
 
-// Evenly spaced indices of at most kMaxBundleMatchesPerPair of n matches (deterministic, no
-// RNG: matches come in detector order, which has no spatial bias worth randomizing away).
-std::vector<int> SubsampleMatches(int n) {
+// Evenly spaced indices of at most kMaxBundleMatchesPerPair of n matches, fewer when there are
+// many pairs (kMaxBundleMatches) (deterministic, no RNG: matches come in detector order, which
+// has no spatial bias worth randomizing away).
+std::vector<int> SubsampleMatches(int n, size_t num_pairs) {
   std::vector<int> indices;
-  const int m = std::min(n, kMaxBundleMatchesPerPair);
+  const int per_pair =
+      static_cast<int>(std::clamp<size_t>(kMaxBundleMatches / std::max<size_t>(num_pairs, 1),
+                                          kMinBundleMatchesPerPair, kMaxBundleMatchesPerPair));
+  const int m = std::min(n, per_pair);
   indices.reserve(m);
   for (int k = 0; k < m; ++k) {
     indices.push_back(static_cast<int>(static_cast<long>(k) * n / m));
@@ -278,17 +302,20 @@ ceres::Solver::Options MakeSolverOptions(int num_parameters, int max_iterations)
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  // One thread and a fixed linear solver: bit-identical results run to run.
+  // One thread and a fixed linear solver: bit-identical results run to run. (More threads
+  // would split the residuals' evaluation and sum the cost and gradient in thread-dependent
+  // order.) Every residual block links two images, so J^T J is sparse for many images:
+  // kMaxDenseParameters. Eigen's simplicial Cholesky (AMD ordering) first: no BLAS, whose
+  // threading could reorder sums; SuiteSparse is as fast here (a few hundred parameters).
   options.num_threads = 1;
   options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  constexpr int kMaxDenseParameters = 1200;
   if (num_parameters > kMaxDenseParameters) {
-    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
-      options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-      options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
+    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
       options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
       options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
+      options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
     }
   }
   options.max_num_iterations = max_iterations;
@@ -327,12 +354,20 @@ class IterationProgress final : public ceres::IterationCallback {
   int max_iterations_;
 };
 
+// `stop` (optional) may end the solver early (SOLVER_TERMINATE_SUCCESSFULLY).
 BundleOutcome RunSolver(ceres::Solver::Options options,
                         ceres::Problem* problem,
                         const AlignmentProgress& progress,
-                        const char* stage) {
+                        const char* stage,
+                        ceres::IterationCallback* stop = nullptr) {
   IterationProgress callback(progress, stage, options.max_num_iterations);
   if (progress) options.callbacks.push_back(&callback);
+  if (stop != nullptr) {
+    // The callback reads the current iterate from the parameter blocks (no effect on the
+    // iterates themselves).
+    options.update_state_every_iteration = true;
+    options.callbacks.push_back(stop);
+  }
   ceres::Solver::Summary summary;
   ceres::Solve(options, problem, &summary);
   BundleOutcome outcome;
@@ -429,6 +464,8 @@ struct ModelFit {
   double median_focal_px = 0.0;
   // Rotation: per image, where its initial focal came from.
   std::vector<FocalSource> focal_sources;
+  bool bundle_adjusted = false;  // A bundle adjustment ran (whatever its outcome).
+  bool stopped_early = false;    // Rotation in auto mode: HopelessFitStop ended it.
 };
 
 // What the planar model does to the canvas (kAutoMaxPlanarAreaRatio, kAutoMaxPlanarStretch).
@@ -556,7 +593,7 @@ ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
   for (const PairMatches& p : pairs) {
     const Conditioner& ca = conditioners[p.image_a];
     const Conditioner& cb = conditioners[p.image_b];
-    for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
+    for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()), pairs.size())) {
       const Point2 xa = ca.Apply(p.inliers_a[k]);
       const Point2 xb = cb.Apply(p.inliers_b[k]);
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
@@ -577,6 +614,7 @@ ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
   const BundleOutcome outcome = RunSolver(MakeSolverOptions(9 * (n - 1), options.max_iterations),
                                           &problem, progress, "align planar");
   fit.iterations = outcome.iterations;
+  fit.bundle_adjusted = true;
   if (!outcome.usable) {
     fit.status = Status::kNotConverged;
     fit.message = "planar: " + outcome.message;
@@ -750,12 +788,49 @@ void FillInducedHomographies(int reference,
   }
 }
 
+// Stops a bundle adjustment whose RMS (`rms_px()`, of the current iterate) is above
+// kHopelessRmsFactor x `limit_px` and that, at the rate of its last accepted step over the
+// iterations left of `max_iterations`, could not get under `limit_px` (kHopelessRmsFactor).
+class HopelessFitStop final : public ceres::IterationCallback {
+ public:
+  HopelessFitStop(std::function<double()> rms_px, double limit_px, int max_iterations)
+      : rms_px_(std::move(rms_px)), limit_px_(limit_px), max_iterations_(max_iterations) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.iteration == 0 || !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
+    const double before = summary.cost + summary.cost_change;
+    if (!(before > 0.0 && summary.cost > 0.0)) return ceres::SOLVER_CONTINUE;
+    const double rate = std::log(before / summary.cost);  // Per iteration, >= 0.
+    const int remaining = std::max(max_iterations_ - summary.iteration, 0);
+    // Cheap test first: even the largest RMS ratio worth stopping at is out of reach?
+    if (!(rate * remaining < 2.0 * std::log(1e3))) return ceres::SOLVER_CONTINUE;
+    last_rms_px_ = rms_px_();
+    if (!(last_rms_px_ > kHopelessRmsFactor * limit_px_)) return ceres::SOLVER_CONTINUE;
+    if (!(rate * remaining < 2.0 * std::log(last_rms_px_ / limit_px_))) {
+      return ceres::SOLVER_CONTINUE;
+    }
+    stopped_ = true;
+    return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+  bool stopped() const { return stopped_; }
+  double last_rms_px() const { return last_rms_px_; }
+
+ private:
+  std::function<double()> rms_px_;
+  double limit_px_;
+  int max_iterations_;
+  bool stopped_ = false;
+  double last_rms_px_ = 0.0;
+};
+
+// `accept_rms_px` > 0 (auto mode: the largest RMS auto could accept): the bundle adjustment
+// may stop early (HopelessFitStop); the fit then says so (ModelFit::stopped_early).
 ModelFit FitRotation(const std::vector<ImageSize>& sizes,
                      const std::vector<PairMatches>& pairs,
                      const std::vector<double>& focal_priors_px,
                      const MatchGraph& graph,
                      const AlignmentOptions& options,
-                     const AlignmentProgress& progress) {
+                     const AlignmentProgress& progress,
+                     double accept_rms_px) {
   const int n = static_cast<int>(sizes.size());
   ModelFit fit;
   fit.cameras.resize(n);
@@ -820,7 +895,7 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
     for (const PairMatches& p : pairs) {
       const Point2 ca = ImageCentre(sizes[p.image_a]);
       const Point2 cb = ImageCentre(sizes[p.image_b]);
-      for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
+      for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()), pairs.size())) {
         const Point2 xa = p.inliers_a[k] - ca;
         const Point2 xb = p.inliers_b[k] - cb;
         problem.AddResidualBlock(
@@ -836,9 +911,22 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
       }
     }
     problem.SetParameterBlockConstant(angle_axis[graph.reference].data());
-    const BundleOutcome outcome = RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations),
-                                            &problem, progress, "align rotation");
+    std::vector<ImageCamera> current = fit.cameras;
+    HopelessFitStop stop(
+        [&]() {
+          for (int i = 0; i < n; ++i) {
+            current[i].focal_px = focal[i];
+            current[i].R_camera_from_ref = RotationOf(angle_axis[i]);
+          }
+          return RmsTransferError(MotionModel::kRotation, current, pairs);
+        },
+        accept_rms_px, options.max_iterations);
+    const BundleOutcome outcome =
+        RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations), &problem, progress,
+                  "align rotation", accept_rms_px > 0.0 ? &stop : nullptr);
     fit.iterations = outcome.iterations;
+    fit.bundle_adjusted = true;
+    fit.stopped_early = stop.stopped();
     if (!outcome.usable) {
       fit.status = Status::kNotConverged;
       fit.message = "rotation: " + outcome.message;
@@ -857,6 +945,12 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
     }
     fit.rms_final_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
     fit.message = "rotation: " + outcome.message;
+    if (fit.stopped_early) {
+      fit.message = Format(
+          "rotation: bundle adjustment stopped early after %.0f iterations: RMS %.3g px, over "
+          "%.3g x the %.3g px auto could accept and improving too slowly to get there",
+          fit.iterations, stop.last_rms_px(), kHopelessRmsFactor, accept_rms_px);
+    }
   }
 
   std::vector<double> final_focals;
@@ -918,6 +1012,18 @@ std::optional<std::string> RotationRejection(const ModelFit& rotation,
         max_perspective, kAutoMinPerspective, rotation.rms_final_px, median);
   }
   return std::nullopt;
+}
+
+// The parts of an AlignmentResult that come from one model's fit.
+void FillFromFit(const ModelFit& fit, MotionModel model, AlignmentResult* result) {
+  result->status = fit.status;
+  result->message = fit.message;
+  result->cameras = fit.cameras;
+  result->rms_error_initial_px = fit.rms_initial_px;
+  result->rms_error_final_px = fit.rms_final_px;
+  result->iterations = fit.iterations;
+  result->wave_correction_applied = fit.wave_correction_applied;
+  if (model == MotionModel::kRotation) result->focal_sources = fit.focal_sources;
 }
 
 }  // namespace
@@ -1039,7 +1145,16 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   ModelFit planar, rotation;
   if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options, progress);
   if (run_rotation && !progress.cancelled()) {
-    rotation = FitRotation(image_sizes, pairs, focal_priors_px, graph, options, progress);
+    // Auto with a planar fit: the largest rotation RMS RotationRejection could accept (the
+    // RMS test's or, were the planar canvas distorted, the image-diagonal one); the rotation
+    // fit may stop early far above it (HopelessFitStop).
+    double accept_rms_px = 0.0;
+    if (options.auto_model && planar.status == Status::kOk) {
+      accept_rms_px = std::max(kAutoRmsRatio * planar.rms_final_px + kAutoRmsSlackPx,
+                               kAutoAcceptableRmsFraction * MedianDiagonalPx(image_sizes));
+    }
+    rotation =
+        FitRotation(image_sizes, pairs, focal_priors_px, graph, options, progress, accept_rms_px);
   }
   if (progress.cancelled()) {
     result.status = Status::kCancelled;
@@ -1063,6 +1178,11 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                  RotationRejection(rotation, planar, image_sizes, pairs, &distorted)) {
     result.model = MotionModel::kPlanar;
     result.model_reason = "auto: planar, because " + *rejection;
+    if (rotation.stopped_early) {
+      result.model_reason += " (the rotation model's bundle adjustment stopped early, at " +
+                             std::to_string(rotation.iterations) +
+                             " iterations: too far above the limit to reach it)";
+    }
     chosen = &planar;
   } else if (distorted) {
     result.model = MotionModel::kRotation;
@@ -1085,15 +1205,19 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                rotation.rms_final_px, planar.rms_final_px, rotation.median_focal_px);
     chosen = &rotation;
   }
-  result.status = chosen->status;
-  result.message = chosen->message;
-  result.cameras = chosen->cameras;
-  result.rms_error_initial_px = chosen->rms_initial_px;
-  result.rms_error_final_px = chosen->rms_final_px;
-  result.iterations = chosen->iterations;
-  result.wave_correction_applied = chosen->wave_correction_applied;
-  if (result.model == MotionModel::kRotation) {
-    result.focal_sources = chosen->focal_sources;
+  FillFromFit(*chosen, result.model, &result);
+  result.bundle_adjustments = (planar.bundle_adjusted ? 1 : 0) + (rotation.bundle_adjusted ? 1 : 0);
+  // The model not chosen, as a request for it would return it (the fits do not depend on each
+  // other; an early-stopped rotation fit is not what a request would give).
+  const ModelFit& other = chosen == &planar ? rotation : planar;
+  if (options.auto_model && other.status == Status::kOk && !other.stopped_early) {
+    auto alternative = std::make_shared<AlignmentResult>();
+    alternative->reference_image = result.reference_image;
+    alternative->model = chosen == &planar ? MotionModel::kRotation : MotionModel::kPlanar;
+    alternative->model_reason = "requested";
+    FillFromFit(other, alternative->model, alternative.get());
+    alternative->bundle_adjustments = other.bundle_adjusted ? 1 : 0;
+    result.other_model = std::move(alternative);
   }
   return result;
 }

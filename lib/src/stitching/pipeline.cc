@@ -81,11 +81,12 @@ PanoramaAlignment AlignAndPlan(std::size_t c,
                                const PlanPanoramaOptions& plan,
                                const StitchProgress& progress,
                                std::vector<InputRejection>* dropped,
-                               StitchResult* result) {
+                               StitchResult* result,
+                               const AlignmentResult* component_alignment = nullptr) {
   PanoramaAlignment pano;
   if (c > 0) pano.name = std::string(".").append(std::to_string(c));  // "" for the first.
-  AlignPanoramaResult aligned =
-      AlignPanorama(component, load.Sizes(), load.ExifFocalsPx(), matched, options, progress);
+  AlignPanoramaResult aligned = AlignPanorama(component, load.Sizes(), load.ExifFocalsPx(), matched,
+                                              options, progress, component_alignment);
   for (double seconds : aligned.attempt_seconds) result->timings.push_back({"align", seconds});
   *dropped = aligned.dropped;
   pano.images = aligned.images;
@@ -117,7 +118,8 @@ MotionModel OtherModel(MotionModel model) {
 // planned. With the automatic model, a panorama that cannot be planned with the model chosen
 // (a canvas over the budget, an alignment the guard left too few images of) is aligned again
 // with the other model; only when that fails too is it not planned, with both attempts in
-// status_message.
+// status_message. The other model's fit of the whole component comes from the first alignment
+// (AlignmentResult::other_model) when that kept every image; it is aligned again only if not.
 PanoramaAlignment AlignComponent(std::size_t c,
                                  const std::vector<int>& component,
                                  const LoadResult& load,
@@ -135,8 +137,13 @@ PanoramaAlignment AlignComponent(std::size_t c,
     other.auto_model = false;
     other.model = OtherModel(first);
     std::vector<InputRejection> other_dropped;
+    const AlignmentResult* reuse = nullptr;
+    if (pano.images == component && pano.alignment.other_model &&
+        pano.alignment.other_model->model == other.model) {
+      reuse = pano.alignment.other_model.get();
+    }
     PanoramaAlignment second = AlignAndPlan(c, component, load, matched, other, stages.plan,
-                                            progress, &other_dropped, result);
+                                            progress, &other_dropped, result, reuse);
     const std::string first_name(MotionModelToString(first));
     const std::string second_name(MotionModelToString(other.model));
     if (second.planned) {

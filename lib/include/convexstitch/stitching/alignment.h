@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -95,6 +96,15 @@ struct AlignmentResult {
   WaveCorrection wave_correction_applied = WaveCorrection::kNone;
   // Rotation model: per camera, where its initial focal length came from; empty for planar.
   std::vector<FocalSource> focal_sources;
+  // Diagnostics: the bundle adjustments this call ran (auto: 2, a requested model: 1, none
+  // without bundle_adjust or when cancelled before).
+  int bundle_adjustments = 0;
+  // Auto: the model NOT chosen, exactly as a request for it (auto_model = false) would return
+  // it (model_reason "requested", bundle_adjustments 1), so that a caller who cannot use the
+  // chosen model (its canvas exceeds the budget: AlignComponent) switches without aligning
+  // again; null when that model failed or its fit stopped early (see AlignImages), and
+  // without auto.
+  std::shared_ptr<const AlignmentResult> other_model;
   bool ok() const { return status == Status::kOk; }
 };
 
@@ -121,9 +131,10 @@ struct AlignmentResult {
 // adjuster: errors in pixels and comparable with the planar model's); then wave correction.
 // Without wave correction the reference camera is the identity rotation.
 //
-// Both adjustments use Ceres (Levenberg-Marquardt, one thread: bit-identical results), at
-// most 200 evenly spaced inliers per pair, and the Cauchy loss of `loss_scale_px`. The RMS
-// errors are over ALL inliers.
+// Both adjustments use Ceres (Levenberg-Marquardt, one thread: bit-identical results; dense
+// normal Cholesky up to 40 free parameters, else sparse normal Cholesky), at most 200 evenly
+// spaced inliers per pair (fewer beyond 30 pairs: about 6000 in all, at least 60 per pair), and
+// the Cauchy loss of `loss_scale_px`. The RMS errors are over ALL inliers.
 //
 // Auto: both models; the rotation model is chosen if it succeeded, its final RMS <= 1.5 x the
 // planar one + 0.5 px -- or, when the planar model distorts the canvas strongly (its bounding
@@ -133,7 +144,10 @@ struct AlignmentResult {
 // pairwise homography has perspective (its homogeneous depth varies by >= 1 % between the
 // image centre and border; otherwise every pair is affine -- scans, a camera translating over
 // a plane -- and tiny rotations at a huge focal would merely mimic shifts); else planar.
-// model_reason gives the numbers.
+// model_reason gives the numbers. The planar model is fitted first; the rotation model's
+// adjustment then stops early when its RMS is over twice the largest auto could accept and its
+// rate of improvement could not get it there within max_iterations (it would be rejected
+// anyway; its message says so, and other_model stays null when it is the model not chosen).
 //
 // Statuses: kInvalidOptions; kInvalidInput (fewer than 2 images, no pairs, not connected, an
 // empty image, a pair with < 4 inliers, non-finite data or a singular pairwise H);

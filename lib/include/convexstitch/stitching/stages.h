@@ -241,13 +241,17 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const AlignmentOptions& options,
                                   const StitchProgress& progress = {});
 // As above, with every input's focal-length prior in pixels (LoadResult::ExifFocalsPx(); 0 =
-// none; empty = none), passed to AlignImages for the images aligned.
+// none; empty = none), passed to AlignImages for the images aligned. `component_alignment`
+// (optional): what AlignImages returns for all of `component` with `options` and these priors,
+// already at hand (AlignmentResult::other_model of an auto run over the same images); the first
+// attempt takes it instead of aligning (no attempt_seconds entry for it), the guard as always.
 AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const std::vector<ImageSize>& sizes,
                                   const std::vector<double>& focal_priors_px,
                                   const MatchPairsResult& matched,
                                   const AlignmentOptions& options,
-                                  const StitchProgress& progress = {});
+                                  const StitchProgress& progress = {},
+                                  const AlignmentResult* component_alignment = nullptr);
 
 // ---------------------------------------------------------------------------------------
 // The output's metadata.

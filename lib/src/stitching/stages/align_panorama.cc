@@ -43,7 +43,13 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const std::vector<double>& focal_priors_px,
                                   const MatchPairsResult& matched,
                                   const AlignmentOptions& options,
-                                  const StitchProgress& progress) {
+                                  const StitchProgress& progress,
+                                  const AlignmentResult* component_alignment) {
+  CONVEXSTITCH_CHECK(
+      component_alignment == nullptr || component_alignment->cameras.size() == component.size(),
+      "AlignPanorama: component_alignment has " +
+          std::to_string(component_alignment ? component_alignment->cameras.size() : 0) +
+          " cameras for " + std::to_string(component.size()) + " images");
   CONVEXSTITCH_CHECK(focal_priors_px.empty() || focal_priors_px.size() == sizes.size(),
                      "AlignPanorama: " + std::to_string(focal_priors_px.size()) +
                          " focal priors for " + std::to_string(sizes.size()) + " inputs");
@@ -79,8 +85,12 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
       pm.image_b = ib->second;
       local_pairs.push_back(std::move(pm));
     }
-    result.alignment = AlignImages(member_sizes, local_pairs, member_priors, options, progress);
-    result.attempt_seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+    if (attempt == 0 && component_alignment != nullptr) {
+      result.alignment = *component_alignment;
+    } else {
+      result.alignment = AlignImages(member_sizes, local_pairs, member_priors, options, progress);
+      result.attempt_seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+    }
     if (!result.alignment.ok()) break;
     // Every image's final warp must be plausible over its own frame.
     const std::vector<int> dropped = ImplausibleWarps(result.alignment, member_sizes);
