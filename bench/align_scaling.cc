@@ -23,15 +23,17 @@
 // inliers / (8 + 0.3 matches). Building them is not timed; OpenCV runs with its default thread
 // count.
 //
-// Also printed per run: the model chosen, the final RMS, bundle-adjustment iterations, and the
-// error against the truth (rotation: the worst relative focal error and the worst angle of a
-// matched pair's relative rotation; planar: the worst RMS over a view's frame of the recovered
-// vs true homography into the reference).
+// Also: our CPU times (the calling thread's; AlignImages runs on it alone: its wall time on an
+// idle machine). Printed for the first run: the model chosen, the final RMS, bundle-adjustment
+// iterations, and the error against the truth (rotation: the worst relative focal error and the
+// worst angle of a matched pair's relative rotation; planar: the worst RMS over a view's frame of
+// the recovered vs true homography into the reference).
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -57,6 +59,14 @@ using Clock = std::chrono::steady_clock;
 
 double Milliseconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// CPU time of the calling thread, ms: AlignImages runs on it alone, so this is what its wall
+// time would be on an idle machine (the benchmark machine is shared).
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
 }
 
 double MedianOf(std::vector<double> v) {
@@ -229,6 +239,7 @@ struct Row {
   int n = 0;
   size_t rotation_pairs = 0, planar_pairs = 0;
   double ours_rotation_ms = 0, ours_planar_ms = 0, cv_panorama_ms = 0, cv_scans_ms = 0;
+  double ours_rotation_cpu_ms = 0, ours_planar_cpu_ms = 0;
   bool cv_panorama_ok = true, cv_scans_ok = true;
 };
 
@@ -294,13 +305,18 @@ int main(int argc, char** argv) {
     row.planar_pairs = planar.pairs.size();
     const OpenCvInput cv_panorama = ToOpenCv(rotating, false);
     const OpenCvInput cv_scans = ToOpenCv(planar, true);
-    std::vector<double> t_rot, t_pla, t_pan, t_sca;
+    std::vector<double> t_rot, t_pla, t_pan, t_sca, c_rot, c_pla;
     for (int run = 0; run < runs; ++run) {
+      const double c0 = ThreadCpuMs();
       auto t0 = Clock::now();
       const AlignmentResult r = convexstitch::AlignImages(rotating.sizes, rotating.pairs);
       auto t1 = Clock::now();
+      const double c1 = ThreadCpuMs();
       const AlignmentResult p = convexstitch::AlignImages(planar.sizes, planar.pairs);
       auto t2 = Clock::now();
+      const double c2 = ThreadCpuMs();
+      c_rot.push_back(c1 - c0);
+      c_pla.push_back(c2 - c1);
       row.cv_panorama_ok = RunOpenCv(cv_panorama, false) && row.cv_panorama_ok;
       auto t3 = Clock::now();
       row.cv_scans_ok = RunOpenCv(cv_scans, true) && row.cv_scans_ok;
@@ -322,38 +338,44 @@ int main(int argc, char** argv) {
       }
     }
     row.ours_rotation_ms = MedianOf(t_rot);
+    row.ours_rotation_cpu_ms = MedianOf(c_rot);
+    row.ours_planar_cpu_ms = MedianOf(c_pla);
     row.ours_planar_ms = MedianOf(t_pla);
     row.cv_panorama_ms = MedianOf(t_pan);
     row.cv_scans_ms = MedianOf(t_sca);
     std::printf(
-        "N=%d times (ms, median of %d): ours rotation %.1f, ours planar %.1f, "
-        "OpenCV PANORAMA %.1f%s, OpenCV SCANS %.1f%s\n",
-        n, runs, row.ours_rotation_ms, row.ours_planar_ms, row.cv_panorama_ms,
-        row.cv_panorama_ok ? "" : " (failed)", row.cv_scans_ms, row.cv_scans_ok ? "" : " (failed)");
+        "N=%d times (ms, median of %d): ours rotation %.1f (CPU %.1f), ours planar %.1f "
+        "(CPU %.1f), OpenCV PANORAMA %.1f%s, OpenCV SCANS %.1f%s\n",
+        n, runs, row.ours_rotation_ms, row.ours_rotation_cpu_ms, row.ours_planar_ms,
+        row.ours_planar_cpu_ms, row.cv_panorama_ms, row.cv_panorama_ok ? "" : " (failed)",
+        row.cv_scans_ms, row.cv_scans_ok ? "" : " (failed)");
     std::fflush(stdout);
     rows.push_back(row);
   }
 
   std::ostringstream table;
   table << "| N | pairs (rotating / planar) | ours rotation | ours planar | OpenCV PANORAMA | "
-           "OpenCV SCANS |\n|---|---|---|---|---|---|\n";
+           "OpenCV SCANS | ours rotation, CPU | ours planar, CPU |\n"
+           "|---|---|---|---|---|---|---|---|\n";
   char line[256];
   for (const Row& row : rows) {
-    std::snprintf(line, sizeof(line), "| %d | %zu / %zu | %.1f | %.1f | %.1f%s | %.1f%s |\n", row.n,
-                  row.rotation_pairs, row.planar_pairs, row.ours_rotation_ms, row.ours_planar_ms,
-                  row.cv_panorama_ms, row.cv_panorama_ok ? "" : " (failed)", row.cv_scans_ms,
-                  row.cv_scans_ok ? "" : " (failed)");
+    std::snprintf(
+        line, sizeof(line), "| %d | %zu / %zu | %.1f | %.1f | %.1f%s | %.1f%s | %.1f | %.1f |\n",
+        row.n, row.rotation_pairs, row.planar_pairs, row.ours_rotation_ms, row.ours_planar_ms,
+        row.cv_panorama_ms, row.cv_panorama_ok ? "" : " (failed)", row.cv_scans_ms,
+        row.cv_scans_ok ? "" : " (failed)", row.ours_rotation_cpu_ms, row.ours_planar_cpu_ms);
     table << line;
   }
   std::cout << '\n' << table.str();
   if (!csv_path.empty()) {
     std::ofstream csv(csv_path);
     csv << "n,rotation_pairs,planar_pairs,ours_rotation_ms,ours_planar_ms,cv_panorama_ms,"
-           "cv_scans_ms\n";
+           "cv_scans_ms,ours_rotation_cpu_ms,ours_planar_cpu_ms\n";
     for (const Row& row : rows) {
       csv << row.n << ',' << row.rotation_pairs << ',' << row.planar_pairs << ','
           << row.ours_rotation_ms << ',' << row.ours_planar_ms << ',' << row.cv_panorama_ms << ','
-          << row.cv_scans_ms << '\n';
+          << row.cv_scans_ms << ',' << row.ours_rotation_cpu_ms << ',' << row.ours_planar_cpu_ms
+          << '\n';
     }
     if (!csv) {
       std::cerr << "bench_align_scaling: cannot write " << csv_path << '\n';
