@@ -790,7 +790,7 @@ void FillInducedHomographies(int reference,
 
 // Stops a bundle adjustment whose RMS (`rms_px()`, of the current iterate) is above
 // kHopelessRmsFactor x `limit_px` and that, at the rate of its last accepted step over the
-// iterations left of `max_iterations`, could not get under `limit_px` (kHopelessRmsFactor).
+// iterations left of `max_iterations`, could not get under `limit_px`.
 class HopelessFitStop final : public ceres::IterationCallback {
  public:
   HopelessFitStop(std::function<double()> rms_px, double limit_px, int max_iterations)
