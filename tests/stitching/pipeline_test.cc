@@ -317,6 +317,55 @@ TEST_F(PipelineTest, RotatingSetsPickRotation) {
   }
 }
 
+// Issue 16: a rotating set of six views with an object that moves on its own (a boat crossing
+// the bay: the same textured patch, drifting 50 px per view in the image, so in the world it
+// moves against the sweep). Its matches agree with no camera motion; auto still picks rotation,
+// places every view, recovers the focal and the relative rotations, and the canvas is the
+// true sweep's.
+TEST_F(PipelineTest, MovingObjectsLeaveTheRotationModelAndItsCanvasIntact) {
+  constexpr double kMaxFocalRelativeError = 0.02;
+  constexpr double kMaxRelativeRotationDeg = 0.3;
+  constexpr int kNumViews = 6;
+  constexpr double kYawStepDeg = 20.0;
+  test::RotationViews truth =
+      test::MakeRotationViews(kNumViews, 480, 360, 50.0, kYawStepDeg, 1.0, 64);
+  const Image boat = test::MakeTexture(120, 70, 65);
+  for (int k = 0; k < kNumViews; ++k) {
+    Image& view = truth.views[k];
+    const int x0 = 60 + 50 * k, y0 = 230;
+    for (int y = 0; y < boat.height_px; ++y) {
+      for (int x = 0; x < boat.width_px; ++x) {
+        for (int c = 0; c < view.channels; ++c) view.at(x0 + x, y0 + y, c) = boat.at(x, y, c);
+      }
+    }
+  }
+  const StitchResult result = Stitch(WriteViews(truth.views));
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.panoramas.size(), 1u);
+  const StitchPanorama& pano = result.panoramas[0];
+  ASSERT_TRUE(pano.rendered) << pano.status_message;
+  ASSERT_EQ(pano.images.size(), static_cast<size_t>(kNumViews));
+  EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
+  for (size_t k = 0; k < pano.images.size(); ++k) {
+    EXPECT_NEAR(pano.mapping.cameras[k].focal_px / truth.focal_px, 1.0, kMaxFocalRelativeError);
+  }
+  for (size_t a = 0; a + 1 < pano.images.size(); ++a) {
+    const int i = pano.images[a], j = pano.images[a + 1];
+    const Eigen::Matrix3d rel_truth =
+        truth.R_camera_from_world[j] * truth.R_camera_from_world[i].transpose();
+    const Eigen::Matrix3d rel = pano.mapping.cameras[a + 1].R_camera_from_ref *
+                                pano.mapping.cameras[a].R_camera_from_ref.transpose();
+    const double angle_deg =
+        Eigen::AngleAxisd(rel * rel_truth.transpose()).angle() * 180.0 / 3.14159265358979;
+    EXPECT_LT(angle_deg, kMaxRelativeRotationDeg) << "pair " << i << "-" << j;
+  }
+  // Centred principal point: the canvas bound of ExpectSphericalCanvas holds with room.
+  ExpectSphericalCanvas(pano, kNumViews, kYawStepDeg, truth.focal_px);
+  std::printf("[ moving   ] %s; canvas %d x %d, RMS %.2f px\n", pano.alignment.model_reason.c_str(),
+              pano.composed.canvas.width_px, pano.composed.canvas.height_px,
+              pano.alignment.rms_error_final_px);
+}
+
 // Issue 16, item 2: a two-image set of JPEGs whose EXIF tags give the true focal (35 mm
 // equivalent, rounded to whole mm as EXIF stores it, or focal length and focal plane
 // resolution), or one 15 % too long but plausible: focal_sources says exif, auto picks
