@@ -1,5 +1,6 @@
 // `convexstitch compose`: renders a project file (stitch --project) again, without matching
 // or aligning: byte-identical to the stitch run's output unless compositing options change.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -118,6 +119,7 @@ std::vector<std::size_t> MatchInputs(const StitchProject& project,
 // work. Their content is not checked (they are new frames).
 int CollectRigFrames(const StitchCliOptions& o,
                      const StitchProject& project,
+                     bool keep_gains,
                      std::vector<std::string>* paths) {
   std::vector<std::string> images;
   std::string error;
@@ -150,6 +152,24 @@ int CollectRigFrames(const StitchCliOptions& o,
       std::cerr << "convexstitch: --inputs: " << (*paths)[i] << " is " << w << "x" << h
                 << " px, the project's inputs[" << i << "] (" << project.inputs[i].path << ") is "
                 << saved.width_px << "x" << saved.height_px << " px; checked before any work\n";
+      return kExitInvalidInput;
+    }
+  }
+  // --keep-gains: the saved gains have one value per colour channel of the panorama (the most
+  // of its images': grey frames join an RGB panorama); frames of another channel count could
+  // only fail inside compositing, after the work.
+  for (std::size_t p = 0; keep_gains && p < project.panoramas.size(); ++p) {
+    const ProjectPanorama& pano = project.panoramas[p];
+    if (pano.gains.empty() || pano.gains.size() != pano.alignment.images.size()) continue;
+    int channels = 0;
+    for (const int i : pano.alignment.images) {
+      const int c = opened.sources[i].source->channels();
+      channels = std::max(channels, c == 2 || c == 4 ? c - 1 : c);  // Alpha is not a colour.
+    }
+    if (static_cast<std::size_t>(channels) != pano.gains.front().size()) {
+      std::cerr << "convexstitch: --keep-gains: the frames of panoramas[" << p << "] have "
+                << channels << " colour channel(s), the saved gains " << pano.gains.front().size()
+                << "; checked before any work\n";
       return kExitInvalidInput;
     }
   }
@@ -224,7 +244,7 @@ int RunComposeCommand(const std::vector<std::string>& args) {
   std::vector<std::string> paths;
   if (o.inputs.empty()) {
     if (const int code = CheckInputs(project_path, project, &paths)) return code;
-  } else if (const int code = CollectRigFrames(o, project, &paths)) {
+  } else if (const int code = CollectRigFrames(o, project, compose_only.keep_gains, &paths)) {
     return code;
   }
   for (std::string& mask : o.stitch.mask_paths) {

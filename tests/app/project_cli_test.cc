@@ -394,6 +394,31 @@ TEST_F(ProjectCliTest, KeepGainsWithoutSavedGainsIsInvalidInput) {
   EXPECT_FALSE(fs::exists(Out("c.png")));
 }
 
+// --keep-gains with frames of another channel count than the saved gains (grey frames for an
+// RGB rig): exit 4 before any work, saying so; without --keep-gains the grey frames render.
+TEST_F(ProjectCliTest, KeepGainsWithFramesOfOtherChannelsIsRefusedBeforeWork) {
+  test::RotationViews frames = MakeRig(12);
+  WriteViews(frames.views);
+  StitchWithProject("a.png", " --model rotation");
+  std::vector<Image> grey;
+  for (const Image& view : frames.views) {
+    Image g = Image::Zeros(view.width_px, view.height_px, 1, PixelFormat::kUInt8);
+    for (int y = 0; y < view.height_px; ++y) {
+      for (int x = 0; x < view.width_px; ++x) g.at(x, y, 0) = view.at(x, y, 1);
+    }
+    grey.push_back(std::move(g));
+  }
+  const fs::path rig = dir_ / "rig";
+  WriteViews(grey, rig);
+  const test::CliRun run = Run("compose " + Out("project.json") + " --inputs " + rig.string() +
+                               " --keep-gains -o " + Out("b.png"));
+  EXPECT_EQ(run.exit_code, 4) << run.err;
+  EXPECT_TRUE(Contains(run.err, "1 colour channel(s), the saved gains 3")) << run.err;
+  EXPECT_FALSE(fs::exists(Out("b.png")));
+  Compose("--inputs " + rig.string() + " -o " + Out("b.png"));
+  EXPECT_EQ(ReadImage("b.png").channels, 2);  // Grey + alpha.
+}
+
 // --projection: the saved cameras planned again on the other surface give what stitch
 // --projection renders from the same inputs (the alignment does not depend on the
 // projection), byte for byte.
