@@ -242,7 +242,7 @@ void ReadAlignmentOptions(const json& j, const std::string& f, StitchOptions* o)
   const std::string model = StringAt(j, f, "model");
   o->alignment.auto_model = model == "auto";
   if (!o->alignment.auto_model && !MotionModelFromString(model, &o->alignment.model)) {
-    Fail(f + ".model", "unknown '" + model + "' (valid: auto, planar, rotation)");
+    Fail(f + ".model", "unknown '" + model + "' (valid: auto, planar, rotation, affine)");
   }
   o->alignment.bundle_adjust = BoolAt(j, f, "bundle_adjust");
   o->alignment.loss_scale_px = NumberAt(j, f, "loss_scale_px");
@@ -452,6 +452,10 @@ ProjectPanorama ReadPanorama(const json& j,
       EnumAt(j, f, "projection", &ProjectionKindToString, &ProjectionKindFromString);
   a.mapping.scale = NumberAt(j, f, "scale");
   if (a.planned && !(a.mapping.scale > 0.0)) Fail(f + ".scale", "expected a number > 0");
+  // An affine alignment is mapped (and written) as planar (PlanPanorama).
+  if (a.mapping.model == MotionModel::kAffine) {
+    Fail(f + ".model", "a panorama's mapping is planar or rotation (affine maps as planar)");
+  }
   if (a.mapping.model == MotionModel::kPlanar && a.mapping.projection != ProjectionKind::kPlane) {
     Fail(f + ".projection", "the planar model needs the plane projection");
   }

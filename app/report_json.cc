@@ -122,6 +122,17 @@ void AddRendered(const StitchPanorama& pano, Json* pj) {
   if (!pano.images.empty()) (*pj)["transforms"] = TransformsJson(pano);
 }
 
+// A pair's residual under the final alignment, with input indices.
+Json PairResidualJson(const StitchPanorama& pano, const PairResidual& r) {
+  const auto input = [&pano](int local) {
+    return local >= 0 && static_cast<size_t>(local) < pano.images.size() ? pano.images[local] : -1;
+  };
+  return {{"a", input(r.image_a)},          {"b", input(r.image_b)},
+          {"matches", r.num_matches},       {"median_error_px", r.median_error_px},
+          {"rms_error_px", r.rms_error_px}, {"weak", r.weak},
+          {"constrained", r.constrained},   {"weight", r.weight}};
+}
+
 Json PanoramaJson(const StitchPanorama& pano, const std::string& output) {
   Json pj;
   pj["output"] = output;
@@ -145,6 +156,15 @@ Json PanoramaJson(const StitchPanorama& pano, const std::string& output) {
   pj["warnings"] = pano.warnings;
   pj["rms_error_initial_px"] = pano.alignment.rms_error_initial_px;
   pj["rms_error_final_px"] = pano.alignment.rms_error_final_px;
+  // Every overlapping pair (accepted or weak) under the final alignment, and the worst one.
+  pj["pair_residuals"] = Json::array();
+  for (const PairResidual& r : pano.alignment.pair_residuals) {
+    pj["pair_residuals"].push_back(PairResidualJson(pano, r));
+  }
+  const int worst = pano.alignment.worst_pair;
+  pj["worst_pair"] = worst >= 0 && static_cast<size_t>(worst) < pano.alignment.pair_residuals.size()
+                         ? PairResidualJson(pano, pano.alignment.pair_residuals[worst])
+                         : Json(nullptr);
   if (pano.rendered) AddRendered(pano, &pj);
   return pj;
 }

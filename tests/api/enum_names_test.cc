@@ -106,8 +106,8 @@ TEST(EnumNames, MatcherKind) {
 }
 
 TEST(EnumNames, MotionModel) {
-  EXPECT_EQ(CheckRoundTrip<MotionModel>({&MotionModelToString, &MotionModelFromString}, 2),
-            (Names{"planar", "rotation"}));
+  EXPECT_EQ(CheckRoundTrip<MotionModel>({&MotionModelToString, &MotionModelFromString}, 3),
+            (Names{"planar", "rotation", "affine"}));
   MotionModel model;
   EXPECT_FALSE(MotionModelFromString("auto", &model)) << "auto is AlignmentOptions::auto_model";
 }

@@ -17,6 +17,8 @@
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/homography.h"
 #include "convexstitch/stitching/camera.h"
+#include "convexstitch/stitching/stages.h"
+#include "support/synthetic_panorama.h"
 #include "support/synthetic_scene.h"
 #include "support/test_util.h"
 
@@ -33,6 +35,9 @@ constexpr double kNoisePx = 0.5;
 constexpr double kMaxFinalRmsPx = 1.3;
 // RMS over each image's frame of the recovered vs true H_ref_from_image (the brief's 1 px).
 constexpr double kMaxFrameRmsPx = 1.0;
+// The affine model on nearly affine planar scenes: its lack of the views' little perspective
+// (the jitter of a tilted translating camera) costs up to ~1.5 px over a 1000 x 700 frame.
+constexpr double kMaxAffineFrameRmsPx = 2.0;
 // Rotation model: focal within 1 %, relative rotations within 0.1 deg (the brief's bounds).
 // The rotation bound applies to matched (overlapping) pairs; between the ends of a ~100 deg
 // sweep the small focal-yaw correlation accumulates (observed: +0.15 % focal and 0.02 deg per
@@ -231,6 +236,13 @@ Scene MakeRotationScene(int num_images,
   const auto transfer = RotationTransfer(scene, K);
   MakePairs(&scene, transfer, matches_per_pair, DeriveSeed(seed, 1));
   return scene;
+}
+
+Eigen::Matrix3d Translation2(double tx, double ty) {
+  Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
+  T(0, 2) = tx;
+  T(1, 2) = ty;
+  return T;
 }
 
 AlignmentOptions Requested(MotionModel model) {
@@ -468,28 +480,38 @@ TEST(AlignAuto, PicksRotationForRotatingCamera) {
   ExpectRotationTruth(scene, result);
 }
 
-TEST(AlignAuto, PicksPlanarForPlanarScenes) {
+TEST(AlignAuto, PicksPlanarOrAffineForPlanarScenes) {
   struct Case {
     const char* name;
     Scene scene;
+    MotionModel model;
   };
   const std::uint64_t seed = test::CaseSeed(4302, 0);
   SCOPED_TRACE(test::SeedTrace(seed));
+  // Perspective between the views: planar. A scan's pure shifts, and a camera tilted about its x
+  // axis translating along it (up to a little jitter: max perspective 0.009), are affine: the
+  // affine model fits as well (RMS 0.97 and 1.07 px vs planar 0.97 and 1.00 px).
   const Case cases[] = {
-      {"grid of homographies", MakePlanarGridScene(seed)},
-      {"tilted camera translating over a plane", MakeTranslatingScene(25.0, seed)},
-      {"flat-bed scan (pure shifts)", MakeTranslatingScene(0.0, seed)}};
+      {"grid of homographies", MakePlanarGridScene(seed), MotionModel::kPlanar},
+      {"tilted camera translating over a plane", MakeTranslatingScene(25.0, seed),
+       MotionModel::kAffine},
+      {"flat-bed scan (pure shifts)", MakeTranslatingScene(0.0, seed), MotionModel::kAffine}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     ASSERT_GE(c.scene.pairs.size(), 4u);
     const AlignmentResult result = AlignImages(c.scene.sizes, c.scene.pairs);
     ASSERT_TRUE(result.ok()) << result.message;
-    EXPECT_EQ(result.model, MotionModel::kPlanar) << result.model_reason;
-    EXPECT_NE(result.model_reason.find("auto: planar, because"), std::string::npos)
+    EXPECT_EQ(result.model, c.model) << result.model_reason;
+    EXPECT_NE(result.model_reason.find(c.model == MotionModel::kPlanar
+                                           ? "auto: planar, because"
+                                           : "auto: affine, because it fits as well as planar"),
+              std::string::npos)
         << result.model_reason;
     EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
     for (int i = 0; i < static_cast<int>(c.scene.sizes.size()); ++i) {
-      EXPECT_LT(FrameRmsPx(c.scene, result, i), kMaxFrameRmsPx) << "image " << i;
+      EXPECT_LT(FrameRmsPx(c.scene, result, i),
+                c.model == MotionModel::kAffine ? kMaxAffineFrameRmsPx : kMaxFrameRmsPx)
+          << "image " << i;
     }
     std::printf("[ reason   ] %s: %s\n", c.name, result.model_reason.c_str());
   }
@@ -657,6 +679,221 @@ TEST(AlignAuto, PrefersRotationWhenThePlanarCanvasIsStronglyDistorted) {
         scene.R_camera_from_world[result.reference_image].transpose();
     EXPECT_LT(AngleDeg(relative_est * relative_true.transpose()), 2.0) << "image " << i;
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// (c2) Nadir aerial sets (issue 16, item 4): the affine model, weak pairs, per-pair residuals.
+
+// The nadir scene of these tests: 4 x 3 views of 320 x 240 px, half overlapping, over ground
+// with relief of 4 % of the altitude peak to peak, tilted by up to 0.5 deg (a gimbal), turned by up
+// to 4 deg.
+constexpr double kNadirRelief = 0.04;
+constexpr double kNadirTiltDeg = 0.5;
+constexpr double kNadirYawDeg = 4.0;
+// The truth of a mosaic of ground with relief is no homography: each image's recovered
+// H_ref_from_image against the mean ground plane's (in the reference's frame), RMS over its
+// frame. Ground up to half the relief (2 % of the altitude) off the mean plane is seen up to
+// 2 % of its distance from the nadir off the plane's point (~4 px at a corner, 200 px out),
+// and no mosaic of planes absorbs that: observed 2.6-3.8 px for either model.
+constexpr double kMaxNadirFrameRmsPx = 4.5;
+// The issue's bound: no overlapping pair misaligned by more than this (median of its matches).
+constexpr double kMaxPairMedianPx = 5.0;
+// The canvas against the truth's bounding box of every image's border on the mean plane.
+constexpr double kCanvasToleranceFraction = 0.02;
+// Matches per overlapping pair (fewer than the other scenes': 12 images, up to 29 pairs).
+constexpr int kNadirMatchesPerPair = 100;
+// The weak pair's confidence (the issue's pair: 36 inliers of 113 matches).
+constexpr double kWeakConfidence = 0.86;
+
+struct NadirScene {
+  test::NadirViews views;
+  Scene scene;  // Matches and sizes; truth in views.
+};
+
+NadirScene MakeNadirScene(std::uint64_t seed) {
+  NadirScene out;
+  out.views = test::MakeNadirViews(4, 3, 320, 240, 0.5, kNadirRelief, kNadirTiltDeg, kNadirYawDeg,
+                                   /*render=*/false, seed);
+  const int n = static_cast<int>(out.views.centre_world.size());
+  out.scene.sizes.assign(n, out.views.size);
+  for (int i = 0; i < n; ++i)
+    out.scene.H_world_from_image.push_back(out.views.H_plane_from_view(i));
+  const test::NadirViews& v = out.views;
+  const Scene& scene = out.scene;
+  const auto transfer = [&v, &scene](int i, int j, const Point2& x) -> std::optional<Point2> {
+    // Through the mean plane first (cheap): a point far outside image j is no match (relief
+    // moves points by a few px only); the rest through the height field.
+    const std::optional<Point2> near =
+        ApplyHomography(scene.H_world_from_image[j].inverse() * scene.H_world_from_image[i], x);
+    if (!near || !Inside(v.size, *near, -20.0)) return std::nullopt;
+    const std::optional<Eigen::Vector3d> P = v.GroundPoint(i, x);
+    if (!P) return std::nullopt;
+    return v.Project(j, *P);
+  };
+  MakePairs(&out.scene, transfer, kNadirMatchesPerPair, DeriveSeed(seed, 1));
+  return out;
+}
+
+// The canvas of the truth: the bounding box of every image's border on the mean plane, in the
+// reference image's frame (as PlanPanorama's plane at scale 1).
+Eigen::Vector2d TruthCanvasSize(const Scene& scene, int reference) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (size_t i = 0; i < scene.sizes.size(); ++i) {
+    const Eigen::Matrix3d H =
+        scene.H_world_from_image[reference].inverse() * scene.H_world_from_image[i];
+    const double w = scene.sizes[i].width_px, h = scene.sizes[i].height_px;
+    for (int k = 0; k <= 32; ++k) {
+      const double t = k / 32.0;
+      for (const Point2& x :
+           {Point2(t * w, 0), Point2(t * w, h), Point2(0, t * h), Point2(w, t * h)}) {
+        const Eigen::Vector2d p = (H * x.homogeneous()).hnormalized();
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    }
+  }
+  return hi - lo;
+}
+
+int FindPair(const Scene& scene, int a, int b) {
+  for (size_t e = 0; e < scene.pairs.size(); ++e) {
+    if (scene.pairs[e].image_a == a && scene.pairs[e].image_b == b) return static_cast<int>(e);
+  }
+  return -1;
+}
+
+// Every pair's residual under the result is small, and worst_pair points at the largest.
+void ExpectPairResiduals(const Scene& scene, const AlignmentResult& result) {
+  ASSERT_EQ(result.pair_residuals.size(), scene.pairs.size());
+  ASSERT_GE(result.worst_pair, 0);
+  for (size_t e = 0; e < scene.pairs.size(); ++e) {
+    const PairResidual& r = result.pair_residuals[e];
+    EXPECT_EQ(r.image_a, scene.pairs[e].image_a);
+    EXPECT_EQ(r.image_b, scene.pairs[e].image_b);
+    EXPECT_EQ(r.num_matches, static_cast<int>(scene.pairs[e].inliers_a.size()));
+    EXPECT_LE(r.median_error_px, kMaxPairMedianPx) << "pair " << r.image_a << "-" << r.image_b;
+    EXPECT_LE(r.median_error_px, r.rms_error_px * 1.5 + 1e-9);
+    EXPECT_LE(r.median_error_px, result.pair_residuals[result.worst_pair].median_error_px);
+  }
+}
+
+TEST(AlignNadir, AutoPicksAffineAndEveryOverlapAgrees) {
+  const std::uint64_t seed = test::CaseSeed(4305, 0);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  NadirScene nadir = MakeNadirScene(seed);
+  Scene& scene = nadir.scene;
+  ASSERT_GE(scene.pairs.size(), 17u);  // 17 edge-adjacent pairs of a 4 x 3 grid, + diagonals.
+  // A diagonal pair, rejected by MatchPairs for its confidence: a weak pair.
+  const int weak = FindPair(scene, 0, 5);
+  ASSERT_GE(weak, 0);
+  scene.pairs[weak].weak = true;
+  scene.pairs[weak].confidence = kWeakConfidence;
+
+  const AlignmentResult result = AlignImages(scene.sizes, scene.pairs);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.model, MotionModel::kAffine) << result.model_reason;
+  EXPECT_NE(result.model_reason.find("auto: affine, because it fits as well as planar"),
+            std::string::npos)
+      << result.model_reason;
+  for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+    const Eigen::Matrix3d& H = result.cameras[i].H_ref_from_image;
+    EXPECT_EQ(H(2, 0), 0.0);
+    EXPECT_EQ(H(2, 1), 0.0);
+    EXPECT_EQ(H(2, 2), 1.0);
+    EXPECT_LT(FrameRmsPx(scene, result, i), kMaxNadirFrameRmsPx) << "image " << i;
+  }
+  ExpectPairResiduals(scene, result);
+  const PairResidual& w = result.pair_residuals[weak];
+  EXPECT_TRUE(w.weak);
+  EXPECT_TRUE(w.constrained);
+  EXPECT_DOUBLE_EQ(w.weight, 0.5 * kWeakConfidence);
+  for (size_t e = 0; e < scene.pairs.size(); ++e) {
+    if (static_cast<int>(e) == weak) continue;
+    EXPECT_FALSE(result.pair_residuals[e].weak);
+    EXPECT_TRUE(result.pair_residuals[e].constrained);
+    EXPECT_EQ(result.pair_residuals[e].weight, 1.0);
+  }
+
+  // The canvas that PlanPanorama renders (the planar renderer) against the truth's.
+  const PlanPanoramaResult plan = PlanPanorama(result, scene.sizes, {});
+  ASSERT_TRUE(plan.ok) << plan.message;
+  EXPECT_EQ(plan.mapping.model, MotionModel::kPlanar);
+  const Eigen::Vector2d truth = TruthCanvasSize(scene, result.reference_image);
+  EXPECT_NEAR(plan.canvas.width_px, truth.x(), kCanvasToleranceFraction * truth.x());
+  EXPECT_NEAR(plan.canvas.height_px, truth.y(), kCanvasToleranceFraction * truth.y());
+
+  const AlignmentResult planar =
+      AlignImages(scene.sizes, scene.pairs, Requested(MotionModel::kPlanar));
+  ASSERT_TRUE(planar.ok()) << planar.message;
+  double planar_frame_rms = 0.0, affine_frame_rms = 0.0;
+  for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+    planar_frame_rms = std::max(planar_frame_rms, FrameRmsPx(scene, planar, i));
+    affine_frame_rms = std::max(affine_frame_rms, FrameRmsPx(scene, result, i));
+  }
+  std::printf(
+      "[ nadir    ] %s; canvas %d x %d (truth %.0f x %.0f); worst frame RMS affine %.2f px, "
+      "planar %.2f px; worst pair median affine %.2f px, planar %.2f px\n",
+      result.model_reason.c_str(), plan.canvas.width_px, plan.canvas.height_px, truth.x(),
+      truth.y(), affine_frame_rms, planar_frame_rms,
+      result.pair_residuals[result.worst_pair].median_error_px,
+      planar.pair_residuals[planar.worst_pair].median_error_px);
+}
+
+// A weak pair whose inliers disagree with the alignment (a wrong match cluster, here shifted by
+// 40 px) is reported, with its large residual, as the worst pair, but does not constrain the
+// adjustment: the cameras are those without it.
+TEST(AlignNadir, WeakPairThatDisagreesIsReportedNotUsed) {
+  const std::uint64_t seed = test::CaseSeed(4305, 1);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  NadirScene nadir = MakeNadirScene(seed);
+  Scene& scene = nadir.scene;
+  const AlignmentOptions affine = Requested(MotionModel::kAffine);
+  const AlignmentResult without = AlignImages(scene.sizes, scene.pairs, affine);
+  ASSERT_TRUE(without.ok()) << without.message;
+  PairMatches wrong = scene.pairs[FindPair(scene, 1, 6)];
+  for (Point2& x : wrong.inliers_b) x += Point2(40.0, 0.0);
+  wrong.H_b_from_a = Translation2(40.0, 0.0) * wrong.H_b_from_a;
+  wrong.weak = true;
+  wrong.confidence = kWeakConfidence;
+  scene.pairs.push_back(wrong);
+  const AlignmentResult with = AlignImages(scene.sizes, scene.pairs, affine);
+  ASSERT_TRUE(with.ok()) << with.message;
+  const PairResidual& r = with.pair_residuals.back();
+  EXPECT_TRUE(r.weak);
+  EXPECT_FALSE(r.constrained);
+  EXPECT_EQ(r.weight, 0.0);
+  EXPECT_GT(r.median_error_px, 30.0);
+  EXPECT_EQ(with.worst_pair, static_cast<int>(scene.pairs.size()) - 1);
+  for (size_t i = 0; i < scene.sizes.size(); ++i) {
+    EXPECT_EQ(with.cameras[i].H_ref_from_image, without.cameras[i].H_ref_from_image);
+  }
+  EXPECT_EQ(with.rms_error_final_px, without.rms_error_final_px);  // Accepted pairs only.
+}
+
+// The robust loss: a third of one pair's inliers replaced by consistent false matches 25 px
+// off (repeated texture) hardly moves the mosaic; least squares is pulled by them.
+TEST(AlignNadir, RobustLossResistsFalseMatches) {
+  const std::uint64_t seed = test::CaseSeed(4305, 2);
+  SCOPED_TRACE(test::SeedTrace(seed));
+  NadirScene nadir = MakeNadirScene(seed);
+  Scene& scene = nadir.scene;
+  PairMatches& p = scene.pairs[FindPair(scene, 5, 6)];
+  for (size_t k = 0; k < p.inliers_b.size(); k += 3) p.inliers_b[k] += Point2(25.0, 0.0);
+  AlignmentOptions robust = Requested(MotionModel::kAffine);
+  AlignmentOptions least_squares = robust;
+  least_squares.loss_scale_px = 0.0;
+  const AlignmentResult a = AlignImages(scene.sizes, scene.pairs, robust);
+  const AlignmentResult b = AlignImages(scene.sizes, scene.pairs, least_squares);
+  ASSERT_TRUE(a.ok() && b.ok()) << a.message << b.message;
+  double robust_worst = 0.0, least_squares_worst = 0.0;
+  for (int i = 0; i < static_cast<int>(scene.sizes.size()); ++i) {
+    robust_worst = std::max(robust_worst, FrameRmsPx(scene, a, i));
+    least_squares_worst = std::max(least_squares_worst, FrameRmsPx(scene, b, i));
+  }
+  std::printf("[ robust   ] worst frame RMS: Cauchy %.2f px, least squares %.2f px\n", robust_worst,
+              least_squares_worst);
+  EXPECT_LT(robust_worst, kMaxNadirFrameRmsPx);
+  EXPECT_GT(least_squares_worst, robust_worst + 1.0);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -231,3 +231,137 @@ TruthPsnr RotationPanoramaPsnr(const Image& out,
 }
 
 }  // namespace convexstitch::test
+
+namespace convexstitch::test {
+
+double NadirViews::Height(double X, double Y) const {
+  // Three smooth hills (products of sines, wavelengths hill_params), each in [0, 1 / 3]:
+  // the sum spans [0, 1] at most, scaled to `relief`.
+  double h = 0.0;
+  for (size_t k = 0; k + 3 < hill_params.size(); k += 4) {
+    h +=
+        (0.5 / 3.0) * (1.0 + std::sin(2.0 * kPi * X / hill_params[k] + hill_params[k + 2]) *
+                                 std::cos(2.0 * kPi * Y / hill_params[k + 1] + hill_params[k + 3]));
+  }
+  return relief * h;
+}
+
+std::optional<Eigen::Vector3d> NadirViews::GroundPoint(int view, const Point2& pixel) const {
+  const Eigen::Vector3d ray_camera((pixel.x() - 0.5 * (size.width_px - 1)) / focal_px,
+                                   (pixel.y() - 0.5 * (size.height_px - 1)) / focal_px, 1.0);
+  const Eigen::Vector3d d = R_camera_from_world[view].transpose() * ray_camera;
+  const Eigen::Vector3d& C = centre_world[view];
+  if (!(d.z() > 0.0)) return std::nullopt;
+  // Fixed point of Z(t) = -Height(X(t), Y(t)): a contraction for mild slopes.
+  double height = mean_height;
+  Eigen::Vector3d P;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const double t = (-height - C.z()) / d.z();
+    P = C + t * d;
+    const double next = Height(P.x(), P.y());
+    if (std::abs(next - height) < 1e-9) break;
+    height = next;
+  }
+  P.z() = -Height(P.x(), P.y());
+  if (!(P.x() >= 0.0 && P.y() >= 0.0 && P.x() <= ground.width_px - 1.0 &&
+        P.y() <= ground.height_px - 1.0)) {
+    return std::nullopt;
+  }
+  return P;
+}
+
+std::optional<Point2> NadirViews::Project(int view, const Eigen::Vector3d& P) const {
+  const Eigen::Vector3d q = R_camera_from_world[view] * (P - centre_world[view]);
+  if (!(q.z() > 0.0)) return std::nullopt;
+  return Point2(focal_px * q.x() / q.z() + 0.5 * (size.width_px - 1),
+                focal_px * q.y() / q.z() + 0.5 * (size.height_px - 1));
+}
+
+Eigen::Matrix3d NadirViews::H_plane_from_view(int view) const {
+  // x ~ K R (P - C) with P = (X, Y, -mean_height): K R [e1 e2 (-mean_height e3 - C)].
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  K(0, 0) = K(1, 1) = focal_px;
+  K(0, 2) = 0.5 * (size.width_px - 1);
+  K(1, 2) = 0.5 * (size.height_px - 1);
+  Eigen::Matrix3d M;
+  M.col(0) = Eigen::Vector3d::UnitX();
+  M.col(1) = Eigen::Vector3d::UnitY();
+  M.col(2) = Eigen::Vector3d(0.0, 0.0, -mean_height) - centre_world[view];
+  Eigen::Matrix3d H = (K * R_camera_from_world[view] * M).inverse();
+  return H / H(2, 2);
+}
+
+NadirViews MakeNadirViews(int cols,
+                          int rows,
+                          int width_px,
+                          int height_px,
+                          double overlap,
+                          double relief_fraction,
+                          double tilt_deg,
+                          double yaw_deg,
+                          bool render,
+                          std::uint64_t seed) {
+  Rng rng(seed);
+  NadirViews out;
+  out.size = ImageSize{width_px, height_px};
+  out.focal_px = 0.9 * width_px;
+  out.altitude = out.focal_px;
+  out.relief = relief_fraction * out.altitude;
+  // Footprint at the mean ground: (altitude - height) / f texels per pixel, about 1.
+  const double step_x = width_px * (1.0 - overlap), step_y = height_px * (1.0 - overlap);
+  const double margin = 0.35 * width_px;
+  const int ground_w = static_cast<int>(2 * margin + width_px + step_x * (cols - 1));
+  const int ground_h = static_cast<int>(2 * margin + height_px + step_y * (rows - 1));
+  out.ground = MakeTexture(ground_w, ground_h, DeriveSeed(seed, 1));
+  for (int k = 0; k < 3; ++k) {  // Wavelengths of 1-3 footprints, random phases.
+    out.hill_params.push_back(width_px * rng.Uniform(1.0, 3.0));
+    out.hill_params.push_back(width_px * rng.Uniform(1.0, 3.0));
+    out.hill_params.push_back(rng.Uniform(0.0, 2.0 * kPi));
+    out.hill_params.push_back(rng.Uniform(0.0, 2.0 * kPi));
+  }
+  // The mean height over the ground texture (a grid average).
+  double sum = 0.0;
+  int count = 0;
+  for (int y = 0; y < ground_h; y += 4) {
+    for (int x = 0; x < ground_w; x += 4) {
+      sum += out.Height(x, y);
+      ++count;
+    }
+  }
+  out.mean_height = sum / count;
+  constexpr double kDeg = kPi / 180.0;
+  for (int row = 0; row < rows; ++row) {
+    for (int col = 0; col < cols; ++col) {
+      const double tilt_x = rng.Uniform(-tilt_deg, tilt_deg) * kDeg;
+      const double tilt_y = rng.Uniform(-tilt_deg, tilt_deg) * kDeg;
+      const double yaw = rng.Uniform(-yaw_deg, yaw_deg) * kDeg;
+      const Eigen::Matrix3d R_world_from_camera =
+          (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+           Eigen::AngleAxisd(tilt_x, Eigen::Vector3d::UnitX()) *
+           Eigen::AngleAxisd(tilt_y, Eigen::Vector3d::UnitY()))
+              .matrix();
+      out.R_camera_from_world.push_back(R_world_from_camera.transpose());
+      out.centre_world.emplace_back(margin + 0.5 * width_px + step_x * col + rng.Uniform(-4, 4),
+                                    margin + 0.5 * height_px + step_y * row + rng.Uniform(-4, 4),
+                                    -out.altitude);
+    }
+  }
+  if (render) {
+    for (int i = 0; i < rows * cols; ++i) {
+      Image view = Image::Zeros(width_px, height_px, 3, PixelFormat::kUInt8);
+      for (int y = 0; y < height_px; ++y) {
+        for (int x = 0; x < width_px; ++x) {
+          const std::optional<Eigen::Vector3d> P = out.GroundPoint(i, Point2(x, y));
+          if (!P) continue;
+          for (int c = 0; c < 3; ++c)
+            view.at(x, y, c) = SampleBilinear(out.ground, P->x(), P->y(), c);
+        }
+      }
+      for (float& v : view.pixels) v = std::round(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f;
+      out.views.push_back(std::move(view));
+    }
+  }
+  return out;
+}
+
+}  // namespace convexstitch::test

@@ -5,8 +5,11 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
+#include "convexstitch/core/image_size.h"
+#include "convexstitch/geometry/homography.h"
 #include "convexstitch/io/image.h"
 #include "convexstitch/stitching/camera.h"
 
@@ -55,6 +58,50 @@ RotationViews MakeRotationViews(int num_views,
                                 double yaw_step_deg,
                                 double pitch_deg,
                                 std::uint64_t seed);
+
+// A nadir aerial set (issue 16, item 4): a camera at `altitude` over textured ground with
+// relief, looking straight down up to a small tilt and yaw, on a grid of positions.
+// World frame: X, Y = texel coordinates of `ground` (x right, y down), Z = X x Y points down
+// into the ground, so the camera looks along +Z; the ground surface is Z = -Height(X, Y) with
+// Height >= 0 towards the camera (mean `mean_height`). A view pixel x sees the world point P
+// with x ~ K R_camera_from_world[i] (P - centre[i]), K = [f 0 (w-1)/2; 0 f (h-1)/2; 0 0 1].
+struct NadirViews {
+  Image ground;  // The texture draped over the height field.
+  ImageSize size;
+  double focal_px = 0.0;
+  double altitude = 0.0;     // Camera height over Z = 0, in texels.
+  double relief = 0.0;       // Peak-to-peak height, in texels.
+  double mean_height = 0.0;  // Mean of Height over the ground (the best single plane).
+  std::vector<Eigen::Matrix3d> R_camera_from_world;
+  std::vector<Eigen::Vector3d> centre_world;
+  std::vector<Image> views;         // Rendered (empty unless MakeNadirViews was asked to).
+  std::vector<double> hill_params;  // Per hill: X and Y wavelengths, X and Y phases.
+
+  double Height(double X, double Y) const;
+  // The ground point that view i's pixel sees (the ray intersected with the height field),
+  // nullopt outside the ground texture.
+  std::optional<Eigen::Vector3d> GroundPoint(int view, const Point2& pixel) const;
+  // The pixel of view i that sees world point P (nullopt behind the camera).
+  std::optional<Point2> Project(int view, const Eigen::Vector3d& P) const;
+  // x_plane ~ H x_view for the plane Z = -mean_height in ground texels: the truth a planar or
+  // affine mosaic approximates (exact without relief).
+  Eigen::Matrix3d H_plane_from_view(int view) const;
+};
+
+// cols x rows views of width_px x height_px (f = 0.9 width_px, altitude = f: about one texel
+// per pixel), stepped by (1 - overlap) of the footprint, each tilted by up to `tilt_deg` about
+// x and y and turned by up to `yaw_deg`; relief = relief_fraction x altitude peak to peak (a
+// smooth field of a few hills). Views are rendered only when `render`.
+NadirViews MakeNadirViews(int cols,
+                          int rows,
+                          int width_px,
+                          int height_px,
+                          double overlap,
+                          double relief_fraction,
+                          double tilt_deg,
+                          double yaw_deg,
+                          bool render,
+                          std::uint64_t seed);
 
 struct TruthPsnr {
   double psnr_db = 0.0;

@@ -26,9 +26,28 @@ namespace {
 
 // A pair needs at least this many inlier matches to constrain a homography (4 points).
 constexpr int kMinInliersPerPair = 4;
-// The bundle adjustments use at most this many (evenly spaced) inliers of each pair: enough
-// to constrain 8 dof many times over while bounding the time for dense image sets.
+// The bundle adjustments use at most this many inliers of each pair (spread over the overlap,
+// SpatialSubsample): enough to constrain 8 dof many times over while bounding the time for
+// dense image sets.
 constexpr int kMaxBundleMatchesPerPair = 200;
+// SpatialSubsample's grid over the bounding box of a pair's inliers in image a.
+constexpr int kSubsampleGridCells = 8;
+// Weak pairs (PairMatches::weak) join the second bundle adjustment when their median transfer
+// error under the first is at most this fraction of the median image diagonal (9 MP: 130 px,
+// 320 x 240: 12 px): they overlap where the alignment says, up to a misclosure that the
+// accepted pairs cannot see (issue 16: 89 px on a 9 MP drone set) but that a wrong match
+// cluster (repeated texture) far exceeds. Their loss is scaled by kWeakPairWeight x
+// min(confidence, 1): at most half an accepted pair's, less the fewer inliers they have.
+constexpr double kWeakPairMaxMedianFraction = 0.03;
+constexpr double kWeakPairWeight = 0.5;
+// Auto selection of the affine model over the planar one: affine RMS <= ratio * planar RMS +
+// slack. On a nadir set the planar model's two perspective dof per image absorb only parallax
+// and noise (a few percent of the RMS; synthetic 320 x 240 nadir sets with relief of 4 % of
+// the altitude: 1.0-1.1 x up to 1 deg of camera tilt, 1.24 x at 2 deg, where the affine
+// model's lack of perspective starts to bend the mosaic); on a tilted view of a plane they
+// remove most of it.
+constexpr double kAutoAffineRmsRatio = 1.1;
+constexpr double kAutoAffineSlackPx = 0.1;
 // Auto selection (Brown & Lowe's rotation model is preferred when it explains the data about
 // as well as the more flexible planar model): rotation RMS <= ratio * planar RMS + slack.
 constexpr double kAutoRmsRatio = 1.5;
@@ -147,6 +166,7 @@ std::optional<std::string> BuildMatchGraph(int num_images,
                                            MatchGraph* graph) {
   std::vector<std::vector<int>> neighbours(num_images);
   for (const PairMatches& p : pairs) {
+    if (p.weak) continue;  // Weak pairs are no part of the graph.
     neighbours[p.image_a].push_back(p.image_b);
     neighbours[p.image_b].push_back(p.image_a);
   }
@@ -196,6 +216,7 @@ std::optional<std::string> BuildMatchGraph(int num_images,
   std::iota(component.begin(), component.end(), 0);
   std::vector<std::vector<std::pair<int, int>>> tree(num_images);  // (neighbour, pair)
   for (int e : edge_order) {
+    if (pairs[e].weak) continue;
     const int ra = FindRoot(&component, pairs[e].image_a);
     const int rb = FindRoot(&component, pairs[e].image_b);
     if (ra == rb) continue;
@@ -227,15 +248,44 @@ std::optional<std::string> BuildMatchGraph(int num_images,
   return std::nullopt;
 }
 
-// Evenly spaced indices of at most kMaxBundleMatchesPerPair of n matches (deterministic, no
-// RNG: matches come in detector order, which has no spatial bias worth randomizing away).
-std::vector<int> SubsampleMatches(int n) {
+// At most kMaxBundleMatchesPerPair indices of `points` (a pair's inliers in image a), spread
+// over their extent: the points go into the cells of a kSubsampleGridCells^2 grid over their
+// bounding box (in their order), and the cells give one point each in turn (first the first
+// point of every non-empty cell in row-major order, then the second, ...) until enough are
+// taken. A textured corner with most of the matches then weighs no more than the rest of the
+// overlap (the first N, or N evenly spaced in detector order, follow the matches' density).
+// Deterministic (no RNG); ascending indices.
+std::vector<int> SpatialSubsample(const Points2& points) {
+  const int n = static_cast<int>(points.size());
   std::vector<int> indices;
-  const int m = std::min(n, kMaxBundleMatchesPerPair);
-  indices.reserve(m);
-  for (int k = 0; k < m; ++k) {
-    indices.push_back(static_cast<int>(static_cast<long>(k) * n / m));
+  if (n <= kMaxBundleMatchesPerPair) {
+    indices.resize(n);
+    std::iota(indices.begin(), indices.end(), 0);
+    return indices;
   }
+  Point2 lo = points[0], hi = points[0];
+  for (const Point2& x : points) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  const Point2 extent = (hi - lo).cwiseMax(Point2::Constant(1e-9));
+  constexpr int g = kSubsampleGridCells;
+  std::vector<std::vector<int>> cells(g * g);
+  for (int k = 0; k < n; ++k) {
+    const Point2 u = (points[k] - lo).cwiseQuotient(extent) * g;
+    const int cx = std::clamp(static_cast<int>(u.x()), 0, g - 1);
+    const int cy = std::clamp(static_cast<int>(u.y()), 0, g - 1);
+    cells[cy * g + cx].push_back(k);
+  }
+  indices.reserve(kMaxBundleMatchesPerPair);
+  for (size_t round = 0; static_cast<int>(indices.size()) < kMaxBundleMatchesPerPair; ++round) {
+    for (const std::vector<int>& cell : cells) {
+      if (round < cell.size() && static_cast<int>(indices.size()) < kMaxBundleMatchesPerPair) {
+        indices.push_back(cell[round]);
+      }
+    }
+  }
+  std::sort(indices.begin(), indices.end());
   return indices;
 }
 
@@ -243,20 +293,22 @@ std::vector<int> SubsampleMatches(int n) {
 // Error metric shared by both models: symmetric transfer through H_b_from_a in pixels.
 
 Eigen::Matrix3d TransferHomography(MotionModel model, const ImageCamera& a, const ImageCamera& b) {
-  if (model == MotionModel::kPlanar) {
+  if (model != MotionModel::kRotation) {  // Planar and affine.
     return b.H_ref_from_image.inverse() * a.H_ref_from_image;
   }
   return b.K() * b.R_camera_from_ref * a.R_camera_from_ref.transpose() * a.K().inverse();
 }
 
-// sqrt(sum_k (|e_fwd,k|^2 + |e_bwd,k|^2) / (2 N)) over all inliers of all pairs: the RMS of
-// the 2-D transfer errors, forward in image b pixels and backward in image a pixels.
+// sqrt(sum_k (|e_fwd,k|^2 + |e_bwd,k|^2) / (2 N)) over all inliers of all accepted pairs (not
+// the weak ones): the RMS of the 2-D transfer errors, forward in image b pixels and backward
+// in image a pixels.
 double RmsTransferError(MotionModel model,
                         const std::vector<ImageCamera>& cameras,
                         const std::vector<PairMatches>& pairs) {
   double sum = 0.0;
   long count = 0;
   for (const PairMatches& p : pairs) {
+    if (p.weak) continue;
     const Eigen::Matrix3d H_b_from_a =
         TransferHomography(model, cameras[p.image_a], cameras[p.image_b]);
     const Eigen::Matrix3d H_a_from_b = H_b_from_a.inverse();
@@ -269,6 +321,41 @@ double RmsTransferError(MotionModel model,
   }
   if (count == 0) return 0.0;
   return std::sqrt(sum / static_cast<double>(count));
+}
+
+// Pair p's residual under `cameras`: median and RMS of its 2 N symmetric transfer errors.
+PairResidual PairResidualOf(MotionModel model,
+                            const std::vector<ImageCamera>& cameras,
+                            const PairMatches& p) {
+  PairResidual r;
+  r.image_a = p.image_a;
+  r.image_b = p.image_b;
+  r.weak = p.weak;
+  r.num_matches = static_cast<int>(p.inliers_a.size());
+  const Eigen::Matrix3d H_b_from_a =
+      TransferHomography(model, cameras[p.image_a], cameras[p.image_b]);
+  const Eigen::Matrix3d H_a_from_b = H_b_from_a.inverse();
+  std::vector<double> errors;
+  errors.reserve(2 * p.inliers_a.size());
+  double sum = 0.0;
+  for (size_t k = 0; k < p.inliers_a.size(); ++k) {
+    errors.push_back(ForwardTransferError(H_b_from_a, p.inliers_a[k], p.inliers_b[k]));
+    errors.push_back(ForwardTransferError(H_a_from_b, p.inliers_b[k], p.inliers_a[k]));
+    sum += errors[errors.size() - 2] * errors[errors.size() - 2] + errors.back() * errors.back();
+  }
+  if (errors.empty()) return r;
+  r.rms_error_px = std::sqrt(sum / static_cast<double>(errors.size()));
+  const size_t mid = errors.size() / 2;
+  std::nth_element(errors.begin(), errors.begin() + mid, errors.end());
+  r.median_error_px = errors[mid];
+  if (errors.size() % 2 == 0) {
+    r.median_error_px =
+        0.5 * (r.median_error_px + *std::max_element(errors.begin(), errors.begin() + mid));
+  }
+  // A non-finite error (a point mapped to infinity) is the worst residual there is.
+  if (!std::isfinite(r.median_error_px)) r.median_error_px = std::numeric_limits<double>::max();
+  if (!std::isfinite(r.rms_error_px)) r.rms_error_px = std::numeric_limits<double>::max();
+  return r;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -381,6 +468,32 @@ struct PlanarTransferResidual {
   double dst_scale_px_;
 };
 
+// x_dst = A_dst^-1 A_src x_src for affine maps A = [a0 a1 a2; a3 a4 a5; 0 0 1] in conditioned
+// coordinates; residual in dst pixels.
+struct AffineTransferResidual {
+  AffineTransferResidual(const Point2& src, const Point2& dst, double dst_scale_px)
+      : src_(src), dst_(dst), dst_scale_px_(dst_scale_px) {}
+
+  template <typename T>
+  bool operator()(const T* a_src, const T* a_dst, T* residual) const {
+    const T x = T(src_.x());
+    const T y = T(src_.y());
+    const T qx = a_src[0] * x + a_src[1] * y + a_src[2] - a_dst[2];
+    const T qy = a_src[3] * x + a_src[4] * y + a_src[5] - a_dst[5];
+    const T det = a_dst[0] * a_dst[4] - a_dst[1] * a_dst[3];
+    const T px = (a_dst[4] * qx - a_dst[1] * qy) / det;
+    const T py = (a_dst[0] * qy - a_dst[3] * qx) / det;
+    residual[0] = T(dst_scale_px_) * (px - T(dst_.x()));
+    residual[1] = T(dst_scale_px_) * (py - T(dst_.y()));
+    return true;
+  }
+
+ private:
+  Point2 src_;  // Conditioned coordinates.
+  Point2 dst_;
+  double dst_scale_px_;
+};
+
 // x_dst = f_dst pi(R_dst R_src^T [(x_src - c_src) / f_src; 1]) + c_dst; the residual is the
 // difference to the observation in dst pixels (centred coordinates are passed in).
 struct RotationTransferResidual {
@@ -413,12 +526,21 @@ ceres::LossFunction* MakeLoss(double loss_scale_px) {
   return new ceres::CauchyLoss(loss_scale_px);
 }
 
+// The loss of a pair of bundle-adjustment weight `weight` (> 0): `shared` itself at weight 1,
+// else a scaled copy that the Problem owns (it does not own `shared` through it; the accepted
+// pairs, always present, hand `shared` itself to the Problem).
+ceres::LossFunction* PairLoss(ceres::LossFunction* shared, double weight) {
+  if (weight == 1.0) return shared;
+  return new ceres::ScaledLoss(shared, weight, ceres::DO_NOT_TAKE_OWNERSHIP);
+}
+
 // ---------------------------------------------------------------------------------------
 // The two models.
 
 double Median(std::vector<double> values);
 
 struct ModelFit {
+  MotionModel model = MotionModel::kPlanar;
   Status status = Status::kOk;
   std::string message;
   std::vector<ImageCamera> cameras;
@@ -429,6 +551,9 @@ struct ModelFit {
   double median_focal_px = 0.0;
   // Rotation: per image, where its initial focal came from.
   std::vector<FocalSource> focal_sources;
+  // Per pair: its weight in the bundle adjustment (0: not in it).
+  std::vector<double> weights;
+  bool bundle_adjusted = false;
 };
 
 // What the planar model does to the canvas (kAutoMaxPlanarAreaRatio, kAutoMaxPlanarStretch).
@@ -506,80 +631,155 @@ bool NormalizeDepthAtCentre(const Point2& centre, Eigen::Matrix3d* H) {
   return H->allFinite();
 }
 
-ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
+// H with its last row exactly (0, 0, 1) after dividing by h33: an affine map.
+Eigen::Matrix3d ExactAffine(Eigen::Matrix3d H) {
+  H /= H(2, 2);
+  H.row(2) << 0.0, 0.0, 1.0;
+  return H;
+}
+
+// The least-squares affine map x_b ~ A x_a of a pair's inliers (in coordinates conditioned by
+// image a's and b's size, for a well-posed system), in pixels; nullopt when the inliers are
+// collinear or the map is singular or flips.
+std::optional<Eigen::Matrix3d> PairwiseAffine(const PairMatches& p,
+                                              const Conditioner& ca,
+                                              const Conditioner& cb) {
+  const int m = static_cast<int>(p.inliers_a.size());
+  Eigen::MatrixXd X(m, 3);
+  Eigen::MatrixXd Y(m, 2);
+  for (int k = 0; k < m; ++k) {
+    X.row(k) << ca.Apply(p.inliers_a[k]).transpose(), 1.0;
+    Y.row(k) = cb.Apply(p.inliers_b[k]).transpose();
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(X);
+  if (qr.rank() < 3) return std::nullopt;
+  const Eigen::MatrixXd C = qr.solve(Y);  // 3 x 2: x_b^T = [x_a^T 1] C.
+  Eigen::Matrix3d Ac = Eigen::Matrix3d::Identity();
+  Ac.topRows<2>() = C.transpose();
+  const Eigen::Matrix3d A = ExactAffine(cb.TInverse() * Ac * ca.T());
+  if (!A.allFinite() || !(A.topLeftCorner<2, 2>().determinant() > 0.0)) return std::nullopt;
+  return A;
+}
+
+// The planar model (kPlanar: homographies, 8 dof per image) or its affine restriction
+// (kAffine: 6 dof). `weights`: per pair, its weight in the bundle adjustment (0 = left out).
+// `start`: the cameras to adjust (a previous fit of the same model), else they are chained
+// over the tree.
+ModelFit FitPlanar(MotionModel model,
+                   const std::vector<ImageSize>& sizes,
                    const std::vector<PairMatches>& pairs,
                    const MatchGraph& graph,
+                   const std::vector<double>& weights,
+                   const ModelFit* start,
                    const AlignmentOptions& options,
                    const AlignmentProgress& progress) {
+  const bool affine = model == MotionModel::kAffine;
+  const std::string name = affine ? "affine" : "planar";
   const int n = static_cast<int>(sizes.size());
+  std::vector<Conditioner> conditioners(n);
+  for (int i = 0; i < n; ++i) conditioners[i] = MakeConditioner(sizes[i]);
   ModelFit fit;
-  fit.cameras.resize(n);
-  for (int i = 0; i < n; ++i) fit.cameras[i].principal_point_px = ImageCentre(sizes[i]);
-
-  // Chain H_ref_from_image over the tree, parents first.
-  for (int i : graph.order) {
-    if (i == graph.reference) continue;
-    const PairMatches& p = pairs[graph.parent_pair[i]];
-    const Eigen::Matrix3d& H_parent = fit.cameras[graph.parent[i]].H_ref_from_image;
-    Eigen::Matrix3d H = p.image_a == i ? H_parent * p.H_b_from_a
-                                       : Eigen::Matrix3d(H_parent * p.H_b_from_a.inverse());
-    if (!NormalizeDepthAtCentre(ImageCentre(sizes[i]), &H)) {
-      fit.status = Status::kDegenerateConfiguration;
-      fit.message = "planar: the centre of image " + std::to_string(i) +
-                    " maps to infinity in the reference plane";
-      return fit;
+  if (start != nullptr) {
+    fit = *start;
+  } else {
+    fit.model = model;
+    fit.cameras.resize(n);
+    for (int i = 0; i < n; ++i) fit.cameras[i].principal_point_px = ImageCentre(sizes[i]);
+    // Chain H_ref_from_image over the tree, parents first.
+    for (int i : graph.order) {
+      if (i == graph.reference) continue;
+      const PairMatches& p = pairs[graph.parent_pair[i]];
+      Eigen::Matrix3d H_b_from_a = p.H_b_from_a;
+      if (affine) {
+        const std::optional<Eigen::Matrix3d> A =
+            PairwiseAffine(p, conditioners[p.image_a], conditioners[p.image_b]);
+        if (!A) {
+          fit.status = Status::kDegenerateConfiguration;
+          fit.message = "affine: the inliers of pair " + std::to_string(p.image_a) + "-" +
+                        std::to_string(p.image_b) + " determine no orientation-preserving map";
+          return fit;
+        }
+        H_b_from_a = *A;
+      }
+      const Eigen::Matrix3d& H_parent = fit.cameras[graph.parent[i]].H_ref_from_image;
+      Eigen::Matrix3d H = p.image_a == i ? Eigen::Matrix3d(H_parent * H_b_from_a)
+                                         : Eigen::Matrix3d(H_parent * H_b_from_a.inverse());
+      if (affine) H = ExactAffine(H);
+      if (!NormalizeDepthAtCentre(ImageCentre(sizes[i]), &H)) {
+        fit.status = Status::kDegenerateConfiguration;
+        fit.message = name + ": the centre of image " + std::to_string(i) +
+                      " maps to infinity in the reference plane";
+        return fit;
+      }
+      fit.cameras[i].H_ref_from_image = H;
     }
-    fit.cameras[i].H_ref_from_image = H;
+    fit.rms_initial_px = RmsTransferError(model, fit.cameras, pairs);
+    fit.rms_final_px = fit.rms_initial_px;
   }
-  fit.rms_initial_px = RmsTransferError(MotionModel::kPlanar, fit.cameras, pairs);
-  fit.rms_final_px = fit.rms_initial_px;
+  fit.weights.assign(pairs.size(), 0.0);
   if (!options.bundle_adjust) {
-    fit.message = "planar: chained over the maximum spanning tree (no bundle adjustment)";
+    fit.message = name + ": chained over the maximum spanning tree (no bundle adjustment)";
     return fit;
   }
 
-  // Bundle adjustment of the conditioned homographies Hc_i = T_ref H_i T_i^-1, each on the
-  // unit sphere of R^9 (8 dof, no h33 = 1 singularity); the reference stays the identity.
-  std::vector<Conditioner> conditioners(n);
-  for (int i = 0; i < n; ++i) conditioners[i] = MakeConditioner(sizes[i]);
+  // Bundle adjustment of the conditioned maps Hc_i = T_ref H_i T_i^-1; the reference stays the
+  // identity. Planar: each on the unit sphere of R^9 (8 dof, no h33 = 1 singularity). Affine:
+  // the top two rows (6 dof; the conditioners are similarities, so Hc_i stays affine).
+  const int dof = affine ? 6 : 9;
   const Eigen::Matrix3d T_ref = conditioners[graph.reference].T();
   std::vector<std::array<double, 9>> parameters(n);
   for (int i = 0; i < n; ++i) {
     Eigen::Matrix3d Hc = T_ref * fit.cameras[i].H_ref_from_image * conditioners[i].TInverse();
-    Hc /= Hc.norm();
+    Hc = affine ? ExactAffine(Hc) : Eigen::Matrix3d(Hc / Hc.norm());
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) parameters[i][3 * r + c] = Hc(r, c);
     }
   }
   ceres::Problem problem;
   ceres::LossFunction* loss = MakeLoss(options.loss_scale_px);
-  for (const PairMatches& p : pairs) {
+  for (size_t e = 0; e < pairs.size(); ++e) {
+    const PairMatches& p = pairs[e];
+    if (!(weights[e] > 0.0)) continue;
+    fit.weights[e] = weights[e];
+    ceres::LossFunction* pair_loss = PairLoss(loss, weights[e]);
     const Conditioner& ca = conditioners[p.image_a];
     const Conditioner& cb = conditioners[p.image_b];
-    for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
+    for (int k : SpatialSubsample(p.inliers_a)) {
       const Point2 xa = ca.Apply(p.inliers_a[k]);
       const Point2 xb = cb.Apply(p.inliers_b[k]);
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
-                                   new PlanarTransferResidual(xa, xb, cb.scale)),
-                               loss, parameters[p.image_a].data(), parameters[p.image_b].data());
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
-                                   new PlanarTransferResidual(xb, xa, ca.scale)),
-                               loss, parameters[p.image_b].data(), parameters[p.image_a].data());
+      double* h_a = parameters[p.image_a].data();
+      double* h_b = parameters[p.image_b].data();
+      if (affine) {
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AffineTransferResidual, 2, 6, 6>(
+                                     new AffineTransferResidual(xa, xb, cb.scale)),
+                                 pair_loss, h_a, h_b);
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AffineTransferResidual, 2, 6, 6>(
+                                     new AffineTransferResidual(xb, xa, ca.scale)),
+                                 pair_loss, h_b, h_a);
+      } else {
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
+                                     new PlanarTransferResidual(xa, xb, cb.scale)),
+                                 pair_loss, h_a, h_b);
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarTransferResidual, 2, 9, 9>(
+                                     new PlanarTransferResidual(xb, xa, ca.scale)),
+                                 pair_loss, h_b, h_a);
+      }
     }
   }
   for (int i = 0; i < n; ++i) {
     if (i == graph.reference) {
       problem.SetParameterBlockConstant(parameters[i].data());
-    } else {
+    } else if (!affine) {
       problem.SetManifold(parameters[i].data(), new ceres::SphereManifold<9>());
     }
   }
-  const BundleOutcome outcome = RunSolver(MakeSolverOptions(9 * (n - 1), options.max_iterations),
-                                          &problem, progress, "align planar");
-  fit.iterations = outcome.iterations;
+  const std::string stage = "align " + name;
+  const BundleOutcome outcome = RunSolver(MakeSolverOptions(dof * (n - 1), options.max_iterations),
+                                          &problem, progress, stage.c_str());
+  fit.iterations += outcome.iterations;
   if (!outcome.usable) {
     fit.status = Status::kNotConverged;
-    fit.message = "planar: " + outcome.message;
+    fit.message = name + ": " + outcome.message;
     return fit;
   }
   const Eigen::Matrix3d T_ref_inverse = conditioners[graph.reference].TInverse();
@@ -591,17 +791,19 @@ ModelFit FitPlanar(const std::vector<ImageSize>& sizes,
       for (int c = 0; c < 3; ++c) Hc(r, c) = parameters[i][3 * r + c];
     }
     Eigen::Matrix3d H = T_ref_inverse * Hc * conditioners[i].T();
+    if (affine) H = ExactAffine(H);
     if (!NormalizeDepthAtCentre(ImageCentre(sizes[i]), &H)) {
       fit.status = Status::kNotConverged;
-      fit.message = "planar: bundle adjustment sent the centre of image " + std::to_string(i) +
+      fit.message = name + ": bundle adjustment sent the centre of image " + std::to_string(i) +
                     " to infinity";
       return fit;
     }
     adjusted[i].H_ref_from_image = H;
   }
   fit.cameras = std::move(adjusted);
-  fit.rms_final_px = RmsTransferError(MotionModel::kPlanar, fit.cameras, pairs);
-  fit.message = "planar: " + outcome.message;
+  fit.rms_final_px = RmsTransferError(model, fit.cameras, pairs);
+  fit.message = name + ": " + outcome.message;
+  fit.bundle_adjusted = true;
   return fit;
 }
 
@@ -750,14 +952,101 @@ void FillInducedHomographies(int reference,
   }
 }
 
+// The rotation model's bundle adjustment of fit->cameras (when options.bundle_adjust), with
+// the pairs of positive `weights`, then its median focal, the wave correction and the induced
+// homographies.
+void AdjustRotation(const std::vector<ImageSize>& sizes,
+                    const MatchGraph& graph,
+                    const std::vector<PairMatches>& pairs,
+                    const std::vector<double>& weights,
+                    const AlignmentOptions& options,
+                    const AlignmentProgress& progress,
+                    ModelFit* out) {
+  ModelFit& fit = *out;
+  const int n = static_cast<int>(sizes.size());
+  fit.weights.assign(pairs.size(), 0.0);
+  if (options.bundle_adjust) {
+    // Angle-axis of R_camera_from_ref and the focal per image; the reference rotation is fixed
+    // (gauge), all focals are free; principal points stay at the image centres.
+    std::vector<Eigen::Vector3d> angle_axis(n);
+    std::vector<double> focal(n);
+    for (int i = 0; i < n; ++i) focal[i] = fit.cameras[i].focal_px;
+    for (int i = 0; i < n; ++i) angle_axis[i] = AngleAxisOf(fit.cameras[i].R_camera_from_ref);
+    ceres::Problem problem;
+    ceres::LossFunction* loss = MakeLoss(options.loss_scale_px);
+    for (size_t e = 0; e < pairs.size(); ++e) {
+      const PairMatches& p = pairs[e];
+      if (!(weights[e] > 0.0)) continue;
+      fit.weights[e] = weights[e];
+      ceres::LossFunction* pair_loss = PairLoss(loss, weights[e]);
+      const Point2 ca = ImageCentre(sizes[p.image_a]);
+      const Point2 cb = ImageCentre(sizes[p.image_b]);
+      for (int k : SpatialSubsample(p.inliers_a)) {
+        const Point2 xa = p.inliers_a[k] - ca;
+        const Point2 xb = p.inliers_b[k] - cb;
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
+                new RotationTransferResidual(xa, xb)),
+            pair_loss, angle_axis[p.image_a].data(), &focal[p.image_a],
+            angle_axis[p.image_b].data(), &focal[p.image_b]);
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
+                new RotationTransferResidual(xb, xa)),
+            pair_loss, angle_axis[p.image_b].data(), &focal[p.image_b],
+            angle_axis[p.image_a].data(), &focal[p.image_a]);
+      }
+    }
+    problem.SetParameterBlockConstant(angle_axis[graph.reference].data());
+    const BundleOutcome outcome = RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations),
+                                            &problem, progress, "align rotation");
+    fit.iterations += outcome.iterations;
+    if (!outcome.usable) {
+      fit.status = Status::kNotConverged;
+      fit.message = "rotation: " + outcome.message;
+      FillInducedHomographies(graph.reference, sizes, &fit.cameras);
+      return;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!(std::isfinite(focal[i]) && focal[i] > 0.0)) {
+        fit.status = Status::kDegenerateConfiguration;
+        fit.message = "rotation: bundle adjustment made the focal length of image " +
+                      std::to_string(i) + " non-positive";
+        return;
+      }
+      fit.cameras[i].focal_px = focal[i];
+      if (i != graph.reference) fit.cameras[i].R_camera_from_ref = RotationOf(angle_axis[i]);
+    }
+    fit.rms_final_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
+    fit.message = "rotation: " + outcome.message;
+    fit.bundle_adjusted = true;
+  }
+
+  std::vector<double> final_focals;
+  for (const ImageCamera& c : fit.cameras) final_focals.push_back(c.focal_px);
+  fit.median_focal_px = Median(final_focals);
+  fit.wave_correction_applied =
+      ApplyWaveCorrection(options.wave_correction, graph.reference, &fit.cameras);
+  FillInducedHomographies(graph.reference, sizes, &fit.cameras);
+}
+
+// The rotation model. `weights` and `start` as for FitPlanar (a start skips the initial focal
+// and the chaining).
 ModelFit FitRotation(const std::vector<ImageSize>& sizes,
                      const std::vector<PairMatches>& pairs,
                      const std::vector<double>& focal_priors_px,
                      const MatchGraph& graph,
+                     const std::vector<double>& weights,
+                     const ModelFit* start,
                      const AlignmentOptions& options,
                      const AlignmentProgress& progress) {
   const int n = static_cast<int>(sizes.size());
+  if (start != nullptr) {
+    ModelFit fit = *start;
+    AdjustRotation(sizes, graph, pairs, weights, options, progress, &fit);
+    return fit;
+  }
   ModelFit fit;
+  fit.model = MotionModel::kRotation;
   fit.cameras.resize(n);
   for (int i = 0; i < n; ++i) fit.cameras[i].principal_point_px = ImageCentre(sizes[i]);
 
@@ -765,6 +1054,7 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
   // sqrt(f_a f_b), from the homographies between centred coordinates.
   std::vector<double> focals;
   for (const PairMatches& p : pairs) {
+    if (p.weak) continue;
     Eigen::Matrix3d shift_a = Eigen::Matrix3d::Identity();
     shift_a.topRightCorner<2, 1>() = ImageCentre(sizes[p.image_a]);
     Eigen::Matrix3d unshift_b = Eigen::Matrix3d::Identity();
@@ -807,64 +1097,7 @@ ModelFit FitRotation(const std::vector<ImageSize>& sizes,
   fit.rms_initial_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
   fit.rms_final_px = fit.rms_initial_px;
   fit.message = "rotation: chained over the maximum spanning tree (no bundle adjustment)";
-
-  if (options.bundle_adjust) {
-    // Angle-axis of R_camera_from_ref and the focal per image; the reference rotation is fixed
-    // (gauge), all focals are free; principal points stay at the image centres.
-    std::vector<Eigen::Vector3d> angle_axis(n);
-    std::vector<double> focal(n);
-    for (int i = 0; i < n; ++i) focal[i] = fit.cameras[i].focal_px;
-    for (int i = 0; i < n; ++i) angle_axis[i] = AngleAxisOf(fit.cameras[i].R_camera_from_ref);
-    ceres::Problem problem;
-    ceres::LossFunction* loss = MakeLoss(options.loss_scale_px);
-    for (const PairMatches& p : pairs) {
-      const Point2 ca = ImageCentre(sizes[p.image_a]);
-      const Point2 cb = ImageCentre(sizes[p.image_b]);
-      for (int k : SubsampleMatches(static_cast<int>(p.inliers_a.size()))) {
-        const Point2 xa = p.inliers_a[k] - ca;
-        const Point2 xb = p.inliers_b[k] - cb;
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
-                new RotationTransferResidual(xa, xb)),
-            loss, angle_axis[p.image_a].data(), &focal[p.image_a], angle_axis[p.image_b].data(),
-            &focal[p.image_b]);
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<RotationTransferResidual, 2, 3, 1, 3, 1>(
-                new RotationTransferResidual(xb, xa)),
-            loss, angle_axis[p.image_b].data(), &focal[p.image_b], angle_axis[p.image_a].data(),
-            &focal[p.image_a]);
-      }
-    }
-    problem.SetParameterBlockConstant(angle_axis[graph.reference].data());
-    const BundleOutcome outcome = RunSolver(MakeSolverOptions(4 * n - 3, options.max_iterations),
-                                            &problem, progress, "align rotation");
-    fit.iterations = outcome.iterations;
-    if (!outcome.usable) {
-      fit.status = Status::kNotConverged;
-      fit.message = "rotation: " + outcome.message;
-      FillInducedHomographies(graph.reference, sizes, &fit.cameras);
-      return fit;
-    }
-    for (int i = 0; i < n; ++i) {
-      if (!(std::isfinite(focal[i]) && focal[i] > 0.0)) {
-        fit.status = Status::kDegenerateConfiguration;
-        fit.message = "rotation: bundle adjustment made the focal length of image " +
-                      std::to_string(i) + " non-positive";
-        return fit;
-      }
-      fit.cameras[i].focal_px = focal[i];
-      if (i != graph.reference) fit.cameras[i].R_camera_from_ref = RotationOf(angle_axis[i]);
-    }
-    fit.rms_final_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
-    fit.message = "rotation: " + outcome.message;
-  }
-
-  std::vector<double> final_focals;
-  for (const ImageCamera& c : fit.cameras) final_focals.push_back(c.focal_px);
-  fit.median_focal_px = Median(final_focals);
-  fit.wave_correction_applied =
-      ApplyWaveCorrection(options.wave_correction, graph.reference, &fit.cameras);
-  FillInducedHomographies(graph.reference, sizes, &fit.cameras);
+  AdjustRotation(sizes, graph, pairs, weights, options, progress, &fit);
   return fit;
 }
 
@@ -905,6 +1138,7 @@ std::optional<std::string> RotationRejection(const ModelFit& rotation,
   }
   double max_perspective = 0.0;
   for (const PairMatches& p : pairs) {
+    if (p.weak) continue;
     const Conditioner ca = MakeConditioner(sizes[p.image_a]);
     const Conditioner cb = MakeConditioner(sizes[p.image_b]);
     const Eigen::Matrix3d Hc = cb.T() * p.H_b_from_a * ca.TInverse();
@@ -920,6 +1154,48 @@ std::optional<std::string> RotationRejection(const ModelFit& rotation,
   return std::nullopt;
 }
 
+// Auto selection: the affine fit explains the matches as well as the planar one.
+bool AffineFits(const ModelFit& affine, const ModelFit& planar) {
+  return affine.status == Status::kOk && planar.status == Status::kOk &&
+         affine.rms_final_px <= kAutoAffineRmsRatio * planar.rms_final_px + kAutoAffineSlackPx;
+}
+
+// `model` fitted with the accepted pairs, then adjusted again from that fit with the weak
+// pairs that agree with it (median transfer error <= kWeakPairMaxMedianFraction of the median
+// image diagonal) at weight kWeakPairWeight x min(confidence, 1). If that second adjustment
+// fails, the first fit stands.
+ModelFit FitWithWeakPairs(MotionModel model,
+                          const std::vector<ImageSize>& sizes,
+                          const std::vector<PairMatches>& pairs,
+                          const std::vector<double>& focal_priors_px,
+                          const MatchGraph& graph,
+                          const AlignmentOptions& options,
+                          const AlignmentProgress& progress) {
+  std::vector<double> weights(pairs.size());
+  for (size_t e = 0; e < pairs.size(); ++e) weights[e] = pairs[e].weak ? 0.0 : 1.0;
+  const auto fit = [&](const ModelFit* start) {
+    return model == MotionModel::kRotation
+               ? FitRotation(sizes, pairs, focal_priors_px, graph, weights, start, options,
+                             progress)
+               : FitPlanar(model, sizes, pairs, graph, weights, start, options, progress);
+  };
+  ModelFit first = fit(nullptr);
+  if (first.status != Status::kOk || !first.bundle_adjusted || progress.cancelled()) return first;
+  const double max_median_px = kWeakPairMaxMedianFraction * MedianDiagonalPx(sizes);
+  bool any = false;
+  for (size_t e = 0; e < pairs.size(); ++e) {
+    if (!pairs[e].weak || !(pairs[e].confidence > 0.0)) continue;
+    if (PairResidualOf(model, first.cameras, pairs[e]).median_error_px <= max_median_px) {
+      weights[e] = kWeakPairWeight * std::min(pairs[e].confidence, 1.0);
+      any = true;
+    }
+  }
+  if (!any) return first;
+  ModelFit second = fit(&first);
+  if (second.status != Status::kOk) return first;
+  return second;
+}
+
 }  // namespace
 
 bool AlignmentOptions::Validate(std::string* why) const {
@@ -927,8 +1203,9 @@ bool AlignmentOptions::Validate(std::string* why) const {
     if (why != nullptr) *why = reason;
     return false;
   };
-  if (model != MotionModel::kPlanar && model != MotionModel::kRotation) {
-    return fail("model must be kPlanar or kRotation");
+  if (model != MotionModel::kPlanar && model != MotionModel::kRotation &&
+      model != MotionModel::kAffine) {
+    return fail("model must be kPlanar, kRotation or kAffine");
   }
   if (!(std::isfinite(loss_scale_px) && loss_scale_px >= 0.0)) {
     return fail("loss_scale_px must be finite and >= 0 (0 = plain least squares)");
@@ -991,8 +1268,8 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
     result.message = "alignment needs at least two images";
     return result;
   }
-  if (pairs.empty()) {
-    result.message = "no image pairs";
+  if (std::all_of(pairs.begin(), pairs.end(), [](const PairMatches& p) { return p.weak; })) {
+    result.message = "no image pairs (weak pairs do not count)";
     return result;
   }
   for (int i = 0; i < n; ++i) {
@@ -1034,12 +1311,19 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   }
   result.reference_image = graph.reference;
 
-  const bool run_planar = options.auto_model || options.model == MotionModel::kPlanar;
-  const bool run_rotation = options.auto_model || options.model == MotionModel::kRotation;
-  ModelFit planar, rotation;
-  if (run_planar) planar = FitPlanar(image_sizes, pairs, graph, options, progress);
-  if (run_rotation && !progress.cancelled()) {
-    rotation = FitRotation(image_sizes, pairs, focal_priors_px, graph, options, progress);
+  const auto run = [&](MotionModel model) { return options.auto_model || options.model == model; };
+  ModelFit planar, rotation, affine;
+  if (run(MotionModel::kPlanar)) {
+    planar = FitWithWeakPairs(MotionModel::kPlanar, image_sizes, pairs, focal_priors_px, graph,
+                              options, progress);
+  }
+  if (run(MotionModel::kRotation) && !progress.cancelled()) {
+    rotation = FitWithWeakPairs(MotionModel::kRotation, image_sizes, pairs, focal_priors_px, graph,
+                                options, progress);
+  }
+  if (run(MotionModel::kAffine) && !progress.cancelled()) {
+    affine = FitWithWeakPairs(MotionModel::kAffine, image_sizes, pairs, focal_priors_px, graph,
+                              options, progress);
   }
   if (progress.cancelled()) {
     result.status = Status::kCancelled;
@@ -1052,17 +1336,40 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   if (!options.auto_model) {
     result.model = options.model;
     result.model_reason = "requested";
-    chosen = options.model == MotionModel::kPlanar ? &planar : &rotation;
+    chosen = options.model == MotionModel::kPlanar   ? &planar
+             : options.model == MotionModel::kAffine ? &affine
+                                                     : &rotation;
   } else if (planar.status != Status::kOk) {
     // Rare (the planar model is the most flexible): fall back to the rotation model if it
     // worked at all.
     result.model = MotionModel::kRotation;
     result.model_reason = "auto: the planar model failed (" + planar.message + ")";
     chosen = &rotation;
-  } else if (std::optional<std::string> rejection =
-                 RotationRejection(rotation, planar, image_sizes, pairs, &distorted)) {
+  } else if (const std::optional<std::string> rejection =
+                 RotationRejection(rotation, planar, image_sizes, pairs, &distorted);
+             AffineFits(affine, planar) &&
+             (rejection || !(rotation.rms_final_px <= affine.rms_final_px))) {
+    // The affine restriction of the planar model fits as well, and the rotation model is
+    // rejected or fits worse than it: a nadir or scan set (a camera translating over ground,
+    // which the rotation model mimics with tiny rotations at a huge focal length).
+    result.model = MotionModel::kAffine;
+    result.model_reason =
+        Format(
+            "auto: affine, because it fits as well as planar (RMS %.3g px <= %.3g x planar "
+            "RMS %.3g px + %.3g px) and ",
+            affine.rms_final_px, kAutoAffineRmsRatio, planar.rms_final_px, kAutoAffineSlackPx) +
+        (rejection ? *rejection
+                   : Format("better than rotation (RMS %.3g px, median focal %.4g px)",
+                            rotation.rms_final_px, rotation.median_focal_px));
+    chosen = &affine;
+  } else if (rejection) {
     result.model = MotionModel::kPlanar;
-    result.model_reason = "auto: planar, because " + *rejection;
+    result.model_reason =
+        "auto: planar, because " + *rejection +
+        (affine.status == Status::kOk
+             ? Format("; affine RMS %.3g px > %.3g x planar RMS + %.3g px", affine.rms_final_px,
+                      kAutoAffineRmsRatio, kAutoAffineSlackPx)
+             : "; the affine model failed (" + affine.message + ")");
     chosen = &planar;
   } else if (distorted) {
     result.model = MotionModel::kRotation;
@@ -1094,6 +1401,18 @@ AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
   result.wave_correction_applied = chosen->wave_correction_applied;
   if (result.model == MotionModel::kRotation) {
     result.focal_sources = chosen->focal_sources;
+  }
+  if (result.ok()) {
+    for (size_t e = 0; e < pairs.size(); ++e) {
+      PairResidual r = PairResidualOf(result.model, result.cameras, pairs[e]);
+      r.weight = e < chosen->weights.size() ? chosen->weights[e] : 0.0;
+      r.constrained = r.weight > 0.0;
+      if (result.worst_pair < 0 ||
+          r.median_error_px > result.pair_residuals[result.worst_pair].median_error_px) {
+        result.worst_pair = static_cast<int>(e);
+      }
+      result.pair_residuals.push_back(r);
+    }
   }
   return result;
 }

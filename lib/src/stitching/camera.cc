@@ -83,6 +83,8 @@ std::string_view MotionModelToString(MotionModel model) {
       return "planar";
     case MotionModel::kRotation:
       return "rotation";
+    case MotionModel::kAffine:
+      return "affine";
   }
   return "unknown";
 }
@@ -162,8 +164,9 @@ std::optional<Point2> PanoramaMapping::SurfaceToImage(int image, const Point2& s
 }
 
 bool MotionModelFromString(std::string_view name, MotionModel* model) {
-  return internal::EnumFromName(name, {MotionModel::kPlanar, MotionModel::kRotation},
-                                &MotionModelToString, model);
+  return internal::EnumFromName(
+      name, {MotionModel::kPlanar, MotionModel::kRotation, MotionModel::kAffine},
+      &MotionModelToString, model);
 }
 
 }  // namespace convexstitch

@@ -109,8 +109,9 @@ PanoramaAlignment AlignAndPlan(std::size_t c,
   return pano;
 }
 
+// The fallback of a model that cannot be rendered: rotation for the planar and affine models.
 MotionModel OtherModel(MotionModel model) {
-  return model == MotionModel::kPlanar ? MotionModel::kRotation : MotionModel::kPlanar;
+  return model == MotionModel::kRotation ? MotionModel::kPlanar : MotionModel::kRotation;
 }
 
 // Component `c`: aligned (the guard's drops and the timings go to *result), its metadata, and

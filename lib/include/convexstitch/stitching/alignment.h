@@ -15,7 +15,8 @@
 
 namespace convexstitch {
 
-// The verified matches of one accepted image pair, in FULL-RESOLUTION pixels of each image.
+// The verified matches of one image pair, in FULL-RESOLUTION pixels of each image: an accepted
+// pair, or (weak = true) a pair that MatchPairs rejected only for its low confidence.
 struct PairMatches {
   int image_a = 0;  // Index into the image list given to AlignImages.
   int image_b = 0;
@@ -24,6 +25,27 @@ struct PairMatches {
   Points2 inliers_b;
   int num_matches = 0;      // Ratio-test matches before robust estimation.
   double confidence = 0.0;  // num_inliers / (8 + 0.3 num_matches) (Brown & Lowe 2007).
+  // A weak pair (its estimator succeeded, its confidence is below the acceptance threshold):
+  // no part of the match graph (reference, tree, connectivity); a weak constraint of the
+  // bundle adjustment when its inliers agree with the alignment of the other pairs (see
+  // AlignImages); always reported in AlignmentResult::pair_residuals.
+  bool weak = false;
+};
+
+// One pair's residual under the final alignment: the symmetric transfer errors (forward in
+// image b's pixels, backward in image a's) of all its inlier matches.
+struct PairResidual {
+  int image_a = 0;  // As in the PairMatches (indices into AlignImages' image list).
+  int image_b = 0;
+  int num_matches = 0;           // Inlier matches evaluated (each gives two errors).
+  double median_error_px = 0.0;  // Median of the 2 num_matches transfer errors.
+  double rms_error_px = 0.0;     // Their RMS.
+  bool weak = false;             // PairMatches::weak.
+  // It entered the bundle adjustment (every accepted pair when the adjustment ran; a weak pair
+  // when its inliers agreed with the alignment of the accepted pairs), with `weight` (1 for
+  // accepted pairs, the weak-pair weight, 0 when it did not).
+  bool constrained = false;
+  double weight = 0.0;
 };
 
 // Straightening of rotation-model panoramas (Brown & Lowe 2007, Sec. 5.1), on the assumption
@@ -61,13 +83,16 @@ std::string_view FocalSourceToString(FocalSource source);
 bool FocalSourceFromString(std::string_view name, FocalSource* source);
 
 struct AlignmentOptions {
-  // kPlanar, kRotation, or (auto = true) both, choosing per component (see AlignmentResult).
+  // kPlanar, kRotation, kAffine, or (auto = true) all three, choosing per component (see
+  // AlignImages).
   bool auto_model = true;
   MotionModel model = MotionModel::kPlanar;  // Used when auto_model is false.
   // Bundle adjustment after chaining over the maximum spanning tree of confidences.
   bool bundle_adjust = true;
-  // Robust loss scale of the bundle adjustment (Cauchy, rho(s) = c^2 log(1 + s / c^2) on the
+  // Robust loss scale c of the bundle adjustment (Cauchy, rho(s) = c^2 log(1 + s / c^2) on the
   // squared 2-D transfer error s of each match and direction), in pixels; 0 = least squares.
+  // A match off by r >> c pulls with a force that falls as c^2 / r: mismatches and parallax
+  // (relief, moving objects) cannot drag a good alignment apart.
   double loss_scale_px = 2.0;
   // Levenberg-Marquardt iterations (accepted or rejected steps) of each bundle adjustment.
   // Reaching the limit is not an error.
@@ -95,6 +120,11 @@ struct AlignmentResult {
   WaveCorrection wave_correction_applied = WaveCorrection::kNone;
   // Rotation model: per camera, where its initial focal length came from; empty for planar.
   std::vector<FocalSource> focal_sources;
+  // Per pair given to AlignImages (same order, accepted and weak), its residual under the
+  // final cameras (empty unless the cameras were computed); rms_error_*_px cover the accepted
+  // pairs only, these show the misclosure of every overlap.
+  std::vector<PairResidual> pair_residuals;
+  int worst_pair = -1;  // Index into pair_residuals of the largest median_error_px, or -1.
   bool ok() const { return status == Status::kOk; }
 };
 
@@ -121,9 +151,22 @@ struct AlignmentResult {
 // adjuster: errors in pixels and comparable with the planar model's); then wave correction.
 // Without wave correction the reference camera is the identity rotation.
 //
-// Both adjustments use Ceres (Levenberg-Marquardt, one thread: bit-identical results), at
-// most 200 evenly spaced inliers per pair, and the Cauchy loss of `loss_scale_px`. The RMS
-// errors are over ALL inliers.
+// Affine (kAffine, cv::Stitcher's SCANS mode: cv::detail::AffineBasedEstimator and a bundle
+// adjuster of affine maps): as planar with H_ref_from_image = [A t; 0 0 1] (6 dof; pairwise:
+// the least-squares affine map of the pair's inliers, chained over the tree), for a camera
+// looking straight down at ground with relief, or scans, where the planar model's perspective
+// terms only absorb parallax and noise and let the mosaic drift.
+//
+// All adjustments use Ceres (Levenberg-Marquardt, one thread: bit-identical results), at
+// most 200 inliers per pair spread over its overlap (grid buckets in image a, taken round
+// robin), and the Cauchy loss of `loss_scale_px`. The RMS errors are over ALL inliers of the
+// accepted pairs.
+//
+// Weak pairs (PairMatches::weak): after the adjustment of the accepted pairs, a weak pair whose
+// median transfer error is at most 3 % of the median image diagonal (it overlaps where the
+// alignment says, up to a misclosure the accepted pairs could not see) joins a second
+// adjustment from that result with weight 0.5 x min(confidence, 1) on its loss (accepted
+// pairs: 1); the robust loss bounds its pull. Pairs that disagree are reported only.
 //
 // Auto: both models; the rotation model is chosen if it succeeded, its final RMS <= 1.5 x the
 // planar one + 0.5 px -- or, when the planar model distorts the canvas strongly (its bounding
@@ -133,7 +176,11 @@ struct AlignmentResult {
 // pairwise homography has perspective (its homogeneous depth varies by >= 1 % between the
 // image centre and border; otherwise every pair is affine -- scans, a camera translating over
 // a plane -- and tiny rotations at a huge focal would merely mimic shifts); else planar.
-// model_reason gives the numbers.
+// model_reason gives the numbers. The affine model is chosen instead when it fits as well as
+// the planar one (its final RMS <= 1.1 x the planar one + 0.1 px: the planar model's 2 extra
+// dof per image buy almost nothing, a nadir or scan set) and the rotation model is rejected by
+// the rules above or fits worse than the affine one (a camera translating over ground, which
+// the rotation model mimics with tiny rotations at a huge focal length).
 //
 // Statuses: kInvalidOptions; kInvalidInput (fewer than 2 images, no pairs, not connected, an
 // empty image, a pair with < 4 inliers, non-finite data or a singular pairwise H);
@@ -142,10 +189,10 @@ struct AlignmentResult {
 // Pair indices out of range, a pair linking an image to itself and inliers_a/inliers_b of
 // different sizes throw PreconditionError.
 //
-// `progress` (optional) is called after every bundle-adjustment iteration with ("align planar"
-// or "align rotation", the iteration, AlignmentOptions::max_iterations), on the calling thread;
-// it does not change the result, unless it cancels (returns false, core/progress.h): the
-// solver then stops and AlignImages returns kCancelled.
+// `progress` (optional) is called after every bundle-adjustment iteration with ("align planar",
+// "align rotation" or "align affine", the iteration, AlignmentOptions::max_iterations), on the
+// calling thread; it does not change the result, unless it cancels (returns false,
+// core/progress.h): the solver then stops and AlignImages returns kCancelled.
 using AlignmentProgress = ProgressCallback;
 AlignmentResult AlignImages(const std::vector<ImageSize>& image_sizes,
                             const std::vector<PairMatches>& pairs,

@@ -18,8 +18,11 @@ enum class MotionModel {
   kPlanar,    // A planar scene (scans, documents, facades, aerial mosaics): homographies to a
               // reference image's plane.
   kRotation,  // A camera turning about its centre: focal length + rotation per image.
+  kAffine,    // Planar with affine maps (H_ref_from_image's last row 0 0 1): nadir aerial
+              // mosaics over relief, scans (cv::Stitcher's SCANS mode). Rendered as planar:
+              // PlanPanorama gives it a PanoramaMapping of kPlanar.
 };
-std::string_view MotionModelToString(MotionModel model);  // "planar", "rotation"
+std::string_view MotionModelToString(MotionModel model);  // "planar", "rotation", "affine"
 // Parses the names above; returns false for anything else (also for "auto", which is not a
 // model but AlignmentOptions::auto_model).
 bool MotionModelFromString(std::string_view name, MotionModel* model);

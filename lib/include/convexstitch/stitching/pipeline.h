@@ -169,7 +169,8 @@ struct StitchResult {
   std::vector<StitchInputReport> inputs;
   std::vector<StitchPairReport> pairs;  // The pairs matched, in increasing (a, b) order.
   // One per entry of `pairs`: its verified matches (input indices, full-resolution upright
-  // pixels) where accepted, else empty (MatchPairsResult::matches); empty after
+  // pixels) where accepted or rejected only for low confidence (PairMatches::weak), else empty
+  // (MatchPairsResult::matches); empty after
   // ComposeAlignment.
   std::vector<PairMatches> pair_matches;
   // How `pairs` were chosen (StitchOptions::match_candidates).

@@ -177,7 +177,9 @@ struct MatchPairsOptions {
 
 struct MatchPairsResult {
   std::vector<StitchPairReport> reports;  // One per pair, in the order given.
-  // One per pair: the verified matches where reports[k].accepted (input indices), else empty.
+  // One per pair: the verified matches (input indices) where reports[k].accepted, and where
+  // the pair was rejected only for its confidence (the estimator succeeded; weak = true: a weak
+  // constraint of the alignment, AlignPanorama), else empty.
   std::vector<PairMatches> matches;
 };
 
@@ -232,9 +234,10 @@ struct AlignPanoramaResult {
 };
 
 // Aligns `component` (input indices) with the accepted pairs among them (`matched`, from
-// MatchPairs), then checks every image's final planar warp; images that fail are dropped and
-// the rest aligned again (dropping may disconnect it), at most 8 runs. `sizes` holds every
-// input's size (LoadResult::Sizes()). `progress`: AlignImages' (bundle-adjustment iterations).
+// MatchPairs) and, as weak pairs, those rejected only for low confidence, then checks every image's
+// final planar warp; images that fail are dropped and the rest aligned again (dropping may
+// disconnect it), at most 8 runs. `sizes` holds every input's size (LoadResult::Sizes()).
+// `progress`: AlignImages' (bundle-adjustment iterations).
 AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
                                   const std::vector<ImageSize>& sizes,
                                   const MatchPairsResult& matched,

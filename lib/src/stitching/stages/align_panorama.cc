@@ -18,7 +18,7 @@ constexpr int kMaxAlignAttempts = 8;
 std::vector<int> ImplausibleWarps(const AlignmentResult& alignment,
                                   const std::vector<ImageSize>& sizes) {
   std::vector<int> dropped;
-  if (alignment.model != MotionModel::kPlanar) return dropped;
+  if (alignment.model == MotionModel::kRotation) return dropped;
   for (size_t i = 0; i < sizes.size(); ++i) {
     const auto corners = ImageCorners(sizes[i].width_px, sizes[i].height_px);
     if (!MapsConvexPolygonToConvex(alignment.cameras[i].H_ref_from_image, corners)) {
@@ -71,7 +71,10 @@ AlignPanoramaResult AlignPanorama(const std::vector<int>& component,
     std::vector<PairMatches> local_pairs;
     for (size_t k = 0; k < matched.reports.size(); ++k) {
       const StitchPairReport& report = matched.reports[k];
-      if (!report.accepted) continue;
+      // Accepted pairs, and the weak ones (rejected only for low confidence, with matches).
+      const bool weak =
+          !report.accepted && matched.matches[k].weak && matched.matches[k].inliers_a.size() >= 4;
+      if (!report.accepted && !weak) continue;
       const auto ia = local.find(report.image_a), ib = local.find(report.image_b);
       if (ia == local.end() || ib == local.end()) continue;
       PairMatches pm = matched.matches[k];

@@ -12,13 +12,14 @@ namespace {
 // Separates the matcher's per-pair seeds from the estimator's (both derive from the seed).
 constexpr std::uint64_t kMatcherSeedSalt = 0x6B64666F72657374ULL;  // "kdforest"
 
-// Pair (a, b) of `inputs`: its report, and its verified matches in *matches when accepted.
+// Pair (a, b) of `inputs`: its report, and its verified matches in *verified when the
+// estimator succeeded (accepted, or weak for a confidence below the threshold).
 StitchPairReport MatchPair(const LoadedInput& image_a,
                            const LoadedInput& image_b,
                            int a,
                            int b,
                            const MatchPairsOptions& options,
-                           PairMatches* accepted) {
+                           PairMatches* verified) {
   StitchPairReport rep;
   rep.image_a = a;
   rep.image_b = b;
@@ -53,21 +54,25 @@ StitchPairReport MatchPair(const LoadedInput& image_a,
   rep.confidence = h.num_inliers / (8.0 + 0.3 * rep.num_matches);
   if (!h.ok()) {
     rep.reason = h.message;
-  } else if (rep.confidence < options.min_pair_confidence) {
+    return rep;
+  }
+  // A pair rejected for low confidence keeps its verified matches as a weak pair: the
+  // alignment reports its residual and may use it as a weak constraint (AlignImages).
+  rep.accepted = rep.confidence >= options.min_pair_confidence;
+  if (!rep.accepted) {
     rep.reason = "confidence " + std::to_string(rep.confidence) + " below " +
                  std::to_string(options.min_pair_confidence);
-  } else {
-    rep.accepted = true;
-    accepted->image_a = a;
-    accepted->image_b = b;
-    accepted->H_b_from_a = h.H_dst_from_src;
-    accepted->num_matches = rep.num_matches;
-    accepted->confidence = rep.confidence;
-    for (size_t i = 0; i < src.size(); ++i) {
-      if (!h.inlier_mask[i]) continue;
-      accepted->inliers_a.push_back(src[i]);
-      accepted->inliers_b.push_back(dst[i]);
-    }
+  }
+  verified->weak = !rep.accepted;
+  verified->image_a = a;
+  verified->image_b = b;
+  verified->H_b_from_a = h.H_dst_from_src;
+  verified->num_matches = rep.num_matches;
+  verified->confidence = rep.confidence;
+  for (size_t i = 0; i < src.size(); ++i) {
+    if (!h.inlier_mask[i]) continue;
+    verified->inliers_a.push_back(src[i]);
+    verified->inliers_b.push_back(dst[i]);
   }
   return rep;
 }

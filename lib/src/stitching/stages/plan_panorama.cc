@@ -29,7 +29,8 @@ PlanPanoramaResult PlanPanorama(const AlignmentResult& alignment,
   CONVEXSTITCH_CHECK(alignment.ok(), "PlanPanorama: the alignment failed: " + alignment.message);
   PlanPanoramaResult result;
   PanoramaMapping& mapping = result.mapping;
-  mapping.model = alignment.model;
+  // The affine model's H_ref_from_image are homographies (last row 0 0 1): the planar mapping.
+  mapping.model = alignment.model == MotionModel::kAffine ? MotionModel::kPlanar : alignment.model;
   mapping.cameras = alignment.cameras;
   mapping.image_sizes = image_sizes;
   if (mapping.model == MotionModel::kPlanar) {
