@@ -385,6 +385,71 @@ TEST_F(StitchCliTest, ReportHasTheDocumentedFieldsAndTransforms) {
   }
 }
 
+// Issue 16, item 4: a nadir set over ground with relief (3 x 3 views of 400 x 300, 60 %
+// overlapping, relief 4 % of the altitude, tilt up to 0.5 deg, yaw up to 4 deg). Auto picks the
+// affine model, the canvas matches the truth's, and the report gives every overlapping pair's
+// residual (accepted and weak), none over the issue's 5 px, and the worst pair.
+TEST_F(StitchCliTest, NadirSetPicksAffineAndReportsEveryPairResidual) {
+  constexpr int kNadirWidth = 400;
+  constexpr int kNadirHeight = 300;
+  constexpr double kMaxPairMedianPx = 5.0;           // The issue's bound.
+  constexpr double kCanvasToleranceFraction = 0.02;  // Of the truth's width and height.
+  const test::NadirViews truth = test::MakeNadirViews(3, 3, kNadirWidth, kNadirHeight, 0.6, 0.04,
+                                                      0.5, 4.0, /*render=*/true, 31);
+  WriteViews(in_, truth.views);
+  const std::string report = (dir_ / "report.json").string();
+  const RunResult r =
+      Run("stitch " + in_.string() + " -o " + Output() + " --quiet --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(report));
+  ASSERT_EQ(j["panoramas"].size(), 1u);
+  const auto& pano = j["panoramas"][0];
+  EXPECT_EQ(pano["model"], "affine") << pano["model_reason"];
+  EXPECT_EQ(pano["images"].size(), 9u);
+  EXPECT_EQ(pano["projection"], "plane");
+  // The canvas against the truth's (the mean ground plane in the reference view's frame).
+  std::vector<Eigen::Matrix3d> H_world_from_view;
+  for (int i = 0; i < 9; ++i) H_world_from_view.push_back(truth.H_plane_from_view(i));
+  const Eigen::Vector2d size = test::PlaneCanvasSize(
+      H_world_from_view, std::vector<ImageSize>(9, truth.size), pano["reference_image"]);
+  EXPECT_NEAR(pano["width"].get<double>(), size.x(), kCanvasToleranceFraction * size.x());
+  EXPECT_NEAR(pano["height"].get<double>(), size.y(), kCanvasToleranceFraction * size.y());
+  // Every verified pair (accepted, or rejected for its confidence only) has its residual.
+  int verified = 0;
+  for (const auto& p : j["pairs"]) {
+    const std::string reason = p["reason"];
+    if (p["accepted"].get<bool>() || reason.rfind("confidence", 0) == 0) ++verified;
+  }
+  EXPECT_GT(verified, 12);  // The 12 edge-adjacent pairs of a 3 x 3 grid, and diagonals.
+  const auto& residuals = pano["pair_residuals"];
+  EXPECT_EQ(static_cast<int>(residuals.size()), verified);
+  double worst = -1.0;
+  int weak_constrained = 0;
+  for (const auto& q : residuals) {
+    SCOPED_TRACE(q.dump());
+    if (q["weak"].get<bool>() && q["constrained"].get<bool>()) ++weak_constrained;
+    EXPECT_LE(q["median_error_px"].get<double>(), kMaxPairMedianPx);
+    EXPECT_GT(q["matches"].get<int>(), 0);
+    EXPECT_EQ(q["constrained"].get<bool>(), q["weight"].get<double>() > 0.0);
+    if (q["weak"].get<bool>()) {
+      EXPECT_LE(q["weight"].get<double>(), 0.5);
+    } else {
+      EXPECT_EQ(q["weight"].get<double>(), 1.0);
+    }
+    worst = std::max(worst, q["median_error_px"].get<double>());
+  }
+  // Some diagonal overlaps are too small for a confidence of 1 and constrain the alignment as
+  // weak pairs (this set: 0-5, 2-4, 3-7, 4-6 and 4-8, confidences 0.65-0.99).
+  EXPECT_GE(weak_constrained, 1);
+  ASSERT_TRUE(pano["worst_pair"].is_object());
+  EXPECT_EQ(pano["worst_pair"]["median_error_px"].get<double>(), worst);
+  std::printf(
+      "[ nadir    ] %s; canvas %d x %d (truth %.0f x %.0f); %zu pairs (%d weak constraints), "
+      "worst median %.2f px\n",
+      pano["model_reason"].get<std::string>().c_str(), pano["width"].get<int>(),
+      pano["height"].get<int>(), size.x(), size.y(), residuals.size(), weak_constrained, worst);
+}
+
 TEST_F(StitchCliTest, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
   const test::PlanarViews truth =
       test::MakePlanarViews(3, kViewWidth, kViewHeight, kViewOverlap, 23);

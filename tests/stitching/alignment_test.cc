@@ -734,27 +734,6 @@ NadirScene MakeNadirScene(std::uint64_t seed) {
   return out;
 }
 
-// The canvas of the truth: the bounding box of every image's border on the mean plane, in the
-// reference image's frame (as PlanPanorama's plane at scale 1).
-Eigen::Vector2d TruthCanvasSize(const Scene& scene, int reference) {
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
-  for (size_t i = 0; i < scene.sizes.size(); ++i) {
-    const Eigen::Matrix3d H =
-        scene.H_world_from_image[reference].inverse() * scene.H_world_from_image[i];
-    const double w = scene.sizes[i].width_px, h = scene.sizes[i].height_px;
-    for (int k = 0; k <= 32; ++k) {
-      const double t = k / 32.0;
-      for (const Point2& x :
-           {Point2(t * w, 0), Point2(t * w, h), Point2(0, t * h), Point2(w, t * h)}) {
-        const Eigen::Vector2d p = (H * x.homogeneous()).hnormalized();
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-    }
-  }
-  return hi - lo;
-}
-
 int FindPair(const Scene& scene, int a, int b) {
   for (size_t e = 0; e < scene.pairs.size(); ++e) {
     if (scene.pairs[e].image_a == a && scene.pairs[e].image_b == b) return static_cast<int>(e);
@@ -818,7 +797,8 @@ TEST(AlignNadir, AutoPicksAffineAndEveryOverlapAgrees) {
   const PlanPanoramaResult plan = PlanPanorama(result, scene.sizes, {});
   ASSERT_TRUE(plan.ok) << plan.message;
   EXPECT_EQ(plan.mapping.model, MotionModel::kPlanar);
-  const Eigen::Vector2d truth = TruthCanvasSize(scene, result.reference_image);
+  const Eigen::Vector2d truth =
+      test::PlaneCanvasSize(scene.H_world_from_image, scene.sizes, result.reference_image);
   EXPECT_NEAR(plan.canvas.width_px, truth.x(), kCanvasToleranceFraction * truth.x());
   EXPECT_NEAR(plan.canvas.height_px, truth.y(), kCanvasToleranceFraction * truth.y());
 

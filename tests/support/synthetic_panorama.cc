@@ -364,4 +364,24 @@ NadirViews MakeNadirViews(int cols,
   return out;
 }
 
+Eigen::Vector2d PlaneCanvasSize(const std::vector<Eigen::Matrix3d>& H_world_from_image,
+                                const std::vector<ImageSize>& sizes,
+                                int reference) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    const Eigen::Matrix3d H = H_world_from_image[reference].inverse() * H_world_from_image[i];
+    const double w = sizes[i].width_px, h = sizes[i].height_px;
+    for (int k = 0; k <= 32; ++k) {
+      const double t = k / 32.0;
+      for (const Point2& x :
+           {Point2(t * w, 0), Point2(t * w, h), Point2(0, t * h), Point2(w, t * h)}) {
+        const Eigen::Vector2d p = (H * x.homogeneous()).hnormalized();
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    }
+  }
+  return hi - lo;
+}
+
 }  // namespace convexstitch::test

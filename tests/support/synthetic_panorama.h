@@ -103,6 +103,13 @@ NadirViews MakeNadirViews(int cols,
                           bool render,
                           std::uint64_t seed);
 
+// The size of the plane canvas of images of `sizes` mapped by x_world ~ H_world_from_image[i]
+// x into the frame of image `reference` (the bounding box of every image's border, sampled
+// 32 times per side, as PlanPanorama's planar canvas at scale 1).
+Eigen::Vector2d PlaneCanvasSize(const std::vector<Eigen::Matrix3d>& H_world_from_image,
+                                const std::vector<ImageSize>& sizes,
+                                int reference);
+
 struct TruthPsnr {
   double psnr_db = 0.0;
   long long num_samples = 0;
