@@ -115,7 +115,9 @@ struct AlignmentResult {
   // after chaining and after bundle adjustment.
   double rms_error_initial_px = 0.0;
   double rms_error_final_px = 0.0;
-  int iterations = 0;  // Bundle adjustment steps (accepted or rejected) of the chosen model.
+  // Bundle adjustment steps (accepted or rejected) of the chosen model (of both adjustments
+  // when weak pairs joined a second one).
+  int iterations = 0;
   // Rotation model: the wave correction actually applied (kAuto resolved; kNone if skipped).
   WaveCorrection wave_correction_applied = WaveCorrection::kNone;
   // Rotation model: per camera, where its initial focal length came from; empty for planar.
