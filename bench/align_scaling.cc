@@ -334,6 +334,8 @@ int main(int argc, char** argv) {
                     planar.pairs.size(), p.ok() ? "ok" : p.message.c_str(),
                     std::string(convexstitch::MotionModelToString(p.model)).c_str(),
                     p.rms_error_final_px, p.iterations, PlanarTruthError(planar, p).c_str());
+        std::printf("N=%d reasons: rotating set: %s; planar set: %s\n", n, r.model_reason.c_str(),
+                    p.model_reason.c_str());
         std::fflush(stdout);
       }
     }

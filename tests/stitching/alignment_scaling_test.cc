@@ -80,7 +80,7 @@ TEST(AlignManyImages, ThirtyRotatingViewsRecoverTheTruth) {
   const AlignmentResult result = AlignImages(set.sizes, set.pairs);
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_EQ(result.model, MotionModel::kRotation) << result.model_reason;
-  EXPECT_EQ(result.bundle_adjustments, 2);  // Auto: both models.
+  EXPECT_EQ(result.bundle_adjustments, 3);  // Auto: the three models (no weak pairs).
   EXPECT_LT(result.rms_error_final_px, kMaxFinalRmsPx);
   for (size_t i = 0; i < set.sizes.size(); ++i) {
     EXPECT_NEAR(result.cameras[i].focal_px, set.focal_px, kFocalRelativeTolerance * set.focal_px)
@@ -122,7 +122,7 @@ TEST(AlignManyImages, PlanarMosaicRecoversTheTruthAndStopsTheRotationFitEarly) {
   }
   // The rotation model cannot explain a translating camera: its fit stopped early, so it is
   // not offered as the other model (a request would run it to the end).
-  EXPECT_EQ(result.bundle_adjustments, 2);
+  EXPECT_EQ(result.bundle_adjustments, 3);
   EXPECT_NE(result.model_reason.find("stopped early"), std::string::npos) << result.model_reason;
   EXPECT_EQ(result.other_model, nullptr);
   // A request runs the rotation model to the iteration limit (a few iterations here).
