@@ -49,8 +49,6 @@ target_compile_definitions(app_metadata_cli_test PRIVATE
 target_include_directories(app_metadata_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_metadata_cli_test convexstitch_cli)
 
-find_package(CLI11 CONFIG REQUIRED)
-
 # The project file: stitch --project / --align-only and compose.
 convexstitch_add_test(NAME app_project_cli_test MODULE app
   SOURCES project_cli_test.cc
@@ -69,12 +67,12 @@ target_compile_definitions(app_pto_cli_test PRIVATE
 target_include_directories(app_pto_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_pto_cli_test convexstitch_cli)
 
-# The project file's JSON round trip (the app's reader and writer, linked in).
+# The project file's JSON round trip: the app's reader and writer, from the convexstitch_app
+# library that the CLI links (compiling project_json.cc, cli_util.cc and option_table.cc into
+# the test again cost ~60 CPU-s of every clean build).
 convexstitch_add_test(NAME app_project_json_test MODULE app
-  SOURCES project_json_test.cc ${PROJECT_SOURCE_DIR}/app/project_json.cc
-          ${PROJECT_SOURCE_DIR}/app/cli_util.cc ${PROJECT_SOURCE_DIR}/app/option_table.cc
-  LINK nlohmann_json::nlohmann_json CLI11::CLI11)
-target_include_directories(app_project_json_test PRIVATE ${PROJECT_SOURCE_DIR}/app)
+  SOURCES project_json_test.cc
+  LINK convexstitch_app)
 
 # The CLI conventions: --version, --threads, --report -, progress on a terminal (openpty).
 convexstitch_add_test(NAME app_conventions_cli_test MODULE app
