@@ -2,7 +2,8 @@
 # Builds the libFuzzer targets of tests/fuzz with clang 14 (build-fuzz/, CONVEXSTITCH_FUZZ=ON:
 # only the targets and the core and io libraries) and runs each for a bounded time on a copy of
 # its seed corpus, one after the other (one process each).
-#   scripts/fuzz.sh [SECONDS]      seconds per target, default $FUZZ_SECONDS or 60
+#   scripts/fuzz.sh [SECONDS]      seconds per target, default $FUZZ_SECONDS, else each
+#                                  target's own (below: 30 s for correspondences, 60 s others)
 #   FUZZ_TARGETS="image_load" scripts/fuzz.sh     a subset (default: all)
 #   FUZZ_SEED=0 scripts/fuzz.sh    a new random seed (default 1: see below)
 # Fails if a target crashes (or a sanitizer or a property check fires; in CI only with
@@ -12,9 +13,19 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
-bash scripts/setup.sh
+bash scripts/setup.sh --packages
 
-seconds=${1:-${FUZZ_SECONDS:-60}}
+seconds=${1:-${FUZZ_SECONDS:-}}
+# Each target's default time, from where its coverage stops growing with seed 1 (CI log of
+# 2026-12-17, 60 s each): correspondences had 291 of its final 292 edges within its first half
+# of executions (under 30 s), so 30 s; image_load (1185 -> 1222 edges) and project (2401 ->
+# 2436) still gained in their second 30 s, so they keep 60 s.
+default_seconds() {
+  case "$1" in
+    correspondences) echo 30 ;;
+    *) echo 60 ;;
+  esac
+}
 targets=${FUZZ_TARGETS:-"correspondences image_load project"}
 # A fixed seed makes a run repeat the same mutations (a shorter or slower run does a prefix of
 # them), so CI does not fail at random on an input that a longer run with this seed has already
@@ -25,7 +36,10 @@ seed=${FUZZ_SEED:-1}
 if [ "${CI:-}" = true ]; then strict=${FUZZ_STRICT:-0}; else strict=${FUZZ_STRICT:-1}; fi
 build=build-fuzz
 
+# -g1 instead of RelWithDebInfo's -g: the line tables are all that the crash reports' symbolized
+# stack traces need, and they cost less to compile; -O2 stays, for the executions per second.
 CXX=clang++-14 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DCONVEXSTITCH_FUZZ=ON -DBUILD_TESTING=OFF -DCONVEXSTITCH_BUILD_APP=OFF
 fuzz_bins=()
 for t in $targets; do fuzz_bins+=("fuzz_$t"); done
@@ -56,11 +70,12 @@ for t in $targets; do
   fi
   dict=()
   if [ -f "tests/fuzz/$t.dict" ]; then dict=(-dict="tests/fuzz/$t.dict"); fi
-  echo "=== fuzz: $t for ${seconds} s (corpus: $(ls "$work" | wc -l) seeds)"
+  t_seconds=${seconds:-$(default_seconds "$t")}
+  echo "=== fuzz: $t for ${t_seconds} s (corpus: $(ls "$work" | wc -l) seeds)"
   log="$root/$build/fuzz-$t.log"
   set +e
   ASAN_OPTIONS="$asan_options" LSAN_OPTIONS="suppressions=$root/.ci/lsan.supp" \
-    "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 \
+    "$build/tests/fuzz/fuzz_$t" -max_total_time="$t_seconds" -print_final_stats=1 \
     -rss_limit_mb=2048 -timeout=10 -seed="$seed" -detect_leaks="$leaks" -artifact_prefix="$artifacts/$t-" \
     "${dict[@]}" "$work" > "$log" 2>&1
   rc=$?
@@ -89,4 +104,4 @@ if [ "${#failed[@]}" -ne 0 ]; then
   fi
   exit 1
 fi
-echo "fuzz: all targets ran ${seconds} s without a crash"
+echo "fuzz: all targets ran their time (${seconds:-per-target default} s) without a crash"
