@@ -15,6 +15,10 @@ option(CONVEXSTITCH_BUILD_PYTHON "Build the Python extension (needs nanobind)" O
 option(CONVEXSTITCH_BUILD_BENCH "Build the benchmarks in bench/ (needs Google Benchmark)" OFF)
 option(CONVEXSTITCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CONVEXSTITCH_WERROR "Treat compiler warnings as errors" OFF)
+# One precompiled header (GoogleTest, Eigen, std) shared by the test executables: ~4 CPU-s less
+# per test file (tests/CMakeLists.txt). OFF for tools that read compile_commands.json with
+# another compiler (clang-tidy cannot read GCC's .gch).
+option(CONVEXSTITCH_TEST_PCH "Precompile the common headers of the tests" ON)
 # Fuzz build (scripts/fuzz.sh): clang only; builds the libFuzzer targets of tests/fuzz and the
 # libraries: core and io instrumented for coverage, ASan and UBSan, the others plainly (only the
 # project-file target links them, lib/CMakeLists.txt); nothing else.

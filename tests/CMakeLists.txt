@@ -11,11 +11,38 @@ target_include_directories(convexstitch_test_support PUBLIC ${CMAKE_CURRENT_SOUR
 target_link_libraries(convexstitch_test_support PUBLIC convexstitch::convexstitch GTest::gtest)
 convexstitch_set_warnings(convexstitch_test_support)
 
+# One precompiled header for every test executable: GoogleTest, Eigen and the standard headers
+# that most tests include, which took ~4 of every test file's CPU seconds to parse (so ~200
+# CPU-s of each clean build, Release and sanitizer alike). The first test target
+# (core_rng_test) compiles it and the others reuse it (REUSE_FROM), which is valid because
+# convexstitch_add_test gives all of them the same compile flags and definitions (targets' own
+# extra definitions, like CONVEXSTITCH_CLI_PATH, are not used by these headers). Should a
+# target's flags differ, GCC ignores the header and parses the text (-Winvalid-pch says so), so
+# a mismatch costs time, never correctness. The sources still include what they use.
+set(convexstitch_test_pch_headers
+    <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <algorithm> <cmath> <cstdint> <cstdio>
+    <cstring> <filesystem> <fstream> <limits> <set> <sstream> <string> <vector>)
+
 # convexstitch_add_test(NAME <module>_<name> SOURCES ... LINK ...)
 # One CTest test per GoogleTest case, named <module>/<Suite>.<Case>.
 function(convexstitch_add_test)
   cmake_parse_arguments(ARG "" "NAME;MODULE" "SOURCES;LINK" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
+  get_property(pch_owner GLOBAL PROPERTY CONVEXSTITCH_TEST_PCH_OWNER)
+  if(NOT CONVEXSTITCH_TEST_PCH)
+  elseif(pch_owner)
+    target_precompile_headers(${ARG_NAME} REUSE_FROM ${pch_owner})
+  else()
+    target_precompile_headers(${ARG_NAME} PRIVATE ${convexstitch_test_pch_headers})
+    set_property(GLOBAL PROPERTY CONVEXSTITCH_TEST_PCH_OWNER ${ARG_NAME})
+  endif()
+  if(CONVEXSTITCH_TEST_PCH AND CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
+    # ccache caches a compile that uses a precompiled header only with these sloppinesses
+    # (otherwise it runs the compiler uncached): the header's macros are hashed as its file.
+    set_property(TARGET ${ARG_NAME} PROPERTY CXX_COMPILER_LAUNCHER
+      ${CMAKE_COMMAND} -E env CCACHE_SLOPPINESS=pch_defines,time_macros
+      ${CMAKE_CXX_COMPILER_LAUNCHER})
+  endif()
   target_link_libraries(${ARG_NAME} PRIVATE convexstitch_test_support GTest::gtest_main
                                             ${ARG_LINK})
   target_compile_definitions(${ARG_NAME} PRIVATE
