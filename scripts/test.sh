@@ -11,8 +11,11 @@ if [ "${1:-}" = "--sanitize" ]; then
   build=build-sanitize
   # Library unit tests only: the CLI end-to-end tests run in the Release step, and leaving the
   # app out keeps this step's build time down.
+  # -O1 -g1 instead of RelWithDebInfo's -O2 -g: half the compile time of the Eigen-heavy files
+  # under ASan+UBSan (dlt.cc: 54 -> 28 CPU-s; -g1 alone 42), and the line tables that -g1 keeps
+  # are all that symbolized stack traces need (file:line per frame; no variables).
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCONVEXSTITCH_SANITIZE=ON \
-    -DCONVEXSTITCH_BUILD_APP=OFF
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCONVEXSTITCH_BUILD_APP=OFF
   cmake --build "$build" -j "$(nproc)"
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1
   export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp"
