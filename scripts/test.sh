@@ -5,7 +5,7 @@
 #   scripts/test.sh --sanitize   AddressSanitizer + UBSan build in build-sanitize/, library unit tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh --packages
 
 if [ "${1:-}" = "--sanitize" ]; then
   build=build-sanitize
@@ -31,18 +31,35 @@ if [ "${1:-}" = "--sanitize" ]; then
     ctest --test-dir "$build" --output-on-failure --timeout 900 -R "${truncated_png_tests}"
 else
   build=build
-  venv=build-venv  # Made by scripts/setup.sh.
+  venv=build-venv  # Made by scripts/setup.sh --venv.
+  # build-venv/ is made while the C++ builds and tests run: on a clean clone it is 1-2 min,
+  # mostly waiting for PyPI. So the C++ build leaves the extension out (it needs nanobind at
+  # configure time), and `pip install .` below adds and builds it.
+  mkdir -p "$build"
+  venv_log="$build/setup-venv.log"
+  bash scripts/setup.sh --venv > "$venv_log" 2>&1 &
+  venv_pid=$!
+  # On an early failure, let it finish: no half-made venv, no process left behind.
+  trap 'wait "$venv_pid" 2>/dev/null || true' EXIT
   launcher=()
   if command -v ccache >/dev/null; then
     launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   fi
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" \
-    -DCONVEXSTITCH_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PWD/$venv/bin/python"
+    -DCONVEXSTITCH_BUILD_PYTHON=OFF
   cmake --build "$build" -j "$(nproc)"
   ctest --test-dir "$build" -j "$(nproc)" --output-on-failure --timeout 900
+  venv_rc=0
+  wait "$venv_pid" || venv_rc=$?
+  cat "$venv_log"
+  if [ "$venv_rc" -ne 0 ]; then
+    echo "test.sh: scripts/setup.sh --venv failed (exit $venv_rc)" >&2
+    exit 1
+  fi
   # The Python package: `pip install .` into build-venv/ with the C++ build's folder as its
-  # build folder (the same configuration: pip compiles nothing that is built already), then
-  # its tests (tests/python), which compare against the CLI just built.
+  # build folder (the same configuration plus CONVEXSTITCH_BUILD_PYTHON: pip compiles only the
+  # extension, the rest is built already), then its tests (tests/python), which compare
+  # against the CLI just built.
   SKBUILD_BUILD_DIR="$build" CMAKE_GENERATOR=Ninja CMAKE_ARGS="${launcher[*]}" \
     "$venv/bin/python" -m pip install -q --no-build-isolation .
   CONVEXSTITCH_CLI="$PWD/$build/app/convexstitch" "$venv/bin/python" -m pytest -q tests/python
