@@ -104,4 +104,8 @@ if [ "${#failed[@]}" -ne 0 ]; then
   fi
   exit 1
 fi
-echo "fuzz: all targets ran their time (${seconds:-per-target default} s) without a crash"
+if [ -n "$seconds" ]; then
+  echo "fuzz: all targets ran ${seconds} s without a crash"
+else
+  echo "fuzz: all targets ran their default time (default_seconds) without a crash"
+fi
