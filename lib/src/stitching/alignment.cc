@@ -50,6 +50,10 @@ constexpr int kMaxDenseParameters = 40;
 // rejected anyway. (A rotation model of a planar scene crawls towards an ever longer focal:
 // it used up all 100 iterations, most of auto's time on planar sets.)
 constexpr double kHopelessRmsFactor = 2.0;
+// The same for auto's affine fit, whose limit is much tighter (1.1 x the planar RMS + 0.1 px,
+// AffineFits): on a tilted plane it crawls at ~2 x the planar RMS (30 views: 2.39 px against a
+// limit of 1.22 px, 1 s of the 1.5 s of auto), where it cannot be chosen.
+constexpr double kHopelessAffineRmsFactor = 1.5;
 // SpatialSubsample's grid over the bounding box of a pair's inliers in image a.
 constexpr int kSubsampleGridCells = 8;
 // Weak pairs (PairMatches::weak) join the second bundle adjustment when their median transfer
@@ -705,8 +709,14 @@ std::optional<Eigen::Matrix3d> PairwiseAffine(const PairMatches& p,
 // iterations left of `max_iterations`, could not get under `limit_px`.
 class HopelessFitStop final : public ceres::IterationCallback {
  public:
-  HopelessFitStop(std::function<double()> rms_px, double limit_px, int max_iterations)
-      : rms_px_(std::move(rms_px)), limit_px_(limit_px), max_iterations_(max_iterations) {}
+  HopelessFitStop(std::function<double()> rms_px,
+                  double limit_px,
+                  int max_iterations,
+                  double factor = kHopelessRmsFactor)
+      : rms_px_(std::move(rms_px)),
+        limit_px_(limit_px),
+        max_iterations_(max_iterations),
+        factor_(factor) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     if (summary.iteration == 0 || !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
     const double before = summary.cost + summary.cost_change;
@@ -716,7 +726,7 @@ class HopelessFitStop final : public ceres::IterationCallback {
     // Cheap test first: even the largest RMS ratio worth stopping at is out of reach?
     if (!(rate * remaining < 2.0 * std::log(1e3))) return ceres::SOLVER_CONTINUE;
     last_rms_px_ = rms_px_();
-    if (!(last_rms_px_ > kHopelessRmsFactor * limit_px_)) return ceres::SOLVER_CONTINUE;
+    if (!(last_rms_px_ > factor_ * limit_px_)) return ceres::SOLVER_CONTINUE;
     if (!(rate * remaining < 2.0 * std::log(last_rms_px_ / limit_px_))) {
       return ceres::SOLVER_CONTINUE;
     }
@@ -730,6 +740,7 @@ class HopelessFitStop final : public ceres::IterationCallback {
   std::function<double()> rms_px_;
   double limit_px_;
   int max_iterations_;
+  double factor_;
   bool stopped_ = false;
   double last_rms_px_ = 0.0;
 };
@@ -866,7 +877,7 @@ ModelFit FitPlanar(MotionModel model,
         }
         return RmsTransferError(model, current, pairs);
       },
-      accept_rms_px, options.max_iterations);
+      accept_rms_px, options.max_iterations, kHopelessAffineRmsFactor);
   const BundleOutcome outcome =
       RunSolver(MakeSolverOptions(dof * (n - 1), options.max_iterations), &problem, progress,
                 stage.c_str(), accept_rms_px > 0.0 ? &stop : nullptr);
@@ -897,7 +908,7 @@ ModelFit FitPlanar(MotionModel model,
     fit.message = Format(
         "affine: bundle adjustment stopped early after %.0f iterations: RMS %.3g px, over %.3g x "
         "the %.3g px auto could accept and improving too slowly to get there",
-        fit.iterations, stop.last_rms_px(), kHopelessRmsFactor, accept_rms_px);
+        fit.iterations, stop.last_rms_px(), kHopelessAffineRmsFactor, accept_rms_px);
   }
   fit.bundle_adjusted = true;
   return fit;
