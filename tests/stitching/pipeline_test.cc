@@ -116,6 +116,27 @@ TEST_F(PipelineTest, PlanarViewsRecoverKnownHomographies) {
   EXPECT_GT(psnr, kMinPanoramaPsnrDb);
 }
 
+// Every camera's focal within `max_focal_relative_error` of the truth, and the relative
+// rotation of each consecutive pair of the panorama's images within `max_relative_rotation_deg`.
+void ExpectCamerasNearTheTruth(const StitchPanorama& pano,
+                               const test::RotationViews& truth,
+                               double max_focal_relative_error,
+                               double max_relative_rotation_deg) {
+  for (size_t k = 0; k < pano.images.size(); ++k) {
+    EXPECT_NEAR(pano.mapping.cameras[k].focal_px / truth.focal_px, 1.0, max_focal_relative_error);
+  }
+  for (size_t a = 0; a + 1 < pano.images.size(); ++a) {
+    const int i = pano.images[a], j = pano.images[a + 1];
+    const Eigen::Matrix3d rel_truth =
+        truth.R_camera_from_world[j] * truth.R_camera_from_world[i].transpose();
+    const Eigen::Matrix3d rel = pano.mapping.cameras[a + 1].R_camera_from_ref *
+                                pano.mapping.cameras[a].R_camera_from_ref.transpose();
+    const double angle_deg =
+        Eigen::AngleAxisd(rel * rel_truth.transpose()).angle() * 180.0 / 3.14159265358979;
+    EXPECT_LT(angle_deg, max_relative_rotation_deg) << "pair " << i << "-" << j;
+  }
+}
+
 TEST_F(PipelineTest, RotatingCameraRecoversFocalAndRotations) {
   constexpr double kMaxFocalRelativeError = 0.02;
   constexpr double kMaxRelativeRotationDeg = 0.3;
@@ -128,20 +149,7 @@ TEST_F(PipelineTest, RotatingCameraRecoversFocalAndRotations) {
   ASSERT_TRUE(pano.rendered) << pano.status_message;
   EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
   ASSERT_EQ(pano.images.size(), 5u);
-  for (size_t k = 0; k < pano.images.size(); ++k) {
-    const ImageCamera& cam = pano.mapping.cameras[k];
-    EXPECT_NEAR(cam.focal_px / truth.focal_px, 1.0, kMaxFocalRelativeError);
-  }
-  for (size_t a = 0; a + 1 < pano.images.size(); ++a) {
-    const int i = pano.images[a], j = pano.images[a + 1];
-    const Eigen::Matrix3d rel_truth =
-        truth.R_camera_from_world[j] * truth.R_camera_from_world[i].transpose();
-    const Eigen::Matrix3d rel = pano.mapping.cameras[a + 1].R_camera_from_ref *
-                                pano.mapping.cameras[a].R_camera_from_ref.transpose();
-    const double angle_deg =
-        Eigen::AngleAxisd(rel * rel_truth.transpose()).angle() * 180.0 / 3.14159265358979;
-    EXPECT_LT(angle_deg, kMaxRelativeRotationDeg) << "pair " << i << "-" << j;
-  }
+  ExpectCamerasNearTheTruth(pano, truth, kMaxFocalRelativeError, kMaxRelativeRotationDeg);
   // The spherical panorama against the texture (through the recovered mapping and the true
   // cameras).
   const CanvasBounds& canvas = pano.composed.canvas;
@@ -346,19 +354,7 @@ TEST_F(PipelineTest, MovingObjectsLeaveTheRotationModelAndItsCanvasIntact) {
   ASSERT_TRUE(pano.rendered) << pano.status_message;
   ASSERT_EQ(pano.images.size(), static_cast<size_t>(kNumViews));
   EXPECT_EQ(pano.alignment.model, MotionModel::kRotation) << pano.alignment.model_reason;
-  for (size_t k = 0; k < pano.images.size(); ++k) {
-    EXPECT_NEAR(pano.mapping.cameras[k].focal_px / truth.focal_px, 1.0, kMaxFocalRelativeError);
-  }
-  for (size_t a = 0; a + 1 < pano.images.size(); ++a) {
-    const int i = pano.images[a], j = pano.images[a + 1];
-    const Eigen::Matrix3d rel_truth =
-        truth.R_camera_from_world[j] * truth.R_camera_from_world[i].transpose();
-    const Eigen::Matrix3d rel = pano.mapping.cameras[a + 1].R_camera_from_ref *
-                                pano.mapping.cameras[a].R_camera_from_ref.transpose();
-    const double angle_deg =
-        Eigen::AngleAxisd(rel * rel_truth.transpose()).angle() * 180.0 / 3.14159265358979;
-    EXPECT_LT(angle_deg, kMaxRelativeRotationDeg) << "pair " << i << "-" << j;
-  }
+  ExpectCamerasNearTheTruth(pano, truth, kMaxFocalRelativeError, kMaxRelativeRotationDeg);
   // Centred principal point: the canvas bound of ExpectSphericalCanvas holds with room.
   ExpectSphericalCanvas(pano, kNumViews, kYawStepDeg, truth.focal_px);
   std::printf("[ moving   ] %s; canvas %d x %d, RMS %.2f px\n", pano.alignment.model_reason.c_str(),
