@@ -734,7 +734,14 @@ class HopelessFitStop final : public ceres::IterationCallback {
     return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
   }
   bool stopped() const { return stopped_; }
-  double last_rms_px() const { return last_rms_px_; }
+  // The fit's message once stopped(): `name` ("rotation", "affine") and its iterations.
+  std::string Message(const std::string& name, int iterations) const {
+    return name + Format(
+                      ": bundle adjustment stopped early after %.0f iterations: RMS %.3g px, "
+                      "over %.3g x the %.3g px auto could accept and improving too slowly to "
+                      "get there",
+                      iterations, last_rms_px_, factor_, limit_px_);
+  }
 
  private:
   std::function<double()> rms_px_;
@@ -905,10 +912,7 @@ ModelFit FitPlanar(MotionModel model,
   fit.rms_final_px = RmsTransferError(model, fit.cameras, pairs);
   fit.message = name + ": " + outcome.message;
   if (fit.stopped_early) {
-    fit.message = Format(
-        "affine: bundle adjustment stopped early after %.0f iterations: RMS %.3g px, over %.3g x "
-        "the %.3g px auto could accept and improving too slowly to get there",
-        fit.iterations, stop.last_rms_px(), kHopelessAffineRmsFactor, accept_rms_px);
+    fit.message = stop.Message(name, fit.iterations);
   }
   fit.bundle_adjusted = true;
   return fit;
@@ -1142,10 +1146,7 @@ void AdjustRotation(const std::vector<ImageSize>& sizes,
     fit.rms_final_px = RmsTransferError(MotionModel::kRotation, fit.cameras, pairs);
     fit.message = "rotation: " + outcome.message;
     if (fit.stopped_early) {
-      fit.message = Format(
-          "rotation: bundle adjustment stopped early after %.0f iterations: RMS %.3g px, over "
-          "%.3g x the %.3g px auto could accept and improving too slowly to get there",
-          fit.iterations, stop.last_rms_px(), kHopelessRmsFactor, accept_rms_px);
+      fit.message = stop.Message("rotation", fit.iterations);
     }
     fit.bundle_adjusted = true;
   }
