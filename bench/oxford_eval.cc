@@ -57,6 +57,7 @@
 #ifndef CONVEXSTITCH_BENCH_OXFORD_OPENCV_ONLY
 #include "convexstitch/estimation/estimate_homography.h"
 #include "convexstitch/estimation/lo_ransac.h"
+#include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/ellipse_fit.h"
 #endif
 
@@ -356,6 +357,53 @@ Outcome RunOurs(const PairData& pair,
   out.mask = result.inlier_mask;
   return out;
 }
+// The oracle of the low-inlier study (group "extra"): the gold-standard fit on exactly the
+// pair's ground-truth inliers (forward error < 5 px under H_gt): the DLT on them, then
+// Levenberg-Marquardt on the forward (`symmetric` = false, Eq. 4) or symmetric transfer error.
+// No outlier is seen, so its corner error is what the instance allows a fit on its inliers; a
+// robust estimator that recovers exactly these inliers ends there.
+Outcome RunOracle(const PairData& pair, bool symmetric, bool consensus = false) {
+  Outcome out;
+  Points2 src, dst;
+  for (size_t i = 0; i < pair.src.size(); ++i) {
+    if (!pair.gt_inlier[i]) continue;
+    src.push_back(pair.src[i]);
+    dst.push_back(pair.dst[i]);
+  }
+  const HomographySolverResult dlt = SolveHomographyDlt(src, dst);
+  if (!dlt.ok()) {
+    out.status = std::string(StatusToString(dlt.status));
+    return out;
+  }
+  RefineOptions refine;
+  refine.symmetric = symmetric;
+  const RefineResult lm = RefineHomography(src, dst, {}, dlt.H_dst_from_src, refine);
+  out.ok = true;
+  out.status = "ok";
+  out.H = lm.ok() ? lm.H_dst_from_src : dlt.H_dst_from_src;
+  out.mask = pair.gt_inlier;
+  if (consensus) {
+    // The label-blind ceiling: from the GT-inlier fit, re-select every match within 5 px of
+    // the current model (GT inliers and the near-inliers that a 5 px consensus cannot tell
+    // apart) and refit, until the set is stable (at most 10 rounds).
+    for (int round = 0; round < 10; ++round) {
+      std::vector<char> mask(pair.src.size(), 0);
+      std::vector<double> weights(pair.src.size(), 0.0);
+      for (size_t i = 0; i < pair.src.size(); ++i) {
+        mask[i] = ForwardTransferError(out.H, pair.src[i], pair.dst[i]) <= kGtInlierThresholdPx;
+        weights[i] = mask[i] ? 1.0 : 0.0;
+      }
+      const bool stable = mask == out.mask;
+      out.mask = mask;
+      if (stable) break;
+      const RefineResult again = RefineHomography(pair.src, pair.dst, weights, out.H, refine);
+      if (!again.ok()) break;
+      out.H = again.H_dst_from_src;
+    }
+  }
+  return out;
+}
+
 #endif
 
 std::vector<Method> AllMethods() {
@@ -395,6 +443,44 @@ std::vector<Method> AllMethods() {
         Method{"ours-quality-sigma", "extra", true,
                [o](const PairData& p, std::uint64_t s) { return RunOurs(p, o, true, s, true); }});
   }
+  {
+    // Diagnostic (group "extra"): the final refit from the noise scale (refit_*), given the
+    // quality (ours-quality-refit-*) and without (ours-default-refit-*); -rK = K rounds, -kX =
+    // noise scale X, -mY = minimum threshold Y px, -h/-s/-t = hard / sigma-consensus / Tukey.
+    const auto refit = [&](int rounds, double k, double min_px, RefitWeighting weighting) {
+      HomographyEstimationOptions o;
+      o.refit_iterations = rounds;
+      o.refit_noise_scale = k;
+      o.refit_min_threshold_px = min_px;
+      o.refit_weighting = weighting;
+      char name[96];
+      std::snprintf(name, sizeof(name), "ours-quality-refit-r%d-k%g-m%g-%s", rounds, k, min_px,
+                    std::string(RefitWeightingToString(weighting)).substr(0, 1).c_str());
+      methods.push_back(Method{name, "extra", true, [o](const PairData& p, std::uint64_t s) {
+                                 return RunOurs(p, o, true, s, true);
+                               }});
+      std::string uniform = name;
+      uniform.replace(0, std::string("ours-quality").size(), "ours-default");
+      methods.push_back(Method{uniform, "extra", true, [o](const PairData& p, std::uint64_t s) {
+                                 return RunOurs(p, o, true, s, false);
+                               }});
+    };
+    // The variants of docs/benchmarks.md ("final refit"); the default is r1-k3-m3-s.
+    refit(0, 3.0, 3.0, RefitWeighting::kSigmaConsensus);  // -r0: before the refit (off).
+    refit(2, 3.0, 3.0, RefitWeighting::kSigmaConsensus);
+    refit(1, 3.0, 2.0, RefitWeighting::kSigmaConsensus);
+    refit(1, 3.0, 5.0, RefitWeighting::kSigmaConsensus);  // Fixed 5 px.
+    refit(1, 4.685, 3.0, RefitWeighting::kTukey);
+    refit(1, 3.0, 2.0, RefitWeighting::kHard);
+  }
+  for (const bool symmetric : {false, true}) {
+    methods.push_back(
+        Method{symmetric ? "oracle-gt-sym" : "oracle-gt-fwd", "extra", false,
+               [symmetric](const PairData& p, std::uint64_t) { return RunOracle(p, symmetric); }});
+  }
+  methods.push_back(
+      Method{"oracle-consensus", "extra", false,
+             [](const PairData& p, std::uint64_t) { return RunOracle(p, false, true); }});
   const EllipseFitMethod fits[] = {EllipseFitMethod::kBoundingBox, EllipseFitMethod::kMinRect,
                                    EllipseFitMethod::kMinQuad};
   for (EllipseFitMethod fit : fits) {
@@ -954,10 +1040,26 @@ std::string RunLowInlierStudy(const std::vector<PairData>& pairs,
             Evaluate(p, out, std::chrono::duration<double, std::milli>(stop - start).count());
         corner.push_back(r.corner_px);
         time.push_back(r.time_ms);
-        if (std::getenv("STUDY_DEBUG") != nullptr && !(r.ok && r.corner_px < kStudySuccessPx)) {
-          std::fprintf(stderr, "    %s %s: %s corner %.1f inl %d gt %d t %.1f\n", m.name.c_str(),
-                       p.Name().c_str(), r.status.c_str(), r.corner_px, r.num_inliers,
-                       p.num_gt_inliers, r.time_ms);
+        // STUDY_DEBUG=1: the unsuccessful instances; STUDY_DEBUG=2: every instance.
+        const char* debug = std::getenv("STUDY_DEBUG");
+        if (debug != nullptr &&
+            (std::string(debug) == "2" || !(r.ok && r.corner_px < kStudySuccessPx))) {
+          // near: matches with a ground-truth error in [5, 10) px (near-inliers, not in the GT
+          // set); inl-gt / inl-near: the returned inliers that are GT inliers / near-inliers.
+          int near = 0, inl_gt = 0, inl_near = 0;
+          for (size_t i = 0; i < p.src.size(); ++i) {
+            const double e = ForwardTransferError(p.H_gt, p.src[i], p.dst[i]);
+            const bool is_near = !p.gt_inlier[i] && e < 2.0 * kGtInlierThresholdPx;
+            const bool returned = i < out.mask.size() && out.mask[i] != 0;
+            near += is_near;
+            inl_gt += returned && p.gt_inlier[i];
+            inl_near += returned && is_near;
+          }
+          std::fprintf(stderr,
+                       "    %s %s: %s corner %.1f inl %d gt %d t %.1f near %d inl-gt %d "
+                       "inl-near %d\n",
+                       m.name.c_str(), p.Name().c_str(), r.status.c_str(), r.corner_px,
+                       r.num_inliers, p.num_gt_inliers, r.time_ms, near, inl_gt, inl_near);
         }
         success += r.ok && !r.implausible && r.corner_px < kStudySuccessPx;
         failures += !r.ok;
