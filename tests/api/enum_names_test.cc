@@ -100,6 +100,11 @@ TEST(EnumNames, RobustMethod) {
             (Names{"none", "mestimator", "lo-ransac"}));
 }
 
+TEST(EnumNames, RefitWeighting) {
+  EXPECT_EQ(CheckRoundTrip<RefitWeighting>({&RefitWeightingToString, &RefitWeightingFromString}, 3),
+            (Names{"hard", "sigma-consensus", "tukey"}));
+}
+
 TEST(EnumNames, MatcherKind) {
   EXPECT_EQ(CheckRoundTrip<MatcherKind>({&MatcherKindToString, &MatcherKindFromString}, 2),
             (Names{"bruteforce", "kdforest"}));

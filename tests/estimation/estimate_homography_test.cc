@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <string>
 
+#include "convexstitch/core/rng.h"
 #include "convexstitch/estimation/solvers/dlt.h"
 #include "convexstitch/geometry/checks.h"
 #include "convexstitch/geometry/ellipse_fit.h"
@@ -165,6 +168,128 @@ TEST(EstimateHomography, GuardRejectsTwistedPlainSolve) {
     }
   }
   EXPECT_GT(rejected, 10);
+}
+
+// A low-inlier scene with near-inliers, the failure mode of the Oxford pairs with added
+// outliers (docs/benchmarks.md): 400 matches, 110 true inliers with 1 px noise, 50
+// near-inliers (true matches whose destination is off by 3.5-5 px in a random direction:
+// inside the 5 px consensus, but badly localized), the rest uniform outliers.
+test::Scene NearInlierScene(std::uint64_t seed) {
+  test::RandomSceneOptions opt;
+  opt.num_points = 400;
+  opt.outlier_ratio = 0.6;
+  opt.noise_px = 1.0;
+  test::Scene scene = test::MakeRandomScene(opt, seed);
+  Rng rng(DeriveSeed(seed, 1));
+  int near = 0;
+  for (size_t i = 0; i < scene.src.size() && near < 50; ++i) {
+    if (!scene.is_inlier[i]) continue;
+    const double angle = 2.0 * M_PI * rng.UniformDouble();
+    const double offset_px = 3.5 + 1.5 * rng.UniformDouble();
+    scene.dst[i] = *ApplyHomography(scene.H_dst_from_src, scene.src_clean[i]) +
+                   offset_px * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    scene.is_inlier[i] = 0;  // Not a ground-truth inlier: the fit should not trust it.
+    ++near;
+  }
+  return scene;
+}
+
+// The final refit (refit_*, on by default) against the model before it (refit_iterations = 0)
+// over several seeds, by the mean corner error against the known H.
+struct RefitComparison {
+  double before_px = 0.0;
+  double after_px = 0.0;
+};
+RefitComparison CompareRefit(bool near_inliers, std::uint64_t suite_seed, int num_seeds) {
+  RefitComparison c;
+  for (int s = 0; s < num_seeds; ++s) {
+    const std::uint64_t seed = test::CaseSeed(suite_seed, s);
+    test::RandomSceneOptions plain;
+    plain.num_points = 400;
+    plain.outlier_ratio = 0.6;
+    plain.noise_px = 1.0;
+    const test::Scene scene =
+        near_inliers ? NearInlierScene(seed) : test::MakeRandomScene(plain, seed);
+    const ImageSize image1{scene.image_width_px, scene.image_height_px};
+    HomographyEstimationOptions after;
+    after.lo_ransac.seed = seed;
+    after.image1 = image1;
+    HomographyEstimationOptions before = after;
+    before.refit_iterations = 0;
+    const RobustHomographyResult a = EstimateHomography(scene.src, scene.dst, before);
+    const RobustHomographyResult b = EstimateHomography(scene.src, scene.dst, after);
+    EXPECT_TRUE(a.ok() && b.ok()) << test::SeedTrace(seed) << ": " << a.message << " / "
+                                  << b.message;
+    c.before_px += MeanCornerError(scene.H_dst_from_src, a.H_dst_from_src, image1) / num_seeds;
+    c.after_px += MeanCornerError(scene.H_dst_from_src, b.H_dst_from_src, image1) / num_seeds;
+  }
+  return c;
+}
+
+TEST(EstimateHomography, RefitIsMoreAccurateWithNearInliers) {
+  const RefitComparison c = CompareRefit(true, 1818, 8);
+  EXPECT_LT(c.after_px, c.before_px) << "before " << c.before_px << " px, after " << c.after_px;
+}
+
+TEST(EstimateHomography, RefitCostOnPureGaussianNoiseIsBounded) {
+  // Plain Gaussian inliers and uniform outliers: the 5 px set is already the right one and
+  // least squares on it is the maximum-likelihood fit, so the weights can only cost efficiency
+  // (they down-weight inliers at 1-2 sigma; measured 0.97 -> 1.27 px mean at 60-80 % outliers).
+  // This states the known cost as a bound, so that a change making it worse is caught; the
+  // refit is on because it wins on real matches (docs/benchmarks.md, "final refit").
+  constexpr double kMaxRatio = 1.4;  // Allowed after / before of the mean corner error.
+  const RefitComparison c = CompareRefit(false, 1819, 8);
+  EXPECT_LE(c.after_px, kMaxRatio * c.before_px)
+      << "before " << c.before_px << " px, after " << c.after_px;
+}
+
+TEST(EstimateHomography, RefitIsBitIdenticalForEveryWeighting) {
+  const test::Scene scene = NearInlierScene(99);
+  for (const RefitWeighting weighting :
+       {RefitWeighting::kHard, RefitWeighting::kSigmaConsensus, RefitWeighting::kTukey}) {
+    HomographyEstimationOptions options;
+    options.refit_weighting = weighting;
+    options.refit_iterations = 2;
+    const RobustHomographyResult a = EstimateHomography(scene.src, scene.dst, options);
+    const RobustHomographyResult b = EstimateHomography(scene.src, scene.dst, options);
+    ASSERT_TRUE(a.ok() && b.ok()) << RefitWeightingToString(weighting);
+    EXPECT_EQ(0, std::memcmp(a.H_dst_from_src.data(), b.H_dst_from_src.data(), 9 * sizeof(double)))
+        << RefitWeightingToString(weighting);
+    EXPECT_EQ(a.inlier_mask, b.inlier_mask);
+    EXPECT_EQ(a.notes, b.notes);
+  }
+}
+
+TEST(EstimateHomography, RefitOptionsValidate) {
+  HomographyEstimationOptions o;
+  EXPECT_TRUE(o.Validate(nullptr));
+  EXPECT_EQ(o.refit_iterations, 1);
+  EXPECT_EQ(o.refit_weighting, RefitWeighting::kSigmaConsensus);
+  std::string why;
+  o.refit_iterations = -1;
+  EXPECT_FALSE(o.Validate(&why));
+  EXPECT_NE(why.find("refit_iterations"), std::string::npos);
+  o = {};
+  o.refit_iterations = 0;  // Off is valid.
+  EXPECT_TRUE(o.Validate(nullptr));
+  for (const double bad : {0.0, -1.0, std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN()}) {
+    o = {};
+    o.refit_noise_scale = bad;
+    EXPECT_FALSE(o.Validate(&why)) << bad;
+    EXPECT_NE(why.find("refit_noise_scale"), std::string::npos);
+    o = {};
+    o.refit_min_threshold_px = bad;
+    EXPECT_FALSE(o.Validate(&why)) << bad;
+    EXPECT_NE(why.find("refit_min_threshold_px"), std::string::npos);
+  }
+  o = {};
+  o.refit_min_threshold_px = o.inlier_threshold_px + 1.0;  // Above the mask's threshold.
+  EXPECT_FALSE(o.Validate(nullptr));
+  o = {};
+  o.refit_weighting = static_cast<RefitWeighting>(7);
+  EXPECT_FALSE(o.Validate(&why));
+  EXPECT_NE(why.find("refit_weighting"), std::string::npos);
 }
 
 TEST(EstimateHomography, InvalidOptionsThrow) {

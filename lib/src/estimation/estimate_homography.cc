@@ -141,6 +141,72 @@ void ApplySigmaConsensus(std::span<const Point2> src,
                              std::to_string(sigma.iterations) + " steps)");
 }
 
+// sqrt(2 ln 2): the median of the norm of a 2-D isotropic Gaussian error of scale sigma
+// (Rayleigh), in units of sigma.
+constexpr double kRayleighMedian = 1.1774100225154747;
+
+double RefitWeight(RefitWeighting weighting, double residual_px, double threshold_px) {
+  if (!(residual_px <= threshold_px)) return 0.0;  // Also +inf.
+  switch (weighting) {
+    case RefitWeighting::kHard:
+      return 1.0;
+    case RefitWeighting::kSigmaConsensus:
+      return SigmaConsensusWeight(residual_px, threshold_px);
+    case RefitWeighting::kTukey:
+      return GncWeight(GncWeightFunction::kTukeyBiweight, residual_px, threshold_px);
+  }
+  return 0.0;
+}
+
+// The final refit (HomographyEstimationOptions::refit_*): returns the refitted model, or H when
+// no round was accepted. `note` says what happened.
+Eigen::Matrix3d RefitFromNoiseScale(std::span<const Point2> src,
+                                    std::span<const Point2> dst,
+                                    const HomographyEstimationOptions& options,
+                                    const Eigen::Matrix3d& H_initial,
+                                    std::string* note) {
+  Eigen::Matrix3d H = H_initial;
+  std::vector<double> residuals(src.size()), within, weights(src.size());
+  Points2 src_in, dst_in;
+  int rounds = 0;
+  double threshold_px = options.inlier_threshold_px;
+  *note = "refit: no round accepted";
+  for (int round = 0; round < options.refit_iterations; ++round) {
+    within.clear();
+    for (size_t i = 0; i < src.size(); ++i) {
+      residuals[i] = ForwardTransferError(H, src[i], dst[i]);
+      if (residuals[i] <= options.inlier_threshold_px) within.push_back(residuals[i]);
+    }
+    if (within.empty()) break;
+    std::nth_element(within.begin(), within.begin() + within.size() / 2, within.end());
+    const double sigma_px = within[within.size() / 2] / kRayleighMedian;
+    threshold_px = std::clamp(options.refit_noise_scale * sigma_px, options.refit_min_threshold_px,
+                              options.inlier_threshold_px);
+    int selected = 0;
+    for (size_t i = 0; i < src.size(); ++i) {
+      weights[i] = RefitWeight(options.refit_weighting, residuals[i], threshold_px);
+      selected += residuals[i] <= threshold_px ? 1 : 0;
+    }
+    if (selected < options.min_inliers) break;
+    const RefineResult refined = RefineHomography(src, dst, weights, H, options.polish_options);
+    if (!refined.ok()) break;
+    std::vector<char> mask(src.size());
+    for (size_t i = 0; i < src.size(); ++i) mask[i] = residuals[i] <= threshold_px ? 1 : 0;
+    SelectInliers(src, dst, mask, &src_in, &dst_in);
+    if (!CheckPlausibleWarp(refined.H_dst_from_src, src_in, options.image1, options.guard)
+             .accepted) {
+      break;
+    }
+    H = refined.H_dst_from_src;
+    ++rounds;
+  }
+  if (rounds > 0) {
+    *note = "refit: " + std::to_string(rounds) + " rounds, last threshold " +
+            std::to_string(threshold_px) + " px";
+  }
+  return H;
+}
+
 }  // namespace
 
 std::string_view RobustMethodToString(RobustMethod method) {
@@ -153,6 +219,24 @@ std::string_view RobustMethodToString(RobustMethod method) {
       return "lo-ransac";
   }
   return "unknown";
+}
+
+std::string_view RefitWeightingToString(RefitWeighting weighting) {
+  switch (weighting) {
+    case RefitWeighting::kHard:
+      return "hard";
+    case RefitWeighting::kSigmaConsensus:
+      return "sigma-consensus";
+    case RefitWeighting::kTukey:
+      return "tukey";
+  }
+  return "unknown";
+}
+
+bool RefitWeightingFromString(std::string_view name, RefitWeighting* weighting) {
+  return internal::EnumFromName(
+      name, {RefitWeighting::kHard, RefitWeighting::kSigmaConsensus, RefitWeighting::kTukey},
+      &RefitWeightingToString, weighting);
 }
 
 bool RobustMethodFromString(std::string_view name, RobustMethod* method) {
@@ -178,6 +262,22 @@ bool HomographyEstimationOptions::Validate(std::string* why) const {
   }
   if (!(sigma_consensus_threshold_px > 0.0) || !std::isfinite(sigma_consensus_threshold_px)) {
     return fail("HomographyEstimationOptions::sigma_consensus_threshold_px must be finite and > 0");
+  }
+  if (refit_iterations < 0) {
+    return fail("HomographyEstimationOptions::refit_iterations must be >= 0");
+  }
+  if (!(refit_noise_scale > 0.0) || !std::isfinite(refit_noise_scale)) {
+    return fail("HomographyEstimationOptions::refit_noise_scale must be finite and > 0");
+  }
+  if (!(refit_min_threshold_px > 0.0) || !(refit_min_threshold_px <= inlier_threshold_px)) {
+    return fail(
+        "HomographyEstimationOptions::refit_min_threshold_px must be > 0 and <= "
+        "inlier_threshold_px");
+  }
+  if (refit_weighting != RefitWeighting::kHard &&
+      refit_weighting != RefitWeighting::kSigmaConsensus &&
+      refit_weighting != RefitWeighting::kTukey) {
+    return fail("HomographyEstimationOptions::refit_weighting is not a known RefitWeighting");
   }
   if (image1 && (image1->width_px <= 0 || image1->height_px <= 0)) {
     return fail("HomographyEstimationOptions::image1 must have a positive size");
@@ -242,6 +342,16 @@ RobustHomographyResult EstimateHomography(std::span<const Point2> src,
                                                            : refined.message) +
                                   ")");
       }
+    }
+    // The refit is part of robust estimation: `none` stays the plain solve (and its polish).
+    if (options.method != RobustMethod::kNone && options.refit_iterations > 0 &&
+        result.num_inliers >= 4) {
+      std::string note;
+      result.H_dst_from_src = RefitFromNoiseScale(src, dst, options, result.H_dst_from_src, &note);
+      result.num_inliers = RecomputeMask(result.H_dst_from_src, src, dst,
+                                         options.inlier_threshold_px, &result.inlier_mask);
+      SelectInliers(src, dst, result.inlier_mask, &src_in, &dst_in);
+      result.notes.push_back(std::move(note));
     }
     result.guard = CheckPlausibleWarp(result.H_dst_from_src, src_in, options.image1, options.guard);
     const int min_support = std::min<int>(options.min_inliers, static_cast<int>(src.size()));

@@ -26,6 +26,18 @@ std::string_view RobustMethodToString(RobustMethod method);
 // Parses the names above; returns false for anything else.
 bool RobustMethodFromString(std::string_view name, RobustMethod* method);
 
+// Weights of the final refit (HomographyEstimationOptions::refit_*), r = forward transfer
+// error, t = the refit threshold.
+enum class RefitWeighting {
+  kHard,            // 1 for r <= t, else 0.
+  kSigmaConsensus,  // SigmaConsensusWeight(r, t) (MAGSAC++, marginalized over sigma <= t / k).
+  kTukey,           // Tukey's biweight (1 - (r / t)^2)^2 for r < t, else 0.
+};
+// "hard", "sigma-consensus", "tukey".
+std::string_view RefitWeightingToString(RefitWeighting weighting);
+// Parses the names above; returns false for anything else.
+bool RefitWeightingFromString(std::string_view name, RefitWeighting* weighting);
+
 struct HomographyEstimationOptions {
   RobustMethod method = RobustMethod::kMEstimator;
   // kMEstimator only: start GNC from the inliers of a short LO-RANSAC (the ICIP 2019
@@ -56,6 +68,21 @@ struct HomographyEstimationOptions {
   // kept only if it lowers their cost and passes the guard; the mask is then recomputed.
   bool polish = true;
   RefineOptions polish_options;
+  // Final refit, after the polish: refit_iterations rounds of {estimate the noise scale of the
+  // current inliers, weigh every point by its forward transfer error r_i against a threshold
+  // scaled from it, LM on the weighted forward transfer error (Eq. 4, polish_options)}.
+  // sigma_hat = median(r_i) / sqrt(2 ln 2) over the r_i <= inlier_threshold_px (the median of
+  // the norm of a 2-D Gaussian error, Rayleigh); the threshold is t = clamp(refit_noise_scale *
+  // sigma_hat, refit_min_threshold_px, inlier_threshold_px); the weights are refit_weighting's.
+  // A round stops the refit when LM fails, the guard rejects its model or fewer than
+  // min_inliers points have r_i <= t. The reported mask stays at inlier_threshold_px.
+  // Robust methods only (not kNone). 0 = off (the polished model is returned). Defaults: the
+  // measured winner (docs/benchmarks.md, "final refit"): one round, t = clamp(3 sigma_hat, 3 px, 5
+  // px), sigma-consensus++ weights.
+  int refit_iterations = 1;             // >= 0.
+  double refit_noise_scale = 3.0;       // k, finite and > 0.
+  double refit_min_threshold_px = 3.0;  // finite, > 0 and <= inlier_threshold_px.
+  RefitWeighting refit_weighting = RefitWeighting::kSigmaConsensus;
   // Inlier threshold of the returned mask (forward transfer error, pixels). Overrides the
   // estimators' own final thresholds so that every method reports the same kind of mask.
   double inlier_threshold_px = 5.0;

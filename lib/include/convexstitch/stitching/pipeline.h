@@ -63,7 +63,8 @@ struct StitchOptions {
   CandidatePairOptions candidate_pairs;
   // Pairwise geometry (default: M-estimator+ConvexDLT). Its lo_ransac.seed (derived per pair
   // from seed) and image1 (set per pair) must stay at their defaults (Validate rejects others).
-  HomographyEstimationOptions estimation;
+  // The final refit is off here (PipelineEstimationOptions, stages.h).
+  HomographyEstimationOptions estimation = PipelineEstimationOptions();
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
   AlignmentOptions alignment;

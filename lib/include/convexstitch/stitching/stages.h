@@ -162,13 +162,24 @@ struct StitchPairReport {
   std::string reason;  // Rejection reason (guard, low confidence, estimator status).
 };
 
+// The pipeline's pairwise estimation defaults: HomographyEstimationOptions{} with the final
+// refit off (refit_iterations = 0). On, the golden panoramas change (roofs 1376x803 ->
+// 1376x802, graf 1729x962 -> 1729x963, arches 4 samples) with no accuracy gain for the
+// pipeline measured yet (docs/benchmarks.md, "final refit").
+inline HomographyEstimationOptions PipelineEstimationOptions() {
+  HomographyEstimationOptions options;
+  options.refit_iterations = 0;
+  return options;
+}
+
 struct MatchPairsOptions {
   // The kd-forest with 128 checks (as StitchOptions::matching). kd_forest.seed is derived per
   // pair from `seed` and must stay at its default.
   MatchOptions matching{.matcher = MatcherKind::kKdForest, .kd_forest = {.checks = 128}};
   // Pairwise geometry. lo_ransac.seed (derived per pair from `seed`) and image1 (the pair's
-  // first image size) are set per pair and must stay at their defaults.
-  HomographyEstimationOptions estimation;
+  // first image size) are set per pair and must stay at their defaults. The final refit is off
+  // in the pipeline (see StitchOptions::estimation).
+  HomographyEstimationOptions estimation = PipelineEstimationOptions();
   // Pass each match's Lowe ratio to the estimator (PROSAC + SPRT seeding, issue 18). Off by
   // default for now: on, the golden "roofs" panorama changes (1376x803 -> 1374x797 px) with
   // 260 instead of 256 pair inliers but a worse planar alignment (RMS 1.33 vs 1.14 px, the
