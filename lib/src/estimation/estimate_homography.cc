@@ -343,18 +343,31 @@ RobustHomographyResult EstimateHomography(std::span<const Point2> src,
                                   ")");
       }
     }
+    const int min_support = std::min<int>(options.min_inliers, static_cast<int>(src.size()));
     // The refit is part of robust estimation: `none` stays the plain solve (and its polish).
     if (options.method != RobustMethod::kNone && options.refit_iterations > 0 &&
         result.num_inliers >= 4) {
       std::string note;
-      result.H_dst_from_src = RefitFromNoiseScale(src, dst, options, result.H_dst_from_src, &note);
-      result.num_inliers = RecomputeMask(result.H_dst_from_src, src, dst,
-                                         options.inlier_threshold_px, &result.inlier_mask);
-      SelectInliers(src, dst, result.inlier_mask, &src_in, &dst_in);
+      const Eigen::Matrix3d H_refit =
+          RefitFromNoiseScale(src, dst, options, result.H_dst_from_src, &note);
+      std::vector<char> refit_mask;
+      const int refit_inliers =
+          RecomputeMask(H_refit, src, dst, options.inlier_threshold_px, &refit_mask);
+      // The refit weighs points against a threshold below inlier_threshold_px, so its model
+      // can, in principle, hold fewer points within inlier_threshold_px than the polished one;
+      // it must never turn an accepted model into kNoConsensus, so it is dropped then.
+      if (refit_inliers >= min_support) {
+        result.H_dst_from_src = H_refit;
+        result.inlier_mask = std::move(refit_mask);
+        result.num_inliers = refit_inliers;
+        SelectInliers(src, dst, result.inlier_mask, &src_in, &dst_in);
+      } else {
+        note += "; dropped: " + std::to_string(refit_inliers) + " inliers left, " +
+                std::to_string(min_support) + " required";
+      }
       result.notes.push_back(std::move(note));
     }
     result.guard = CheckPlausibleWarp(result.H_dst_from_src, src_in, options.image1, options.guard);
-    const int min_support = std::min<int>(options.min_inliers, static_cast<int>(src.size()));
     if (result.num_inliers < min_support) {
       result.status = Status::kNoConsensus;
       result.message = "no consensus: the best model has only " +
