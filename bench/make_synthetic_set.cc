@@ -1,10 +1,20 @@
-// bench_make_synthetic_set: writes a synthetic rotating-camera image set with known geometry
-// for the stitching benchmark (docs/benchmarks.md, "Stitching pipeline vs cv::Stitcher").
+// bench_make_synthetic_set: writes a synthetic image set with known geometry for the stitching
+// benchmark (docs/benchmarks.md, "Stitching pipeline vs cv::Stitcher"): a rotating camera
+// (--scene rotation, the default) or a planar mosaic (--scene planar).
 //
-//   bench_make_synthetic_set OUTDIR [--views 7] [--width 2400] [--height 1600] [--hfov 43.6]
-//                            [--yaw-step 12] [--pitch 3] [--gain 0.08] [--format jpg|png]
-//                            [--quality 95] [--seed 20240611]
+//   bench_make_synthetic_set OUTDIR [--scene rotation|planar] [--views 7] [--width 2400]
+//                            [--height 1600] [--hfov 43.6] [--yaw-step 12] [--pitch 3]
+//                            [--gain 0.08] [--format jpg|png] [--quality 95] [--seed 20240611]
 //                            [--texture equirect|procedural] [--texel-px 2] [--threads 2]
+//                            [--overlap 0.3]
+//
+// --scene planar: the views come from convexstitch::test::MakePlanarViews instead, a camera
+// translating over a textured plane (MakeTexture at 1 texel per view pixel) left to right with
+// about --overlap fractional overlap, each view with a mild random perspective (up to ~8 %
+// corner displacement) and in-plane rotation (up to 4 degrees); gains as below. --hfov,
+// --yaw-step, --pitch and --texture do not apply. truth.json then holds
+// {"scene":"planar",...,"views":[{"file":..,"gain":..,"H_world_from_view":[[..],[..],[..]]},..]}
+// (x_world ~ H x_view, world = the texture's pixel-centre frame).
 //
 // The views come from convexstitch::test::MakeRotationViews (tests/support/synthetic_panorama.cc):
 // a camera turning in place about the vertical axis in steps of --yaw-step degrees, alternating
@@ -195,16 +205,17 @@ int Usage(const std::string& why) {
   std::cerr << "usage: bench_make_synthetic_set OUTDIR [--views N] [--width W] [--height H]\n"
                "         [--hfov DEG] [--yaw-step DEG] [--pitch DEG] [--gain G]\n"
                "         [--format jpg|png] [--quality Q] [--seed N]\n"
-               "         [--texture equirect|procedural] [--texel-px P] [--threads T]\n";
+               "         [--texture equirect|procedural] [--texel-px P] [--threads T]\n"
+               "         [--scene rotation|planar] [--overlap F]\n";
   return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string outdir, format = "jpg", texture_kind = "equirect";
+  std::string outdir, format = "jpg", texture_kind = "equirect", scene = "rotation";
   int views = 7, width = 2400, height = 1600, quality = 95, threads = 2;
-  double hfov = 43.6, yaw_step = 12.0, pitch = 3.0, gain = 0.08, texel_px = 2.0;
+  double hfov = 43.6, yaw_step = 12.0, pitch = 3.0, gain = 0.08, texel_px = 2.0, overlap = 0.3;
   std::uint64_t seed = 20240611;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -239,6 +250,10 @@ int main(int argc, char** argv) {
         texel_px = std::stod(value());
       else if (a == "--threads")
         threads = std::stoi(value());
+      else if (a == "--scene")
+        scene = value();
+      else if (a == "--overlap")
+        overlap = std::stod(value());
       else if (a == "-h" || a == "--help")
         return Usage(""), 0;
       else if (!a.empty() && a[0] == '-')
@@ -261,7 +276,10 @@ int main(int argc, char** argv) {
   if (texture_kind != "equirect" && texture_kind != "procedural") {
     return Usage("--texture must be equirect or procedural");
   }
-  const bool procedural = texture_kind == "procedural";
+  if (scene != "rotation" && scene != "planar") return Usage("--scene must be rotation or planar");
+  if (!(overlap > 0.05 && overlap < 0.95)) return Usage("--overlap must be in (0.05, 0.95)");
+  const bool planar = scene == "planar";
+  const bool procedural = !planar && texture_kind == "procedural";
 
   std::error_code ec;
   std::filesystem::create_directories(outdir, ec);
@@ -272,9 +290,13 @@ int main(int argc, char** argv) {
   }
 
   convexstitch::test::RotationViews set;
+  convexstitch::test::PlanarViews planar_set;
   std::vector<Eigen::Matrix3d> R_world_from_camera;
   std::optional<ProceduralTexture> texture;
-  if (procedural) {
+  if (planar) {
+    planar_set = convexstitch::test::MakePlanarViews(views, width, height, overlap, seed);
+    planar_set.world = convexstitch::Image();  // Only the views are written.
+  } else if (procedural) {
     set.focal_px = 0.5 * width / std::tan(0.5 * hfov * kPi / 180.0);
     const double yaw0 = -0.5 * yaw_step * (views - 1);
     for (int i = 0; i < views; ++i) {
@@ -300,12 +322,19 @@ int main(int argc, char** argv) {
 
   std::ofstream truth(outdir + "/truth.json");
   char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "{\"width\":%d,\"height\":%d,\"hfov_deg\":%.6f,\"focal_px\":%.6f,"
-                "\"yaw_step_deg\":%.6f,\"pitch_deg\":%.6f,\"seed\":%llu,\"texture\":\"%s\","
-                "\"views\":[",
-                width, height, hfov, set.focal_px, yaw_step, pitch,
-                static_cast<unsigned long long>(seed), texture_kind.c_str());
+  if (planar) {
+    std::snprintf(buf, sizeof buf,
+                  "{\"scene\":\"planar\",\"width\":%d,\"height\":%d,\"overlap\":%.6f,"
+                  "\"seed\":%llu,\"views\":[",
+                  width, height, overlap, static_cast<unsigned long long>(seed));
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "{\"width\":%d,\"height\":%d,\"hfov_deg\":%.6f,\"focal_px\":%.6f,"
+                  "\"yaw_step_deg\":%.6f,\"pitch_deg\":%.6f,\"seed\":%llu,\"texture\":\"%s\","
+                  "\"views\":[",
+                  width, height, hfov, set.focal_px, yaw_step, pitch,
+                  static_cast<unsigned long long>(seed), texture_kind.c_str());
+  }
   truth << buf;
   convexstitch::SaveImageOptions options;
   options.jpeg_quality = quality;
@@ -315,7 +344,9 @@ int main(int argc, char** argv) {
       rendered = RenderProceduralView(*texture, width, height, set.focal_px,
                                       R_world_from_camera[static_cast<size_t>(i)], threads);
     }
-    convexstitch::Image& view = procedural ? rendered : set.views[static_cast<size_t>(i)];
+    convexstitch::Image& view = procedural ? rendered
+                                : planar   ? planar_set.views[static_cast<size_t>(i)]
+                                           : set.views[static_cast<size_t>(i)];
     const double g = (i % 2) ? 1.0 + gain : 1.0 - gain;
     for (float& v : view.pixels) v = std::clamp(static_cast<float>(v * g), 0.0f, 1.0f);
     if (procedural) {  // Quantize to 8 bits, as MakeTexture does.
@@ -329,15 +360,18 @@ int main(int argc, char** argv) {
       std::cerr << "bench_make_synthetic_set: " << saved.message << '\n';
       return 3;
     }
-    const Eigen::Matrix3d& R = set.R_camera_from_world[static_cast<size_t>(i)];
-    truth << (i ? "," : "") << "{\"file\":\"" << name << "\",\"gain\":" << g
-          << ",\"R_camera_from_world\":[";
+    const Eigen::Matrix3d& M = planar ? planar_set.H_world_from_view[static_cast<size_t>(i)]
+                                      : set.R_camera_from_world[static_cast<size_t>(i)];
+    truth << (i ? "," : "") << "{\"file\":\"" << name << "\",\"gain\":" << g << ",\""
+          << (planar ? "H_world_from_view" : "R_camera_from_world") << "\":[";
     for (int r = 0; r < 3; ++r) {
-      std::snprintf(buf, sizeof buf, "%s[%.12f,%.12f,%.12f]", r ? "," : "", R(r, 0), R(r, 1),
-                    R(r, 2));
+      // %g for H: its projective row is ~1e-5.
+      std::snprintf(buf, sizeof buf, planar ? "%s[%.17g,%.17g,%.17g]" : "%s[%.12f,%.12f,%.12f]",
+                    r ? "," : "", M(r, 0), M(r, 1), M(r, 2));
       truth << buf;
     }
     truth << "]}";
+    view = convexstitch::Image();  // Written: free it.
     std::cerr << "wrote " << outdir << "/" << name << '\n';
   }
   truth << "]}\n";

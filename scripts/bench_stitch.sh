@@ -9,16 +9,17 @@
 #   --build DIR   build folder with convexstitch, bench_cv_stitcher, bench_make_synthetic_set
 #                 (default /work/build-sbench; configure with -DCONVEXSTITCH_BUILD_BENCH=ON)
 #   --out DIR     where outputs, logs and tables go (default /tmp/convexstitch-bench-stitch);
-#                 the synthetic set is generated into DIR/sets/synthetic. Never inside the repo.
+#                 the synthetic sets are generated into DIR/sets/synthetic and DIR/sets/planar.
+#                 Never inside the repo.
 #   --runs N      run everything N times (default 2); results_runK.md per run, results.md = last
 #   --threads T   pass --threads T to convexstitch (default: none, i.e. its default, all cores,
 #                 as cv::Stitcher uses every core by default)
-#   --sets LIST   comma-separated subset of: arches,roofs,graf,budapest,dfm,synthetic
+#   --sets LIST   comma-separated subset of: arches,roofs,graf,budapest,dfm,synthetic,planar
 #
 # Both tools write JPEG at quality 95 (convexstitch's default --jpeg-quality, cv::imwrite's
 # default) at full resolution: convexstitch by construction, cv::Stitcher with its default
 # compositing resolution ORIG_RESOL. cv::Stitcher runs in PANORAMA mode on the rotating-camera
-# sets and in SCANS mode on the planar one (graf); convexstitch runs with its defaults
+# sets and in SCANS mode on the planar ones (graf, planar); convexstitch runs with its defaults
 # (--model auto) and the report says which model it chose. Within a set the two tools alternate
 # (convexstitch first in odd runs, cv::Stitcher first in even ones); the table gives wall time,
 # CPU time (user + sys) and peak RSS of both, and their ratios.
@@ -29,7 +30,7 @@ BUILD=/work/build-sbench
 OUT=/tmp/convexstitch-bench-stitch
 RUNS=2
 THREADS=""
-SETS="arches,roofs,graf,budapest,dfm,synthetic"
+SETS="arches,roofs,graf,budapest,dfm,synthetic,planar"
 DATA=/work/shared/data
 
 while [[ $# -gt 0 ]]; do
@@ -60,6 +61,14 @@ if [[ ",$SETS," == *,synthetic,* && ! -f "$SYN/truth.json" ]]; then
   "$GEN" "$SYN" --views 7 --width 2400 --height 1600 --hfov 43.6 --yaw-step 12 --pitch 3 \
     --gain 0.08 --format jpg --quality 95
 fi
+# The 7 x 3.84 MP planar mosaic of issue 17: a camera translating over a textured plane (30 %
+# overlap, mild perspective and in-plane rotation per view; truth.json holds H_world_from_view).
+PLA="$OUT/sets/planar"
+if [[ ",$SETS," == *,planar,* && ! -f "$PLA/truth.json" ]]; then
+  echo "== generating the planar set into $PLA" >&2
+  "$GEN" "$PLA" --scene planar --views 7 --width 2400 --height 1600 --overlap 0.3 --gain 0.08 \
+    --format jpg --quality 95
+fi
 
 # name|cv mode|files (space-separated)
 set_files() {
@@ -70,6 +79,7 @@ set_files() {
     budapest) echo "panorama|$(for i in 1 2 3 4 5 6; do printf '%s ' "$DATA/stitching-tutorial/budapest$i.jpg"; done)" ;;
     dfm) echo "panorama|$DATA/skimage-tutorials-pano/DFM_4209.jpg $DATA/skimage-tutorials-pano/DFM_4210.jpg $DATA/skimage-tutorials-pano/DFM_4211.jpg" ;;
     synthetic) echo "panorama|$(for i in 0 1 2 3 4 5 6; do printf '%s ' "$SYN/view_0$i.jpg"; done)" ;;
+    planar) echo "scans|$(for i in 0 1 2 3 4 5 6; do printf '%s ' "$PLA/view_0$i.jpg"; done)" ;;
     *) echo "bench_stitch.sh: unknown set $1" >&2; exit 2 ;;
   esac
 }
