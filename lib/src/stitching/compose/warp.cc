@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <utility>
 
@@ -30,6 +31,52 @@ void ScaleRow(const T* src, std::size_t count, const float* scale, int channels,
   }
   for (std::size_t i = 0; i < count; ++i) {
     dst[i] = static_cast<float>(src[i]) * scale[i % static_cast<std::size_t>(channels)];
+  }
+}
+
+// (map - origin) as cv::remap's fixed-point coordinates: `xy` CV_16SC2 (integer parts) and
+// `frac` CV_16UC1 (INTER_BITS fraction bits of y, then of x). The same arithmetic as cv::subtract
+// of the origin (float) followed by remap's conversion of float maps (cvRound(v *
+// INTER_TAB_SIZE), imgwarp.cpp), so the samples are bit for bit those of remap on
+// map - origin, without the two float maps of the difference and remap's second pass over them.
+void LocalFixedPointMaps(
+    const cv::Mat& map_x, const cv::Mat& map_y, cv::Point origin, cv::Mat* xy, cv::Mat* frac) {
+  xy->create(map_x.rows, map_x.cols, CV_16SC2);
+  frac->create(map_x.rows, map_x.cols, CV_16UC1);
+  const float x0 = static_cast<float>(origin.x), y0 = static_cast<float>(origin.y);
+  const float scale = static_cast<float>(cv::INTER_TAB_SIZE);
+  constexpr int kFracMask = cv::INTER_TAB_SIZE - 1;
+  for (int r = 0; r < map_x.rows; ++r) {
+    const float* mx = map_x.ptr<float>(r);
+    const float* my = map_y.ptr<float>(r);
+    short* dxy = xy->ptr<short>(r);
+    ushort* dfrac = frac->ptr<ushort>(r);
+    int c = 0;
+#if CV_SIMD128
+    {
+      const cv::v_float32x4 v_x0 = cv::v_setall_f32(x0), v_y0 = cv::v_setall_f32(y0);
+      const cv::v_float32x4 v_scale = cv::v_setall_f32(scale);
+      const cv::v_int32x4 v_mask = cv::v_setall_s32(kFracMask);
+      for (; c + 8 <= map_x.cols; c += 8) {
+        const cv::v_int32x4 sx0 = cv::v_round((cv::v_load(mx + c) - v_x0) * v_scale);
+        const cv::v_int32x4 sx1 = cv::v_round((cv::v_load(mx + c + 4) - v_x0) * v_scale);
+        const cv::v_int32x4 sy0 = cv::v_round((cv::v_load(my + c) - v_y0) * v_scale);
+        const cv::v_int32x4 sy1 = cv::v_round((cv::v_load(my + c + 4) - v_y0) * v_scale);
+        cv::v_store(dfrac + c, cv::v_reinterpret_as_u16(cv::v_pack(
+                                   cv::v_shl<cv::INTER_BITS>(sy0 & v_mask) + (sx0 & v_mask),
+                                   cv::v_shl<cv::INTER_BITS>(sy1 & v_mask) + (sx1 & v_mask))));
+        cv::v_store_interleave(
+            dxy + 2 * c, cv::v_pack(cv::v_shr<cv::INTER_BITS>(sx0), cv::v_shr<cv::INTER_BITS>(sx1)),
+            cv::v_pack(cv::v_shr<cv::INTER_BITS>(sy0), cv::v_shr<cv::INTER_BITS>(sy1)));
+      }
+    }
+#endif
+    for (; c < map_x.cols; ++c) {
+      const int sx = cvRound((mx[c] - x0) * scale), sy = cvRound((my[c] - y0) * scale);
+      dxy[2 * c] = cv::saturate_cast<short>(sx >> cv::INTER_BITS);
+      dxy[2 * c + 1] = cv::saturate_cast<short>(sy >> cv::INTER_BITS);
+      dfrac[c] = static_cast<ushort>((sy & kFracMask) * cv::INTER_TAB_SIZE + (sx & kFracMask));
+    }
   }
 }
 
@@ -139,9 +186,10 @@ bool SampleRegion(const WarpSource& ws,
     return SampleRegion(ws, map_x(a), map_y(a), out_channels, gain, pixels(a), error) &&
            SampleRegion(ws, map_x(b), map_y(b), out_channels, gain, pixels(b), error);
   }
-  cv::Mat local_x, local_y;  // Relative to the crop.
-  cv::subtract(map_x, cv::Scalar(crop.x), local_x);
-  cv::subtract(map_y, cv::Scalar(crop.y), local_y);
+  // remap's fixed-point coordinates relative to the crop (LocalFixedPointMaps): what
+  // cv::subtract of the crop origin and remap's own conversion of float maps did, in one pass.
+  cv::Mat local_xy, local_frac;
+  LocalFixedPointMaps(map_x, map_y, crop.tl(), &local_xy, &local_frac);
   std::string why;
   const PixelFormat format = ws.source->format();
   if (ws.source->has_native_samples() && format != PixelFormat::kFloat32) {
@@ -168,7 +216,7 @@ bool SampleRegion(const WarpSource& ws,
       cv::mixChannels(&raw, 1, &src, 1, from_to.data(), static_cast<std::size_t>(out_channels));
     }
     cv::Mat warped(map_x.rows, map_x.cols, src.type());
-    RemapReplicate(src, local_x, local_y, warped);
+    RemapReplicate(src, local_xy, local_frac, warped);
     // Codes to [0, 1] and the gain in one pass.
     std::vector<float> scale(static_cast<std::size_t>(out_channels));
     for (int k = 0; k < out_channels; ++k) {
@@ -200,7 +248,7 @@ bool SampleRegion(const WarpSource& ws,
     ToOutputChannels(raw.data(), static_cast<std::size_t>(crop.area()), ws.src_channels,
                      ws.colour_channels, out_channels, src.ptr<float>());
   }
-  RemapReplicate(src, local_x, local_y, pixels);
+  RemapReplicate(src, local_xy, local_frac, pixels);
   const std::size_t row_samples = static_cast<std::size_t>(map_x.cols) * out_channels;
   for (int r = 0; r < map_x.rows; ++r) {
     float* px = pixels.ptr<float>(r);
