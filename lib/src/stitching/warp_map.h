@@ -71,11 +71,23 @@ class InverseMap {
               int count,
               double* x,
               double* y) const {
+    MapRow(canvas, columns, v, 0, count, x, y);
+  }
+  // The same for the columns first .. first + count - 1 of `columns` only (x[first] ..): each
+  // pixel's value depends on its own column and row alone, so a part of a row is bit for bit
+  // the same as in the whole row.
+  void MapRow(const CanvasBounds& canvas,
+              const Columns& columns,
+              int v,
+              int first,
+              int count,
+              double* x,
+              double* y) const {
     constexpr double kPi = std::numbers::pi;
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const double uy = (canvas.y0 + v) * inv_scale_;
     if (model_ == MotionModel::kPlanar) {
-      for (int c = 0; c < count; ++c) {
+      for (int c = first; c < first + count; ++c) {
         const double ux = columns.ux[static_cast<std::size_t>(c)];
         const double hx = M_(0, 0) * ux + M_(0, 1) * uy + M_(0, 2);
         const double hy = M_(1, 0) * ux + M_(1, 1) * uy + M_(1, 2);
@@ -97,7 +109,7 @@ class InverseMap {
       b = std::cos(uy);
       e = std::sin(uy);
     }
-    for (int c = 0; c < count; ++c) {
+    for (int c = first; c < first + count; ++c) {
       double dx = columns.ux[static_cast<std::size_t>(c)], dz = 1.0;
       bool ok = row_ok;
       if (projection_ != ProjectionKind::kPlane) {
@@ -209,17 +221,26 @@ class RowMapper {
       }
     }
     if (!exact_needed) return;
-    if (exact_x_.empty()) {  // The rect's own columns, prepared once for every exact row.
+    if (!exact_prepared_) {  // The rect's own columns, prepared once for every exact row.
       inverse_.PrepareColumns(canvas_, rect_.x, rect_.width, &exact_columns_);
-      exact_x_.resize(static_cast<std::size_t>(rect_.width));
-      exact_y_.resize(exact_x_.size());
+      exact_prepared_ = true;
     }
-    inverse_.MapRow(canvas_, exact_columns_, v, rect_.width, exact_x_.data(), exact_y_.data());
-    for (int c = 0; c < rect_.width; ++c) {
+    // Only the columns of the cells that are not interpolated, span by span: near an image's
+    // edge most rows have some such cells, and mapping those whole rows exactly computed
+    // every other pixel of them twice.
+    for (int c = 0; c < rect_.width;) {
       const int k = FloorDiv(rect_.x + c, g) - kc0_;
-      if (cell_ok[k]) continue;
-      x[c] = exact_x_[static_cast<std::size_t>(c)];
-      y[c] = exact_y_[static_cast<std::size_t>(c)];
+      const int end = std::min(rect_.width, (k + kc0_) * g + g - rect_.x);
+      if (cell_ok[k]) {
+        c = end;
+        continue;
+      }
+      int span_end = end;  // Merge the following exact cells into one span.
+      while (span_end < rect_.width && !cell_ok[FloorDiv(rect_.x + span_end, g) - kc0_]) {
+        span_end = std::min(rect_.width, (FloorDiv(rect_.x + span_end, g) + 1) * g - rect_.x);
+      }
+      inverse_.MapRow(canvas_, exact_columns_, v, c, span_end - c, x, y);
+      c = span_end;
     }
   }
 
@@ -261,7 +282,7 @@ class RowMapper {
   // Per MapRow call (MapRow is const for callers; one mapper per thread).
   mutable std::vector<double> row_x_, row_y_;
   mutable InverseMap::Columns exact_columns_;  // Rows with exact cells: prepared on first use.
-  mutable std::vector<double> exact_x_, exact_y_;
+  mutable bool exact_prepared_ = false;
 };
 
 }  // namespace convexstitch::internal
