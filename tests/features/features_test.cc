@@ -252,6 +252,40 @@ TEST_F(FeaturesTest, KdForestWithUnlimitedChecksEqualsBruteForce) {
   }
 }
 
+TEST_F(FeaturesTest, FeatureIndexGivesTheMatchesOfAForestBuiltPerCall) {
+  // A FeatureIndex is the forest MatchFeatures would build from the same trees and seed, so
+  // reusing it (the pipeline builds one per image) returns bit-identical matches, whatever
+  // the checks, and with unlimited checks exactly the brute-force matches.
+  const ImageFeatures f1 = Detect(*image1_);
+  const ImageFeatures f2 = Detect(*image2_);
+  KdForestOptions trees;
+  trees.seed = 987;
+  trees.trees = 3;
+  const FeatureIndex index2(f2, trees);
+  EXPECT_EQ(&index2.features(), &f2);
+  for (const int checks : {16, KdForestOptions{}.checks}) {
+    for (const bool mutual : {false, true}) {
+      MatchOptions per_call = KdForestOptionsWith(checks);
+      per_call.kd_forest.seed = trees.seed;
+      per_call.kd_forest.trees = trees.trees;
+      per_call.mutual = mutual;
+      const std::vector<FeatureMatch> expected = MatchFeatures(f1, f2, per_call);
+      ASSERT_GT(expected.size(), 100u);
+      ExpectSameMatches(MatchFeatures(f1, index2, per_call), expected);
+      // The index's trees apply, not those of the options (the checks do).
+      MatchOptions other_trees = per_call;
+      other_trees.kd_forest.seed = 1;
+      other_trees.kd_forest.trees = 1;
+      if (!mutual) ExpectSameMatches(MatchFeatures(f1, index2, other_trees), expected);
+    }
+  }
+  MatchOptions brute;
+  ExpectSameMatches(MatchFeatures(f1, index2, KdForestOptionsWith(kUnlimitedChecks)),
+                    MatchFeatures(f1, f2, brute));
+  EXPECT_THROW(MatchFeatures(f1, index2, brute), PreconditionError);  // Needs kKdForest.
+  EXPECT_TRUE(MatchFeatures(ImageFeatures{}, index2, KdForestOptionsWith()).empty());
+}
+
 TEST(FeaturesKdForest, TiesAndDuplicatesResolveLikeBruteForce) {
   // Coarsely quantised random descriptors with many exact duplicates: equal distances are
   // frequent, and the exact kd-forest must break them by the lower index as BFMatcher does.

@@ -78,32 +78,39 @@ struct Nearest {
   float distance[2] = {0.0f, 0.0f};
 };
 
+// The two nearest neighbours in `forest` (over features2) of every feature of features1.
+std::vector<Nearest> NearestTwoInForest(const ImageFeatures& features1,
+                                        const internal::KdForest& forest,
+                                        int checks) {
+  std::vector<Nearest> nearest(static_cast<std::size_t>(features1.size()));
+  // Queries in parallel like BFMatcher's rows: each writes only its own slot and each stripe
+  // has its own scratch, so the result does not depend on the thread count.
+  cv::parallel_for_(cv::Range(0, features1.size()), [&](const cv::Range& range) {
+    internal::KdForest::Scratch scratch;
+    internal::KdForest::Neighbor found[2];
+    for (int i = range.start; i < range.end; ++i) {
+      Nearest& n = nearest[static_cast<std::size_t>(i)];
+      n.count = forest.Search(features1.descriptor(i), 2, checks, found, &scratch);
+      for (int k = 0; k < n.count; ++k) {
+        n.index[k] = found[k].index;
+        n.distance[k] = found[k].distance;
+      }
+    }
+  });
+  return nearest;
+}
+
 // The two nearest neighbours in features2 of every feature of features1.
 std::vector<Nearest> NearestTwo(const ImageFeatures& features1,
                                 const ImageFeatures& features2,
                                 const MatchOptions& options) {
-  std::vector<Nearest> nearest(static_cast<std::size_t>(features1.size()));
   if (options.matcher == MatcherKind::kKdForest) {
     const internal::KdForest forest(features2.descriptors.data(), features2.size(),
                                     features2.descriptor_size, options.kd_forest.trees,
                                     options.kd_forest.seed);
-    // Queries in parallel like BFMatcher's rows: each writes only its own slot and each stripe
-    // has its own scratch, so the result does not depend on the thread count.
-    cv::parallel_for_(cv::Range(0, features1.size()), [&](const cv::Range& range) {
-      internal::KdForest::Scratch scratch;
-      internal::KdForest::Neighbor found[2];
-      for (int i = range.start; i < range.end; ++i) {
-        Nearest& n = nearest[static_cast<std::size_t>(i)];
-        n.count =
-            forest.Search(features1.descriptor(i), 2, options.kd_forest.checks, found, &scratch);
-        for (int k = 0; k < n.count; ++k) {
-          n.index[k] = found[k].index;
-          n.distance[k] = found[k].distance;
-        }
-      }
-    });
-    return nearest;
+    return NearestTwoInForest(features1, forest, options.kd_forest.checks);
   }
+  std::vector<Nearest> nearest(static_cast<std::size_t>(features1.size()));
   // Exhaustive search: exact and deterministic (each query row is computed independently, so
   // OpenCV's row-parallel loop does not change the result).
   const cv::BFMatcher matcher(cv::NORM_L2, /*crossCheck=*/false);
@@ -264,25 +271,14 @@ DetectFeaturesResult DetectFeatures(const Image& image,
   return result;
 }
 
-std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
-                                        const ImageFeatures& features2,
-                                        const MatchOptions& options) {
-  std::string why;
-  CONVEXSTITCH_CHECK(options.Validate(&why), why);
-  CONVEXSTITCH_CHECK(features1.IsConsistent() && features2.IsConsistent(),
-                     "inconsistent ImageFeatures");
-  CONVEXSTITCH_CHECK(features1.descriptor_size == features2.descriptor_size,
-                     "descriptor sizes differ (" + std::to_string(features1.descriptor_size) +
-                         " vs " + std::to_string(features2.descriptor_size) + ")");
+namespace {
+
+// The ratio test (and the cross-check) on the neighbours of every feature of features1.
+std::vector<FeatureMatch> RatioTest(const ImageFeatures& features1,
+                                    const std::vector<Nearest>& nearest,
+                                    const std::vector<Nearest>& reverse,
+                                    const MatchOptions& options) {
   std::vector<FeatureMatch> matches;
-  if (features1.size() == 0 || features2.size() < 2) return matches;
-
-  const std::vector<Nearest> nearest = NearestTwo(features1, features2, options);
-  // Cross-check: the nearest neighbour in features1 of every feature of features2 (the second
-  // neighbour is not used).
-  std::vector<Nearest> reverse;
-  if (options.mutual) reverse = NearestTwo(features2, features1, options);
-
   const float ratio = static_cast<float>(options.ratio);
   for (int i = 0; i < features1.size(); ++i) {
     const Nearest& n = nearest[static_cast<std::size_t>(i)];
@@ -294,6 +290,61 @@ std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
     matches.push_back({i, n.index[0], n.distance[0], n.distance[0] / n.distance[1]});
   }
   return matches;
+}
+
+void CheckMatchable(const ImageFeatures& features1,
+                    const ImageFeatures& features2,
+                    const MatchOptions& options) {
+  std::string why;
+  CONVEXSTITCH_CHECK(options.Validate(&why), why);
+  CONVEXSTITCH_CHECK(features1.IsConsistent() && features2.IsConsistent(),
+                     "inconsistent ImageFeatures");
+  CONVEXSTITCH_CHECK(features1.descriptor_size == features2.descriptor_size,
+                     "descriptor sizes differ (" + std::to_string(features1.descriptor_size) +
+                         " vs " + std::to_string(features2.descriptor_size) + ")");
+}
+
+}  // namespace
+
+std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
+                                        const ImageFeatures& features2,
+                                        const MatchOptions& options) {
+  CheckMatchable(features1, features2, options);
+  if (features1.size() == 0 || features2.size() < 2) return {};
+  const std::vector<Nearest> nearest = NearestTwo(features1, features2, options);
+  // Cross-check: the nearest neighbour in features1 of every feature of features2 (the second
+  // neighbour is not used).
+  std::vector<Nearest> reverse;
+  if (options.mutual) reverse = NearestTwo(features2, features1, options);
+  return RatioTest(features1, nearest, reverse, options);
+}
+
+FeatureIndex::FeatureIndex(const ImageFeatures& features, const KdForestOptions& kd_forest)
+    : features_(&features) {
+  std::string why;
+  CONVEXSTITCH_CHECK(kd_forest.Validate(&why), why);
+  CONVEXSTITCH_CHECK(features.IsConsistent(), "inconsistent ImageFeatures");
+  forest_ = std::make_unique<internal::KdForest>(features.descriptors.data(), features.size(),
+                                                 features.descriptor_size, kd_forest.trees,
+                                                 kd_forest.seed);
+}
+FeatureIndex::FeatureIndex(FeatureIndex&&) noexcept = default;
+FeatureIndex& FeatureIndex::operator=(FeatureIndex&&) noexcept = default;
+FeatureIndex::~FeatureIndex() = default;
+
+std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
+                                        const FeatureIndex& index2,
+                                        const MatchOptions& options) {
+  const ImageFeatures& features2 = index2.features();
+  CheckMatchable(features1, features2, options);
+  CONVEXSTITCH_CHECK(options.matcher == MatcherKind::kKdForest,
+                     "MatchFeatures with a FeatureIndex needs MatcherKind::kKdForest");
+  if (features1.size() == 0 || features2.size() < 2) return {};
+  const std::vector<Nearest> nearest =
+      NearestTwoInForest(features1, *index2.forest_, options.kd_forest.checks);
+  std::vector<Nearest> reverse;
+  if (options.mutual) reverse = NearestTwo(features2, features1, options);
+  return RatioTest(features1, nearest, reverse, options);
 }
 
 std::string_view MatcherKindToString(MatcherKind kind) {

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -18,6 +19,9 @@
 #include "convexstitch/io/image.h"
 
 namespace convexstitch {
+namespace internal {
+class KdForest;  // features/kd_forest.h, private to the module.
+}  // namespace internal
 
 // SIFT parameters (Lowe, "Distinctive image features from scale-invariant keypoints", IJCV
 // 2004; the defaults are Lowe's and OpenCV's).
@@ -168,6 +172,40 @@ struct FeatureMatch {
 std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
                                         const ImageFeatures& features2,
                                         const MatchOptions& options = {});
+
+// The kd-forest of one image's descriptors, built once and searched by every pair that
+// matches against this image (MatcherKind::kKdForest): a pipeline with n images and p pairs
+// builds n forests instead of p. Its trees come from kd_forest.trees and kd_forest.seed given
+// here; the search then uses the checks of the MatchOptions it is matched with. `features`
+// must outlive the index; an index is read-only after construction, so concurrent
+// MatchFeatures calls may share it. Throws PreconditionError for invalid options or
+// inconsistent features.
+class FeatureIndex {
+ public:
+  FeatureIndex(const ImageFeatures& features, const KdForestOptions& kd_forest);
+  FeatureIndex(FeatureIndex&&) noexcept;
+  FeatureIndex& operator=(FeatureIndex&&) noexcept;
+  ~FeatureIndex();
+
+  const ImageFeatures& features() const { return *features_; }
+
+ private:
+  friend std::vector<FeatureMatch> MatchFeatures(const ImageFeatures&,
+                                                 const FeatureIndex&,
+                                                 const MatchOptions&);
+  const ImageFeatures* features_;
+  std::unique_ptr<internal::KdForest> forest_;
+};
+
+// MatchFeatures(features1, index2.features(), options) with the kd-forest of index2 instead
+// of one built for this call from options.kd_forest.seed: the same neighbours as a forest
+// built with index2's trees and seed. options.matcher must be kKdForest (PreconditionError
+// otherwise); options.kd_forest.checks applies, its trees and seed do not (with
+// options.mutual the reverse search builds a forest over features1 from them, as
+// MatchFeatures does).
+std::vector<FeatureMatch> MatchFeatures(const ImageFeatures& features1,
+                                        const FeatureIndex& index2,
+                                        const MatchOptions& options);
 
 // Which image pairs are worth matching, from one nearest-neighbour search over all images
 // (Brown & Lowe, "Automatic panoramic image stitching using invariant features", IJCV 2007,

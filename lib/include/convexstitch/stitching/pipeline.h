@@ -43,7 +43,8 @@ struct StitchOptions {
   // "mask PATH: ..." (for the size: "mask PATH is WxH px but the image is WxH px"). Stitch
   // throws PreconditionError if the size of the list is neither 0 nor that of the inputs.
   std::vector<std::string> mask_paths;
-  // The kd-forest (seeded per pair from `seed`) with 128 checks: ~99.9 % of the exact
+  // The kd-forest (one per image, seeded per image from `seed`, built once and searched by
+  // every pair that matches against that image) with 128 checks: ~99.9 % of the exact
   // ratio-test matches at 2000 features for about half the brute-force time (64 checks, 99.5 %,
   // moved a synthetic planar set's frame error from < 1 px to 1.1 px). Its kd_forest.seed
   // must stay at its default (Validate rejects other values).

@@ -163,8 +163,9 @@ struct StitchPairReport {
 };
 
 struct MatchPairsOptions {
-  // The kd-forest with 128 checks (as StitchOptions::matching). kd_forest.seed is derived per
-  // pair from `seed` and must stay at its default.
+  // The kd-forest with 128 checks (as StitchOptions::matching): one FeatureIndex per image
+  // searched by a pair (its second image), built once for all its pairs. kd_forest.seed is
+  // derived per image from `seed` and must stay at its default.
   MatchOptions matching{.matcher = MatcherKind::kKdForest, .kd_forest = {.checks = 128}};
   // Pairwise geometry. lo_ransac.seed (derived per pair from `seed`) and image1 (the pair's
   // first image size) are set per pair and must stay at their defaults.

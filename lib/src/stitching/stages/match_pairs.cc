@@ -1,6 +1,8 @@
 // MatchPairs: features matched, homography estimated and confidence computed per pair.
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "convexstitch/core/rng.h"
 #include "convexstitch/core/status.h"
@@ -14,23 +16,20 @@ constexpr std::uint64_t kMatcherSeedSalt = 0x6B64666F72657374ULL;  // "kdforest"
 
 // Pair (a, b) of `inputs`: its report, and its verified matches in *verified when the
 // estimator succeeded (accepted, or weak for a confidence below the threshold).
+// `index_b`: the kd-forest of image b (kd-forest matching), else null.
 StitchPairReport MatchPair(const LoadedInput& image_a,
                            const LoadedInput& image_b,
                            int a,
                            int b,
                            const MatchPairsOptions& options,
+                           const FeatureIndex* index_b,
                            PairMatches* verified) {
   StitchPairReport rep;
   rep.image_a = a;
   rep.image_b = b;
-  // The kd-forest's trees get a seed per pair, like the estimator: results do not depend
-  // on the order or thread the pairs run in.
-  MatchOptions matching = options.matching;
-  matching.kd_forest.seed =
-      DeriveSeed(options.seed ^ kMatcherSeedSalt, static_cast<std::uint64_t>(a),
-                 static_cast<std::uint64_t>(b));
   const std::vector<FeatureMatch> matches =
-      MatchFeatures(image_a.features, image_b.features, matching);
+      index_b != nullptr ? MatchFeatures(image_a.features, *index_b, options.matching)
+                         : MatchFeatures(image_a.features, image_b.features, options.matching);
   rep.num_matches = static_cast<int>(matches.size());
   Points2 src, dst;
   std::vector<double> quality;  // Lowe's ratio per match: the estimator samples by PROSAC.
@@ -93,7 +92,7 @@ bool MatchPairsOptions::Validate(std::string* why) const {
     return fail("MatchPairsOptions::min_pair_confidence must be >= 0");
   if (matching.kd_forest.seed != KdForestOptions{}.seed) {
     return fail(
-        "MatchPairsOptions::matching.kd_forest.seed is derived per pair from "
+        "MatchPairsOptions::matching.kd_forest.seed is derived per image from "
         "MatchPairsOptions::seed; leave it at its default");
   }
   if (estimation.lo_ransac.seed != LoRansacOptions{}.seed) {
@@ -127,13 +126,37 @@ MatchPairsResult MatchPairs(const std::vector<LoadedInput>& inputs,
   MatchPairsResult result;
   result.reports.resize(num_pairs);
   result.matches.resize(num_pairs);
+  // The kd-forest of every image searched by a pair (its second image), built once: with n
+  // images and p pairs, n forests instead of one per pair (all pairs for n = 6: 6 instead of
+  // 15). Each forest's trees get a seed per image, so the matches do not depend on the order
+  // or thread the pairs run in.
+  std::vector<std::unique_ptr<FeatureIndex>> indices(inputs.size());
+  if (options.matching.matcher == MatcherKind::kKdForest) {
+    std::vector<int> searched;
+    std::vector<char> needed(inputs.size(), 0);
+    for (const auto& [a, b] : pairs) {
+      if (!needed[b]) searched.push_back(b);
+      needed[b] = 1;
+    }
+    pool.ParallelFor(static_cast<int>(searched.size()), [&](int k) {
+      const int image = searched[k];
+      if (progress.cancelled()) return;
+      KdForestOptions kd_forest = options.matching.kd_forest;
+      kd_forest.seed =
+          DeriveSeed(options.seed ^ kMatcherSeedSalt, static_cast<std::uint64_t>(image));
+      indices[image] = std::make_unique<FeatureIndex>(inputs[image].features, kd_forest);
+    });
+  }
   StageProgress report(progress, "match", num_pairs);  // One call per pair as it finishes.
   pool.ParallelFor(num_pairs, [&](int k) {
     const auto [a, b] = pairs[k];
-    if (progress.cancelled()) {  // Thread-safe; the pairs not begun are left out.
+    if (progress.cancelled() ||
+        (options.matching.matcher == MatcherKind::kKdForest && indices[b] == nullptr)) {
+      // Thread-safe; the pairs not begun (or whose index was not built) are left out.
       result.reports[k] = {.image_a = a, .image_b = b, .reason = kCancelledReason};
     } else {
-      result.reports[k] = MatchPair(inputs[a], inputs[b], a, b, options, &result.matches[k]);
+      result.reports[k] =
+          MatchPair(inputs[a], inputs[b], a, b, options, indices[b].get(), &result.matches[k]);
     }
     report.ItemDone();
   });
