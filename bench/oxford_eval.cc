@@ -385,6 +385,17 @@ std::vector<Method> AllMethods() {
                              }});
   }
   {
+    // Diagnostic (group "extra"): the seeding LO-RANSAC of before issue 17 (the ConvexDLT
+    // local solver), without and with the quality.
+    HomographyEstimationOptions o;
+    o.seed_lo_solver = LinearSolver::kConvexDlt;
+    ours("ours-default-seedconvexdlt", o, true, true);
+    methods.back().group = "extra";
+    methods.push_back(
+        Method{"ours-quality-seedconvexdlt", "extra", true,
+               [o](const PairData& p, std::uint64_t s) { return RunOurs(p, o, true, s, true); }});
+  }
+  {
     // Diagnostic (group "extra"): the defaults with the sigma-consensus++ final weighting,
     // without and with the quality.
     HomographyEstimationOptions o;

@@ -167,6 +167,46 @@ TEST(EstimateHomography, GuardRejectsTwistedPlainSolve) {
   EXPECT_GT(rejected, 10);
 }
 
+TEST(EstimateHomography, SeedLocalSolverDoesNotChangeTheAccuracy) {
+  // The seeding LO-RANSAC's local solver only shapes GNC's start (its prior inliers): with the
+  // DLT (the default, cheaper) or ConvexDLT the result is as close to the truth, relative to
+  // the oracle, at a low and a moderate inlier ratio.
+  constexpr double kMaxOracleFactor = 1.5;
+  constexpr double kAbsoluteSlackPx = 0.1;
+  constexpr double kMaxSameSceneDifferencePx = 0.05;
+  for (const double outlier_ratio : {0.3, 0.7}) {
+    for (int trial = 0; trial < 4; ++trial) {
+      const std::uint64_t seed = test::CaseSeed(1701, trial);
+      SCOPED_TRACE(test::SeedTrace(seed));
+      test::RandomSceneOptions opt;
+      opt.num_points = 300;
+      opt.outlier_ratio = outlier_ratio;
+      opt.noise_px = 1.0;
+      const test::Scene scene = test::MakeRandomScene(opt, seed);
+      const double bound = kMaxOracleFactor * OracleRms(scene) + kAbsoluteSlackPx;
+      double rms[2] = {0.0, 0.0};
+      int k = 0;
+      for (const LinearSolver solver : {LinearSolver::kDlt, LinearSolver::kConvexDlt}) {
+        HomographyEstimationOptions options;
+        options.seed_lo_solver = solver;
+        const RobustHomographyResult r = EstimateHomography(scene.src, scene.dst, options);
+        ASSERT_TRUE(r.ok()) << r.message;
+        rms[k] =
+            test::RmsTransferDifferenceAt(r.H_dst_from_src, scene.H_dst_from_src, scene.src_clean);
+        EXPECT_LT(rms[k], bound) << LinearSolverToString(solver);
+        EXPECT_GT(InlierF1(r, scene), 0.9) << LinearSolverToString(solver);
+        ++k;
+      }
+      EXPECT_LT(std::abs(rms[0] - rms[1]), kMaxSameSceneDifferencePx);
+    }
+  }
+  HomographyEstimationOptions invalid;
+  invalid.seed_lo_solver = static_cast<LinearSolver>(7);
+  std::string why;
+  EXPECT_FALSE(invalid.Validate(&why));
+  EXPECT_NE(why.find("seed_lo_solver"), std::string::npos) << why;
+}
+
 TEST(EstimateHomography, InvalidOptionsThrow) {
   HomographyEstimationOptions options;
   options.inlier_threshold_px = -1.0;

@@ -75,6 +75,7 @@ RobustHomographyResult RunMEstimator(std::span<const Point2> src,
   seed_options.max_iterations = std::min(seed_options.max_iterations, options.seed_max_iterations);
   seed_options.min_iterations = std::min(seed_options.min_iterations, seed_options.max_iterations);
   seed_options.signed_area_test = options.seed_signed_area_test;
+  seed_options.lo_solver = options.seed_lo_solver;
   RobustHomographyResult seed = EstimateHomographyLoRansac(src, dst, seed_options, quality);
   if (!seed.ok()) {
     // No consensus to seed from: GNC from all matches is the only remaining option.
@@ -170,6 +171,9 @@ bool HomographyEstimationOptions::Validate(std::string* why) const {
     return fail("HomographyEstimationOptions::inlier_threshold_px must be finite and > 0");
   }
   if (min_inliers < 4) return fail("HomographyEstimationOptions::min_inliers must be >= 4");
+  if (seed_lo_solver != LinearSolver::kDlt && seed_lo_solver != LinearSolver::kConvexDlt) {
+    return fail("HomographyEstimationOptions::seed_lo_solver is not a known LinearSolver");
+  }
   if (seed_max_iterations < 1) {
     return fail("HomographyEstimationOptions::seed_max_iterations must be >= 1");
   }

@@ -42,6 +42,12 @@ struct HomographyEstimationOptions {
   // Reject minimal samples of the seeding LO-RANSAC by the signed-area test (Eq. 9): about
   // 3.5x fewer solves at high noise. Safe here because GNC and the guard follow.
   bool seed_signed_area_test = true;
+  // Local solver (LO steps and final re-fit) of the seeding LO-RANSAC, replacing
+  // lo_ransac.lo_solver for the seed only. The seed only supplies GNC's prior weights (its
+  // inliers) and starting model, which GNC then re-solves with gnc.solver: the DLT gave the
+  // same accuracy on the Oxford pairs as ConvexDLT (docs/benchmarks.md) and skips an ellipse
+  // fit (a convex hull) per LO step, the largest single cost of the seed.
+  LinearSolver seed_lo_solver = LinearSolver::kDlt;
   LoRansacOptions lo_ransac;
   GncOptions gnc;
   // kMEstimator only: after GNC, sigma_consensus_iterations IRLS steps with the sigma-consensus++
