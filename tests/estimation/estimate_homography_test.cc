@@ -194,7 +194,7 @@ test::Scene NearInlierScene(std::uint64_t seed) {
   return scene;
 }
 
-// The final refit (refit_*, on by default) against the model before it (refit_iterations = 0)
+// The final refit (refit_iterations = 1, off by default) against the model before it (0)
 // over several seeds, by the mean corner error against the known H.
 struct RefitComparison {
   double before_px = 0.0;
@@ -211,11 +211,11 @@ RefitComparison CompareRefit(bool near_inliers, std::uint64_t suite_seed, int nu
     const test::Scene scene =
         near_inliers ? NearInlierScene(seed) : test::MakeRandomScene(plain, seed);
     const ImageSize image1{scene.image_width_px, scene.image_height_px};
-    HomographyEstimationOptions after;
-    after.lo_ransac.seed = seed;
-    after.image1 = image1;
-    HomographyEstimationOptions before = after;
-    before.refit_iterations = 0;
+    HomographyEstimationOptions before;
+    before.lo_ransac.seed = seed;
+    before.image1 = image1;
+    HomographyEstimationOptions after = before;
+    after.refit_iterations = 1;
     const RobustHomographyResult a = EstimateHomography(scene.src, scene.dst, before);
     const RobustHomographyResult b = EstimateHomography(scene.src, scene.dst, after);
     EXPECT_TRUE(a.ok() && b.ok()) << test::SeedTrace(seed) << ": " << a.message << " / "
@@ -235,8 +235,8 @@ TEST(EstimateHomography, RefitCostOnPureGaussianNoiseIsBounded) {
   // Plain Gaussian inliers and uniform outliers: the 5 px set is already the right one and
   // least squares on it is the maximum-likelihood fit, so the weights can only cost efficiency
   // (they down-weight inliers at 1-2 sigma; measured 0.97 -> 1.27 px mean at 60-80 % outliers).
-  // This states the known cost as a bound, so that a change making it worse is caught; the
-  // refit is on because it wins on real matches (docs/benchmarks.md, "final refit").
+  // This states the known cost as a bound, so that a change making it worse is caught; this
+  // cost is why the refit is off by default (docs/benchmarks.md, "final refit").
   constexpr double kMaxRatio = 1.4;  // Allowed after / before of the mean corner error.
   const RefitComparison c = CompareRefit(false, 1819, 8);
   EXPECT_LE(c.after_px, kMaxRatio * c.before_px)
@@ -263,7 +263,7 @@ TEST(EstimateHomography, RefitIsBitIdenticalForEveryWeighting) {
 TEST(EstimateHomography, RefitOptionsValidate) {
   HomographyEstimationOptions o;
   EXPECT_TRUE(o.Validate(nullptr));
-  EXPECT_EQ(o.refit_iterations, 1);
+  EXPECT_EQ(o.refit_iterations, 0);  // Off by default.
   EXPECT_EQ(o.refit_weighting, RefitWeighting::kSigmaConsensus);
   std::string why;
   o.refit_iterations = -1;

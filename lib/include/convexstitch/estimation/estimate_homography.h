@@ -82,10 +82,15 @@ struct HomographyEstimationOptions {
   // sigma_hat, refit_min_threshold_px, inlier_threshold_px); the weights are refit_weighting's.
   // A round stops the refit when LM fails, the guard rejects its model or fewer than
   // min_inliers points have r_i <= t. The reported mask stays at inlier_threshold_px.
-  // Robust methods only (not kNone). 0 = off (the polished model is returned). Defaults: the
-  // measured winner (docs/benchmarks.md, "final refit"): one round, t = clamp(3 sigma_hat, 3 px, 5
-  // px), sigma-consensus++ weights.
-  int refit_iterations = 1;             // >= 0.
+  // Robust methods only (not kNone). 0 = off (the polished model is returned).
+  // Default off: on real matches with near-inliers (true matches 3-10 px off, the failure mode
+  // of the Oxford pairs with added outliers) one round lowers the median corner error (30 %
+  // inliers with quality: 1.40 -> 1.16 px), but on pure Gaussian noise it costs accuracy,
+  // because the weights down-weight inliers at 1-2 sigma (a 300-point scene at 1 px noise and
+  // 40 % outliers: 1.27 px RMS over the frame, above the CLI test's 1 px; docs/benchmarks.md,
+  // "final refit"). The other defaults are the variant that won there when on: t = clamp(3
+  // sigma_hat, 3 px, 5 px), sigma-consensus++ weights.
+  int refit_iterations = 0;             // >= 0.
   double refit_noise_scale = 3.0;       // k, finite and > 0.
   double refit_min_threshold_px = 3.0;  // finite, > 0 and <= inlier_threshold_px.
   RefitWeighting refit_weighting = RefitWeighting::kSigmaConsensus;

@@ -64,8 +64,10 @@ struct StitchOptions {
   CandidatePairOptions candidate_pairs;
   // Pairwise geometry (default: M-estimator+ConvexDLT). Its lo_ransac.seed (derived per pair
   // from seed) and image1 (set per pair) must stay at their defaults (Validate rejects others).
-  // The final refit is off here (PipelineEstimationOptions, stages.h).
-  HomographyEstimationOptions estimation = PipelineEstimationOptions();
+  // The final refit (refit_iterations) stays off here as in the estimator's default: on, the
+  // golden panoramas change (d11bd5b's goldens: roofs 1376x803 -> 1376x802, graf 1729x962 ->
+  // 1729x963, arches 4 samples) with no accuracy gain for the pipeline measured.
+  HomographyEstimationOptions estimation;
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
   AlignmentOptions alignment;

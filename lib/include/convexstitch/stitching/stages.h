@@ -162,16 +162,6 @@ struct StitchPairReport {
   std::string reason;  // Rejection reason (guard, low confidence, estimator status).
 };
 
-// The pipeline's pairwise estimation defaults: HomographyEstimationOptions{} with the final
-// refit off (refit_iterations = 0). On, the golden panoramas change (roofs 1376x803 ->
-// 1376x802, graf 1729x962 -> 1729x963, arches 4 samples) with no accuracy gain for the
-// pipeline measured yet (docs/benchmarks.md, "final refit").
-inline HomographyEstimationOptions PipelineEstimationOptions() {
-  HomographyEstimationOptions options;
-  options.refit_iterations = 0;
-  return options;
-}
-
 struct MatchPairsOptions {
   // The kd-forest with 128 checks (as StitchOptions::matching): one FeatureIndex per image
   // searched by a pair (its second image), built once for all its pairs. kd_forest.seed is
@@ -180,11 +170,12 @@ struct MatchPairsOptions {
   // Pairwise geometry. lo_ransac.seed (derived per pair from `seed`) and image1 (the pair's
   // first image size) are set per pair and must stay at their defaults. The final refit is off
   // in the pipeline (see StitchOptions::estimation).
-  HomographyEstimationOptions estimation = PipelineEstimationOptions();
+  HomographyEstimationOptions estimation;
   // Pass each match's Lowe ratio to the estimator (PROSAC + SPRT seeding, issue 18). Off by
-  // default for now: on, the golden "roofs" panorama changes (1376x803 -> 1374x797 px) with
-  // 260 instead of 256 pair inliers but a worse planar alignment (RMS 1.33 vs 1.14 px, the
-  // report's model_reason, 2026-12-18); arches and graf are unchanged.
+  // default for now: on (measured with the per-pair kd-forests of d11bd5b), the golden "roofs"
+  // panorama changed (1376x803 -> 1374x797 px) with 260 instead of 256 pair inliers but a worse
+  // planar alignment (RMS 1.33 vs 1.14 px, the report's model_reason, 2026-12-18); arches and
+  // graf were unchanged.
   bool use_match_quality = false;
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
