@@ -476,8 +476,10 @@ std::vector<Method> AllMethods() {
                                  return RunOurs(p, o, true, s, false);
                                }});
     };
-    // The variants of docs/benchmarks.md ("final refit"); the default is r1-k3-m3-s.
-    refit(0, 3.0, 3.0, RefitWeighting::kSigmaConsensus);  // -r0: before the refit (off).
+    // The variants of docs/benchmarks.md ("final refit"); the default is off (= -r0), the
+    // variant that won when on is r1-k3-m3-s.
+    refit(0, 3.0, 3.0, RefitWeighting::kSigmaConsensus);  // -r0: off (the default).
+    refit(1, 3.0, 3.0, RefitWeighting::kSigmaConsensus);
     refit(2, 3.0, 3.0, RefitWeighting::kSigmaConsensus);
     refit(1, 3.0, 2.0, RefitWeighting::kSigmaConsensus);
     refit(1, 3.0, 5.0, RefitWeighting::kSigmaConsensus);  // Fixed 5 px.
