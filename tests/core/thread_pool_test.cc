@@ -49,7 +49,9 @@ TEST(ThreadPool, UsesAtMostMaxThreadsAndTheCallersThread) {
     const int limit = max_threads > 0 ? max_threads : 4;
     EXPECT_LE(most.load(), limit) << max_threads;
     EXPECT_LE(static_cast<int>(seen.size()), limit) << max_threads;
-    if (max_threads == 1) EXPECT_EQ(*seen.begin(), caller);
+    if (max_threads == 1) {
+      EXPECT_EQ(*seen.begin(), caller);
+    }
   }
 }
 

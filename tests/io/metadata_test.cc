@@ -10,8 +10,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -39,11 +37,6 @@ class MetadataTest : public test::ScratchDirTest {
  protected:
   MetadataTest() : ScratchDirTest("convexstitch_metadata_test_") {}
 };
-
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 // The header of `path` as OpenImageIO reads it (empty spec if unreadable).
 OIIO::ImageSpec ReadSpec(const std::string& path) {

@@ -76,8 +76,12 @@ TEST(ComposeSeamFinder, DistanceLabelsGoToTheImageFarthestFromItsBorder) {
     for (int u = 0; u < kW; ++u) {
       const Label label = tile.labels.at<Label>(r, u);
       ASSERT_NE(label, kNoImage);
-      if (u < 8) EXPECT_EQ(label, 0);
-      if (u >= 12) EXPECT_EQ(label, 1);
+      if (u < 8) {
+        EXPECT_EQ(label, 0);
+      }
+      if (u >= 12) {
+        EXPECT_EQ(label, 1);
+      }
     }
   }
 }

@@ -70,8 +70,8 @@ class HuginTest : public ::testing::Test {
 
 struct Stitched {
   test::RotationViews truth;
-  std::vector<std::string> paths;
-  StitchResult result;
+  std::vector<std::string> paths = {};
+  StitchResult result = {};
 };
 
 Stitched StitchRotationViews(const fs::path& dir) {

@@ -230,7 +230,9 @@ TEST_F(PipelineMemoryTest, CancelInEveryStageStopsWithCancelled) {
     EXPECT_EQ(StatusToString(result.status), "cancelled");
     EXPECT_EQ(calls_after_stop, 0);
     for (const StitchPanorama& pano : result.panoramas) EXPECT_FALSE(pano.rendered);
-    if (stop_at.rfind("compose pass", 0) == 0) EXPECT_EQ(sinks_made, 1);
+    if (stop_at.rfind("compose pass", 0) == 0) {
+      EXPECT_EQ(sinks_made, 1);
+    }
   }
 }
 

@@ -436,7 +436,7 @@ ByHand RunByHand(const std::vector<std::string>& paths, const StitchOptions& opt
     if (pano.planned) {
       const ComposeInputs inputs = GatherComposeInputs(load, pano.images);
       EXPECT_TRUE(inputs.ok()) << inputs.error;
-      out.memory.push_back(PlanPanoramaMemory(out.plan, inputs, pano, stages.compose, pool));
+      out.memory.push_back(PlanPanoramaMemory(out.plan, inputs, pano, stages.compose));
       out.composed.push_back(
           ComposePanorama(inputs, pano, out.memory.back(), stages.compose, pool, nullptr));
     }

@@ -199,7 +199,7 @@ void ComposeComponent(int c,
     pano->composed.message = inputs.error;
     return;
   }
-  pano->memory = PlanPanoramaMemory(result->memory_plan, inputs, aligned, options, pool);
+  pano->memory = PlanPanoramaMemory(result->memory_plan, inputs, aligned, options);
   pano->inputs_mb = pano->memory.inputs_mb;
   pano->inputs_kept = pano->memory.inputs_kept;
   if (progress) progress("compose", c, count);

@@ -189,10 +189,10 @@ struct ImageWriterOptions {
   // `pyramid`), the ICC profile and arrays of more than 3 numbers in OpenEXR; XMP fields only
   // as far as OpenImageIO re-encodes them (JPEG: IPTC as IIM; PNG: string fields as text
   // chunks, read back under their names; TIFF: IPTC).
-  std::vector<ImageAttribute> attributes;
+  std::vector<ImageAttribute> attributes = {};
   // Metadata written as string attributes (e.g. {"Make", "Canon"}, {"Software", "..."}); keys
   // must not be empty.
-  std::vector<std::pair<std::string, std::string>> metadata;
+  std::vector<std::pair<std::string, std::string>> metadata = {};
 
   bool Validate(std::string* why) const;
 };

@@ -22,8 +22,8 @@ struct PairMatches {
   int image_a = 0;  // Index into the image list given to AlignImages.
   int image_b = 0;
   Eigen::Matrix3d H_b_from_a = Eigen::Matrix3d::Identity();  // Pairwise robust estimate.
-  Points2 inliers_a;  // inliers_a[k] in image a matches inliers_b[k] in image b.
-  Points2 inliers_b;
+  Points2 inliers_a = {};  // inliers_a[k] in image a matches inliers_b[k] in image b.
+  Points2 inliers_b = {};
   int num_matches = 0;      // Ratio-test matches before robust estimation.
   double confidence = 0.0;  // num_inliers / (8 + 0.3 num_matches) (Brown & Lowe 2007).
   // A weak pair (its estimator succeeded, its confidence is below the acceptance threshold):

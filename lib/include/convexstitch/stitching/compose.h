@@ -104,7 +104,7 @@ struct ComposeResources {
   // of tiles (the rows' tiles run on thread_pool), with done = 0 before the first row; it
   // must not call back into the compositor. Null: no calls. When it cancels (returns false,
   // core/progress.h), Compose stops before the next row of tiles with kCancelled.
-  ProgressCallback progress;
+  ProgressCallback progress = {};
   bool Validate(std::string* why) const;
 };
 

@@ -159,7 +159,7 @@ struct StitchPairReport {
   int num_matches = 0, num_inliers = 0;
   double confidence = 0.0;
   bool accepted = false;
-  std::string reason;  // Rejection reason (guard, low confidence, estimator status).
+  std::string reason = {};  // Rejection reason (guard, low confidence, estimator status).
 };
 
 struct MatchPairsOptions {
@@ -377,13 +377,12 @@ ComposeInputs GatherComposeInputs(LoadResult& load, const std::vector<int>& imag
 
 // The per-panorama part of `plan` (MemoryPlan::ForPanorama): with kept codes none to compute,
 // else the input strips that the busiest row of tiles reads for these inputs and canvas, with
-// `options` and the threads of `pool`. `options` must leave num_threads and memory_budget_mb
-// at their defaults (they come from `pool` and `plan`).
+// `options` (the strips do not depend on the thread count). `options` must leave num_threads
+// and memory_budget_mb at their defaults (they come from the caller's pool and `plan`).
 PanoramaMemoryPlan PlanPanoramaMemory(const MemoryPlan& plan,
                                       const ComposeInputs& inputs,
                                       const PanoramaAlignment& panorama,
-                                      const ComposeOptions& options,
-                                      ThreadPool& pool);
+                                      const ComposeOptions& options);
 
 struct ComposePanoramaResult {
   ComposeResult composed;  // The panorama in composed.panorama when no sink was given.

@@ -38,8 +38,7 @@ ComposeInputs GatherComposeInputs(LoadResult& load, const std::vector<int>& imag
 PanoramaMemoryPlan PlanPanoramaMemory(const MemoryPlan& plan,
                                       const ComposeInputs& inputs,
                                       const PanoramaAlignment& panorama,
-                                      const ComposeOptions& options,
-                                      ThreadPool& pool) {
+                                      const ComposeOptions& options) {
   CONVEXSTITCH_CHECK(inputs.ok(), "PlanPanoramaMemory: " + inputs.error);
   if (plan.keep_codes) return plan.ForPanorama(0.0);
   // The cache's size comes from the layout of the smallest compositor budget it may leave (a
