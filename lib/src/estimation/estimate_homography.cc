@@ -168,6 +168,7 @@ Eigen::Matrix3d RefitFromNoiseScale(std::span<const Point2> src,
                                     std::string* note) {
   Eigen::Matrix3d H = H_initial;
   std::vector<double> residuals(src.size()), within, weights(src.size());
+  std::vector<char> mask(src.size());  // r_i <= t of the current round.
   Points2 src_in, dst_in;
   int rounds = 0;
   double threshold_px = options.inlier_threshold_px;
@@ -186,13 +187,12 @@ Eigen::Matrix3d RefitFromNoiseScale(std::span<const Point2> src,
     int selected = 0;
     for (size_t i = 0; i < src.size(); ++i) {
       weights[i] = RefitWeight(options.refit_weighting, residuals[i], threshold_px);
-      selected += residuals[i] <= threshold_px ? 1 : 0;
+      mask[i] = residuals[i] <= threshold_px ? 1 : 0;
+      selected += mask[i];
     }
     if (selected < options.min_inliers) break;
     const RefineResult refined = RefineHomography(src, dst, weights, H, options.polish_options);
     if (!refined.ok()) break;
-    std::vector<char> mask(src.size());
-    for (size_t i = 0; i < src.size(); ++i) mask[i] = residuals[i] <= threshold_px ? 1 : 0;
     SelectInliers(src, dst, mask, &src_in, &dst_in);
     if (!CheckPlausibleWarp(refined.H_dst_from_src, src_in, options.image1, options.guard)
              .accepted) {
