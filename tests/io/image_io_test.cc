@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -31,6 +32,8 @@ constexpr float kQuarterStep16 = 0.25f / 65535.0f;
 // Downscaled loads average integer codes with cv::INTER_AREA's fixed-point weights: beyond
 // the half-code rounding, float rounding of the averages.
 constexpr double kDownscaleTolerance = 1e-6;
+// Signed codes k come back as k / (2^(bits-1) - 1) computed by OpenImageIO in float.
+constexpr float kSignedValueTolerance = 1e-6f;
 
 class ImageIoTest : public test::ScratchDirTest {
  protected:
@@ -615,6 +618,84 @@ TEST_F(ImageIoTest, NumericExifAttributesAreReadAsShortestText) {
   EXPECT_EQ(MetadataValue(loaded.metadata, "FNumber"), "2.8");
   EXPECT_EQ(MetadataValue(loaded.metadata, "Exif:FocalLength"), "35");
   EXPECT_EQ(MetadataValue(loaded.metadata, "Exif:PhotographicSensitivity"), "200");
+}
+
+TEST_F(ImageIoTest, SignedIntegerFilesLoadAsFloatWithTheirNegativeValues) {
+  // OpenImageIO maps signed codes k to k / (2^(bits-1) - 1) in [-1, 1]. The integer formats
+  // promise samples in [0, 1], so a signed file must come back as kFloat32, with its negative
+  // values, in all three read paths (tests/fuzz/regressions/image_load/
+  // dpx_int8_sample_below_zero: an INT8 DPX handed out -0.52 as a uint8 sample).
+  constexpr int kW = 24, kH = 16;
+  struct Case {
+    OIIO::TypeDesc type;
+    double max_code;
+  };
+  for (const Case& c : {Case{OIIO::TypeDesc::INT8, 127.0}, Case{OIIO::TypeDesc::INT16, 32767.0}}) {
+    SCOPED_TRACE(c.type.c_str());
+    // Codes over the whole symmetric range, both signs in every row.
+    std::vector<double> codes(static_cast<std::size_t>(kW) * kH);
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        codes[static_cast<std::size_t>(y) * kW + x] =
+            std::round(c.max_code * (2.0 * ((x * 7 + y * 3) % kW) / (kW - 1) - 1.0));
+      }
+    }
+    std::vector<unsigned char> file_samples(codes.size() * c.type.size());
+    for (std::size_t i = 0; i < codes.size(); ++i) {
+      if (c.type == OIIO::TypeDesc::INT8) {
+        reinterpret_cast<std::int8_t*>(file_samples.data())[i] = static_cast<std::int8_t>(codes[i]);
+      } else {
+        reinterpret_cast<std::int16_t*>(file_samples.data())[i] =
+            static_cast<std::int16_t>(codes[i]);
+      }
+    }
+    const std::string path = Path("signed.tif");
+    OIIO::ImageSpec spec(kW, kH, 1, c.type);
+    auto out = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(out && out->open(path, spec));
+    ASSERT_TRUE(out->write_image(c.type, file_samples.data()));
+    ASSERT_TRUE(out->close());
+
+    const LoadImageResult full = LoadImage(path);
+    ASSERT_TRUE(full.ok()) << full.message;
+    EXPECT_EQ(full.image.source_format, PixelFormat::kFloat32);
+    ASSERT_EQ(full.image.pixels.size(), codes.size());
+    float min_value = 1.0f;
+    for (std::size_t i = 0; i < codes.size(); ++i) {
+      EXPECT_NEAR(full.image.pixels[i], codes[i] / c.max_code, kSignedValueTolerance) << i;
+      min_value = std::min(min_value, full.image.pixels[i]);
+    }
+    EXPECT_LT(min_value, -0.99f);  // The negative half is kept, not clamped to 0.
+
+    // The registration path (downscaled; in strips with a tiny budget) and the compositing
+    // path (the cache, float and native reads) agree with the full load.
+    LoadImageOptions reduced;
+    reduced.max_megapixels = 1e-4;
+    reduced.max_decode_megabytes = 1e-4;
+    const LoadImageResult small = LoadImage(path, reduced);
+    ASSERT_TRUE(small.ok()) << small.message;
+    EXPECT_TRUE(small.decoded_in_strips);
+    EXPECT_EQ(small.image.source_format, PixelFormat::kFloat32);
+    const ImageSize small_size = SizeForMegapixels(kW, kH, reduced.max_megapixels);
+    ASSERT_EQ(small.image.width_px, small_size.width_px);
+    ASSERT_EQ(small.image.height_px, small_size.height_px);
+    const Image expected_small =
+        ResizeImage(full.image, small.image.width_px, small.image.height_px);
+    EXPECT_LT(MaxAbsDifference(small.image, expected_small), kDownscaleTolerance);
+
+    ImageSourceCache cache;
+    const ImageSourceCache::OpenResult opened = cache.Open(path);
+    ASSERT_TRUE(opened.ok()) << opened.message;
+    EXPECT_EQ(opened.source->format(), PixelFormat::kFloat32);
+    std::vector<float> region(codes.size()), native(codes.size());
+    std::string message;
+    ASSERT_EQ(opened.source->ReadRegion(0, 0, kW, kH, region.data(), &message), Status::kOk)
+        << message;
+    ASSERT_EQ(opened.source->ReadRegionNative(0, 0, kW, kH, native.data(), &message), Status::kOk)
+        << message;
+    EXPECT_EQ(region, full.image.pixels);
+    EXPECT_EQ(native, full.image.pixels);
+  }
 }
 
 TEST(ImageTest, ShapeAccessorsAndPreconditions) {

@@ -40,11 +40,13 @@ inline std::string WithDetail(const std::string& what, const std::string& detail
 inline PixelFormat PixelFormatFromTypeDesc(OIIO::TypeDesc type) {
   switch (type.basetype) {
     case OIIO::TypeDesc::UINT8:
-    case OIIO::TypeDesc::INT8:
       return PixelFormat::kUInt8;
     case OIIO::TypeDesc::UINT16:
-    case OIIO::TypeDesc::INT16:
       return PixelFormat::kUInt16;
+    // Signed integer files (INT8, INT16) are float: OpenImageIO maps their codes to [-1, 1],
+    // and the integer formats promise codes in [0, 1]. Mapping them to kUInt8/kUInt16 handed
+    // out negative samples as "integer" ones (tests/fuzz, image_load) and made the native
+    // reads of the cache clamp what the float reads kept.
     default:
       return PixelFormat::kFloat32;
   }

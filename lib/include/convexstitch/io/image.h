@@ -20,9 +20,10 @@ namespace convexstitch {
 // Sample type of an image file. Pixels in memory are always float; the format records the
 // file's bit depth so that a later SaveImage can write the same depth back.
 enum class PixelFormat {
-  kUInt8,    // 8-bit unsigned integer samples (also used for signed 8-bit files).
-  kUInt16,   // 16-bit unsigned integer samples (also used for signed 16-bit files).
-  kFloat32,  // Floating-point samples (half, float or double files; 32-bit integer files).
+  kUInt8,    // 8-bit unsigned integer samples.
+  kUInt16,   // 16-bit unsigned integer samples.
+  kFloat32,  // Floating-point samples (half, float or double files; signed integer files,
+             // whose codes OpenImageIO maps to [-1, 1]; 32-bit integer files).
 };
 
 // Stable lower-case name: "uint8", "uint16", "float32".
