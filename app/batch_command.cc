@@ -14,7 +14,7 @@ namespace {
 
 // One result slot per folder: --jobs folders at a time, each job's output in its own slot.
 std::vector<FolderResult> StitchFolders(const BatchOptions& b,
-                                        const std::vector<std::string>& folders) {
+                                        const std::vector<BatchFolder>& folders) {
   std::vector<FolderResult> results(folders.size());
   const int count = static_cast<int>(folders.size());
   ThreadPool pool(std::max(1, std::min(b.jobs, count)));
@@ -35,7 +35,7 @@ int RunBatchCommand(const std::vector<std::string>& args) {
     std::cerr << "convexstitch: " << error << '\n';
     return *failed;
   }
-  const std::vector<std::string> folders = FindFolders(b);
+  const std::vector<BatchFolder> folders = FindFolders(b);
   return Summarize(b, folders, StitchFolders(b, folders), &std::cerr);
 }
 

@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "cli_util.h"
 #include "convexstitch/core/version.h"
@@ -31,7 +33,8 @@ EXT png). One failing folder does not stop the others. Prints a summary table on
 writes OUTDIR/summary.json. --jobs runs that many folders at once (default 1), each with
 --threads threads (default all cores): J jobs use up to J x N threads, so with --jobs J pass
 --threads (cores / J). Accepts every option of 'convexstitch stitch' listed below except -o and
---report (each folder's report is written as OUTDIR/<subfolder>.json).)",
+--report (each folder's report is written as OUTDIR/<subfolder>.json). A subfolder whose files
+could overwrite others (named summary or index, or P.1 beside P) is written as <name>~1.)",
       .footer = "exit codes: 0 only if every folder succeeded, 1 if any failed, 2 usage, 3 I/O."};
 }
 
@@ -104,28 +107,92 @@ bool HasImageFile(const fs::path& folder) { return CountImageFiles(folder, 1) > 
 
 }  // namespace
 
-std::vector<std::string> FindFolders(const BatchOptions& b) {
-  std::vector<std::string> folders;
+namespace {
+
+// "P.k" with k all digits: the prefix P, else "".
+std::string NumberedPrefix(const std::string& name) {
+  const std::size_t dot = name.rfind('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == name.size()) return "";
+  for (std::size_t i = dot + 1; i < name.size(); ++i) {
+    if (name[i] < '0' || name[i] > '9') return "";
+  }
+  return name.substr(0, dot);
+}
+
+}  // namespace
+
+std::vector<std::string> OutputStems(const std::vector<std::string>& names) {
+  const std::set<std::string> all(names.begin(), names.end());
+  // The prefixes P of every folder name "P.k": a stem P would write that folder's files.
+  std::set<std::string> numbered_prefixes;
+  for (const std::string& name : names) {
+    if (std::string prefix = NumberedPrefix(name); !prefix.empty()) {
+      numbered_prefixes.insert(std::move(prefix));
+    }
+  }
+  std::set<std::string> taken = all;
+  std::vector<std::string> stems;
+  stems.reserve(names.size());
+  // Escaped stems are decided in sorted order, so that they depend on the set alone.
+  std::vector<std::size_t> order(names.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return names[a] < names[b]; });
+  stems.resize(names.size());
+  for (const std::size_t k : order) {
+    const std::string& name = names[k];
+    const std::string prefix = NumberedPrefix(name);
+    const bool clashes =
+        name == "summary" || name == "index" || (!prefix.empty() && all.count(prefix) > 0);
+    if (!clashes) {
+      stems[k] = name;
+      continue;
+    }
+    for (int n = 1;; ++n) {
+      std::string stem = name + "~" + std::to_string(n);
+      if (taken.count(stem) == 0 && numbered_prefixes.count(stem) == 0) {
+        taken.insert(stem);
+        stems[k] = std::move(stem);
+        break;
+      }
+    }
+  }
+  return stems;
+}
+
+std::vector<BatchFolder> FindFolders(const BatchOptions& b) {
+  std::vector<std::string> paths;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(b.root(), ec)) {
     if (!entry.is_directory()) continue;
     // An OUTDIR inside ROOT holds this batch's panoramas: never a folder to stitch.
     std::error_code same_ec;
     if (fs::equivalent(entry.path(), b.outdir(), same_ec)) continue;
-    if (HasImageFile(entry.path())) folders.push_back(entry.path().string());
+    if (HasImageFile(entry.path())) paths.push_back(entry.path().string());
   }
-  std::sort(folders.begin(), folders.end());
+  std::sort(paths.begin(), paths.end());
+  std::vector<std::string> names;
+  names.reserve(paths.size());
+  for (const std::string& path : paths) names.push_back(fs::path(path).filename().string());
+  const std::vector<std::string> stems = OutputStems(names);
+  std::vector<BatchFolder> folders;
+  folders.reserve(paths.size());
+  for (std::size_t k = 0; k < paths.size(); ++k) folders.push_back({paths[k], stems[k]});
   return folders;
 }
 
-FolderResult StitchFolder(const BatchOptions& b, const std::string& folder) {
+FolderResult StitchFolder(const BatchOptions& b, const BatchFolder& batch_folder) {
   StitchCliOptions o = b.base;
-  const std::string name = fs::path(folder).filename().string();
+  const std::string& folder = batch_folder.path;
+  const std::string& stem = batch_folder.stem;
+  if (stem.empty() || stem.find_first_of("/\\") != std::string::npos) {
+    throw std::invalid_argument("StitchFolder: the stem '" + stem + "' is not a file name");
+  }
   o.inputs = {folder};
-  o.output = (fs::path(b.outdir()) / (name + "." + b.format)).string();
-  o.report = (fs::path(b.outdir()) / (name + ".json")).string();
+  o.output = (fs::path(b.outdir()) / (stem + "." + b.format)).string();
+  o.report = (fs::path(b.outdir()) / (stem + ".json")).string();
   o.quiet = true;
-  if (b.html) o.html = (fs::path(b.outdir()) / (name + ".html")).string();
+  if (b.html) o.html = (fs::path(b.outdir()) / (stem + ".html")).string();
   FolderResult r;
   std::ostringstream log;
   const auto start = std::chrono::steady_clock::now();
@@ -154,7 +221,7 @@ FolderResult StitchFolder(const BatchOptions& b, const std::string& folder) {
 }
 
 int Summarize(const BatchOptions& b,
-              const std::vector<std::string>& folders,
+              const std::vector<BatchFolder>& folders,
               const std::vector<FolderResult>& results,
               std::ostream* table) {
   std::ostringstream discarded;
@@ -165,7 +232,7 @@ int Summarize(const BatchOptions& b,
   int failed = 0;
   out << "folder                           exit  seconds  result\n";
   for (size_t k = 0; k < folders.size(); ++k) {
-    const std::string name = fs::path(folders[k]).filename().string();
+    const std::string name = fs::path(folders[k].path).filename().string();
     const FolderResult& r = results[k];
     failed += r.code != 0;
     char line[512];
@@ -173,6 +240,7 @@ int Summarize(const BatchOptions& b,
                   r.summary.c_str());
     out << line;
     summary["folders"].push_back({{"folder", name},
+                                  {"stem", folders[k].stem},
                                   {"exit_code", r.code},
                                   {"ok", r.code == 0},
                                   {"seconds", r.seconds},

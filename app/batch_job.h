@@ -36,8 +36,23 @@ BatchOptions ParseBatch(const std::vector<std::string>& args, bool* help);
 // stitched (see StitchJob). Returns the exit code of a failure, with *error saying why.
 std::optional<int> PrepareBatch(const BatchOptions& b, std::string* error);
 
-// The subfolders of ROOT with images, sorted by name (never OUTDIR).
-std::vector<std::string> FindFolders(const BatchOptions& b);
+// A folder to stitch and the stem of its files in OUTDIR: <stem>.<format> (then <stem>.1.<format>,
+// ... for further panoramas), <stem>.json and, with --html, <stem>.html.
+struct BatchFolder {
+  std::string path;
+  std::string stem;
+};
+
+// The output stems of the folders `names` (distinct, in any order), in that order: a folder's
+// own name, unless its files could overwrite another's: the names "summary" and "index"
+// (OUTDIR/summary.json, OUTDIR/index.html) and a name "P.k" (k digits) when P is also a folder
+// (P.k.<format> is P's panorama k) become "<name>~N", the smallest N >= 1 that is no folder's
+// name, no other stem and no folder's "<stem>.k" either. Depends only on the set of names, so
+// every scheduler of the folders gets the same files.
+std::vector<std::string> OutputStems(const std::vector<std::string>& names);
+
+// The subfolders of ROOT with images, sorted by name (never OUTDIR), with their OutputStems.
+std::vector<BatchFolder> FindFolders(const BatchOptions& b);
 
 struct FolderResult {
   int code = 0;
@@ -50,15 +65,16 @@ struct FolderResult {
   int images_offered = 0;
 };
 
-// Stitches `folder` into OUTDIR/<name>.<format> with its report OUTDIR/<name>.json, quietly
-// (StitchJob); never throws (an internal error is a failed result).
-FolderResult StitchFolder(const BatchOptions& b, const std::string& folder);
+// Stitches `folder` into OUTDIR/<stem>.<format> with its report OUTDIR/<stem>.json, quietly
+// (StitchJob); an internal error is a failed result. Throws std::invalid_argument for a stem
+// that is not a file name (empty or with a path separator: a caller's bug).
+FolderResult StitchFolder(const BatchOptions& b, const BatchFolder& folder);
 
 // Writes OUTDIR/summary.json for `results` (one per folder, in the order of `folders`), with
 // --html OUTDIR/index.html from the same data, and, if `table` is not null, the summary
 // table; returns batch's exit code.
 int Summarize(const BatchOptions& b,
-              const std::vector<std::string>& folders,
+              const std::vector<BatchFolder>& folders,
               const std::vector<FolderResult>& results,
               std::ostream* table);
 

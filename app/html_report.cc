@@ -434,12 +434,14 @@ std::string BatchHtmlPage(const Json& summary, const std::vector<std::string>& c
     const Json& f = folders[i];
     const bool ok = Flag(f, "ok");
     const std::string name = Text(f, "folder");
+    // The page's file: OUTDIR/<stem>.html (a summary from before stems: the name).
+    const std::string stem = f.contains("stem") ? Text(f, "stem") : name;
     const auto num_cell = [&f](const char* key, int digits) {
       const double v = Number(f, key);
       return "<td class=\"num\" data-v=\"" + Fixed(v, digits) + "\">" + Fixed(v, digits) + "</td>";
     };
     page += std::string("<tr class=\"folder ") + (ok ? "ok" : "failed") + "\"><td data-v=\"" +
-            Escape(name) + "\"><a href=\"" + Escape(html::HrefForPath(name + ".html")) + "\">" +
+            Escape(name) + "\"><a href=\"" + Escape(html::HrefForPath(stem + ".html")) + "\">" +
             Escape(name) + "</a></td><td data-v=\"" + (ok ? "1" : "0") + "\">" +
             StatusBadge(ok ? "ok"
                            : "exit " + std::to_string(static_cast<int>(Number(f, "exit_code")))) +

@@ -5,6 +5,7 @@
 // the CLI writes. The GIL is released while C++ works; the progress callback takes it back.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
@@ -302,8 +303,10 @@ cli::BatchOptions ParseBatchArgs(const std::vector<std::string>& args) {
   }
 }
 
-// batch_prepare(args) -> the folders to stitch (OUTDIR made); ValueError / OSError otherwise.
-std::vector<std::string> BatchPreparePy(const std::vector<std::string>& args) {
+// batch_prepare(args) -> the folders to stitch as (path, stem) pairs (OUTDIR made; the stem
+// names the folder's files, cli::OutputStems); ValueError / OSError otherwise.
+std::vector<std::pair<std::string, std::string>> BatchPreparePy(
+    const std::vector<std::string>& args) {
   const cli::BatchOptions b = ParseBatchArgs(args);
   std::string error;
   if (const std::optional<int> failed = cli::PrepareBatch(b, &error)) {
@@ -311,12 +314,24 @@ std::vector<std::string> BatchPreparePy(const std::vector<std::string>& args) {
     PyErr_SetString(PyExc_OSError, error.c_str());
     throw nb::python_error();
   }
-  return cli::FindFolders(b);
+  std::vector<std::pair<std::string, std::string>> folders;
+  for (cli::BatchFolder& f : cli::FindFolders(b)) {
+    folders.emplace_back(std::move(f.path), std::move(f.stem));
+  }
+  return folders;
 }
 
-nb::dict RowOf(const std::string& folder, const cli::FolderResult& r) {
+std::vector<cli::BatchFolder> BatchFoldersOf(
+    const std::vector<std::pair<std::string, std::string>>& folders) {
+  std::vector<cli::BatchFolder> out;
+  for (const auto& [path, stem] : folders) out.push_back({path, stem});
+  return out;
+}
+
+nb::dict RowOf(const std::string& folder, const std::string& stem, const cli::FolderResult& r) {
   nb::dict row;
   row["folder"] = nb::str(std::filesystem::path(folder).filename().string().c_str());
+  row["stem"] = stem;
   row["exit_code"] = r.code;
   row["ok"] = r.code == 0;
   row["seconds"] = r.seconds;
@@ -328,20 +343,23 @@ nb::dict RowOf(const std::string& folder, const cli::FolderResult& r) {
   return row;
 }
 
-// batch_folder(args, folder) -> its summary row (a dict). Never raises for a failed folder.
-nb::dict BatchFolderPy(const std::vector<std::string>& args, const std::string& folder) {
+// batch_folder(args, folder, stem) -> its summary row (a dict). Never raises for a failed
+// folder.
+nb::dict BatchFolderPy(const std::vector<std::string>& args,
+                       const std::string& folder,
+                       const std::string& stem) {
   const cli::BatchOptions b = ParseBatchArgs(args);
   cli::FolderResult r;
   {
     nb::gil_scoped_release released;
-    r = cli::StitchFolder(b, folder);
+    r = cli::StitchFolder(b, cli::BatchFolder{folder, stem});
   }
-  return RowOf(folder, r);
+  return RowOf(folder, stem, r);
 }
 
 // batch_summarize(args, folders, rows) -> batch's exit code; writes OUTDIR/summary.json.
 int BatchSummarizePy(const std::vector<std::string>& args,
-                     const std::vector<std::string>& folders,
+                     const std::vector<std::pair<std::string, std::string>>& folders,
                      const nb::list& rows) {
   const cli::BatchOptions b = ParseBatchArgs(args);
   std::vector<cli::FolderResult> results;
@@ -357,7 +375,7 @@ int BatchSummarizePy(const std::vector<std::string>& args,
     results.push_back(std::move(r));
   }
   if (results.size() != folders.size()) ThrowValueError("one row per folder is needed");
-  return cli::Summarize(b, folders, results, nullptr);
+  return cli::Summarize(b, BatchFoldersOf(folders), results, nullptr);
 }
 
 }  // namespace
@@ -380,8 +398,8 @@ NB_MODULE(_convexstitch, m) {
   m.def("estimate_homography", &EstimateHomographyPy, nb::arg("src"), nb::arg("dst"),
         nb::arg("args"), "The homography command's JSON object for these points.");
   m.def("batch_prepare", &BatchPreparePy, nb::arg("args"),
-        "Checks batch's options, makes OUTDIR; returns the folders to stitch.");
-  m.def("batch_folder", &BatchFolderPy, nb::arg("args"), nb::arg("folder"),
+        "Checks batch's options, makes OUTDIR; returns the folders to stitch, (path, stem).");
+  m.def("batch_folder", &BatchFolderPy, nb::arg("args"), nb::arg("folder"), nb::arg("stem"),
         "Stitches one folder as the CLI's batch does; returns its summary row.");
   m.def("batch_summarize", &BatchSummarizePy, nb::arg("args"), nb::arg("folders"), nb::arg("rows"),
         "Writes OUTDIR/summary.json; returns batch's exit code.");

@@ -233,14 +233,16 @@ def stitch(
     )
 
 
-def _batch_task(args: list, folder: str) -> dict:
-    """One folder of a batch (a Dask task): the CLI's per-folder job."""
-    return _ext.batch_folder(args, folder)
+def _batch_task(args: list, folder: str, stem: str) -> dict:
+    """One folder of a batch (a Dask task): the CLI's per-folder job, writing the folder's files
+    as ``outdir/<stem>.*``."""
+    return _ext.batch_folder(args, folder, stem)
 
 
-def _failed_row(folder: str, error: BaseException) -> dict:
+def _failed_row(folder: str, stem: str, error: BaseException) -> dict:
     return {
         "folder": os.path.basename(folder),
+        "stem": stem,
         "exit_code": 1,
         "ok": False,
         "seconds": 0.0,
@@ -253,10 +255,12 @@ def _failed_row(folder: str, error: BaseException) -> dict:
 
 
 def batch(root, outdir, *, client=None, format: str = "png", **options) -> list:
-    """Stitches every subfolder of ``root`` with images into ``outdir/<name>.<format>`` and its
-    report ``outdir/<name>.json``, byte for byte as ``convexstitch batch`` does, then writes
-    ``outdir/summary.json``; returns the summary rows (dicts: folder, exit_code, ok, seconds,
-    summary, log, panoramas, images_used, images_offered), in folder order.
+    """Stitches every subfolder of ``root`` with images into ``outdir/<stem>.<format>`` and its
+    report ``outdir/<stem>.json``, byte for byte as ``convexstitch batch`` does, then writes
+    ``outdir/summary.json``; returns the summary rows (dicts: folder, stem, exit_code, ok,
+    seconds, summary, log, panoramas, images_used, images_offered), in folder order. The stem is
+    the folder's name unless that would overwrite another file (``summary``, ``index``, or
+    ``P.1`` beside ``P``, whose second panorama is ``P.1.<format>``): then ``<name>~1``.
 
     ``client``: a ``dask.distributed.Client``: one task per folder on its workers (paths must be
     readable and writable by the workers: shared storage, docs/distributed.md); results are
@@ -264,26 +268,30 @@ def batch(root, outdir, *, client=None, format: str = "png", **options) -> list:
     Without a client, ``jobs`` folders run at once on threads of this process (default 1)."""
     args = [os.fspath(root), "-o", os.fspath(outdir), "--format", str(format)]
     args += _option_args(options, _BATCH_OPTIONS, "batch")
-    folders = _ext.batch_prepare(args)
+    # (path, stem) pairs: the stem names the folder's files in outdir (the folder's name unless
+    # that would overwrite other files, docs/cli.md).
+    folders = [tuple(f) for f in _ext.batch_prepare(args)]
+    stems = dict(folders)
     rows: dict = {}
     if client is None:
         jobs = max(1, int(options.get("jobs", 1)))
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            for folder, row in zip(folders, pool.map(lambda f: _batch_task(args, f), folders)):
+            tasks = pool.map(lambda f: _batch_task(args, f[0], f[1]), folders)
+            for (folder, _), row in zip(folders, tasks):
                 rows[folder] = row
     else:
         from dask.distributed import as_completed
 
         futures = {
-            client.submit(_batch_task, args, folder, pure=False, key=f"convexstitch-{os.path.basename(folder)}-{os.urandom(4).hex()}"): folder
-            for folder in folders
+            client.submit(_batch_task, args, folder, stems[folder], pure=False, key=f"convexstitch-{os.path.basename(folder)}-{os.urandom(4).hex()}"): folder
+            for folder, _ in folders
         }
         for future in as_completed(list(futures)):
             folder = futures[future]
             try:
                 rows[folder] = future.result()
             except Exception as error:  # A worker lost, an import error on the worker...
-                rows[folder] = _failed_row(folder, error)
-    ordered = [rows[f] for f in folders]
+                rows[folder] = _failed_row(folder, stems[folder], error)
+    ordered = [rows[f] for f, _ in folders]
     _ext.batch_summarize(args, folders, ordered)
     return ordered

@@ -83,6 +83,11 @@ target_compile_definitions(app_conventions_cli_test PRIVATE
 target_include_directories(app_conventions_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(app_conventions_cli_test convexstitch_cli)
 
+# batch's output stems (app/batch_job.h), from the convexstitch_app library.
+convexstitch_add_test(NAME app_batch_job_test MODULE app
+  SOURCES batch_job_test.cc
+  LINK convexstitch_app)
+
 # The HTML pages' building blocks (app/html_writer.h), from the convexstitch_app library.
 convexstitch_add_test(NAME app_html_writer_test MODULE app
   SOURCES html_writer_test.cc

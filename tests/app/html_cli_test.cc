@@ -193,6 +193,53 @@ TEST_F(HtmlCliTest, BatchIndexListsFailuresFirstAndLinksFolderPages) {
   EXPECT_EQ(summary["folders"][1]["images_used"], 0);
 }
 
+TEST_F(HtmlCliTest, BatchFoldersNamedLikeItsOwnFilesDoNotOverwriteThem) {
+  // "summary" and "index" would write OUTDIR/summary.json and OUTDIR/index.html, and "p.1"
+  // the name of p's second panorama: they get the stems <name>~1 (batch_job.h, OutputStems).
+  struct Folder {
+    std::string name;
+    std::string stem;
+    int views;
+  };
+  const std::vector<Folder> folders = {
+      {"index", "index~1", 2}, {"p", "p", 2}, {"p.1", "p.1~1", 3}, {"summary", "summary~1", 2}};
+  for (size_t k = 0; k < folders.size(); ++k) {
+    const test::PlanarViews truth = test::MakePlanarViews(folders[k].views, kViewWidth, kViewHeight,
+                                                          0.65, 40 + static_cast<int>(k));
+    WriteViews(in_ / folders[k].name, truth.views, "view");
+  }
+  const test::CliRun r = Run("batch " + in_.string() + " -o " + out_.string() + " --html");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> expected = {"index.html", "summary.json"};
+  for (const Folder& f : folders) {
+    for (const char* ext : {".png", ".json", ".html"}) expected.push_back(f.stem + ext);
+  }
+  ExpectOnlyFiles(out_, expected);
+  // summary.json is the batch's, listing every folder with its stem.
+  const nlohmann::json summary = nlohmann::json::parse(test::ReadFileBytes(out_ / "summary.json"));
+  ASSERT_EQ(summary["num_folders"], folders.size());
+  const std::string index = test::ReadFileBytes(out_ / "index.html");
+  EXPECT_EQ(Count(index, "<tr class=\"folder ok\""), folders.size());
+  for (size_t k = 0; k < folders.size(); ++k) {
+    SCOPED_TRACE(folders[k].name);
+    EXPECT_EQ(summary["folders"][k]["folder"], folders[k].name);
+    EXPECT_EQ(summary["folders"][k]["stem"], folders[k].stem);
+    // Each report is its own folder's: its views, its panorama file.
+    const nlohmann::json report =
+        nlohmann::json::parse(test::ReadFileBytes(out_ / (folders[k].stem + ".json")));
+    ASSERT_EQ(report["inputs"].size(), static_cast<size_t>(folders[k].views));
+    EXPECT_EQ(fs::path(report["inputs"][0]["path"].get<std::string>()).parent_path().filename(),
+              folders[k].name);
+    EXPECT_EQ(fs::path(report["panoramas"][0]["output"].get<std::string>()).filename(),
+              folders[k].stem + ".png");
+    // The index links the page that exists, under the folder's own name.
+    EXPECT_TRUE(Contains(index, "<a href=\"" + cli::html::HrefForPath(folders[k].stem + ".html") +
+                                    "\">" + folders[k].name + "</a>"))
+        << index;
+    ExpectSelfContained(test::ReadFileBytes(out_ / (folders[k].stem + ".html")));
+  }
+}
+
 TEST_F(HtmlCliTest, ComparePageLocatesTheLargestDifference) {
   // B is A with a 6 x 6 block inverted to 0 or 1 at a known place: the heat map's top tile holds
   // it.
