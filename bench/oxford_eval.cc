@@ -458,15 +458,18 @@ std::vector<Method> AllMethods() {
     // Diagnostic (group "extra"): the final refit from the noise scale (refit_*), given the
     // quality (ours-quality-refit-*) and without (ours-default-refit-*); -rK = K rounds, -kX =
     // noise scale X, -mY = minimum threshold Y px, -h/-s/-t = hard / sigma-consensus / Tukey.
-    const auto refit = [&](int rounds, double k, double min_px, RefitWeighting weighting) {
+    const auto refit = [&](int rounds, double k, double min_px, RefitWeighting weighting,
+                           bool gated = false) {
       HomographyEstimationOptions o;
       o.refit_iterations = rounds;
       o.refit_noise_scale = k;
       o.refit_min_threshold_px = min_px;
       o.refit_weighting = weighting;
+      o.refit_only_with_excess_tail = gated;
       char name[96];
-      std::snprintf(name, sizeof(name), "ours-quality-refit-r%d-k%g-m%g-%s", rounds, k, min_px,
-                    std::string(RefitWeightingToString(weighting)).substr(0, 1).c_str());
+      std::snprintf(name, sizeof(name), "ours-quality-refit-r%d-k%g-m%g-%s%s", rounds, k, min_px,
+                    std::string(RefitWeightingToString(weighting)).substr(0, 1).c_str(),
+                    gated ? "-tail" : "");
       methods.push_back(Method{name, "extra", true, [o](const PairData& p, std::uint64_t s) {
                                  return RunOurs(p, o, true, s, true);
                                }});
@@ -485,6 +488,28 @@ std::vector<Method> AllMethods() {
     refit(1, 3.0, 5.0, RefitWeighting::kSigmaConsensus);  // Fixed 5 px.
     refit(1, 4.685, 3.0, RefitWeighting::kTukey);
     refit(1, 3.0, 2.0, RefitWeighting::kHard);
+    refit(1, 3.0, 3.0, RefitWeighting::kHard);
+    refit(1, 3.0, 3.0, RefitWeighting::kSigmaConsensus, true);
+    refit(2, 3.0, 3.0, RefitWeighting::kSigmaConsensus, true);
+    refit(1, 3.0, 4.0, RefitWeighting::kHard);
+    refit(1, 2.5, 3.0, RefitWeighting::kHard);
+  }
+  {
+    // Diagnostic (group "extra"): the PROSAC seed's termination, given the quality; -cX =
+    // confidence X, -capN = at most N draws (docs/benchmarks.md, "low inlier ratios").
+    const auto seed = [&](double confidence, int cap) {
+      HomographyEstimationOptions o;
+      o.lo_ransac.prosac.confidence = confidence;
+      o.lo_ransac.prosac.max_iterations = cap;
+      char name[96];
+      std::snprintf(name, sizeof(name), "ours-quality-prosac-c%g-cap%d", confidence, cap);
+      methods.push_back(Method{name, "extra", true, [o](const PairData& p, std::uint64_t s) {
+                                 return RunOurs(p, o, true, s, true);
+                               }});
+    };
+    seed(0.99999, 50000);
+    seed(0.99999, 200000);
+    seed(0.999, 200000);
   }
   for (const bool symmetric : {false, true}) {
     methods.push_back(

@@ -171,14 +171,14 @@ TEST(EstimateHomography, GuardRejectsTwistedPlainSolve) {
 }
 
 // A low-inlier scene with near-inliers, the failure mode of the Oxford pairs with added
-// outliers (docs/benchmarks.md): 400 matches, 110 true inliers with 1 px noise, 50
+// outliers (docs/benchmarks.md): 400 matches, 110 true inliers with noise_px noise, 50
 // near-inliers (true matches whose destination is off by 3.5-5 px in a random direction:
 // inside the 5 px consensus, but badly localized), the rest uniform outliers.
-test::Scene NearInlierScene(std::uint64_t seed) {
+test::Scene NearInlierScene(std::uint64_t seed, double noise_px = 1.0) {
   test::RandomSceneOptions opt;
   opt.num_points = 400;
   opt.outlier_ratio = 0.6;
-  opt.noise_px = 1.0;
+  opt.noise_px = noise_px;
   test::Scene scene = test::MakeRandomScene(opt, seed);
   Rng rng(DeriveSeed(seed, 1));
   int near = 0;
@@ -194,41 +194,66 @@ test::Scene NearInlierScene(std::uint64_t seed) {
   return scene;
 }
 
-// The final refit (refit_iterations = 1, off by default) against the model before it (0)
-// over several seeds, by the mean corner error against the known H.
+// The final refit (refit_iterations = 1; `gated`: refit_only_with_excess_tail) against the
+// model before it (refit_iterations = 0) over several seeds, by the mean corner error against
+// the known H; `unchanged` counts the seeds where the two models are bit-identical.
 struct RefitComparison {
   double before_px = 0.0;
   double after_px = 0.0;
+  int unchanged = 0;
 };
-RefitComparison CompareRefit(bool near_inliers, std::uint64_t suite_seed, int num_seeds) {
+RefitComparison CompareRefit(
+    bool near_inliers, bool gated, std::uint64_t suite_seed, int num_seeds, double noise_px = 1.0) {
   RefitComparison c;
   for (int s = 0; s < num_seeds; ++s) {
     const std::uint64_t seed = test::CaseSeed(suite_seed, s);
     test::RandomSceneOptions plain;
     plain.num_points = 400;
     plain.outlier_ratio = 0.6;
-    plain.noise_px = 1.0;
+    plain.noise_px = noise_px;
     const test::Scene scene =
-        near_inliers ? NearInlierScene(seed) : test::MakeRandomScene(plain, seed);
+        near_inliers ? NearInlierScene(seed, noise_px) : test::MakeRandomScene(plain, seed);
     const ImageSize image1{scene.image_width_px, scene.image_height_px};
     HomographyEstimationOptions before;
     before.lo_ransac.seed = seed;
     before.image1 = image1;
+    before.refit_iterations = 0;
     HomographyEstimationOptions after = before;
     after.refit_iterations = 1;
+    after.refit_only_with_excess_tail = gated;
     const RobustHomographyResult a = EstimateHomography(scene.src, scene.dst, before);
     const RobustHomographyResult b = EstimateHomography(scene.src, scene.dst, after);
     EXPECT_TRUE(a.ok() && b.ok()) << test::SeedTrace(seed) << ": " << a.message << " / "
                                   << b.message;
     c.before_px += MeanCornerError(scene.H_dst_from_src, a.H_dst_from_src, image1) / num_seeds;
     c.after_px += MeanCornerError(scene.H_dst_from_src, b.H_dst_from_src, image1) / num_seeds;
+    c.unchanged += a.H_dst_from_src == b.H_dst_from_src ? 1 : 0;
   }
   return c;
 }
 
 TEST(EstimateHomography, RefitIsMoreAccurateWithNearInliers) {
-  const RefitComparison c = CompareRefit(true, 1818, 8);
+  const RefitComparison c = CompareRefit(true, false, 1818, 8);
   EXPECT_LT(c.after_px, c.before_px) << "before " << c.before_px << " px, after " << c.after_px;
+}
+
+TEST(EstimateHomography, GatedRefitRunsAndHelpsWhereNearInliersStandOutOfTheNoise) {
+  // At 0.5 px of noise (per coordinate of both images: forward errors of ~0.8 px, t = 3 px)
+  // the near-inliers at 3.5-5 px lie beyond the refit's threshold, far more of them than the
+  // Gaussian tail: the gate must refit every scene, and the refit must be more accurate. (At
+  // 1 px, sigma_hat ~ 1.75 px puts t at 5 px, where the gate never refits: near-inliers at
+  // 2-3 sigma cannot be told from noise.)
+  const RefitComparison c = CompareRefit(true, true, 1818, 8, 0.5);
+  EXPECT_EQ(c.unchanged, 0);
+  EXPECT_LT(c.after_px, c.before_px) << "before " << c.before_px << " px, after " << c.after_px;
+}
+
+TEST(EstimateHomography, GatedRefitLeavesGaussianInliersAsTheyWere) {
+  // Pure Gaussian inliers (1 px) and uniform outliers: about 1 % of the inliers lie beyond
+  // t = 3 sigma, within the gate's bound, so the default (gated) refit must not run and the
+  // model is the polished one, bit for bit (the ungated cost is the test below).
+  const RefitComparison c = CompareRefit(false, true, 1819, 8);
+  EXPECT_EQ(c.unchanged, 8) << "before " << c.before_px << " px, after " << c.after_px;
 }
 
 TEST(EstimateHomography, RefitCostOnPureGaussianNoiseIsBounded) {
@@ -236,9 +261,9 @@ TEST(EstimateHomography, RefitCostOnPureGaussianNoiseIsBounded) {
   // least squares on it is the maximum-likelihood fit, so the weights can only cost efficiency
   // (they down-weight inliers at 1-2 sigma; measured 0.97 -> 1.27 px mean at 60-80 % outliers).
   // This states the known cost as a bound, so that a change making it worse is caught; this
-  // cost is why the refit is off by default (docs/benchmarks.md, "final refit").
+  // cost is why the refit is gated by default (docs/benchmarks.md, "final refit").
   constexpr double kMaxRatio = 1.4;  // Allowed after / before of the mean corner error.
-  const RefitComparison c = CompareRefit(false, 1819, 8);
+  const RefitComparison c = CompareRefit(false, false, 1819, 8);
   EXPECT_LE(c.after_px, kMaxRatio * c.before_px)
       << "before " << c.before_px << " px, after " << c.after_px;
 }
@@ -263,7 +288,8 @@ TEST(EstimateHomography, RefitIsBitIdenticalForEveryWeighting) {
 TEST(EstimateHomography, RefitOptionsValidate) {
   HomographyEstimationOptions o;
   EXPECT_TRUE(o.Validate(nullptr));
-  EXPECT_EQ(o.refit_iterations, 0);  // Off by default.
+  EXPECT_EQ(o.refit_iterations, 1);            // One round by default,
+  EXPECT_TRUE(o.refit_only_with_excess_tail);  // where the residuals have near-inliers.
   EXPECT_EQ(o.refit_weighting, RefitWeighting::kSigmaConsensus);
   std::string why;
   o.refit_iterations = -1;

@@ -159,6 +159,28 @@ double RefitWeight(RefitWeighting weighting, double residual_px, double threshol
   return 0.0;
 }
 
+// Whether more of the residuals `within` (all <= max_px) lie in (threshold_px, max_px] than a
+// Rayleigh distribution of scale sigma_px truncated at max_px explains: observed > n p + 3
+// sqrt(n p (1 - p)) + 1, p = (e^(-t^2 / 2 sigma^2) - e^(-T^2 / 2 sigma^2)) / (1 - e^(-T^2 / 2
+// sigma^2)) the tail's probability (the + 1 keeps a single point from counting as a tail).
+// False when threshold_px = max_px: the refit's threshold is then the consensus threshold, and
+// near-inliers cannot be told from noise (a test from 2 sigma_hat there was measured: it refit
+// such scenes and made them worse on average, docs/benchmarks.md).
+bool HasExcessTail(const std::vector<double>& within,
+                   double sigma_px,
+                   double threshold_px,
+                   double max_px) {
+  if (!(threshold_px < max_px) || !(sigma_px > 0.0)) return false;
+  const auto survival = [sigma_px](double r) {
+    return std::exp(-r * r / (2.0 * sigma_px * sigma_px));
+  };
+  const double p = (survival(threshold_px) - survival(max_px)) / (1.0 - survival(max_px));
+  const double n = static_cast<double>(within.size());
+  int observed = 0;
+  for (const double r : within) observed += r > threshold_px ? 1 : 0;
+  return static_cast<double>(observed) > n * p + 3.0 * std::sqrt(n * p * (1.0 - p)) + 1.0;
+}
+
 // The final refit (HomographyEstimationOptions::refit_*): returns the refitted model, or H when
 // no round was accepted. `note` says what happened.
 Eigen::Matrix3d RefitFromNoiseScale(std::span<const Point2> src,
@@ -184,6 +206,11 @@ Eigen::Matrix3d RefitFromNoiseScale(std::span<const Point2> src,
     const double sigma_px = within[within.size() / 2] / kRayleighMedian;
     threshold_px = std::clamp(options.refit_noise_scale * sigma_px, options.refit_min_threshold_px,
                               options.inlier_threshold_px);
+    if (options.refit_only_with_excess_tail &&
+        !HasExcessTail(within, sigma_px, threshold_px, options.inlier_threshold_px)) {
+      *note = rounds == 0 ? "refit: inlier residuals within Gaussian noise, not refitted" : *note;
+      break;
+    }
     int selected = 0;
     for (size_t i = 0; i < src.size(); ++i) {
       weights[i] = RefitWeight(options.refit_weighting, residuals[i], threshold_px);

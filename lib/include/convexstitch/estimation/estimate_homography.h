@@ -60,8 +60,8 @@ struct HomographyEstimationOptions {
   // same accuracy on the Oxford pairs as ConvexDLT (docs/benchmarks.md) and skips an ellipse
   // fit (a convex hull) per LO step, the largest single cost of the seed.
   LinearSolver seed_lo_solver = LinearSolver::kDlt;
-  LoRansacOptions lo_ransac;
-  GncOptions gnc;
+  LoRansacOptions lo_ransac = {};
+  GncOptions gnc = {};
   // kMEstimator only: after GNC, sigma_consensus_iterations IRLS steps with the sigma-consensus++
   // weights (MAGSAC++, SigmaConsensusWeight at sigma_consensus_threshold_px) and the GNC's
   // linear solver (ConvexDLT by default), before the polish. Kept only if every solve succeeds,
@@ -73,7 +73,7 @@ struct HomographyEstimationOptions {
   // Final accuracy: Levenberg-Marquardt on the forward transfer error over the final inliers,
   // kept only if it lowers their cost and passes the guard; the mask is then recomputed.
   bool polish = true;
-  RefineOptions polish_options;
+  RefineOptions polish_options = {};
   // Final refit, after the polish: refit_iterations rounds of {estimate the noise scale of the
   // current inliers, weigh every point by its forward transfer error r_i against a threshold
   // scaled from it, LM on the weighted forward transfer error (Eq. 4, polish_options)}.
@@ -83,17 +83,23 @@ struct HomographyEstimationOptions {
   // A round stops the refit when LM fails, the guard rejects its model or fewer than
   // min_inliers points have r_i <= t. The reported mask stays at inlier_threshold_px.
   // Robust methods only (not kNone). 0 = off (the polished model is returned).
-  // Default off: on real matches with near-inliers (true matches 3-10 px off, the failure mode
-  // of the Oxford pairs with added outliers) one round lowers the median corner error (30 %
-  // inliers with quality: 1.40 -> 1.16 px), but on pure Gaussian noise it costs accuracy,
-  // because the weights down-weight inliers at 1-2 sigma (a 300-point scene at 1 px noise and
-  // 40 % outliers: 1.27 px RMS over the frame, above the CLI test's 1 px; docs/benchmarks.md,
-  // "final refit"). The other defaults are the variant that won there when on: t = clamp(3
-  // sigma_hat, 3 px, 5 px), sigma-consensus++ weights.
-  int refit_iterations = 0;             // >= 0.
+  // Default: one round, gated by refit_only_with_excess_tail. On real matches with
+  // near-inliers (true matches 3-10 px off, the failure mode of the Oxford pairs with added
+  // outliers) one round lowers the median corner error (30 % inliers with quality: 1.40 -> 1.16
+  // px); on pure Gaussian noise the weights down-weight inliers at 1-2 sigma and cost accuracy
+  // (a 300-point scene at 1 px noise and 40 % outliers: 1.27 px RMS over the frame, ungated),
+  // which the gate avoids: it refits only where the residuals have more tail than Gaussian
+  // noise (docs/benchmarks.md, "final refit"). t = clamp(3 sigma_hat, 3 px, 5 px),
+  // sigma-consensus++ weights: the variant that won there.
+  int refit_iterations = 1;             // >= 0.
   double refit_noise_scale = 3.0;       // k, finite and > 0.
   double refit_min_threshold_px = 3.0;  // finite, > 0 and <= inlier_threshold_px.
   RefitWeighting refit_weighting = RefitWeighting::kSigmaConsensus;
+  // Refit only where the inliers have near-inliers: a round runs only if more of the r_i <=
+  // inlier_threshold_px lie in (t, inlier_threshold_px] than Gaussian noise of scale sigma_hat
+  // explains (a 3-sigma binomial bound on the count of a Rayleigh tail, docs/algorithms.md),
+  // so that inliers with pure Gaussian noise keep the polished least-squares model.
+  bool refit_only_with_excess_tail = true;
   // Inlier threshold of the returned mask (forward transfer error, pixels). Overrides the
   // estimators' own final thresholds so that every method reports the same kind of mask.
   double inlier_threshold_px = 5.0;
@@ -102,8 +108,8 @@ struct HomographyEstimationOptions {
   // yield a "model" with a handful of inliers; this turns that into an honest failure.
   int min_inliers = 8;
   // Size of image 1; enables the frame checks of the guard.
-  std::optional<ImageSize> image1;
-  WarpGuardOptions guard;
+  std::optional<ImageSize> image1 = {};
+  WarpGuardOptions guard = {};
 
   bool Validate(std::string* why) const;
 };

@@ -64,10 +64,12 @@ struct StitchOptions {
   CandidatePairOptions candidate_pairs;
   // Pairwise geometry (default: M-estimator+ConvexDLT). Its lo_ransac.seed (derived per pair
   // from seed) and image1 (set per pair) must stay at their defaults (Validate rejects others).
-  // The final refit (refit_iterations) stays off here as in the estimator's default: on, the
-  // golden panoramas change (d11bd5b's goldens: roofs 1376x803 -> 1376x802, graf 1729x962 ->
-  // 1729x963, arches 4 samples) with no accuracy gain for the pipeline measured.
-  HomographyEstimationOptions estimation;
+  // The final refit is off here (refit_iterations = 0; the estimator's default is one gated
+  // round): with it the golden panoramas change (roofs and graf, measured at 9fe1afa with the
+  // gate; ungated at d11bd5b: roofs 1376x803 -> 1376x802, graf 1729x962 -> 1729x963, arches
+  // 4 samples), and its accuracy for the pipeline, whose bundle adjustment refines every pair
+  // again, has not been measured against truth.
+  HomographyEstimationOptions estimation{.refit_iterations = 0};
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
   AlignmentOptions alignment;
