@@ -56,6 +56,11 @@ TEST(StageOptions, StitchDefaultsAreTheStagesDefaults) {
   EXPECT_EQ(stages.match.matching.kd_forest.checks, match.matching.kd_forest.checks);
   EXPECT_EQ(stages.match.min_pair_confidence, match.min_pair_confidence);
   EXPECT_EQ(stages.match.seed, match.seed);
+  // The pairs' ratios go to the estimator (PROSAC), and its final refit is off in both.
+  EXPECT_TRUE(stages.match.use_match_quality);
+  EXPECT_EQ(stages.match.use_match_quality, match.use_match_quality);
+  EXPECT_EQ(stages.match.estimation.refit_iterations, 0);
+  EXPECT_EQ(match.estimation.refit_iterations, 0);
   const PlanPanoramaOptions plan;
   EXPECT_EQ(stages.plan.max_megapixels, plan.max_megapixels);
   EXPECT_FALSE(stages.plan.projection.has_value());

@@ -170,13 +170,14 @@ struct MatchPairsOptions {
   // Pairwise geometry. lo_ransac.seed (derived per pair from `seed`) and image1 (the pair's
   // first image size) are set per pair and must stay at their defaults. The final refit is off
   // in the pipeline (see StitchOptions::estimation).
-  HomographyEstimationOptions estimation;
-  // Pass each match's Lowe ratio to the estimator (PROSAC + SPRT seeding, issue 18). Off by
-  // default for now: on (measured with the per-pair kd-forests of d11bd5b), the golden "roofs"
-  // panorama changed (1376x803 -> 1374x797 px) with 260 instead of 256 pair inliers but a worse
-  // planar alignment (RMS 1.33 vs 1.14 px, the report's model_reason, 2026-12-18); arches and
-  // graf were unchanged.
-  bool use_match_quality = false;
+  HomographyEstimationOptions estimation{.refit_iterations = 0};
+  // Pass each match's Lowe ratio to the estimator (PROSAC + SPRT seeding, issue 18). On by
+  // default since 2026-12-24: the outputs of arches, roofs, graf (the goldens), DFM and the
+  // synthetic rotation and planar sets are byte-identical with and without it; on budapest one
+  // pair's inliers change (578 -> 542 of its matches) and the alignment RMS moves 2.259 ->
+  // 2.262 px. (Measured before the per-image kd-forests, at d11bd5b, it changed roofs; the
+  // goldens regenerated since are the same either way.)
+  bool use_match_quality = true;
   // Pairs with confidence num_inliers / (8 + 0.3 num_matches) below this are rejected.
   double min_pair_confidence = 1.0;
   std::uint64_t seed = kDefaultSeed;
