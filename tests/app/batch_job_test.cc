@@ -13,14 +13,12 @@
 namespace convexstitch::cli {
 namespace {
 
-// "P.k" with k all digits -> P, else "" (the name of panorama k of a folder with stem P).
-std::string NumberedPrefix(const std::string& name) {
-  const std::size_t dot = name.rfind('.');
-  if (dot == std::string::npos || dot == 0 || dot + 1 == name.size()) return "";
-  for (std::size_t i = dot + 1; i < name.size(); ++i) {
-    if (name[i] < '0' || name[i] > '9') return "";
-  }
-  return name.substr(0, dot);
+// Whether `name` is "<stem>.<digits>": the file name of panorama k of a folder with that stem.
+bool IsPanoramaOf(const std::string& name, const std::string& stem) {
+  const std::string head = stem + ".";
+  if (name.size() <= head.size() || name.compare(0, head.size(), head) != 0) return false;
+  return std::all_of(name.begin() + static_cast<std::ptrdiff_t>(head.size()), name.end(),
+                     [](char c) { return c >= '0' && c <= '9'; });
 }
 
 // The property batch needs: distinct stems, none of the batch's own files, and no stem that is
@@ -34,9 +32,9 @@ void ExpectNoFileClashes(const std::vector<std::string>& names,
     EXPECT_FALSE(stem.empty());
     EXPECT_NE(stem, "summary");  // OUTDIR/summary.json
     EXPECT_NE(stem, "index");    // OUTDIR/index.html
-    const std::string prefix = NumberedPrefix(stem);
-    EXPECT_TRUE(prefix.empty() || unique.count(prefix) == 0)
-        << stem << " would be a panorama of " << prefix;
+    for (const std::string& other : stems) {
+      EXPECT_FALSE(IsPanoramaOf(stem, other)) << stem << " would be a panorama of " << other;
+    }
   }
 }
 
