@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -131,14 +132,12 @@ std::vector<std::string> OutputStems(const std::vector<std::string>& names) {
     }
   }
   std::set<std::string> taken = all;
-  std::vector<std::string> stems;
-  stems.reserve(names.size());
+  std::vector<std::string> stems(names.size());
   // Escaped stems are decided in sorted order, so that they depend on the set alone.
   std::vector<std::size_t> order(names.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(),
             [&](std::size_t a, std::size_t b) { return names[a] < names[b]; });
-  stems.resize(names.size());
   for (const std::size_t k : order) {
     const std::string& name = names[k];
     const std::string prefix = NumberedPrefix(name);

@@ -434,8 +434,7 @@ std::string BatchHtmlPage(const Json& summary, const std::vector<std::string>& c
     const Json& f = folders[i];
     const bool ok = Flag(f, "ok");
     const std::string name = Text(f, "folder");
-    // The page's file: OUTDIR/<stem>.html (a summary from before stems: the name).
-    const std::string stem = f.contains("stem") ? Text(f, "stem") : name;
+    const std::string stem = Text(f, "stem");  // The page is OUTDIR/<stem>.html.
     const auto num_cell = [&f](const char* key, int digits) {
       const double v = Number(f, key);
       return "<td class=\"num\" data-v=\"" + Fixed(v, digits) + "\">" + Fixed(v, digits) + "</td>";

@@ -271,27 +271,26 @@ def batch(root, outdir, *, client=None, format: str = "png", **options) -> list:
     # (path, stem) pairs: the stem names the folder's files in outdir (the folder's name unless
     # that would overwrite other files, docs/cli.md).
     folders = [tuple(f) for f in _ext.batch_prepare(args)]
-    stems = dict(folders)
     rows: dict = {}
     if client is None:
         jobs = max(1, int(options.get("jobs", 1)))
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            tasks = pool.map(lambda f: _batch_task(args, f[0], f[1]), folders)
+            tasks = pool.map(lambda f: _batch_task(args, *f), folders)
             for (folder, _), row in zip(folders, tasks):
                 rows[folder] = row
     else:
         from dask.distributed import as_completed
 
         futures = {
-            client.submit(_batch_task, args, folder, stems[folder], pure=False, key=f"convexstitch-{os.path.basename(folder)}-{os.urandom(4).hex()}"): folder
-            for folder, _ in folders
+            client.submit(_batch_task, args, folder, stem, pure=False, key=f"convexstitch-{os.path.basename(folder)}-{os.urandom(4).hex()}"): (folder, stem)
+            for folder, stem in folders
         }
         for future in as_completed(list(futures)):
-            folder = futures[future]
+            folder, stem = futures[future]
             try:
                 rows[folder] = future.result()
             except Exception as error:  # A worker lost, an import error on the worker...
-                rows[folder] = _failed_row(folder, stems[folder], error)
+                rows[folder] = _failed_row(folder, stem, error)
     ordered = [rows[f] for f, _ in folders]
     _ext.batch_summarize(args, folders, ordered)
     return ordered

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,17 @@ void ExpectNoFileClashes(const std::vector<std::string>& names,
     for (const std::string& other : stems) {
       EXPECT_FALSE(IsPanoramaOf(stem, other)) << stem << " would be a panorama of " << other;
     }
+  }
+}
+
+TEST(StitchFolder, AStemThatIsNoFileNameIsACallersBug) {
+  // Checked before any work: nothing is read or written (the folder and OUTDIR do not exist).
+  BatchOptions b;
+  b.base.inputs = {"/nonexistent-root"};
+  b.base.output = "/nonexistent-outdir";
+  for (const std::string bad : {"", "a/b", "a\\b", "/abs"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(StitchFolder(b, BatchFolder{"/nonexistent-root/x", bad}), std::invalid_argument);
   }
 }
 

@@ -208,7 +208,7 @@ Eigen::Matrix3d RefitFromNoiseScale(std::span<const Point2> src,
                               options.inlier_threshold_px);
     if (options.refit_only_with_excess_tail &&
         !HasExcessTail(within, sigma_px, threshold_px, options.inlier_threshold_px)) {
-      *note = rounds == 0 ? "refit: inlier residuals within Gaussian noise, not refitted" : *note;
+      if (rounds == 0) *note = "refit: inlier residuals within Gaussian noise, not refitted";
       break;
     }
     int selected = 0;
